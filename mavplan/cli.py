@@ -1,0 +1,366 @@
+"""The ``mavplan`` command line: plan a survey into a file, or summarise a mission file.
+
+Every failure a user can fix ends as one line ``mavplan: error: <problem>; <fix>`` with exit
+status 2, and no output file is left behind (writers are atomic and run last).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from . import __version__
+from .camera import CAMERA_PRESETS, camera_imaging, camera_preset, custom_camera, footprint_imaging
+from .errors import InputError, MavplanError
+from .model import Vehicle
+
+OUTPUT_SUFFIXES = (".plan", ".waypoints", ".geojson")
+DEFAULT_SPEED = {"multirotor": 5.0, "fixedwing": 15.0}
+DEFAULT_TURN_RADIUS = {"multirotor": 0.0, "fixedwing": 50.0}
+
+PLAN_EXAMPLE = """example:
+  mavplan plan missions/helsinki_centre/aoi.geojson \\
+      --obstacles missions/helsinki_centre/buildings.geojson \\
+      --camera sony-a6000-16mm --altitude 60 --home 60.1655,24.9385 -o helsinki.plan
+"""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports errors as the one line every mavplan error is."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        self.exit(2, f"mavplan: error: {message} (see '{self.prog} --help')\n")
+
+
+def _number(kind: str):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"'{text}' is not a finite number")
+        if kind == "positive" and value <= 0:
+            raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
+        if kind == "nonnegative" and value < 0:
+            raise argparse.ArgumentTypeError(f"must not be negative, got {text}")
+        return value
+
+    return parse
+
+
+def _lat_lon(text: str) -> tuple[float, float]:
+    parts = text.replace(" ", "").split(",")
+    try:
+        lat, lon = (float(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"'{text}' is not LAT,LON (e.g. 60.1655,24.9385)"
+        ) from None
+    if not (math.isfinite(lat) and math.isfinite(lon)):
+        raise argparse.ArgumentTypeError(f"'{text}' is not LAT,LON with finite numbers")
+    if abs(lat) > 90:
+        hint = " (looks like LON,LAT: give LAT first)" if abs(lon) <= 90 else ""
+        raise argparse.ArgumentTypeError(f"latitude {lat} is outside [-90, 90]{hint}")
+    if abs(lon) > 180:
+        raise argparse.ArgumentTypeError(f"longitude {lon} is outside [-180, 180]")
+    return lat, lon
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="mavplan",
+        description="Camera survey missions for drones over cities.",
+        epilog="example:\n  mavplan plan aoi.geojson --footprint 40 30 --altitude 60 -o out.plan\n"
+        "  mavplan info out.plan",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--version", action="version", version=f"mavplan {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser(
+        "plan",
+        help="plan a survey of an area and write .plan / .waypoints / .geojson",
+        description="Plan a complete-coverage camera survey of AOI (GeoJSON, KML or .plan).",
+        epilog=PLAN_EXAMPLE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("aoi", metavar="AOI", help="area: .geojson/.json, .kml or QGC .plan")
+    p.add_argument("--obstacles", metavar="FILE", help="buildings: GeoJSON polygons with height")
+    p.add_argument("--nfz", metavar="FILE", help="no-fly zones: GeoJSON polygons")
+    p.add_argument(
+        "--height-key",
+        default="height",
+        metavar="KEY",
+        help="obstacle height property, metres above ground (default: height)",
+    )
+    p.add_argument(
+        "--default-height",
+        type=_number("nonnegative"),
+        metavar="M",
+        help="height for obstacles that have none",
+    )
+    cam = p.add_argument_group("camera (one of)")
+    cam.add_argument(
+        "--camera", metavar="NAME", help=f"preset: {', '.join(sorted(CAMERA_PRESETS))}"
+    )
+    cam.add_argument("--sensor", nargs=2, type=_number("positive"), metavar=("W_MM", "H_MM"))
+    cam.add_argument("--image", nargs=2, type=_number("positive"), metavar=("W_PX", "H_PX"))
+    cam.add_argument("--focal", type=_number("positive"), metavar="MM")
+    cam.add_argument(
+        "--footprint",
+        nargs=2,
+        type=_number("positive"),
+        metavar=("ACROSS", "ALONG"),
+        help="ground footprint in metres (as in the paper: 20 30)",
+    )
+    p.add_argument(
+        "--altitude",
+        type=_number("positive"),
+        required=True,
+        metavar="M",
+        help="survey altitude above home",
+    )
+    p.add_argument(
+        "--side-overlap",
+        type=_number("nonnegative"),
+        metavar="PCT",
+        help="default 70 with a camera, 0 with --footprint",
+    )
+    p.add_argument(
+        "--front-overlap",
+        type=_number("nonnegative"),
+        metavar="PCT",
+        help="default 70 with a camera, 0 with --footprint",
+    )
+    p.add_argument("--portrait", action="store_true", help="camera long side along the track")
+    p.add_argument("--vehicle", choices=("multirotor", "fixedwing"), default="multirotor")
+    p.add_argument(
+        "--speed",
+        type=_number("positive"),
+        metavar="MPS",
+        help="survey speed (default 5 multirotor, 15 fixed-wing)",
+    )
+    p.add_argument(
+        "--turn-radius",
+        type=_number("nonnegative"),
+        metavar="M",
+        help="fixed-wing turn radius (default 50)",
+    )
+    p.add_argument(
+        "--takeoff-alt",
+        type=_number("positive"),
+        metavar="M",
+        help="takeoff altitude (default: survey altitude)",
+    )
+    p.add_argument("--firmware", choices=("px4", "ardupilot"), default="px4")
+    p.add_argument(
+        "--home",
+        type=_lat_lon,
+        metavar="LAT,LON",
+        help="takeoff and landing point (default: the AOI's first vertex)",
+    )
+    p.add_argument(
+        "--home-alt",
+        type=_number("any"),
+        default=0.0,
+        metavar="M",
+        help="home altitude AMSL for the planned home position (default 0)",
+    )
+    p.add_argument(
+        "--dsafe",
+        type=_number("nonnegative"),
+        default=10.0,
+        metavar="M",
+        help="clearance from obstacles, D_safe (default 10)",
+    )
+    p.add_argument(
+        "--hmin",
+        type=_number("nonnegative"),
+        default=25.0,
+        metavar="M",
+        help="lowest allowed altitude, H_min (default 25)",
+    )
+    p.add_argument(
+        "--hmax",
+        type=_number("positive"),
+        default=150.0,
+        metavar="M",
+        help="highest allowed altitude, H_max (default 150)",
+    )
+    p.add_argument("--planner", default="grid", help="planner (default: grid)")
+    p.add_argument("--seed", type=int, default=0, metavar="N", help="random seed (default 0)")
+    p.add_argument("--end", choices=("rtl", "land"), default="rtl", help="end action")
+    p.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        metavar="OUT",
+        help="output: OUT.plan, OUT.waypoints or OUT.geojson",
+    )
+    p.add_argument("--quiet", action="store_true", help="print nothing on success")
+
+    i = sub.add_parser(
+        "info",
+        help="summarise a mission file",
+        description="Items, sweeps, path length, photos and flight time of a .plan/.waypoints.",
+        epilog="example:\n  mavplan info helsinki.plan --json",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    i.add_argument("file", metavar="FILE")
+    i.add_argument("--json", action="store_true", help="machine-readable output")
+
+    sub.add_parser("cameras", help="list camera presets")
+    return parser
+
+
+def _imaging(args: argparse.Namespace):
+    given = [
+        n
+        for n, v in (
+            ("--camera", args.camera),
+            ("--sensor", args.sensor),
+            ("--footprint", args.footprint),
+        )
+        if v is not None
+    ]
+    if len(given) != 1:
+        raise InputError(
+            "give exactly one camera: --camera NAME, --sensor W H --image W H --focal MM, "
+            f"or --footprint ACROSS ALONG (got {', '.join(given) or 'none'})"
+        )
+    if args.footprint is not None:
+        return footprint_imaging(
+            args.footprint[0],
+            args.footprint[1],
+            args.altitude,
+            side_overlap=args.side_overlap if args.side_overlap is not None else 0.0,
+            front_overlap=args.front_overlap if args.front_overlap is not None else 0.0,
+        )
+    if args.camera is not None:
+        camera = camera_preset(args.camera)
+    else:
+        if args.image is None or args.focal is None:
+            raise InputError("--sensor needs --image W_PX H_PX and --focal MM as well")
+        camera = custom_camera(*args.sensor, *args.image, args.focal)
+    return camera_imaging(
+        camera,
+        args.altitude,
+        side_overlap=args.side_overlap if args.side_overlap is not None else 70.0,
+        front_overlap=args.front_overlap if args.front_overlap is not None else 70.0,
+        landscape=not args.portrait,
+    )
+
+
+def _output_kind(path: str) -> str:
+    suffix = Path(path).suffix.lower()
+    if suffix not in OUTPUT_SUFFIXES:
+        raise InputError(
+            f"cannot write '{path}': unknown output type '{suffix or '(none)'}'; "
+            f"use one of {', '.join(OUTPUT_SUFFIXES)}"
+        )
+    parent = Path(path).resolve().parent
+    if not parent.is_dir():
+        raise InputError(f"cannot write '{path}': directory {parent} does not exist")
+    return suffix
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    from .formats import write_mission
+    from .formats.geojson_out import write_geojson
+    from .inputs import read_area, read_no_fly_zones, read_obstacles
+    from .pipeline import plan_survey
+
+    kind = _output_kind(args.output)
+    imaging = _imaging(args)
+    speed = args.speed or DEFAULT_SPEED[args.vehicle]
+    turn = args.turn_radius if args.turn_radius is not None else DEFAULT_TURN_RADIUS[args.vehicle]
+    vehicle = Vehicle(
+        args.vehicle, speed, turn, args.takeoff_alt, args.hmin, args.hmax, args.dsafe, args.firmware
+    )
+    area = read_area(args.aoi)
+    obstacles = []
+    if args.obstacles:
+        obstacles += read_obstacles(args.obstacles, args.height_key, args.default_height)
+    if args.nfz:
+        obstacles += read_no_fly_zones(args.nfz)
+    survey = plan_survey(
+        area,
+        obstacles,
+        imaging,
+        vehicle,
+        home=args.home,
+        home_alt_amsl=args.home_alt,
+        planner=args.planner,
+        seed=args.seed,
+        end_action=args.end,
+    )
+    if kind == ".geojson":
+        write_geojson(args.output, survey.plan, survey.frame)
+    else:
+        write_mission(args.output, survey.mission)
+    if not args.quiet:
+        m = survey.metrics
+        print(
+            f"{args.output}: {len(survey.mission.items)} items, {m.sweeps} sweeps, "
+            f"{m.path_length_m / 1000:.2f} km, {m.photos} photos, "
+            f"~{m.flight_time_s / 60:.1f} min, coverage {m.coverage_ratio:.3f}, "
+            f"planned in {sum(survey.plan.timings.values()):.2f} s"
+        )
+    return 0
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    from .formats import read_mission
+    from .mission.summary import summarize
+
+    summary = summarize(read_mission(args.file))
+    data = summary.as_dict()
+    if args.json:
+        print(json.dumps(data, indent=2, sort_keys=True))
+        return 0
+    rows = [
+        ("file", args.file),
+        ("firmware", data["firmware"]),
+        ("mission items", data["items"]),
+        ("waypoints", data["waypoints"]),
+        ("sweeps (camera on)", data["sweeps"]),
+        ("photos", data["photos"]),
+        ("path length", f"{data['path_length_m'] / 1000:.3f} km"),
+        ("speed", f"{data['speed_mps']:.1f} m/s"),
+        ("max altitude", f"{data['max_altitude_m']:.1f} m above home"),
+        ("est. flight time", f"{data['flight_time_s'] / 60:.1f} min"),
+        ("fence polygons", data["fence_polygons"]),
+        ("rally points", data["rally_points"]),
+    ]
+    width = max(len(k) for k, _ in rows)
+    for k, v in rows:
+        print(f"{k:<{width}}  {v}")
+    return 0
+
+
+def cmd_cameras(_args: argparse.Namespace) -> int:
+    for name in sorted(CAMERA_PRESETS):
+        c = CAMERA_PRESETS[name]
+        print(
+            f"{name:<18} {c.sensor_width_mm}x{c.sensor_height_mm} mm, "
+            f"{c.image_width_px}x{c.image_height_px} px, f={c.focal_length_mm} mm  [{c.source}]"
+        )
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    handlers = {"plan": cmd_plan, "info": cmd_info, "cameras": cmd_cameras}
+    try:
+        return handlers[args.command](args)
+    except MavplanError as exc:
+        print(f"mavplan: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,158 @@
+"""From a 3D plan to MAVLink mission items (dialect-neutral, as a ``.plan`` stores them).
+
+Item sequence (``shared/reference/survey-mavlink-notes.md`` §A.3 and §C):
+
+* NAV_TAKEOFF to the takeoff altitude above home, then DO_CHANGE_SPEED to the survey speed;
+* a waypoint at every corner of every connection (the detours around obstacles);
+* per sweep: a waypoint at its start, DO_SET_CAM_TRIGG_DIST (trigger distance, 0, 1) — param3 = 1
+  takes the first photo on the start line — a waypoint at its end, DO_SET_CAM_TRIGG_DIST (0);
+  fixed-wing sweeps have their lead-in / overshoot waypoints around them and the camera stops after
+  the overshoot, since a fixed-wing autopilot counts a waypoint as reached well before it;
+* RTL (default) or LAND at home.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+from ..geodesy import LocalFrame
+from ..model import Plan, Point3, Vehicle
+from .items import (
+    DO_CHANGE_SPEED,
+    DO_SET_CAM_TRIGG_DIST,
+    FRAME_GLOBAL_RELATIVE_ALT,
+    FRAME_MISSION,
+    MAV_TYPE_FIXED_WING,
+    MAV_TYPE_QUADROTOR,
+    NAV_LAND,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_TAKEOFF,
+    NAV_WAYPOINT,
+    FencePolygon,
+    Mission,
+    MissionItem,
+)
+
+EndAction = Literal["rtl", "land"]
+NAN = math.nan
+# Fence vertices closer than this to a straight line between their neighbours are dropped: a
+# fence is a safety boundary, not a survey line, and autopilots store few fence points.
+FENCE_SIMPLIFY_M = 1.0
+# ArduPlane wants a minimum pitch for NAV_TAKEOFF (param1, degrees); PX4 ignores it.
+FIXED_WING_TAKEOFF_PITCH_DEG = 15.0
+
+
+def build_mission(
+    plan: Plan,
+    frame: LocalFrame,
+    vehicle: Vehicle,
+    *,
+    home_alt_amsl: float = 0.0,
+    end_action: EndAction = "rtl",
+    with_fence: bool = True,
+) -> Mission:
+    """Mission items, fence and planned home for ``plan`` flown by ``vehicle``."""
+    home_lon, home_lat = _lonlat(frame, [plan.start])[0]
+    takeoff_alt = vehicle.takeoff_altitude or plan.altitude
+    items: list[MissionItem] = [
+        MissionItem(
+            NAV_TAKEOFF,
+            FRAME_GLOBAL_RELATIVE_ALT,
+            (FIXED_WING_TAKEOFF_PITCH_DEG if vehicle.is_fixed_wing else 0.0, 0.0, 0.0, NAN),
+            home_lat,
+            home_lon,
+            takeoff_alt,
+        ),
+        _command(
+            DO_CHANGE_SPEED,
+            (0.0 if vehicle.is_fixed_wing else 1.0, vehicle.cruise_speed, -1.0, 0.0),
+        ),
+    ]
+    last: Point3 | None = None if takeoff_alt != plan.altitude else plan.start
+
+    def waypoint(p: Point3) -> None:
+        nonlocal last
+        if last is not None and math.dist(p, last) < 1e-6:
+            return
+        lon, lat = _lonlat(frame, [p])[0]
+        items.append(
+            MissionItem(
+                NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, NAN), lat, lon, p[2]
+            )
+        )
+        last = p
+
+    if last is None:
+        waypoint(plan.start)
+    camera_on = False
+    for leg in plan.legs:
+        if camera_on and leg.kind != "overshoot":
+            items.append(_command(DO_SET_CAM_TRIGG_DIST, (0.0, 0.0, 0.0, 0.0)))
+            camera_on = False
+        if leg.kind == "sweep":
+            waypoint(leg.start)
+            items.append(_command(DO_SET_CAM_TRIGG_DIST, (plan.trigger_distance, 0.0, 1.0, 0.0)))
+            camera_on = True
+        for p in leg.points[1:]:
+            waypoint(p)
+    if camera_on:
+        items.append(_command(DO_SET_CAM_TRIGG_DIST, (0.0, 0.0, 0.0, 0.0)))
+    if end_action == "land":
+        items.append(
+            MissionItem(
+                NAV_LAND, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, NAN), home_lat, home_lon, 0.0
+            )
+        )
+    else:
+        items.append(_command(NAV_RETURN_TO_LAUNCH, (0.0, 0.0, 0.0, 0.0)))
+
+    fence = _fence(plan, frame, vehicle) if with_fence else ()
+    return Mission(
+        items=tuple(items),
+        home=(round(home_lat, 8), round(home_lon, 8), home_alt_amsl),
+        firmware=vehicle.firmware,
+        vehicle_type=MAV_TYPE_FIXED_WING if vehicle.is_fixed_wing else MAV_TYPE_QUADROTOR,
+        cruise_speed=vehicle.cruise_speed if vehicle.is_fixed_wing else 15.0,
+        hover_speed=vehicle.cruise_speed if not vehicle.is_fixed_wing else 5.0,
+        fence_polygons=fence,
+    )
+
+
+def _command(command: int, params: tuple[float, float, float, float]) -> MissionItem:
+    return MissionItem(command, FRAME_MISSION, params)
+
+
+def _lonlat(frame: LocalFrame, points) -> list[tuple[float, float]]:
+    pts = np.asarray(points, float).reshape(-1, 3)
+    lon, lat = frame.surface_to_geodetic(pts[:, 0], pts[:, 1])
+    return [(float(a), float(b)) for a, b in zip(np.atleast_1d(lon), np.atleast_1d(lat))]
+
+
+def _fence(plan: Plan, frame: LocalFrame, vehicle: Vehicle) -> tuple[FencePolygon, ...]:
+    """Inclusion: the flight boundary grown by D_safe. Exclusion: every keep-out footprint that
+    reaches into the boundary (buildings above flight level, no-fly zones, AOI holes)."""
+    inclusion = plan.boundary.buffer(vehicle.d_safe, quad_segs=2)
+    polygons = [FencePolygon(_ring_latlon(frame, _outer(inclusion)), True)]
+    for footprint in plan.keep_out:
+        if not footprint.intersects(plan.boundary):
+            continue
+        polygons.append(FencePolygon(_ring_latlon(frame, _outer(footprint)), False))
+    return tuple(polygons)
+
+
+def _outer(geom) -> Polygon:
+    """Largest polygon's outer ring, simplified (fence polygons have no holes)."""
+    if geom.geom_type == "MultiPolygon":
+        geom = max(geom.geoms, key=lambda g: g.area)
+    return Polygon(shapely.simplify(Polygon(geom.exterior), FENCE_SIMPLIFY_M).exterior)
+
+
+def _ring_latlon(frame: LocalFrame, poly: Polygon) -> tuple[tuple[float, float], ...]:
+    coords = np.asarray(poly.exterior.coords)[:-1]
+    lon, lat = frame.surface_to_geodetic(coords[:, 0], coords[:, 1])
+    return tuple((round(float(a), 8), round(float(b), 8)) for a, b in zip(lat, lon))

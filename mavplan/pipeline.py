@@ -1,0 +1,126 @@
+"""The whole job as one function: geodetic inputs → local problem → plan → mission.
+
+The CLI, the tests and the benchmarks all go through :func:`plan_survey`, so what a user runs is
+what is tested and measured.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from shapely.geometry import Point, Polygon
+
+from .camera import Imaging
+from .errors import InputError
+from .geodesy import LocalFrame, frame_at_centroid
+from .metrics import PlanMetrics, plan_metrics
+from .mission.builder import EndAction, build_mission
+from .mission.items import Mission
+from .model import Area, Obstacle, Plan, Vehicle
+from .planning import get_planner
+from .planning.direction import minimum_width_direction, widths_for_directions
+from .planning.problem import LocalObstacle, Problem
+
+
+@dataclass(frozen=True)
+class Survey:
+    """Everything one planning run produced, for writers, ``info`` and tests."""
+
+    frame: LocalFrame
+    problem: Problem
+    plan: Plan
+    mission: Mission
+    metrics: PlanMetrics
+
+
+def local_problem(
+    area: Area,
+    obstacles: list[Obstacle],
+    imaging: Imaging,
+    vehicle: Vehicle,
+    home: tuple[float, float] | None = None,
+    seed: int = 0,
+) -> tuple[LocalFrame, Problem]:
+    """Project the inputs into the ENU frame at the AOI's centroid and check they make sense.
+
+    ``home`` is (lat, lon); by default the AOI's first vertex (QGC's survey entry corner).
+    """
+    _check_altitude(imaging.altitude, vehicle)
+    frame = frame_at_centroid(area.polygon)
+    local_area = frame.geometry_to_enu(area.polygon)
+    local_obstacles = tuple(
+        LocalObstacle(frame.geometry_to_enu(o.footprint), o.height, o.name)
+        for o in obstacles
+        if frame.geometry_to_enu(o.footprint).intersects(local_area.buffer(500.0))
+    )
+    if home is None:
+        lon, lat = area.polygon.exterior.coords[0][:2]
+    else:
+        lat, lon = home
+    e, n, _ = frame.to_enu(lon, lat, 0.0)
+    problem = Problem(local_area, local_obstacles, (float(e), float(n)), imaging, vehicle, seed)
+    _check_footprint(problem)
+    return frame, problem
+
+
+def plan_survey(
+    area: Area,
+    obstacles: list[Obstacle],
+    imaging: Imaging,
+    vehicle: Vehicle,
+    *,
+    home: tuple[float, float] | None = None,
+    home_alt_amsl: float = 0.0,
+    planner: str = "grid",
+    seed: int = 0,
+    end_action: EndAction = "rtl",
+) -> Survey:
+    t0 = time.perf_counter()
+    frame, problem = local_problem(area, obstacles, imaging, vehicle, home, seed)
+    setup = time.perf_counter() - t0
+    plan = get_planner(planner).plan(problem)
+    plan.timings["inputs"] = setup
+    t0 = time.perf_counter()
+    mission = build_mission(
+        plan, frame, vehicle, home_alt_amsl=home_alt_amsl, end_action=end_action
+    )
+    plan.timings["mission"] = time.perf_counter() - t0
+    metrics = plan_metrics(
+        plan,
+        speed=vehicle.cruise_speed,
+        fixed_wing=vehicle.is_fixed_wing,
+        target=problem.coverage_target(),
+    )
+    return Survey(frame, problem, plan, mission, metrics)
+
+
+def _check_altitude(altitude: float, vehicle: Vehicle) -> None:
+    if not math.isfinite(altitude) or altitude <= 0:
+        raise InputError(f"altitude must be a positive number of metres, got {altitude}")
+    if altitude > vehicle.h_max:
+        raise InputError(
+            f"altitude {altitude:g} m is above H_max {vehicle.h_max:g} m; fly lower or raise --hmax"
+        )
+    if altitude < vehicle.h_min:
+        raise InputError(
+            f"altitude {altitude:g} m is below H_min {vehicle.h_min:g} m; "
+            "fly higher or lower --hmin"
+        )
+
+
+def _check_footprint(problem: Problem) -> None:
+    """Refuse a footprint that swallows the whole AOI (one photo would do; likely a unit slip)."""
+    outer = Polygon(problem.area.exterior)
+    angle = minimum_width_direction(outer)
+    width, length = widths_for_directions(outer, np.array([angle, angle + math.pi / 2]))
+    img = problem.imaging
+    if img.footprint_across >= width and img.footprint_along >= length:
+        raise InputError(
+            f"the camera footprint ({img.footprint_across:.0f} x {img.footprint_along:.0f} m) is "
+            f"larger than the AOI ({width:.0f} x {length:.0f} m); fly lower or use a larger area"
+        )
+    if outer.distance(Point(problem.home)) > 20_000:
+        raise InputError("home is more than 20 km from the AOI; check --home (LAT,LON)")

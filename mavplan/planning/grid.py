@@ -1,0 +1,226 @@
+"""The first planner ("grid"): QGC-style parallel sweeps, done right for concave areas.
+
+Sweeps run in the AOI's minimum-width direction at the camera's spacing. Unlike QGC (which joins
+the two farthest intersections of each line, so transects cross concavities), every line is split
+where it leaves the area, and each piece is sized from the *band* it is responsible for (the strip
+of one spacing width centred on the line), so that slanted or notched edges between two lines are
+still imaged. Ends are extended to a whole number of trigger distances, centred on the band's
+extent, so photos land on both edges. Sweeps are flown in serpentine order; connections between
+them go around holes and no-fly zones.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import shapely
+from shapely import affinity
+from shapely.geometry import LineString, Polygon, box
+from shapely.geometry.base import BaseGeometry
+
+from ..errors import PlanningError
+from ..model import Plan
+from .connect import free_space
+from .direction import heading_deg, minimum_width_direction
+from .path_search import MULTIROTOR_END_MARGIN_M, build_path, flight_boundary
+from .problem import Problem, polygons_of
+
+XY = tuple[float, float]
+Interval = tuple[float, float]
+
+
+class GridPlanner:
+    """Single-direction grid with serpentine order (the QGC-style baseline)."""
+
+    name = "grid"
+
+    def plan(self, problem: Problem) -> Plan:
+        return plan_grid(problem)
+
+
+def plan_grid(problem: Problem) -> Plan:
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    target = problem.coverage_target()
+    if target.is_empty or target.area < 1.0:
+        raise PlanningError(
+            "nothing left to survey: obstacles and no-fly zones cover the whole AOI"
+        )
+    boundary = flight_boundary(problem)
+    free = boundary.difference(problem.blocked())
+    timings["free_space"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    angle = minimum_width_direction(Polygon(problem.area.exterior))
+    timings["direction"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    img = problem.imaging
+    end_margin = 0.0 if problem.vehicle.is_fixed_wing else MULTIROTOR_END_MARGIN_M
+    bands = fit_band_sweeps(target, free, angle, img.spacing, img.trigger_distance, end_margin)
+    timings["sweep_fitting"] = time.perf_counter() - t0
+    if not any(bands):
+        raise PlanningError("no sweep fits in the free space; lower the altitude or --dsafe")
+
+    t0 = time.perf_counter()
+    ordered = serpentine(bands)
+    timings["ordering"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    space = free_space(free)
+    legs = build_path(problem, ordered, space)
+    timings["path_search"] = time.perf_counter() - t0
+
+    return Plan(
+        legs=legs,
+        start=problem.start,
+        end=problem.start,
+        altitude=problem.altitude,
+        spacing=img.spacing,
+        trigger_distance=img.trigger_distance,
+        footprint=(img.footprint_across, img.footprint_along),
+        planner="grid",
+        direction_deg=heading_deg(angle),
+        boundary=boundary,
+        keep_out=problem.keep_out(),
+        timings=timings,
+    )
+
+
+def fit_band_sweeps(
+    target: BaseGeometry,
+    free: BaseGeometry,
+    angle: float,
+    spacing: float,
+    trigger: float,
+    end_margin: float,
+) -> list[list[tuple[XY, XY]]]:
+    """Sweeps per band, band by band across the area, each sweep west-to-east in the rotated frame.
+
+    Works in a frame rotated by −angle about the origin, so sweeps are horizontal lines there.
+    """
+    deg = math.degrees(angle)
+    target_r = affinity.rotate(target, -deg, origin=(0, 0))
+    free_r = affinity.rotate(free, -deg, origin=(0, 0))
+    shapely.prepare(free_r)
+    minx, miny, maxx, maxy = target_r.bounds
+    span = maxy - miny
+    n_bands = max(1, math.ceil(span / spacing - 1e-9))
+    first = miny + (span - (n_bands - 1) * spacing) / 2
+    cos_a, sin_a = math.cos(angle), math.sin(angle)
+
+    def unrotate(x: float, y: float) -> XY:
+        return (x * cos_a - y * sin_a, x * sin_a + y * cos_a)
+
+    bands: list[list[tuple[XY, XY]]] = []
+    for k in range(n_bands):
+        yc = first + k * spacing
+        strip = box(minx - 1, yc - spacing / 2, maxx + 1, yc + spacing / 2)
+        band_sweeps: list[tuple[XY, XY]] = []
+        for piece in polygons_of(target_r.intersection(strip)):
+            for y, (x0, x1), anchor in _sweeps_in_piece(piece, yc, minx - 1, maxx + 1):
+                interval = _photo_grid(x0, x1, trigger, end_margin)
+                allowed = _free_interval(free_r, y, anchor, minx, maxx, spacing + trigger)
+                if allowed is None:
+                    continue
+                lo, hi = max(interval[0], allowed[0]), min(interval[1], allowed[1])
+                if hi - lo < 1e-6:
+                    continue
+                band_sweeps.append((y, lo, hi))
+        bands.append(
+            [(unrotate(lo, y), unrotate(hi, y)) for y, lo, hi in _merge(band_sweeps, free_r)]
+        )
+    return bands
+
+
+def _merge(sweeps: list[tuple[float, float, float]], free_r: BaseGeometry):
+    """Join sweeps on the same line whose extents overlap (two crossings of one piece that were
+    both extended into the gap between them) into one, when the joined line is free."""
+    merged: list[tuple[float, float, float]] = []
+    for y, lo, hi in sorted(sweeps):
+        if merged:
+            py, plo, phi = merged[-1]
+            joined = LineString([(plo, y), (max(hi, phi), y)])
+            if py == y and lo <= phi + 1e-6 and free_r.covers(joined):
+                merged[-1] = (y, plo, max(hi, phi))
+                continue
+        merged.append((y, lo, hi))
+    return sorted(merged, key=lambda s: s[1])
+
+
+def _sweeps_in_piece(piece: Polygon, yc: float, x_lo: float, x_hi: float):
+    """(y, (x0, x1), anchor) of the sweeps that image one connected piece of a band; ``anchor``
+    is an x on the sweep known to be inside the piece.
+
+    The sweep sits on the band's centre line where that line crosses the piece, otherwise on the
+    piece's own mid-line (a sliver of area that the centre line misses). Where the line crosses
+    the piece several times (a notch or hole inside the band), each crossing gets a sweep that is
+    responsible for the part of the piece nearest to it.
+    """
+    pminx, pminy, pmaxx, pmaxy = piece.bounds
+    y = yc if pminy <= yc <= pmaxy else (pminy + pmaxy) / 2
+    crossings = _line_intervals(piece, y, x_lo, x_hi)
+    if not crossings:
+        y = (pminy + pmaxy) / 2
+        crossings = _line_intervals(piece, y, x_lo, x_hi) or [(pminx, pmaxx)]
+    cuts = [x_lo] + [(a[1] + b[0]) / 2 for a, b in zip(crossings, crossings[1:])] + [x_hi]
+    for (c0, c1), (s0, s1) in zip(zip(cuts, cuts[1:]), crossings):
+        part = piece.intersection(box(c0, pminy - 1, c1, pmaxy + 1))
+        anchor = (s0 + s1) / 2
+        if part.is_empty:
+            yield y, (s0, s1), anchor
+            continue
+        bx0, _, bx1, _ = part.bounds
+        yield y, (min(s0, bx0), max(s1, bx1)), anchor
+
+
+def _line_intervals(geom: BaseGeometry, y: float, x_lo: float, x_hi: float) -> list[Interval]:
+    """Sorted x-intervals where the horizontal line at ``y`` lies in ``geom``."""
+    hit = geom.intersection(LineString([(x_lo, y), (x_hi, y)]))
+    parts = getattr(hit, "geoms", [hit])
+    out = []
+    for g in parts:
+        if g.geom_type == "LineString" and not g.is_empty and g.length > 1e-9:
+            xs = np.asarray(g.coords)[:, 0]
+            out.append((float(xs.min()), float(xs.max())))
+    return sorted(out)
+
+
+def _photo_grid(x0: float, x1: float, trigger: float, end_margin: float) -> Interval:
+    """Sweep extent that puts photos every ``trigger`` metres covering [x0, x1].
+
+    A whole number of trigger distances, centred on the extent, with the first photo at the start
+    (DO_SET_CAM_TRIGG_DIST param3 = 1) and the last on or past the far edge, then ``end_margin``.
+    """
+    length = x1 - x0
+    n = max(1, math.ceil(length / trigger - 1e-9))
+    start = x0 - (n * trigger - length) / 2
+    return (start, start + n * trigger + end_margin)
+
+
+def _free_interval(
+    free_r: BaseGeometry, y: float, x_mid: float, minx: float, maxx: float, pad: float
+) -> Interval | None:
+    """The stretch of the line at ``y`` through free space that contains ``x_mid``."""
+    intervals = _line_intervals(free_r, y, minx - pad - 1, maxx + pad + 1)
+    for lo, hi in intervals:
+        if lo - 1e-6 <= x_mid <= hi + 1e-6:
+            return (lo, hi)
+    return None
+
+
+def serpentine(bands: list[list[tuple[XY, XY]]]) -> list[tuple[XY, XY]]:
+    """Boustrophedon order: band by band, alternating direction, each sweep flown along it."""
+    ordered: list[tuple[XY, XY]] = []
+    forward = True
+    for band in bands:
+        if not band:
+            continue
+        if forward:
+            ordered.extend(band)
+        else:
+            ordered.extend((b, a) for a, b in reversed(band))
+        forward = not forward
+    return ordered

@@ -1,0 +1,114 @@
+"""Path search (paper §3.7): the complete 3D path from p through the ordered sweeps to q.
+
+Planners decide *which* sweeps to fly and in *what order*; this stage joins them into a flyable
+path: collision-free connections (:mod:`mavplan.planning.connect`), and for fixed-wing vehicles a
+lead-in before and an overshoot after each sweep so that the aircraft is aligned with the sweep
+before the camera starts (and keeps flying straight until it stops).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Polygon
+from shapely.ops import nearest_points
+
+from ..model import Leg, Point3
+from .connect import FreeSpace, connect, is_free
+from .problem import Problem
+
+XY = tuple[float, float]
+
+# Distance flown past the last planned photo before the sweep's end waypoint, so that a multirotor
+# that counts the waypoint as reached within its acceptance radius (ArduCopter WPNAV_RADIUS and
+# PX4 NAV_ACC_RAD default to 2 m) has taken that photo before the trigger-stop item runs.
+MULTIROTOR_END_MARGIN_M = 3.0
+# Fixed-wing lead-in / overshoot never shorter than this, even for a tiny turn radius.
+MIN_FIXED_WING_RUN_M = 10.0
+
+
+def flight_margin(problem: Problem) -> float:
+    """How far outside the AOI the path may go: half a sweep spacing (sweep lines sit at band
+    centres), half a trigger distance plus the end margin (photo grid rounding), and the
+    fixed-wing lead-in."""
+    img = problem.imaging
+    margin = img.spacing / 2 + img.trigger_distance / 2 + MULTIROTOR_END_MARGIN_M + 1.0
+    if problem.vehicle.is_fixed_wing:
+        margin += fixed_wing_run(problem)
+    return margin
+
+
+def fixed_wing_run(problem: Problem) -> float:
+    return max(problem.vehicle.turn_radius, MIN_FIXED_WING_RUN_M)
+
+
+def flight_boundary(problem: Problem) -> Polygon:
+    """The region the path stays in: the AOI grown by :func:`flight_margin`, plus a corridor to
+    home when home is outside it. The geofence inclusion polygon is built from this."""
+    margin = flight_margin(problem)
+    outer = Polygon(problem.area.exterior)
+    region = outer.buffer(margin, quad_segs=4)
+    home = shapely.Point(problem.home)
+    if not region.covers(home):
+        nearest = nearest_points(outer, home)[0]
+        corridor = LineString([nearest, home]).buffer(margin, quad_segs=4)
+        region = region.union(corridor)
+    return shapely.simplify(region, 0.5)
+
+
+def build_path(problem: Problem, sweeps: list[tuple[XY, XY]], space: FreeSpace) -> tuple[Leg, ...]:
+    """Legs from home through ``sweeps`` (each flown first point → second point) back home."""
+    z = problem.altitude
+    fixed_wing = problem.vehicle.is_fixed_wing
+    run = fixed_wing_run(problem) if fixed_wing else 0.0
+    legs: list[Leg] = []
+    here: XY = problem.home
+
+    def go_to(target: XY) -> None:
+        nonlocal here
+        route = connect(space, here, target)
+        if len(route) >= 2 and route[0] != route[-1]:
+            legs.append(Leg(_lift(route, z), "connection"))
+        here = target
+
+    for a, b in sweeps:
+        if fixed_wing:
+            lead = _straight_run(space, a, _unit(b, a), run)
+            go_to(lead)
+            if lead != a:
+                legs.append(Leg(_lift([lead, a], z), "lead_in"))
+        else:
+            go_to(a)
+        legs.append(Leg(_lift([a, b], z), "sweep"))
+        here = b
+        if fixed_wing:
+            over = _straight_run(space, b, _unit(a, b), run)
+            if over != b:
+                legs.append(Leg(_lift([b, over], z), "overshoot"))
+            here = over
+    go_to(problem.home)
+    return tuple(legs)
+
+
+def _unit(towards: XY, origin: XY) -> np.ndarray:
+    """Unit vector pointing from ``towards`` to ``origin`` (the direction to extend past origin)."""
+    v = np.subtract(origin, towards)
+    n = float(np.hypot(*v))
+    return v / n if n > 0 else np.array([1.0, 0.0])
+
+
+def _straight_run(space: FreeSpace, origin: XY, direction: np.ndarray, length: float) -> XY:
+    """The farthest point up to ``length`` from origin along direction that is reachable in a
+    straight line through free space (halving on collision)."""
+    for fraction in (1.0, 0.5, 0.25, 0.125):
+        p = (
+            origin[0] + direction[0] * length * fraction,
+            origin[1] + direction[1] * length * fraction,
+        )
+        if is_free(space, origin, p):
+            return (float(p[0]), float(p[1]))
+    return origin
+
+
+def _lift(points: list[XY], z: float) -> tuple[Point3, ...]:
+    return tuple((float(x), float(y), float(z)) for x, y in points)

@@ -1,0 +1,109 @@
+"""The planning problem in the local frame, and the interface every planner implements.
+
+Planners are interchangeable (paper pipeline, grid, decomposition baselines): each turns a
+:class:`Problem` into a :class:`~mavplan.model.Plan`. Nothing here knows about MAVLink or files.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import shapely
+from shapely.geometry import MultiPolygon, Polygon
+from shapely.geometry.base import BaseGeometry
+
+from ..camera import Imaging
+from ..model import Plan, Point3, Vehicle
+
+# Buffers approximate circles by chords; a chord of a quad_segs=q arc lies inside the true circle
+# by up to r·(1 − cos(π/4q)). Inflating by r / cos(π/4q) (+ 5 cm for float noise) keeps every
+# point of the inflated boundary at least r from the obstacle. q = 2 (corners cut in two chords)
+# costs 8 % more clearance but keeps detours to a few waypoints per corner.
+_QUAD_SEGS = 2
+_CHORD_FACTOR = 1.0 / math.cos(math.pi / (4 * _QUAD_SEGS))
+
+
+def inflate(geom: BaseGeometry, distance: float) -> BaseGeometry:
+    """Obstacle enlargement by D_safe (paper §3.2.2, Fig. 4b), conservative for chord error."""
+    if distance <= 0:
+        return geom
+    return geom.buffer(distance * _CHORD_FACTOR + 0.05, quad_segs=_QUAD_SEGS)
+
+
+@dataclass(frozen=True)
+class LocalObstacle:
+    """An obstacle in ENU metres: footprint and height above ground (inf = no-fly zone)."""
+
+    footprint: Polygon
+    height: float
+    name: str = ""
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Everything a planner needs, in the local ENU frame (metres, z up from home).
+
+    ``area`` may have holes (no-fly). ``home`` is the start p and end q of the path (paper §3.1).
+    """
+
+    area: Polygon
+    obstacles: tuple[LocalObstacle, ...]
+    home: tuple[float, float]
+    imaging: Imaging
+    vehicle: Vehicle
+    seed: int = 0
+
+    @property
+    def altitude(self) -> float:
+        return self.imaging.altitude
+
+    @property
+    def start(self) -> Point3:
+        return (self.home[0], self.home[1], self.altitude)
+
+    def blocking_obstacles(self) -> tuple[LocalObstacle, ...]:
+        """Obstacles the vehicle cannot overfly at survey altitude (paper §3.2.2, H_min rule).
+
+        An obstacle whose top + D_safe is at or below the flight level is overflown (its roof is
+        ground to image); taller ones, and no-fly zones, must be flown around.
+        """
+        level = self.altitude
+        return tuple(o for o in self.obstacles if o.height + self.vehicle.d_safe > level)
+
+    def keep_out(self) -> tuple[Polygon, ...]:
+        """Raw footprints that are off-limits at flight level: AOI holes, tall obstacles, NFZs."""
+        holes = [Polygon(ring) for ring in self.area.interiors]
+        return tuple(holes) + tuple(o.footprint for o in self.blocking_obstacles())
+
+    def blocked(self) -> BaseGeometry:
+        """Union of keep-out footprints inflated by D_safe: where no leg may pass."""
+        parts = self.keep_out()
+        if not parts:
+            return Polygon()
+        return inflate(shapely.union_all(parts), self.vehicle.d_safe)
+
+    def coverage_target(self) -> BaseGeometry:
+        """The reachable free space to image: the AOI's outer ring minus what is blocked."""
+        outer = Polygon(self.area.exterior)
+        return outer.difference(self.blocked())
+
+
+class Planner(Protocol):
+    """A coverage planner: a name for the CLI and benchmarks, and one pure function."""
+
+    name: str
+
+    def plan(self, problem: Problem) -> Plan: ...
+
+
+def polygons_of(geom: BaseGeometry) -> list[Polygon]:
+    """The polygon parts of any shapely geometry (empty list for empty or lower-dimensional)."""
+    if isinstance(geom, Polygon):
+        return [] if geom.is_empty else [geom]
+    if isinstance(geom, MultiPolygon):
+        return [g for g in geom.geoms if not g.is_empty]
+    if hasattr(geom, "geoms"):
+        return [p for g in geom.geoms for p in polygons_of(g)]
+    return []
