@@ -20,6 +20,7 @@ U_SHAPE = Polygon(
     [(0, 0), (300, 0), (300, 200), (200, 200), (200, 60), (100, 60), (100, 200), (0, 200)]
 )
 U_GAP = box(100, 60, 200, 200)
+MULTIROTOR = Vehicle()
 
 
 def raster_coverage(plan, region, step=1.0) -> float:
@@ -38,7 +39,7 @@ def problem(
     home=(-30.0, -30.0),
     footprint=(40, 30),
     overlaps=(20, 70),
-    vehicle=Vehicle(),
+    vehicle=MULTIROTOR,
 ):
     img = footprint_imaging(*footprint, 60.0, *overlaps)
     return Problem(area, tuple(obstacles), home, img, vehicle)

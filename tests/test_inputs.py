@@ -700,7 +700,8 @@ BAD = [
         read_obstacles,
         {},
         [
-            "b.geojson: feature 1 (id 'b'): has no 'height' property (its properties: levels, roof)",
+            "b.geojson: feature 1 (id 'b'): has no 'height' property "
+            "(its properties: levels, roof)",
             "give it a 'height' property in metres, choose another key with --height-key, "
             "or pass --default-height M",
         ],

@@ -59,7 +59,9 @@ def plan_grid(problem: Problem) -> Plan:
     t0 = time.perf_counter()
     img = problem.imaging
     end_margin = 0.0 if problem.vehicle.is_fixed_wing else MULTIROTOR_END_MARGIN_M
-    bands = fit_band_sweeps(target, free, angle, img.spacing, img.trigger_distance, end_margin)
+    bands = fit_band_sweeps(
+        target, free, angle, img.spacing, img.trigger_distance, img.footprint_along / 2, end_margin
+    )
     timings["sweep_fitting"] = time.perf_counter() - t0
     if not any(bands):
         raise PlanningError("no sweep fits in the free space; lower the altitude or --dsafe")
@@ -95,6 +97,7 @@ def fit_band_sweeps(
     angle: float,
     spacing: float,
     trigger: float,
+    half_along: float,
     end_margin: float,
 ) -> list[list[tuple[XY, XY]]]:
     """Sweeps per band, band by band across the area, each sweep west-to-east in the rotated frame.
@@ -114,40 +117,48 @@ def fit_band_sweeps(
     def unrotate(x: float, y: float) -> XY:
         return (x * cos_a - y * sin_a, x * sin_a + y * cos_a)
 
+    def grid(x0: float, x1: float) -> Interval:
+        return _photo_grid(x0, x1, trigger, half_along, end_margin)
+
     bands: list[list[tuple[XY, XY]]] = []
     for k in range(n_bands):
         yc = first + k * spacing
         strip = box(minx - 1, yc - spacing / 2, maxx + 1, yc + spacing / 2)
-        band_sweeps: list[tuple[XY, XY]] = []
-        for piece in polygons_of(target_r.intersection(strip)):
-            for y, (x0, x1), anchor in _sweeps_in_piece(piece, yc, minx - 1, maxx + 1):
-                interval = _photo_grid(x0, x1, trigger, end_margin)
-                allowed = _free_interval(free_r, y, anchor, minx, maxx, spacing + trigger)
-                if allowed is None:
-                    continue
-                lo, hi = max(interval[0], allowed[0]), min(interval[1], allowed[1])
-                if hi - lo < 1e-6:
-                    continue
+        extents = [
+            extent
+            for piece in polygons_of(target_r.intersection(strip))
+            for extent in _sweeps_in_piece(piece, yc, minx - 1, maxx + 1)
+        ]
+        band_sweeps: list[tuple[float, float, float]] = []
+        for y, (x0, x1), anchor in _merge(extents, grid, free_r):
+            lo, hi = grid(x0, x1)
+            allowed = _free_interval(free_r, y, anchor, minx, maxx, spacing + trigger)
+            if allowed is None:
+                continue
+            lo, hi = max(lo, allowed[0]), min(hi, allowed[1])
+            if hi - lo > 1e-6:
                 band_sweeps.append((y, lo, hi))
-        bands.append(
-            [(unrotate(lo, y), unrotate(hi, y)) for y, lo, hi in _merge(band_sweeps, free_r)]
-        )
+        band_sweeps.sort(key=lambda s: s[1])
+        bands.append([(unrotate(lo, y), unrotate(hi, y)) for y, lo, hi in band_sweeps])
     return bands
 
 
-def _merge(sweeps: list[tuple[float, float, float]], free_r: BaseGeometry):
-    """Join sweeps on the same line whose extents overlap (two crossings of one piece that were
-    both extended into the gap between them) into one, when the joined line is free."""
-    merged: list[tuple[float, float, float]] = []
-    for y, lo, hi in sorted(sweeps):
+def _merge(extents, grid, free_r: BaseGeometry):
+    """Join extents on the same line whose photo grids would overlap (two crossings of one piece,
+    or two pieces close together) into one sweep, when the line between them is free: one longer
+    sweep instead of two short ones with a turn between. Sorted, so one pass suffices (a merged
+    grid only grows)."""
+    merged: list = []
+    for y, (x0, x1), anchor in sorted(extents, key=lambda e: (e[0], e[1][0])):
         if merged:
-            py, plo, phi = merged[-1]
-            joined = LineString([(plo, y), (max(hi, phi), y)])
-            if py == y and lo <= phi + 1e-6 and free_r.covers(joined):
-                merged[-1] = (y, plo, max(hi, phi))
-                continue
-        merged.append((y, lo, hi))
-    return sorted(merged, key=lambda s: s[1])
+            py, (px0, px1), panchor = merged[-1]
+            if py == y and grid(px0, px1)[1] >= grid(x0, x1)[0] - 1e-6:
+                joined = (px0, max(px1, x1))
+                if free_r.covers(LineString([(grid(*joined)[0], y), (grid(*joined)[1], y)])):
+                    merged[-1] = (y, joined, panchor)
+                    continue
+        merged.append((y, (x0, x1), anchor))
+    return merged
 
 
 def _sweeps_in_piece(piece: Polygon, yc: float, x_lo: float, x_hi: float):
@@ -188,16 +199,20 @@ def _line_intervals(geom: BaseGeometry, y: float, x_lo: float, x_hi: float) -> l
     return sorted(out)
 
 
-def _photo_grid(x0: float, x1: float, trigger: float, end_margin: float) -> Interval:
-    """Sweep extent that puts photos every ``trigger`` metres covering [x0, x1].
+def _photo_grid(x0: float, x1: float, trigger: float, half_along: float, margin: float) -> Interval:
+    """Sweep extent [a, b] whose photos cover [x0, x1] whichever end it is flown from.
 
-    A whole number of trigger distances, centred on the extent, with the first photo at the start
-    (DO_SET_CAM_TRIGG_DIST param3 = 1) and the last on or past the far edge, then ``end_margin``.
+    Flown from a, photos are taken at a + k·trigger (DO_SET_CAM_TRIGG_DIST param3 = 1 takes the
+    first one on a) and each images ±half_along. K = ⌈(L − half_along) / trigger⌉ photos after the
+    first reach the far edge; the sweep is then extended symmetrically, if needed, so that the
+    K-th photo is at least ``margin`` before the end waypoint (a multirotor counts a waypoint as
+    reached within its acceptance radius, and the trigger-stop item runs then). By symmetry the
+    same holds flown from b. Needs half_along ≥ margin, true for any real footprint.
     """
     length = x1 - x0
-    n = max(1, math.ceil(length / trigger - 1e-9))
-    start = x0 - (n * trigger - length) / 2
-    return (start, start + n * trigger + end_margin)
+    k = max(0, math.ceil((length - half_along) / trigger - 1e-9))
+    extend = max(0.0, k * trigger + margin - length) / 2
+    return (x0 - extend, x1 + extend)
 
 
 def _free_interval(

@@ -1,0 +1,53 @@
+"""Crash-safe file output.
+
+A mission file that is half written is worse than none: QGC or a flight controller may load a
+truncated list and fly it. So every writer goes through :func:`write_text_atomic`, which makes the
+new content appear under the target name all at once or not at all.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from pathlib import Path
+
+# The process umask, read once at import (reading it means setting it, which is not thread-safe,
+# so it is not done per call). mkstemp creates files 0600; the output gets the usual 0666 & ~umask.
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)
+
+
+def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
+    """Write ``text`` (UTF-8, newlines untranslated) to ``path`` atomically.
+
+    The text goes to a temporary file in the target's directory (same file system, so the final
+    rename is atomic), is flushed and fsynced, then renamed over the target with
+    :func:`os.replace`. On any exception the temporary file is removed and the exception
+    re-raised; an existing target is then left untouched.
+    """
+    target = Path(path)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp_name, 0o666 & ~_UMASK)
+        os.replace(tmp_name, target)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp_name)
+        raise
+    _fsync_directory(target.parent)
+
+
+def _fsync_directory(directory: Path) -> None:
+    """Persist the rename itself (POSIX); without it a power cut can still lose the new name."""
+    if os.name != "posix":
+        return
+    dir_fd = os.open(directory, os.O_RDONLY)
+    try:
+        os.fsync(dir_fd)
+    finally:
+        os.close(dir_fd)
