@@ -317,9 +317,10 @@ def cmd_info(args: argparse.Namespace) -> int:
     from .formats import read_mission
     from .mission.summary import summarize
 
-    summary = summarize(read_mission(args.file))
-    data = summary.as_dict()
+    mission = read_mission(args.file)
+    data = summarize(mission).as_dict()
     if args.json:
+        data["survey"] = mission.metadata
         print(json.dumps(data, indent=2, sort_keys=True))
         return 0
     rows = [
@@ -336,6 +337,23 @@ def cmd_info(args: argparse.Namespace) -> int:
         ("fence polygons", data["fence_polygons"]),
         ("rally points", data["rally_points"]),
     ]
+    meta = mission.metadata
+    for key, label, unit in (
+        ("planner", "planner", ""),
+        ("camera", "camera", ""),
+        ("area_m2", "area", " m²"),
+        ("altitude_m", "survey altitude", " m"),
+        ("gsd_cm", "GSD", " cm/px"),
+        ("footprint_m", "footprint (across x along)", " m"),
+        ("spacing_m", "sweep spacing", " m"),
+        ("trigger_distance_m", "trigger distance", " m"),
+        ("coverage_ratio", "coverage ratio", ""),
+    ):
+        if key in meta:
+            value = meta[key]
+            if isinstance(value, list):
+                value = " x ".join(f"{v:g}" for v in value)
+            rows.append((label, f"{value}{unit}"))
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
         print(f"{k:<{width}}  {v}")
@@ -359,6 +377,13 @@ def main(argv: list[str] | None = None) -> int:
         return handlers[args.command](args)
     except MavplanError as exc:
         print(f"mavplan: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(
+            f"mavplan: error: {where}{exc.strerror or exc}; check the path and permissions",
+            file=sys.stderr,
+        )
         return 2
 
 

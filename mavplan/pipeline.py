@@ -8,11 +8,12 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from shapely.geometry import Point, Polygon
 
+from . import __version__
 from .camera import Imaging
 from .errors import InputError
 from .geodesy import LocalFrame, frame_at_centroid
@@ -94,7 +95,40 @@ def plan_survey(
         fixed_wing=vehicle.is_fixed_wing,
         target=problem.coverage_target(),
     )
+    mission = replace(mission, metadata=survey_metadata(problem, plan, metrics))
     return Survey(frame, problem, plan, mission, metrics)
+
+
+def survey_metadata(problem: Problem, plan: Plan, metrics: PlanMetrics) -> dict:
+    """What a mission file cannot say in MAVLink terms but a surveyor wants to see again."""
+    img = problem.imaging
+
+    def r(x: float, nd: int = 3) -> float:
+        return round(float(x), nd)
+
+    data = {
+        "mavplan_version": __version__,
+        "planner": plan.planner,
+        "seed": problem.seed,
+        "area_m2": r(problem.area.area, 1),
+        "altitude_m": r(img.altitude),
+        "footprint_m": [r(img.footprint_across), r(img.footprint_along)],
+        "side_overlap_pct": r(img.side_overlap),
+        "front_overlap_pct": r(img.front_overlap),
+        "spacing_m": r(img.spacing),
+        "trigger_distance_m": r(img.trigger_distance),
+        "direction_deg": r(plan.direction_deg, 2),
+        "d_safe_m": r(problem.vehicle.d_safe),
+        "sweeps": metrics.sweeps,
+        "photos": metrics.photos,
+        "coverage_ratio": r(metrics.coverage_ratio or 0.0, 4),
+        "obstacles_blocking": len(problem.blocking_obstacles()),
+    }
+    if img.gsd_cm is not None:
+        data["gsd_cm"] = r(img.gsd_cm, 4)
+    if img.camera is not None:
+        data["camera"] = img.camera.name
+    return data
 
 
 def _check_altitude(altitude: float, vehicle: Vehicle) -> None:

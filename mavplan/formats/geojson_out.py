@@ -19,16 +19,22 @@ from .atomic import write_text_atomic
 def _coords(frame: LocalFrame, points) -> list[list[float]]:
     pts = np.asarray(points, float).reshape(-1, 3)
     lon, lat = frame.surface_to_geodetic(pts[:, 0], pts[:, 1])
-    return [[round(float(a), 8), round(float(b), 8), round(float(z), 2)]
-            for a, b, z in zip(lon, lat, pts[:, 2])]
+    return [
+        [round(float(a), 8), round(float(b), 8), round(float(z), 2)]
+        for a, b, z in zip(lon, lat, pts[:, 2])
+    ]
 
 
 def plan_geojson(plan: Plan, frame: LocalFrame) -> dict:
     features = []
     path = [plan.start] + [p for leg in plan.legs for p in leg.points]
-    features.append(_feature("LineString", _coords(frame, path),
-                             {"layer": "path", "planner": plan.planner,
-                              "altitude_ref": "relative to home"}))
+    features.append(
+        _feature(
+            "LineString",
+            _coords(frame, path),
+            {"layer": "path", "planner": plan.planner, "altitude_ref": "relative to home"},
+        )
+    )
     for i, leg in enumerate(plan.legs):
         props = {"layer": leg.kind, "leg": i, "length_m": round(leg.length, 2)}
         features.append(_feature("LineString", _coords(frame, leg.points), props))
@@ -44,8 +50,11 @@ def plan_geojson(plan: Plan, frame: LocalFrame) -> dict:
 
 
 def _feature(kind: str, coords, props: dict) -> dict:
-    return {"type": "Feature", "properties": props,
-            "geometry": {"type": kind, "coordinates": coords}}
+    return {
+        "type": "Feature",
+        "properties": props,
+        "geometry": {"type": kind, "coordinates": coords},
+    }
 
 
 def dumps_geojson(plan: Plan, frame: LocalFrame) -> str:

@@ -46,6 +46,9 @@ _Parsed = tuple[MissionItem, int | None, str]
 # --------------------------------------------------------------------------------------- writing
 
 
+METADATA_KEY = "mavplan"
+
+
 def dumps_plan(mission: Mission) -> str:
     """Serialize ``mission`` as a ``.plan`` that QGC and MAVSDK both load.
 
@@ -99,6 +102,10 @@ def dumps_plan(mission: Mission) -> str:
             "points": [[_deg(a), _deg(b), _num(h)] for a, b, h in mission.rally_points],
         },
     }
+    if mission.metadata:
+        # Survey figures for `mavplan info` (area, GSD, footprint…) that no QGC key holds. QGC and
+        # MAVSDK validate only the keys they know and ignore extra top-level keys.
+        plan[METADATA_KEY] = mission.metadata
     # allow_nan=False: NaN is already null; an infinity is a bug upstream and must not reach QGC.
     return json.dumps(plan, indent=4, sort_keys=True, allow_nan=False) + "\n"
 
@@ -200,6 +207,7 @@ def loads_plan(text: str, *, source: str = "<plan>") -> Mission:
         fence_polygons=polygons,
         fence_circles=circles,
         rally_points=_rally(root.get("rallyPoints"), source),
+        metadata=dict(root[METADATA_KEY]) if isinstance(root.get(METADATA_KEY), dict) else {},
     )
 
 

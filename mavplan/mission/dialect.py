@@ -13,6 +13,7 @@ from dataclasses import replace
 
 from ..errors import InputError
 from .items import (
+    DO_JUMP,
     FRAME_GLOBAL,
     FRAME_GLOBAL_TERRAIN_ALT,
     FRAME_GLOBAL_TERRAIN_ALT_INT,
@@ -38,7 +39,14 @@ def vehicle_items(mission: Mission, firmware: str) -> list[MissionItem]:
 
 
 def px4_item(item: MissionItem, index: int) -> MissionItem:
-    """``item`` re-framed for PX4 (DO commands to frame 2); terrain frames are refused."""
+    """``item`` as PX4 takes it: DO commands in frame 2, DO_JUMP targets shifted to PX4's 0-based
+    sequence (no home item); terrain frames are refused."""
+    if item.command == DO_JUMP:
+        item = replace(item, params=(item.params[0] - 1, *item.params[1:]))
+    return _px4_frame(item, index)
+
+
+def _px4_frame(item: MissionItem, index: int) -> MissionItem:
     if item.is_positional:
         if item.frame in (FRAME_GLOBAL_TERRAIN_ALT, FRAME_GLOBAL_TERRAIN_ALT_INT):
             raise InputError(

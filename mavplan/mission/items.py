@@ -1,9 +1,10 @@
 """MAVLink mission items as plain values, independent of any MAVLink library.
 
-A :class:`Mission` holds the items in the dialect-neutral form QGC writes into a ``.plan``: no home
-item, positional items in ``MAV_FRAME_GLOBAL_RELATIVE_ALT`` (3), commands without a position in
-``MAV_FRAME_MISSION`` (2). :func:`mavplan.mission.dialect.vehicle_items` turns that into what a
-given autopilot expects on the wire (ArduPilot: home as seq 0).
+A :class:`Mission` holds the items as a ``.plan`` stores them: no home item (``Mission.home``
+holds it), DO_JUMP param1 = 1-based item index. Missions mavplan builds put positional items in
+``MAV_FRAME_GLOBAL_RELATIVE_ALT`` (3) and commands without a position in ``MAV_FRAME_MISSION`` (2);
+missions read from files keep their frames. :func:`mavplan.mission.dialect.vehicle_items` turns
+that into what a given autopilot expects on the wire (ArduPilot: home as seq 0).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ NAV_WAYPOINT = 16
 NAV_RETURN_TO_LAUNCH = 20
 NAV_LAND = 21
 NAV_TAKEOFF = 22
+DO_JUMP = 177
 DO_CHANGE_SPEED = 178
 DO_SET_CAM_TRIGG_DIST = 206
 NAV_FENCE_POLYGON_VERTEX_INCLUSION = 5001
@@ -41,8 +43,11 @@ MAV_TYPE_QUADROTOR = 2
 
 # Commands whose params 5-7 are a position (the rest are "DO"/"CONDITION" commands).
 POSITIONAL_COMMANDS = frozenset(
-    {16, 17, 18, 19, 21, 22, 31, 82, 84, 85, 201, 5000, 5001, 5002, 5003, 5004, 5100}
+    {16, 17, 18, 19, 21, 22, 31, 82, 84, 85, 94, 189, 192, 195, 201, 4501}
+    | {5000, 5001, 5002, 5003, 5004, 5100}
 )
+# Frames that mean the same altitude reference (an autopilot may echo the _INT variant or not).
+_FRAME_CLASS = {0: 0, 5: 0, 3: 3, 6: 3, 10: 10, 11: 10}
 
 
 @dataclass(frozen=True)
@@ -65,13 +70,21 @@ class MissionItem:
         return self.command in POSITIONAL_COMMANDS
 
     def same_as(self, other: MissionItem, *, deg_tol: float = 1e-7, alt_tol: float = 0.01) -> bool:
-        """Semantic equality: float32 params, lat/lon within ``deg_tol``, alt within ``alt_tol``."""
+        """Semantic equality: float32 params, lat/lon within ``deg_tol``, alt within ``alt_tol``.
+
+        Positional items must use equivalent frames (3 ≡ 6, 0 ≡ 5, 10 ≡ 11); the frame of a
+        command without a position carries no meaning and is not compared.
+        """
         if self.command != other.command or self.autocontinue != other.autocontinue:
             return False
         for p, q in zip(self.params, other.params):
             if not _float32_equal(p, q):
                 return False
         if self.is_positional:
+            if _FRAME_CLASS.get(self.frame, self.frame) != _FRAME_CLASS.get(
+                other.frame, other.frame
+            ):
+                return False
             return (
                 _close(self.lat, other.lat, deg_tol)
                 and _close(self.lon, other.lon, deg_tol)
