@@ -13,7 +13,14 @@ import sys
 from pathlib import Path
 
 from . import __version__
-from .camera import CAMERA_PRESETS, camera_imaging, camera_preset, custom_camera, footprint_imaging
+from .camera import (
+    CAMERA_PRESETS,
+    altitude_for_gsd,
+    camera_imaging,
+    camera_preset,
+    custom_camera,
+    footprint_imaging,
+)
 from .errors import InputError, MavplanError
 from .model import Vehicle
 
@@ -117,12 +124,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar=("ACROSS", "ALONG"),
         help="ground footprint in metres (as in the paper: 20 30)",
     )
-    p.add_argument(
-        "--altitude",
-        type=_number("positive"),
-        required=True,
-        metavar="M",
-        help="survey altitude above home",
+    height = p.add_mutually_exclusive_group(required=True)
+    height.add_argument(
+        "--altitude", type=_number("positive"), metavar="M", help="survey altitude above home"
+    )
+    height.add_argument(
+        "--gsd", type=_number("positive"), metavar="CM", help="target GSD in cm/px (sets altitude)"
     )
     p.add_argument(
         "--side-overlap",
@@ -233,6 +240,10 @@ def _imaging(args: argparse.Namespace):
             f"or --footprint ACROSS ALONG (got {', '.join(given) or 'none'})"
         )
     if args.footprint is not None:
+        if args.gsd is not None:
+            raise InputError(
+                "--gsd needs a camera (--camera or --sensor); with --footprint give --altitude"
+            )
         return footprint_imaging(
             args.footprint[0],
             args.footprint[1],
@@ -246,9 +257,10 @@ def _imaging(args: argparse.Namespace):
         if args.image is None or args.focal is None:
             raise InputError("--sensor needs --image W_PX H_PX and --focal MM as well")
         camera = custom_camera(*args.sensor, *args.image, args.focal)
+    altitude = args.altitude if args.gsd is None else altitude_for_gsd(camera, args.gsd)
     return camera_imaging(
         camera,
-        args.altitude,
+        altitude,
         side_overlap=args.side_overlap if args.side_overlap is not None else 70.0,
         front_overlap=args.front_overlap if args.front_overlap is not None else 70.0,
         landscape=not args.portrait,

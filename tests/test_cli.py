@@ -271,3 +271,13 @@ def test_unknown_output_type_is_refused_before_planning(tmp_path, capsys):
     assert exit_code([*CONCAVE, "-o", str(tmp_path / "x.kmz")]) == 2
     err = capsys.readouterr().err
     assert "unknown output type '.kmz'; use one of .plan, .waypoints, .geojson" in err
+
+
+def test_target_gsd_sets_the_altitude(tmp_path: Path) -> None:
+    out = tmp_path / "g.plan"
+    field = str(MISSIONS / "field/aoi.geojson")
+    assert run([field, "--camera", "dji-phantom4pro", "--gsd", "2.0", "-o", str(out)]) == 0
+    meta = read_mission(out).metadata
+    assert meta["gsd_cm"] == pytest.approx(2.0)
+    # altitude = 5472 px · 2 cm · 8.8 mm / (13.2 mm · 100) = 72.96 m
+    assert meta["altitude_m"] == pytest.approx(72.96, abs=1e-3)
