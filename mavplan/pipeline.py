@@ -95,11 +95,13 @@ def plan_survey(
         fixed_wing=vehicle.is_fixed_wing,
         target=problem.coverage_target(),
     )
-    mission = replace(mission, metadata=survey_metadata(problem, plan, metrics))
+    mission = replace(mission, metadata=survey_metadata(problem, plan, metrics, area))
     return Survey(frame, problem, plan, mission, metrics)
 
 
-def survey_metadata(problem: Problem, plan: Plan, metrics: PlanMetrics) -> dict:
+def survey_metadata(
+    problem: Problem, plan: Plan, metrics: PlanMetrics, area: Area | None = None
+) -> dict:
     """What a mission file cannot say in MAVLink terms but a surveyor wants to see again."""
     img = problem.imaging
 
@@ -124,6 +126,8 @@ def survey_metadata(problem: Problem, plan: Plan, metrics: PlanMetrics) -> dict:
         "coverage_ratio": r(metrics.coverage_ratio or 0.0, 4),
         "obstacles_blocking": len(problem.blocking_obstacles()),
     }
+    if area is not None:  # [lat, lon] like every polygon in a .plan; outer ring only
+        data["aoi"] = [[round(lat, 8), round(lon, 8)] for lon, lat in area.polygon.exterior.coords]
     if img.gsd_cm is not None:
         data["gsd_cm"] = r(img.gsd_cm, 4)
     if img.camera is not None:

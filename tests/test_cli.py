@@ -281,3 +281,10 @@ def test_target_gsd_sets_the_altitude(tmp_path: Path) -> None:
     assert meta["gsd_cm"] == pytest.approx(2.0)
     # altitude = 5472 px · 2 cm · 8.8 mm / (13.2 mm · 100) = 72.96 m
     assert meta["altitude_m"] == pytest.approx(72.96, abs=1e-3)
+
+
+def test_a_plan_we_wrote_is_an_aoi_that_replans_to_the_same_mission(tmp_path: Path) -> None:
+    first, second = tmp_path / "first.plan", tmp_path / "second.plan"
+    assert run([*CONCAVE, "-o", str(first)]) == 0
+    assert run([str(first), *CONCAVE[1:], "-o", str(second)]) == 0
+    assert json.loads(first.read_text())["mission"] == json.loads(second.read_text())["mission"]

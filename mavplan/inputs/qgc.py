@@ -1,6 +1,7 @@
 """Areas from QGroundControl ``.plan`` files, so a survey drawn in QGC can be replanned here.
 
-The area is the polygon of the plan's Survey item or, failing that, its first inclusion geofence.
+The area is the AOI a mavplan plan records, else the polygon of the plan's Survey item, else its
+first inclusion geofence.
 QGC writes positions as ``[lat, lon]``, the reverse of GeoJSON. The JSON is read here directly:
 the writer in :mod:`mavplan.formats` is a separate concern and may change independently.
 """
@@ -67,6 +68,14 @@ def _geofence_rings(doc: dict[str, Any], path: Path) -> tuple[list[Any], str] | 
     return None
 
 
+def _mavplan_rings(doc: dict[str, Any], path: Path) -> tuple[list[Any], str] | None:
+    """The exact AOI a mavplan-written plan was planned from (its fence is the AOI + margin)."""
+    aoi = _dict(doc.get("mavplan")).get("aoi")
+    if not aoi:
+        return None
+    return [aoi], f"{path}: mavplan.aoi"
+
+
 def area_from_plan(doc: Any, path: Path) -> Area:
     """A QGC plan -> the :class:`Area` of its survey polygon or first inclusion geofence."""
     if not is_plan(doc):
@@ -74,7 +83,7 @@ def area_from_plan(doc: Any, path: Path) -> Area:
             f'{path}: not a QGroundControl plan (no "fileType": "Plan"); '
             "save the mission from QGroundControl's Plan view"
         )
-    found = _survey_rings(doc, path) or _geofence_rings(doc, path)
+    found = _mavplan_rings(doc, path) or _survey_rings(doc, path) or _geofence_rings(doc, path)
     if found is None:
         raise InputError(
             f"{path}: has no survey polygon and no inclusion geofence polygon; add a Survey "
