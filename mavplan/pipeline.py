@@ -11,6 +11,7 @@ import time
 from dataclasses import dataclass, replace
 
 import numpy as np
+import shapely
 from shapely.geometry import Point, Polygon
 
 from . import __version__
@@ -23,7 +24,12 @@ from .mission.items import Mission
 from .model import Area, Obstacle, Plan, Vehicle
 from .planning import get_planner
 from .planning.direction import minimum_width_direction, widths_for_directions
+from .planning.free_space import extract_free_space
 from .planning.problem import LocalObstacle, Problem
+
+# Obstacles farther than this from the AOI cannot matter: the flight boundary is the AOI grown by
+# about one footprint, far less than this.
+NEARBY_OBSTACLE_M = 500.0
 
 
 @dataclass(frozen=True)
@@ -52,10 +58,13 @@ def local_problem(
     _check_altitude(imaging.altitude, vehicle)
     frame = frame_at_centroid(area.polygon)
     local_area = frame.geometry_to_enu(area.polygon)
+    # One vectorised transform for all footprints (per-geometry calls cost ~1 ms each).
+    footprints = frame.geometry_to_enu(np.array([o.footprint for o in obstacles], dtype=object))
+    near = shapely.intersects(footprints, local_area.buffer(NEARBY_OBSTACLE_M)) if obstacles else []
     local_obstacles = tuple(
-        LocalObstacle(frame.geometry_to_enu(o.footprint), o.height, o.name)
-        for o in obstacles
-        if frame.geometry_to_enu(o.footprint).intersects(local_area.buffer(500.0))
+        LocalObstacle(fp, o.height, o.name)
+        for o, fp, keep in zip(obstacles, footprints, near)
+        if keep
     )
     if home is None:
         lon, lat = area.polygon.exterior.coords[0][:2]
@@ -93,7 +102,7 @@ def plan_survey(
         plan,
         speed=vehicle.cruise_speed,
         fixed_wing=vehicle.is_fixed_wing,
-        target=problem.coverage_target(),
+        target=extract_free_space(problem).reachable,
     )
     mission = replace(mission, metadata=survey_metadata(problem, plan, metrics, area))
     return Survey(frame, problem, plan, mission, metrics)

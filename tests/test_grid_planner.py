@@ -13,6 +13,7 @@ from shapely.geometry import LineString, Point, Polygon, box
 from mavplan.camera import footprint_imaging
 from mavplan.metrics import covered_mask, plan_metrics
 from mavplan.model import Vehicle
+from mavplan.planning.free_space import extract_free_space
 from mavplan.planning.grid import GridPlanner
 from mavplan.planning.problem import LocalObstacle, Problem
 
@@ -79,7 +80,7 @@ def test_holes_and_tall_buildings_are_flown_around_with_clearance():
             assert line.distance(obstacle.footprint) >= p.vehicle.d_safe - 1e-6, leg.kind
     # The shed is overflown, so its roof is imaged like the ground around it.
     assert any(LineString([s.a[:2], s.b[:2]]).distance(low.footprint) < 5 for s in plan.sweeps)
-    assert raster_coverage(plan, p.coverage_target()) >= 0.999
+    assert raster_coverage(plan, extract_free_space(p).free_target) >= 0.999
 
 
 def test_same_input_same_plan():

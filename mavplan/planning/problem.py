@@ -10,7 +10,6 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
-import shapely
 from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
@@ -76,18 +75,6 @@ class Problem:
         """Raw footprints that are off-limits at flight level: AOI holes, tall obstacles, NFZs."""
         holes = [Polygon(ring) for ring in self.area.interiors]
         return tuple(holes) + tuple(o.footprint for o in self.blocking_obstacles())
-
-    def blocked(self) -> BaseGeometry:
-        """Union of keep-out footprints inflated by D_safe: where no leg may pass."""
-        parts = self.keep_out()
-        if not parts:
-            return Polygon()
-        return inflate(shapely.union_all(parts), self.vehicle.d_safe)
-
-    def coverage_target(self) -> BaseGeometry:
-        """The reachable free space to image: the AOI's outer ring minus what is blocked."""
-        outer = Polygon(self.area.exterior)
-        return outer.difference(self.blocked())
 
 
 class Planner(Protocol):

@@ -1,0 +1,82 @@
+"""AOI and free space (paper §3.2): what must be imaged and where the vehicle may fly.
+
+Computed once per plan and handed to every later stage:
+
+* obstacles whose top + D_safe is at or below the survey altitude are overflown (their roofs are
+  ground to image); taller ones, no-fly zones and holes of the AOI are *keep-out* footprints;
+* keep-out footprints are enlarged by D_safe (Fig. 4b) and *clustered*: enlarged shapes that
+  overlap, or leave a passage narrower than ``min_passage`` between them, become one obstacle;
+* obstacles crossing or touching the AOI boundary (Fig. 3) need no special case: the ground to
+  image is the AOI minus the keep-out footprints, and the vehicle may fly around them outside the
+  AOI within the flight boundary (the geofence).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import shapely
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
+
+from .path_search import flight_boundary
+from .problem import Problem, inflate, polygons_of
+
+# Enlarged obstacles closer than this are one cluster: a gap that narrow between two D_safe zones
+# is not a passage worth planning through (GPS error alone is ~1-2 m).
+MIN_PASSAGE_M = 2.0
+
+
+@dataclass(frozen=True)
+class FreeSpaceModel:
+    """The free-space geometry of one problem, in ENU metres.
+
+    ``target``: ground to image (AOI minus keep-out footprints). ``reachable``: the part of it a
+    camera in free space can see (within half the footprint's smaller side of ``flight``).
+    ``flight``: where legs at survey altitude may go (boundary minus clusters). ``free_target``:
+    the part of the AOI outside every cluster (where sweeps fit without touching an obstacle).
+    """
+
+    aoi: Polygon
+    keep_out: tuple[Polygon, ...]
+    clusters: tuple[Polygon, ...]
+    blocked: BaseGeometry
+    boundary: Polygon
+    flight: BaseGeometry
+    target: BaseGeometry
+    reachable: BaseGeometry
+    free_target: BaseGeometry
+
+
+def extract_free_space(problem: Problem, min_passage: float = MIN_PASSAGE_M) -> FreeSpaceModel:
+    aoi = Polygon(problem.area.exterior)
+    keep_out = problem.keep_out()
+    if keep_out:
+        raw = shapely.union_all(keep_out)
+        enlarged = inflate(raw, problem.vehicle.d_safe)
+        if min_passage > 0:
+            # Morphological closing: fills passages narrower than min_passage, keeps the rest.
+            enlarged = enlarged.buffer(min_passage / 2, quad_segs=2).buffer(
+                -min_passage / 2, quad_segs=2
+            )
+        blocked = shapely.make_valid(enlarged)
+        target = aoi.difference(raw)
+    else:
+        blocked = Polygon()
+        target = aoi
+    boundary = flight_boundary(problem)
+    flight = boundary.difference(blocked) if keep_out else boundary
+    reach = min(problem.imaging.footprint_across, problem.imaging.footprint_along) / 2
+    reachable = target.intersection(flight.buffer(reach, quad_segs=4)) if keep_out else target
+    free_target = aoi.difference(blocked) if keep_out else aoi
+    return FreeSpaceModel(
+        aoi=aoi,
+        keep_out=keep_out,
+        clusters=tuple(polygons_of(blocked)),
+        blocked=blocked,
+        boundary=boundary,
+        flight=flight,
+        target=target,
+        reachable=reachable,
+        free_target=free_target,
+    )
