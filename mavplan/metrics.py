@@ -6,8 +6,8 @@ Definitions (stable: benchmarks and the docs rely on them):
   landing excluded: they are the same for every planner).
 * **turns** — vertices of the flown polyline where the heading changes by more than
   :data:`TURN_THRESHOLD_DEG` (a detour corner counts like a sweep-end turn).
-* **photos** — along every sweep, one photo at its start and one every trigger distance after it
-  (what DO_SET_CAM_TRIGG_DIST with param3 = 1 does).
+* **photos** — along every sweep, one photo on its start line, one every trigger distance after it
+  and one on its end line (DO_SET_CAM_TRIGG_DIST with param3 = 1 at start and at stop).
 * **coverage ratio** C_ratio — fraction of the cells of a raster of the target region (the
   reachable free space) whose centre lies under at least one photo footprint.
 * **path overlapping** — metres of sweep that re-image ground another sweep already images:
@@ -91,14 +91,24 @@ def count_turns(points: np.ndarray) -> int:
     return int((turn_angles_deg(points) > TURN_THRESHOLD_DEG).sum())
 
 
+def photo_offsets(length: float, trigger_distance: float) -> np.ndarray:
+    """Distances along a sweep of its photos: one on the start line, one every trigger distance,
+    one on the end line (the trigger-stop item's "trigger once"), as the autopilot takes them."""
+    if trigger_distance <= 0 or length <= 0:
+        return np.zeros(1) if length <= 0 else np.array([0.0, length])
+    along = np.arange(0.0, length, trigger_distance)
+    if length - along[-1] > 1e-6:
+        along = np.append(along, length)
+    return along
+
+
 def photo_positions(sweeps: tuple[Sweep, ...], trigger_distance: float) -> np.ndarray:
-    """(n, 3) positions of the photos along the sweeps (first at the start, then every trigger)."""
+    """(n, 3) positions of the photos along the sweeps (see :func:`photo_offsets`)."""
     out = []
     for s in sweeps:
         a, b = np.asarray(s.a), np.asarray(s.b)
         length = float(np.linalg.norm(b - a))
-        n = int(math.floor(length / trigger_distance + 1e-9)) if trigger_distance > 0 else 0
-        t = np.arange(n + 1) * trigger_distance / length if length > 0 else np.zeros(1)
+        t = photo_offsets(length, trigger_distance) / length if length > 0 else np.zeros(1)
         out.append(a + np.outer(t, b - a))
     return np.vstack(out) if out else np.zeros((0, 3))
 
@@ -153,10 +163,13 @@ def covered_mask(plan: Plan, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         v = -px * uy + py * ux
         near = np.abs(v) <= across / 2
         u = px[near] * ux + py[near] * uy
-        n = int(math.floor(length / t + 1e-9)) if t > 0 else 0
-        k = np.clip(np.round(u / t), 0, n) if t > 0 else np.zeros_like(u)
+        offsets = photo_offsets(length, t)
+        j = np.clip(np.searchsorted(offsets, u), 1, max(1, len(offsets) - 1))
+        nearest = np.minimum(
+            np.abs(u - offsets[j - 1]), np.abs(u - offsets[np.minimum(j, len(offsets) - 1)])
+        )
         idx = np.flatnonzero(near)
-        covered[idx[np.abs(u - k * t) <= along / 2]] = True
+        covered[idx[nearest <= along / 2]] = True
     return covered
 
 

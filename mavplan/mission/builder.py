@@ -5,7 +5,8 @@ Item sequence (``shared/reference/survey-mavlink-notes.md`` §A.3 and §C):
 * NAV_TAKEOFF to the takeoff altitude above home, then DO_CHANGE_SPEED to the survey speed;
 * a waypoint at every corner of every connection (the detours around obstacles);
 * per sweep: a waypoint at its start, DO_SET_CAM_TRIGG_DIST (trigger distance, 0, 1) — param3 = 1
-  takes the first photo on the start line — a waypoint at its end, DO_SET_CAM_TRIGG_DIST (0);
+  takes the first photo on the start line — a waypoint at its end, DO_SET_CAM_TRIGG_DIST (0, 0, 1)
+  — stop, with one last photo on the end line;
   fixed-wing sweeps have their lead-in / overshoot waypoints around them and the camera stops after
   the overshoot, since a fixed-wing autopilot counts a waypoint as reached well before it;
 * RTL (default) or LAND at home.
@@ -43,6 +44,10 @@ NAN = math.nan
 # Fence vertices closer than this to a straight line between their neighbours are dropped: a
 # fence is a safety boundary, not a survey line, and autopilots store few fence points.
 FENCE_SIMPLIFY_M = 1.0
+# Stop distance triggering and take one last photo on the end line (param3 = 1, "trigger once
+# immediately": ArduPilot ≥ 4.1, PX4): the sweep's far edge is imaged from its end, so sweeps can
+# stop half a footprint short of the area's edge (mavlink PR #746 added param3 for this).
+CAMERA_STOP = (0.0, 0.0, 1.0, 0.0)
 # ArduPlane wants a minimum pitch for NAV_TAKEOFF (param1, degrees); PX4 ignores it.
 FIXED_WING_TAKEOFF_PITCH_DEG = 15.0
 
@@ -92,7 +97,7 @@ def build_mission(
     camera_on = False
     for leg in plan.legs:
         if camera_on and leg.kind != "overshoot":
-            items.append(_command(DO_SET_CAM_TRIGG_DIST, (0.0, 0.0, 0.0, 0.0)))
+            items.append(_command(DO_SET_CAM_TRIGG_DIST, CAMERA_STOP))
             camera_on = False
         if leg.kind == "sweep":
             waypoint(leg.start)
@@ -101,7 +106,7 @@ def build_mission(
         for p in leg.points[1:]:
             waypoint(p)
     if camera_on:
-        items.append(_command(DO_SET_CAM_TRIGG_DIST, (0.0, 0.0, 0.0, 0.0)))
+        items.append(_command(DO_SET_CAM_TRIGG_DIST, CAMERA_STOP))
     if end_action == "land":
         items.append(
             MissionItem(

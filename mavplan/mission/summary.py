@@ -65,6 +65,8 @@ def summarize(mission: Mission) -> MissionSummary:
 
     for item in mission.items:
         if item.command == DO_SET_CAM_TRIGG_DIST:
+            if trigger_from is not None and item.params[0] == 0 and item.params[2] == 1:
+                photos += 1  # the stop item's "trigger once" photo
             stop_camera()
             trigger = item.params[0]
             if trigger > 0:

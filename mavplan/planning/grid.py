@@ -4,9 +4,9 @@ Sweeps run in the AOI's minimum-width direction at the camera's spacing. Unlike 
 the two farthest intersections of each line, so transects cross concavities), every line is split
 where it leaves the area, and each piece is sized from the *band* it is responsible for (the strip
 of one spacing width centred on the line), so that slanted or notched edges between two lines are
-still imaged. Ends are extended to a whole number of trigger distances, centred on the band's
-extent, so photos land on both edges. Sweeps are flown in serpentine order; connections between
-them go around holes and no-fly zones.
+still imaged. Photos are taken on both end lines of every sweep, so a sweep stops short of the
+edge by what its end photo images. Sweeps are flown in serpentine order; connections between them
+go around holes and no-fly zones.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from ..model import Plan
 from .connect import free_space
 from .direction import heading_deg, minimum_width_direction
 from .free_space import extract_free_space
-from .path_search import MULTIROTOR_END_MARGIN_M, build_path
+from .path_search import build_path, edge_reach
 from .problem import Problem
 from .sweep_fitting import fit_band_sweeps
 
@@ -53,10 +53,7 @@ def plan_grid(problem: Problem) -> Plan:
 
     t0 = time.perf_counter()
     img = problem.imaging
-    end_margin = 0.0 if problem.vehicle.is_fixed_wing else MULTIROTOR_END_MARGIN_M
-    bands = fit_band_sweeps(
-        target, free, angle, img.spacing, img.trigger_distance, img.footprint_along / 2, end_margin
-    )
+    bands = fit_band_sweeps(target, free, angle, img.spacing, edge_reach(problem))
     timings["sweep_fitting"] = time.perf_counter() - t0
     if not any(bands):
         raise PlanningError("no sweep fits in the free space; lower the altitude or --dsafe")

@@ -19,20 +19,32 @@ from .problem import Problem
 
 XY = tuple[float, float]
 
-# Distance flown past the last planned photo before the sweep's end waypoint, so that a multirotor
-# that counts the waypoint as reached within its acceptance radius (ArduCopter WPNAV_RADIUS and
-# PX4 NAV_ACC_RAD default to 2 m) has taken that photo before the trigger-stop item runs.
+# A multirotor counts a waypoint as reached within its acceptance radius (ArduCopter WPNAV_RADIUS
+# and PX4 NAV_ACC_RAD default to 2 m) and then runs the trigger-stop item, whose photo is taken up
+# to that far before the end line: the end photo is planned as if this much short of it.
 MULTIROTOR_END_MARGIN_M = 3.0
 # Fixed-wing lead-in / overshoot never shorter than this, even for a tiny turn radius.
 MIN_FIXED_WING_RUN_M = 10.0
 
 
+def edge_reach(problem: Problem) -> float:
+    """How far beyond a sweep's end line its end photo images the ground, for sure.
+
+    Photos are taken on both end lines (DO_SET_CAM_TRIGG_DIST param3 = 1 at start and at stop),
+    each imaging half a footprint length ahead. A multirotor's stop photo may come
+    MULTIROTOR_END_MARGIN_M early; a fixed-wing keeps the camera on through its overshoot.
+    """
+    half = problem.imaging.footprint_along / 2
+    if problem.vehicle.is_fixed_wing:
+        return half
+    return max(0.0, half - MULTIROTOR_END_MARGIN_M)
+
+
 def flight_margin(problem: Problem) -> float:
     """How far outside the AOI the path may go: half a sweep spacing (sweep lines sit at band
-    centres), half a trigger distance plus the end margin (photo grid rounding), and the
-    fixed-wing lead-in."""
+    centres), a metre of rounding, and the fixed-wing lead-in / overshoot."""
     img = problem.imaging
-    margin = img.spacing / 2 + img.trigger_distance / 2 + MULTIROTOR_END_MARGIN_M + 1.0
+    margin = img.spacing / 2 + MULTIROTOR_END_MARGIN_M + 1.0
     if problem.vehicle.is_fixed_wing:
         margin += fixed_wing_run(problem)
     return margin
