@@ -8,6 +8,8 @@ caliper (rotating calipers), so only hull edge directions need to be tried.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from shapely.geometry.base import BaseGeometry
 
@@ -42,3 +44,57 @@ def minimum_width_direction(geom: BaseGeometry) -> float:
 def heading_deg(angle_rad: float) -> float:
     """Compass heading (degrees clockwise from north) of an ENU direction angle."""
     return float(np.mod(90.0 - np.degrees(angle_rad), 180.0))
+
+
+def span_direction(geom: BaseGeometry) -> float:
+    """The paper's rule (§3.3): sweeps parallel to the larger of the horizontal span H_s and the
+    vertical span V_s of the AOI (of its convex hull, for irregular AOIs): 0 (east) or π/2."""
+    minx, miny, maxx, maxy = geom.convex_hull.bounds
+    return 0.0 if (maxx - minx) >= (maxy - miny) else math.pi / 2
+
+
+def edge_orientations(geoms: list[BaseGeometry], top: int = 3) -> list[float]:
+    """The free spaces' tendency (§3.3): dominant orientations of obstacle and boundary edges.
+
+    A length-weighted histogram of edge directions modulo 90° (a street grid has two
+    perpendicular families), 1° bins smoothed over ±2°; returns the ``top`` peaks in radians,
+    each as the direction itself (the perpendicular is added by the caller).
+    """
+    rings = []
+    for g in geoms:
+        for poly in getattr(g, "geoms", [g]):
+            if poly.geom_type != "Polygon" or poly.is_empty:
+                continue
+            rings.append(np.asarray(poly.exterior.coords))
+            rings.extend(np.asarray(r.coords) for r in poly.interiors)
+    if not rings:
+        return []
+    d = np.concatenate([np.diff(r, axis=0) for r in rings])
+    length = np.hypot(d[:, 0], d[:, 1])
+    angle = np.mod(np.degrees(np.arctan2(d[:, 1], d[:, 0])), 90.0)
+    hist = np.bincount(np.round(angle).astype(int) % 90, weights=length, minlength=90)
+    smooth = sum(np.roll(hist, k) for k in range(-2, 3))
+    peaks = []
+    for _ in range(top):
+        k = int(np.argmax(smooth))
+        if smooth[k] <= 0:
+            break
+        peaks.append(math.radians(k))
+        for j in range(k - 8, k + 9):
+            smooth[j % 90] = 0.0
+    return peaks
+
+
+def candidate_directions(aoi: BaseGeometry, free_geoms: list[BaseGeometry]) -> list[float]:
+    """Directions worth evaluating (radians in [0, π)): the AOI's span axes (the paper's rule),
+    its minimum-width direction, and the dominant edge orientations of the free space and their
+    perpendiculars. Deduplicated to 1°."""
+    raw = [0.0, math.pi / 2, minimum_width_direction(aoi)]
+    for theta in edge_orientations(free_geoms):
+        raw += [theta, theta + math.pi / 2]
+    out: list[float] = []
+    for theta in raw:
+        theta = float(np.mod(theta, math.pi))
+        if all(abs(math.remainder(theta - o, math.pi)) > math.radians(1.0) for o in out):
+            out.append(theta)
+    return out

@@ -8,6 +8,8 @@ before the camera starts (and keeps flying straight until it stops).
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+
 import numpy as np
 import shapely
 from shapely.geometry import LineString, Polygon
@@ -68,9 +70,31 @@ def flight_boundary(problem: Problem) -> Polygon:
     return shapely.simplify(region, 0.5)
 
 
-def build_path(problem: Problem, sweeps: list[tuple[XY, XY]], space: FreeSpace) -> tuple[Leg, ...]:
-    """Legs from home through ``sweeps`` (each flown first point → second point) back home."""
+Connector = Callable[[Point3, Point3], Sequence[Point3]]
+
+
+def planar_connector(space: FreeSpace, z: float) -> Connector:
+    """Connections at survey altitude around every keep-out zone (no climbing)."""
+
+    def connector(a: Point3, b: Point3) -> Sequence[Point3]:
+        return _lift(connect(space, a[:2], b[:2]), z)
+
+    return connector
+
+
+def build_path(
+    problem: Problem,
+    sweeps: list[tuple[XY, XY]],
+    space: FreeSpace,
+    connector: Connector | None = None,
+) -> tuple[Leg, ...]:
+    """Legs from home through ``sweeps`` (each flown first point → second point) back home.
+
+    ``connector`` joins two points at survey altitude by a collision-free polyline (default:
+    :func:`planar_connector`; the paper's waypoint graph may climb over obstacles).
+    """
     z = problem.altitude
+    connector = connector or planar_connector(space, z)
     fixed_wing = problem.vehicle.is_fixed_wing
     run = fixed_wing_run(problem) if fixed_wing else 0.0
     legs: list[Leg] = []
@@ -78,9 +102,10 @@ def build_path(problem: Problem, sweeps: list[tuple[XY, XY]], space: FreeSpace) 
 
     def go_to(target: XY) -> None:
         nonlocal here
-        route = connect(space, here, target)
+        route = tuple(connector((here[0], here[1], z), (target[0], target[1], z)))
         if len(route) >= 2 and route[0] != route[-1]:
-            legs.append(Leg(_lift(route, z), "connection"))
+            legs.append(Leg(tuple((float(x), float(y), float(h)) for x, y, h in route),
+                            "connection"))  # fmt: skip
         here = target
 
     for a, b in sweeps:

@@ -138,3 +138,122 @@ def _line_intervals(geom: BaseGeometry, y: float, x_lo: float, x_hi: float) -> l
             xs = np.asarray(g.coords)[:, 0]
             out.append((float(xs.min()), float(xs.max())))
     return sorted(out)
+
+
+def sweep_strips(sweeps: list[tuple[XY, XY]], across: float, edge_reach: float) -> np.ndarray:
+    """Ground each sweep surely images: its segment grown by ``edge_reach`` at both ends and by
+    half the footprint width across (photos are at most one trigger distance ≤ footprint length
+    apart, so they image a continuous strip)."""
+    if not sweeps:
+        return np.empty(0, dtype=object)
+    ends = np.asarray(sweeps, float)  # (n, 2, 2)
+    d = ends[:, 1] - ends[:, 0]
+    length = np.hypot(d[:, 0], d[:, 1])
+    u = d / np.where(length > 0, length, 1.0)[:, None]
+    u[length == 0] = (1.0, 0.0)
+    n = np.column_stack([-u[:, 1], u[:, 0]]) * (across / 2)
+    a = ends[:, 0] - u * edge_reach
+    b = ends[:, 1] + u * edge_reach
+    rings = np.stack([a - n, b - n, b + n, a + n, a - n], axis=1)
+    return shapely.polygons(rings)
+
+
+def uncovered_parts(
+    target: BaseGeometry, strips: np.ndarray, min_width: float = 0.5
+) -> list[Polygon]:
+    """Pieces of ``target`` outside every strip, ignoring slivers thinner than ``min_width``."""
+    if len(strips) == 0:
+        rest = target
+    else:
+        rest = target.difference(shapely.union_all(strips))
+    pieces = polygons_of(rest)
+    if not pieces:
+        return []
+    thick = ~shapely.is_empty(shapely.buffer(np.asarray(pieces, dtype=object), -min_width / 2))
+    return [p for p, keep in zip(pieces, thick) if keep]
+
+
+def complete_coverage(
+    target: BaseGeometry,
+    flight: BaseGeometry,
+    sweeps: list[tuple[XY, XY]],
+    spacing: float,
+    across: float,
+    edge_reach: float,
+    rounds: int = 3,
+) -> list[tuple[XY, XY]]:
+    """Extra sweeps until every reachable point of ``target`` lies under a photo (§3.4's claim of
+    a coverage ratio of 1.0, made true by construction rather than assumed).
+
+    Band fitting leaves gaps where a band's centre line runs inside an obstacle's D_safe zone
+    while the band's outer part is still ground to image (slivers along walls). Each uncovered
+    piece gets sweeps along its own long axis: band fitting of the piece when a band line is
+    free, else the free line nearest to the piece's middle within half a footprint width.
+    """
+    extra: list[tuple[XY, XY]] = []
+    strips = sweep_strips(sweeps, across, edge_reach)
+    for _ in range(rounds):
+        pieces = uncovered_parts(target, strips)
+        if not pieces:
+            break
+        added: list[tuple[XY, XY]] = []
+        for piece in pieces:
+            angle = _long_axis(piece)
+            found = [s for band in fit_band_sweeps(piece, flight, angle, spacing, edge_reach)
+                     for s in band]  # fmt: skip
+            if not found:
+                found = _nearest_free_line(piece, flight, angle, across, edge_reach)
+            added.extend(found)
+        if not added:
+            break
+        extra.extend(added)
+        strips = np.concatenate([strips, sweep_strips(added, across, edge_reach)])
+    return extra
+
+
+def _long_axis(piece: Polygon) -> float:
+    rect = piece.minimum_rotated_rectangle
+    if rect.geom_type != "Polygon":
+        return 0.0
+    c = np.asarray(rect.exterior.coords)
+    e1, e2 = c[1] - c[0], c[2] - c[1]
+    e = e1 if np.hypot(*e1) >= np.hypot(*e2) else e2
+    return float(np.mod(np.arctan2(e[1], e[0]), np.pi))
+
+
+def _nearest_free_line(
+    piece: Polygon, flight: BaseGeometry, angle: float, across: float, edge_reach: float
+) -> list[tuple[XY, XY]]:
+    """A sweep on the free line closest to the piece's middle (offsets tried 0, ±1, ±2 … m up to
+    half a footprint width), spanning the piece's extent along that line."""
+    deg = math.degrees(angle)
+    piece_r = affinity.rotate(piece, -deg, origin=(0, 0))
+    x0, y0, x1, y1 = piece_r.bounds
+    mid = (y0 + y1) / 2
+    reach = across / 2 - (y1 - y0) / 2
+    if reach < 0:
+        return []
+    steps = np.arange(0.0, reach + 1e-9, 1.0)
+    ys = np.concatenate([[mid], (mid + steps[1:, None] * np.array([1, -1])).ravel()])
+    lo, hi = x0 + edge_reach, x1 - edge_reach
+    if hi - lo < MIN_SWEEP_M:
+        lo, hi = (x0 + x1) / 2 - MIN_SWEEP_M / 2, (x0 + x1) / 2 + MIN_SWEEP_M / 2
+    cos_a, sin_a = math.cos(angle), math.sin(angle)
+
+    def unrotate(x: float, y: float) -> XY:
+        return (x * cos_a - y * sin_a, x * sin_a + y * cos_a)
+
+    flight_r = affinity.rotate(flight, -deg, origin=(0, 0))
+    lines = shapely.linestrings(
+        np.stack([np.column_stack([np.full(len(ys), lo), ys]),
+                  np.column_stack([np.full(len(ys), hi), ys])], axis=1)
+    )  # fmt: skip
+    hits = shapely.intersection(flight_r, lines)
+    for y, hit in zip(ys, hits):
+        parts = [g for g in getattr(hit, "geoms", [hit]) if g.geom_type == "LineString"]
+        parts = [g for g in parts if not g.is_empty and g.length >= MIN_SWEEP_M - 1e-9]
+        if parts:
+            best = max(parts, key=lambda g: g.length)
+            xs = np.asarray(best.coords)[:, 0]
+            return [(unrotate(float(xs.min()), float(y)), unrotate(float(xs.max()), float(y)))]
+    return []
