@@ -1,0 +1,423 @@
+"""Connections between consecutive sweeps (paper §3.6, Algorithm 1, Eq. 7–8), in 3D.
+
+Algorithm 1 joins the end of each sweep to the start of the next. When the straight connection
+C_i meets an obstacle, three avoidance options are costed and the cheapest is flown (Eq. 7)::
+
+    AOA = min{d_left, d_right, d_top},    d = |a c| + |c d| + |d b|   (Eq. 8)
+
+where c and d are the two intermediate points of each option. Here, for one obstacle *cluster*
+(a connected component of the D_safe-enlarged keep-out union, :mod:`.free_space`):
+
+* **left / right**: the taut path from a to b around the cluster's convex hull on that side of the
+  directed line a→b — the two tangent points and the hull chain between them (Eq. 8's two
+  intermediate points, generalised to polygons). Flown at survey altitude.
+* **top**: climb over it. c and d are where the straight segment enters and leaves the enlarged
+  cluster; over them the vehicle flies at the cluster's top + D_safe + :data:`CLIMB_MARGIN_M`,
+  which must not exceed H_max. The climb a → (c, h) and the descent (d, h) → b are slanted 3D
+  legs, and their length (vertical part included) counts in d_top. The climb is complete by c,
+  i.e. before the D_safe zone; should a slanted leg still break the clearance rule, its start is
+  moved back along the segment (down to a vertical climb at a).
+
+An option is valid only if its path stays in the 2D free space where it flies at survey altitude,
+inside the flight boundary everywhere, and breaks the clearance rule
+(:mod:`.clearance`) nowhere. When no side option exists or is valid (an endpoint inside the hull,
+or the detour hits another cluster or the boundary), the visibility shortest path
+(:func:`.connect.connect`) stands in for left and right. When several clusters block the segment,
+the candidates are that visibility path and "top over everything": the straight line at
+max(:func:`.clearance.altitude_clear`, tallest blocking cluster + D_safe) + margin.
+
+A climbing connection is still a ``"connection"`` :class:`~mavplan.model.Leg`: its points simply
+have varying z. :class:`Connection` records which option was taken so metrics and previews can
+count and show climbs (:func:`option_counts`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import shapely
+from shapely import STRtree
+from shapely.geometry import LineString, MultiPoint, Polygon
+from shapely.geometry.base import BaseGeometry
+from shapely.geometry.polygon import orient
+
+from ..errors import PlanningError
+from ..model import Leg, Point3, Sweep
+from .clearance import ObstacleSet, altitude_clear, is_clear
+from .connect import FreeSpace, connect, free_space, is_free
+from .free_space import FreeSpaceModel, extract_free_space
+from .problem import Problem
+
+XY = tuple[float, float]
+Option = Literal["straight", "left", "right", "top", "visibility"]
+OPTIONS: tuple[Option, ...] = ("straight", "left", "right", "top", "visibility")
+
+# Flown this far above top + D_safe when climbing over (altimeter noise, the rule is strict).
+CLIMB_MARGIN_M = 0.5
+# A segment must run inside a cluster longer than this to count as blocked by it (not touching).
+_MEETS_M = 1e-6
+# Points closer than this are the same point when locating a and b on a hull ring.
+_ON_RING_M = 1e-6
+# Visibility search window (see _visibility_route): first major axis = stretch·|ab| + slack·D_safe.
+_WINDOW_STRETCH = 1.5
+_WINDOW_SLACK_D = 6.0
+_WINDOW_TRIES = 3
+# Fractions of the distance from a to the D_safe zone at which the climb may end, tried in turn.
+_CLIMB_STARTS = (1.0, 0.5, 0.25, 0.0)
+
+
+@dataclass(frozen=True, eq=False)
+class GraphContext:
+    """What every connection of one plan needs, built once by :func:`graph_context`.
+
+    ``clusters[k]`` is an enlarged keep-out cluster, ``hulls[k]`` its convex hull and ``tops[k]``
+    the height of its tallest member (inf when it holds a no-fly zone or an AOI hole). ``counts``
+    tallies the options :func:`connection` has taken.
+    """
+
+    problem: Problem
+    space: FreeSpace
+    obstacles: ObstacleSet
+    clusters: np.ndarray
+    hulls: np.ndarray
+    tops: np.ndarray
+    tree: STRtree
+    boundary: BaseGeometry
+    altitude: float
+    d_safe: float
+    h_max: float
+    counts: Counter = field(default_factory=Counter)
+
+
+@dataclass(frozen=True)
+class Connection:
+    """One sweep-to-sweep connection: the 3D polyline flown and the option of Eq. 7 it is.
+
+    ``length`` is its 3D length (Eq. 8 for left/right/top), ``climb`` how far its highest point
+    is above the higher endpoint (0 unless ``option == "top"``), and ``candidates`` every valid
+    option that was costed, with its length, in evaluation order.
+    """
+
+    points: tuple[Point3, ...]
+    option: Option
+    length: float
+    climb: float
+    candidates: tuple[tuple[Option, float], ...] = ()
+
+    def leg(self) -> Leg:
+        """As a path leg (kind ``"connection"`` whatever the option; z varies when climbing)."""
+        return Leg(self.points, "connection")
+
+
+def graph_context(
+    problem: Problem,
+    free_space_2d: FreeSpace,
+    obstacles: ObstacleSet,
+    model: FreeSpaceModel | None = None,
+) -> GraphContext:
+    """Prepare connection queries for ``problem``.
+
+    ``free_space_2d`` is the flight region at survey altitude (``connect.free_space(model.flight)``)
+    and ``obstacles`` every obstacle for the clearance rule (``clearance.obstacle_set(
+    clearance.problem_obstacles(problem), d_safe)``). ``model`` is the plan's free-space model
+    (computed here when not given); its clusters are the blocking obstacles of
+    :meth:`Problem.blocking_obstacles` and the AOI holes, enlarged by D_safe and clustered.
+    """
+    if model is None:
+        model = extract_free_space(problem)
+    clusters = np.empty(len(model.clusters), dtype=object)
+    for i, c in enumerate(model.clusters):
+        clusters[i] = c
+    holes = [Polygon(ring) for ring in problem.area.interiors]
+    blocking = problem.blocking_obstacles()
+    members = np.empty(len(holes) + len(blocking), dtype=object)
+    for i, fp in enumerate([*holes, *(o.footprint for o in blocking)]):
+        members[i] = fp
+    member_height = np.array([math.inf] * len(holes) + [o.height for o in blocking], float)
+    tree = STRtree(clusters)
+    tops = np.full(len(clusters), -math.inf)
+    if len(members):
+        member, cluster = tree.query(members, predicate="intersects")
+        np.maximum.at(tops, cluster, member_height[member])
+    tops[np.isneginf(tops)] = math.inf  # a cluster whose members were not found: never overfly
+    hulls = shapely.convex_hull(clusters) if len(clusters) else np.empty(0, dtype=object)
+    shapely.prepare(clusters)
+    boundary = model.boundary.buffer(_ON_RING_M)
+    shapely.prepare(boundary)
+    return GraphContext(
+        problem=problem,
+        space=free_space_2d,
+        obstacles=obstacles,
+        clusters=clusters,
+        hulls=hulls,
+        tops=tops,
+        tree=tree,
+        boundary=boundary,
+        altitude=problem.altitude,
+        d_safe=problem.vehicle.d_safe,
+        h_max=problem.vehicle.h_max,
+    )
+
+
+def connection(ctx: GraphContext, a: Point3, b: Point3) -> tuple[Point3, ...]:
+    """The 3D polyline from sweep end ``a`` to sweep start ``b`` (both at survey altitude), and
+    the option taken tallied in ``ctx.counts``. See :func:`plan_connection`."""
+    found = plan_connection(ctx, a, b)
+    ctx.counts[found.option] += 1
+    return found.points
+
+
+def waypoint_graph(ctx: GraphContext, sweeps: Sequence[Sweep]) -> tuple[Connection, ...]:
+    """Algorithm 1 over sweeps already in visiting order: the connection from each sweep's end to
+    the next one's start."""
+    return tuple(plan_connection(ctx, s.b, t.a) for s, t in zip(sweeps, sweeps[1:]))
+
+
+def option_counts(connections: Iterable[Connection]) -> dict[Option, int]:
+    """How many connections took each option (every option listed, zeros included)."""
+    counted = Counter(c.option for c in connections)
+    return {option: counted.get(option, 0) for option in OPTIONS}
+
+
+def plan_connection(ctx: GraphContext, a: Point3, b: Point3) -> Connection:
+    """Algorithm 1, lines 4–8: straight when clear, else the cheapest valid option (Eq. 7).
+
+    Raises :class:`PlanningError` when no option is valid (an endpoint in a D_safe zone, or the
+    free space split with no way over).
+    """
+    a = _p3(a)
+    b = _p3(b)
+    a2, b2 = a[:2], b[:2]
+    if a2 == b2:
+        return _result((a, b), "straight", ())
+    if is_free(ctx.space, a2, b2) and is_clear(ctx.obstacles, (a, b)):
+        return _result((a, b), "straight", ())
+
+    met = _met_clusters(ctx, a2, b2)
+    found: list[tuple[Option, tuple[Point3, ...]]] = []
+    if len(met) == 1:
+        k = int(met[0])
+        for option, route in _side_routes(ctx.hulls[k], a2, b2):
+            points = _lift(route, a[2], b[2])
+            if _flat_route_ok(ctx, route, points):
+                found.append((option, points))
+        top = _top_route(ctx, met, a, b, ctx.tops[k] + ctx.d_safe + CLIMB_MARGIN_M)
+        if top is not None:
+            found.append(("top", top))
+    if not any(option in ("left", "right") for option, _ in found):
+        visibility = _visibility_route(ctx, a, b)
+        if visibility is not None:
+            found.append(("visibility", visibility))
+        if len(met) > 1:
+            tallest = float(np.max(ctx.tops[met])) + ctx.d_safe
+            level = max(altitude_clear(ctx.obstacles, a, b), tallest)
+            top = _top_route(ctx, met, a, b, level + CLIMB_MARGIN_M)
+            if top is not None:
+                found.append(("top", top))
+    if not found:
+        raise PlanningError(
+            f"no collision-free connection from ({a[0]:.1f}, {a[1]:.1f}) to ({b[0]:.1f}, "
+            f"{b[1]:.1f}) m: not around (free space split) and not over (H_max "
+            f"{ctx.h_max:g} m); enlarge the area, raise --hmax or reduce --dsafe"
+        )
+    costed = tuple((option, _length(points)) for option, points in found)
+    best = min(range(len(found)), key=lambda i: costed[i][1])
+    return _result(found[best][1], found[best][0], costed)
+
+
+def _result(points: tuple[Point3, ...], option: Option, costed) -> Connection:
+    top = max(p[2] for p in points)
+    climb = max(0.0, top - max(points[0][2], points[-1][2]))
+    return Connection(points, option, _length(points), climb, costed)
+
+
+def _met_clusters(ctx: GraphContext, a2: XY, b2: XY) -> np.ndarray:
+    """Indices of the clusters the open segment a–b runs through (not merely touches)."""
+    line = LineString([a2, b2])
+    hit = ctx.tree.query(line, predicate="intersects")
+    if len(hit) == 0:
+        return hit
+    inside = shapely.length(shapely.intersection(ctx.clusters[hit], line)) > _MEETS_M
+    return hit[inside]
+
+
+def _side_routes(hull: BaseGeometry, a2: XY, b2: XY) -> list[tuple[Option, list[XY]]]:
+    """The taut paths a → b around the convex ``hull``: (``"left"``, …) passes it on the left of
+    the directed line a→b, (``"right"``, …) on the right. Empty when a or b is inside the hull.
+
+    Both are chains of the convex hull of the cluster's hull and {a, b}: a and b lie on its ring
+    exactly when they are outside the hull, and the two arcs between them are the two detours.
+    """
+    if not isinstance(hull, Polygon) or hull.is_empty:
+        return []
+    combined = shapely.convex_hull(MultiPoint([*hull.exterior.coords[:-1], a2, b2]))
+    if not isinstance(combined, Polygon):
+        return []
+    ring = [tuple(map(float, c)) for c in orient(combined, 1.0).exterior.coords[:-1]]
+    ia = _insert_on_ring(ring, a2)
+    if ia is None:
+        return []
+    ib = _insert_on_ring(ring, b2)
+    if ib is None:
+        return []
+    ia = ring.index(a2)  # insertion of b may have shifted a
+    n = len(ring)
+    ccw = [ring[(ia + i) % n] for i in range((ib - ia) % n + 1)]
+    cw = [ring[(ia - i) % n] for i in range((ia - ib) % n + 1)]
+    # Walking a counter-clockwise ring the hull is on the left: from a to b the CCW arc is the
+    # detour on the right of a→b.
+    return [("left", cw), ("right", ccw)]
+
+
+def _insert_on_ring(ring: list[XY], p: XY) -> int | None:
+    """Index of ``p`` in ``ring`` (snapping a vertex to p, or inserting p into the edge it lies
+    on); None when p is not on the ring (inside the hull)."""
+    pts = np.asarray(ring)
+    d = np.hypot(pts[:, 0] - p[0], pts[:, 1] - p[1])
+    i = int(np.argmin(d))
+    if d[i] <= _ON_RING_M:
+        ring[i] = p
+        return i
+    nxt = np.roll(pts, -1, axis=0)
+    edges = shapely.linestrings(np.stack([pts, nxt], axis=1))
+    dist = shapely.distance(edges, shapely.Point(p))
+    j = int(np.argmin(dist))
+    if dist[j] > _ON_RING_M:
+        return None
+    ring.insert(j + 1, p)
+    return j + 1
+
+
+def _flat_route_ok(ctx: GraphContext, route: list[XY], points: tuple[Point3, ...]) -> bool:
+    """A survey-altitude route: in the 2D free space and clear by the rule."""
+    if len(route) < 2:
+        return False
+    if not bool(shapely.covers(ctx.space.tolerant, LineString(route))):
+        return False
+    return is_clear(ctx.obstacles, points)
+
+
+def _visibility_route(ctx: GraphContext, a: Point3, b: Point3) -> tuple[Point3, ...] | None:
+    """The shortest path in the 2D free space (:func:`.connect.connect`), searched first in an
+    elliptical window around a and b.
+
+    Every path from a to b no longer than L lies in the ellipse with foci a, b and major axis L,
+    so a shortest path found in (free space ∩ a polygon containing that ellipse) that is no
+    longer than L is the shortest in the whole free space. The window only spares the search the
+    thousands of corners far away; L doubles until the criterion holds, the whole free space
+    being the last resort.
+    """
+    a2, b2 = a[:2], b[:2]
+    reach = _WINDOW_STRETCH * math.dist(a2, b2) + _WINDOW_SLACK_D * ctx.d_safe
+    route = None
+    for _ in range(_WINDOW_TRIES):
+        window = _ellipse_cover(a2, b2, reach)
+        local = free_space(ctx.space.region.intersection(window))
+        try:
+            found = connect(local, a2, b2)
+        except PlanningError:
+            found = None
+        if found is not None and _length2d(found) <= reach:
+            route = found
+            break
+        reach *= 2
+    if route is None:
+        try:
+            route = connect(ctx.space, a2, b2)
+        except PlanningError:
+            return None
+    points = _lift(route, a[2], b[2])
+    return points if is_clear(ctx.obstacles, points) else None
+
+
+def _ellipse_cover(a2: XY, b2: XY, reach: float, sides: int = 32) -> Polygon:
+    """A polygon containing the ellipse of foci a, b and major axis ``reach`` (> |ab|): the
+    affine image of a regular polygon circumscribing the unit circle."""
+    half = math.dist(a2, b2) / 2
+    major = reach / 2
+    minor = math.sqrt(max(major**2 - half**2, 0.0))
+    phi = np.linspace(0, 2 * math.pi, sides, endpoint=False)
+    grow = 1 / math.cos(math.pi / sides)
+    x = major * grow * np.cos(phi)
+    y = minor * grow * np.sin(phi)
+    angle = math.atan2(b2[1] - a2[1], b2[0] - a2[0])
+    cx, cy = (a2[0] + b2[0]) / 2, (a2[1] + b2[1]) / 2
+    cos_t, sin_t = math.cos(angle), math.sin(angle)
+    return Polygon(np.column_stack([cx + x * cos_t - y * sin_t, cy + x * sin_t + y * cos_t]))
+
+
+def _length2d(route: Sequence[XY]) -> float:
+    return float(sum(math.dist(p, q) for p, q in zip(route, route[1:])))
+
+
+def _top_route(
+    ctx: GraphContext, met: np.ndarray, a: Point3, b: Point3, level: float
+) -> tuple[Point3, ...] | None:
+    """a → climb → over the clusters ``met`` at ``level`` → descend → b, or None if not allowed.
+
+    c and d are the first entry into and last exit from the met clusters along a→b (Eq. 8's
+    intermediate points); before c and after d the route is in free space horizontally.
+    """
+    if not math.isfinite(level) or level > ctx.h_max + 1e-9:
+        return None
+    a2, b2 = a[:2], b[:2]
+    line = LineString([a2, b2])
+    if not ctx.boundary.covers(line):
+        return None
+    crossed = shapely.get_coordinates(shapely.intersection(ctx.clusters[met], line))
+    if len(crossed) == 0:
+        return None
+    u = np.subtract(b2, a2)
+    t = (crossed - a2) @ u / float(u @ u)
+    tc, td = float(np.clip(t.min(), 0.0, 1.0)), float(np.clip(t.max(), 0.0, 1.0))
+
+    def at(s: float, z: float) -> Point3:
+        return (float(a2[0] + s * u[0]), float(a2[1] + s * u[1]), float(z))
+
+    if not (is_free(ctx.space, a2, at(tc, 0)[:2]) and is_free(ctx.space, at(td, 0)[:2], b2)):
+        return None
+    climb = _first_clear(ctx.obstacles, ((a, at(tc * f, level)) for f in _CLIMB_STARTS))
+    descent = _first_clear(ctx.obstacles, ((at(1 - (1 - td) * f, level), b) for f in _CLIMB_STARTS))
+    if climb is None or descent is None:
+        return None
+    points = _dedupe((a, climb[1], descent[0], b))
+    return points if is_clear(ctx.obstacles, points) else None
+
+
+def _first_clear(obstacles: ObstacleSet, legs: Iterable[tuple[Point3, Point3]]):
+    """The first of ``legs`` that is clear by the rule, or None."""
+    for leg in legs:
+        if is_clear(obstacles, leg):
+            return leg
+    return None
+
+
+def _lift(route: Sequence[XY], za: float, zb: float) -> tuple[Point3, ...]:
+    """A 2D route as 3D points, z going linearly from za to zb with distance flown."""
+    xy = np.asarray(route, float)
+    steps = np.hypot(*np.diff(xy, axis=0).T) if len(xy) > 1 else np.zeros(0)
+    run = np.concatenate([[0.0], np.cumsum(steps)])
+    frac = run / run[-1] if run[-1] > 0 else np.zeros(len(xy))
+    z = za + frac * (zb - za)
+    return tuple((float(x), float(y), float(h)) for (x, y), h in zip(xy, z))
+
+
+def _dedupe(points: Sequence[Point3]) -> tuple[Point3, ...]:
+    out = [points[0]]
+    for p in points[1:]:
+        if p != out[-1]:
+            out.append(p)
+    return tuple(out)
+
+
+def _length(points: Sequence[Point3]) -> float:
+    return float(sum(math.dist(p, q) for p, q in zip(points, points[1:])))
+
+
+def _p3(p: Sequence[float]) -> Point3:
+    return (float(p[0]), float(p[1]), float(p[2]))

@@ -1,0 +1,420 @@
+"""Sweep connections (paper §3.6, Eq. 7–8) and the clearance rule they are checked against."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from shapely import affinity
+from shapely.geometry import LineString, Point, Polygon, box
+from shapely.ops import nearest_points
+
+from mavplan.camera import footprint_imaging
+from mavplan.errors import PlanningError
+from mavplan.model import Sweep, Vehicle
+from mavplan.planning.clearance import (
+    Violation,
+    altitude_clear,
+    is_clear,
+    obstacle_set,
+    path_violations,
+    problem_obstacles,
+    segment_violations,
+)
+from mavplan.planning.connect import free_space
+from mavplan.planning.free_space import extract_free_space
+from mavplan.planning.problem import LocalObstacle, Problem
+from mavplan.planning.waypoint_graph import (
+    CLIMB_MARGIN_M,
+    connection,
+    graph_context,
+    option_counts,
+    plan_connection,
+    waypoint_graph,
+)
+
+ALT = 60.0
+D = 10.0
+AREA = box(0, 0, 600, 400)
+MULTIROTOR = Vehicle()
+
+
+def context(obstacles, area=AREA, vehicle=MULTIROTOR):
+    img = footprint_imaging(40, 30, ALT, 20, 70)
+    problem = Problem(area, tuple(obstacles), (0.0, 0.0), img, vehicle)
+    model = extract_free_space(problem)
+    rule = obstacle_set(problem_obstacles(problem), vehicle.d_safe)
+    return graph_context(problem, free_space(model.flight), rule, model)
+
+
+def assert_safe(ctx, found):
+    """The connection keeps the rule, H_max, and (where flat) the 2D free space."""
+    assert path_violations(ctx.obstacles, found.points) == []
+    assert max(p[2] for p in found.points) <= ctx.h_max + 1e-9
+    xy = [p[:2] for p in found.points]
+    if found.option == "top":
+        assert ctx.boundary.covers(LineString(xy))
+    elif len(set(xy)) > 1:
+        assert ctx.space.tolerant.covers(LineString(xy))
+
+
+# --- clearance rule -------------------------------------------------------------------------
+
+
+BLOCK = LocalObstacle(box(0, 0, 20, 20), 50.0, "block")
+
+
+def test_slanted_segment_dipping_below_the_roof_is_caught_over_the_exact_stretch():
+    rule = obstacle_set([BLOCK], D)
+    # Descends from 70 m to 40 m over x = −30 … 50; below 60 m (roof + D_safe) from x = −10/3,
+    # in the D_safe zone (x < 30) up to x = 30.
+    found = segment_violations(rule, (-30, 10, 70), (50, 10, 40))
+    assert [v.obstacle for v in found] == [0]
+    expected = (30 + 10 / 3) * math.hypot(80, 30) / 80
+    assert found[0].length_m == pytest.approx(expected, rel=1e-9)
+    # Both ends above 60 m: a straight segment cannot dip in between.
+    assert segment_violations(rule, (-30, 10, 75), (50, 10, 61)) == []
+    # Exactly roof + D_safe is safe (the rule is strict).
+    assert segment_violations(rule, (-30, 10, 60), (50, 10, 60)) == []
+    assert segment_violations(rule, (-30, 10, 59.99), (50, 10, 59.99)) != []
+
+
+@pytest.mark.parametrize("bearing_deg", [45.0, 30.0, 5.6, 84.4])
+def test_corner_clearance_is_a_true_circle(bearing_deg):
+    rule = obstacle_set([BLOCK], D)
+    ux, uy = math.cos(math.radians(bearing_deg)), math.sin(math.radians(bearing_deg))
+    for r, unsafe in ((9.99, True), (10.01, False)):
+        c = (20 + r * ux, 20 + r * uy, 30.0)
+        assert bool(segment_violations(rule, c, c)) is unsafe, r
+        # A segment tangent to the circle of radius r around the corner, through c.
+        p = (c[0] - 20 * uy, c[1] + 20 * ux, 30.0)
+        q = (c[0] + 20 * uy, c[1] - 20 * ux, 30.0)
+        found = segment_violations(rule, p, q)
+        assert bool(found) is unsafe, r
+        if unsafe:  # the chord of the true circle, not of a polygonal buffer
+            assert found[0].length_m == pytest.approx(2 * math.sqrt(D**2 - r**2), rel=1e-6)
+
+
+def test_exact_circle_catches_what_a_polygonal_buffer_misses():
+    # quad_segs=8 puts buffer vertices every 11.25°; mid-chord the polygon lies 4.8 cm inside the
+    # circle, so a point 9.99 m from the corner there is outside the buffer yet unsafe.
+    bearing = math.radians(11.25 / 2)
+    c = (20 + 9.99 * math.cos(bearing), 20 + 9.99 * math.sin(bearing))
+    assert not BLOCK.footprint.buffer(D, quad_segs=8).contains(Point(c))
+    assert segment_violations(obstacle_set([BLOCK], D), (*c, 30.0), (*c, 30.0))
+
+
+def test_no_fly_zones_have_no_ceiling():
+    nfz = LocalObstacle(box(-30, -30, 30, 30).difference(BLOCK.footprint), math.inf, "nfz")
+    rule = obstacle_set([BLOCK, nfz], D)
+    # 5 m above its north edge, 5000 m up: the edge plus two corner chords of the D_safe circle.
+    assert segment_violations(rule, (-50, 35, 5000), (50, 35, 5000)) == [
+        Violation(1, pytest.approx(60 + 2 * math.sqrt(D**2 - 5**2)))
+    ]
+    assert segment_violations(rule, (-50, 41, 20), (50, 41, 20)) == []
+    # Vertical climb beside the NFZ: every metre of it violates.
+    assert segment_violations(rule, (0, 35, 0), (0, 35, 400)) == [Violation(1, 400.0)]
+    assert altitude_clear(rule, (-50, 35), (50, 35)) == math.inf
+
+
+def test_vertical_segments_points_and_interiors():
+    rule = obstacle_set([BLOCK], D)
+    # Vertical climb 5 m from the wall, 20 → 80 m: in violation up to 60 m.
+    assert segment_violations(rule, (25, 10, 20), (25, 10, 80)) == [Violation(0, 40.0)]
+    assert path_violations(rule, [(25, 10, 20)]) == [Violation(0, 0.0)]
+    assert path_violations(rule, [(25, 10, 61)]) == []
+    big = obstacle_set([LocalObstacle(box(0, 0, 1000, 1000), 30.0)], D)
+    # Deep inside a footprint, hundreds of metres from any edge.
+    found = segment_violations(big, (400, 400, 10), (600, 500, 10))
+    assert found == [Violation(0, pytest.approx(math.hypot(200, 100)))]
+
+
+def test_courtyard_is_free_beyond_d_safe_from_its_walls():
+    ring = Polygon(box(0, 0, 200, 200).exterior.coords, [box(50, 50, 150, 150).exterior.coords])
+    rule = obstacle_set([LocalObstacle(ring, 30.0)], D)
+    assert segment_violations(rule, (70, 100, 10), (130, 100, 10)) == []
+    assert segment_violations(rule, (55, 100, 10), (130, 100, 10)) == [
+        Violation(0, pytest.approx(5.0))
+    ]
+    assert segment_violations(rule, (-20, 100, 10), (220, 100, 10)) == [
+        Violation(0, pytest.approx(140.0))
+    ]
+
+
+def test_altitude_clear_is_the_highest_roof_in_reach_plus_d_safe():
+    rule = obstacle_set(
+        [BLOCK, LocalObstacle(box(100, 0, 120, 20), 30.0), LocalObstacle(box(0, 60, 20, 80), 90)],
+        D,
+    )
+    assert altitude_clear(rule, (-20, 25), (140, 25)) == 60.0  # 5 m from both, 40 m from the tall
+    assert altitude_clear(rule, (-20, 30.01), (140, 30.01)) == 0.0
+    assert altitude_clear(rule, (-20, 52), (140, 52)) == 100.0  # 8 m from the tall one
+    level = altitude_clear(rule, (-20, 25), (140, 25))
+    assert is_clear(rule, [(-20, 25, level), (140, 25, level)])
+    assert not is_clear(rule, [(-20, 25, level - 0.01), (140, 25, level - 0.01)])
+
+
+def _random_footprint(x, y, w, h, angle, round_):
+    shape = box(x, y, x + w, y + h)
+    if round_:
+        shape = Point(x, y).buffer(w / 2, quad_segs=5)
+    return affinity.rotate(shape, angle, origin="centroid")
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.floats(-60, 60),
+            st.floats(-60, 60),
+            st.floats(2, 50),
+            st.floats(2, 50),
+            st.floats(0, 90),
+            st.booleans(),
+            st.floats(0, 80),
+        ),
+        min_size=1,
+        max_size=4,
+    ),
+    st.tuples(*[st.floats(-100, 100)] * 4, st.floats(0, 120), st.floats(0, 120)),
+)
+def test_exact_lengths_match_dense_sampling(shapes, seg):
+    obstacles = [
+        LocalObstacle(_random_footprint(x, y, w, h, ang, rnd), height)
+        for x, y, w, h, ang, rnd, height in shapes
+    ]
+    rule = obstacle_set(obstacles, D)
+    p = np.array([seg[0], seg[1], seg[4]])
+    q = np.array([seg[2], seg[3], seg[5]])
+    n = 4000
+    t = (np.arange(n) + 0.5) / n
+    samples = p + t[:, None] * (q - p)
+    length = float(np.linalg.norm(q - p))
+    found = dict(path_violations(rule, [tuple(p), tuple(q)]))
+    for i, o in enumerate(obstacles):
+        dist = shapely.distance(o.footprint, shapely.points(samples[:, :2]))
+        unsafe = (dist < D) & (samples[:, 2] < o.height + D)
+        sampled = unsafe.mean() * length
+        # Each violating stretch's ends are resolved to one sample; a few stretches at most.
+        assert found.get(i, 0.0) == pytest.approx(sampled, abs=8 * length / n + 1e-6)
+
+
+def test_a_long_path_against_two_thousand_buildings_checks_in_well_under_a_second():
+    rng = np.random.default_rng(7)
+    buildings = []
+    for _ in range(2000):
+        x, y = rng.uniform(0, 2000, 2)
+        w, h = rng.uniform(10, 40, 2)
+        shape = affinity.rotate(box(x, y, x + w, y + h), rng.uniform(0, 90))
+        buildings.append(LocalObstacle(shape, rng.uniform(5, 120)))
+    rule = obstacle_set(buildings, D)
+    xy = np.cumsum(rng.normal(0, 60, (500, 2)), axis=0) + 1000
+    path = np.column_stack([xy, rng.uniform(20, 130, 500)])
+    t0 = time.perf_counter()
+    path_violations(rule, path)
+    assert time.perf_counter() - t0 < 1.0
+
+
+# --- connections (Algorithm 1, Eq. 7) -------------------------------------------------------
+
+
+def test_clear_segment_is_straight():
+    ctx = context([LocalObstacle(box(250, 150, 350, 230), 120.0)])
+    found = plan_connection(ctx, (100, 50, ALT), (500, 60, ALT))
+    assert found.option == "straight"
+    assert found.points == ((100, 50, ALT), (500, 60, ALT))
+    assert found.climb == 0.0
+
+
+def test_overflown_low_building_does_not_block():
+    ctx = context([LocalObstacle(box(250, 150, 350, 230), ALT - D)])  # top + D_safe = altitude
+    assert plan_connection(ctx, (150, 200, ALT), (450, 200, ALT)).option == "straight"
+
+
+def test_asymmetric_box_is_passed_on_its_nearer_side():
+    # The line y = 200 crosses the box 30 m from its north face and 50 m from its south face.
+    ctx = context([LocalObstacle(box(250, 150, 350, 230), 120.0)])
+    east = plan_connection(ctx, (150, 200, ALT), (450, 200, ALT))
+    costs = dict(east.candidates)
+    assert east.option == "left"  # heading east, north is on the left
+    assert costs["left"] < costs["right"] < costs["top"]
+    assert all(p[1] >= 200 for p in east.points)
+    assert all(p[2] == ALT for p in east.points)
+    west = plan_connection(ctx, (450, 200, ALT), (150, 200, ALT))
+    assert west.option == "right"
+    assert west.length == pytest.approx(east.length)
+    # Eq. 8: the detour hugs the D_safe zone (≥ D_safe, at most the inflation's chord factor).
+    corner = min(east.points[1:-1], key=lambda p: p[0])
+    assert 230 + D < corner[1] < 230 + 1.1 * D
+
+
+def test_wide_low_obstacle_is_climbed_over_when_that_is_shorter():
+    ctx = context([LocalObstacle(box(250, 20, 350, 380), 70.0)])
+    found = plan_connection(ctx, (150, 200, ALT), (450, 200, ALT))
+    assert found.option == "top"
+    costs = dict(found.candidates)
+    assert costs["top"] < min(costs["left"], costs["right"])
+    level = 70.0 + D + CLIMB_MARGIN_M
+    assert found.climb == pytest.approx(level - ALT)
+    a, c, d, b = found.points
+    assert c[2] == d[2] == level
+    # c and d are the entry and exit of the D_safe zone: the climb is complete before it.
+    assert c[0] < 250 - D and d[0] > 350 + D
+    assert found.length == pytest.approx(math.dist(a, c) + math.dist(c, d) + math.dist(d, b))
+    assert_safe(ctx, found)
+
+
+def test_climb_ends_earlier_when_the_slanted_leg_would_clip_an_obstacle():
+    # A mast the 2D free space does not know of (only the rule's obstacle set has it), under the
+    # slanted climb: 30 m from a the climb is at ~67 m, below the mast's 62 + D_safe.
+    ctx = context([LocalObstacle(box(250, 20, 350, 380), 70.0)])
+    mast = LocalObstacle(box(178, 198, 182, 202), 62.0, "mast")
+    rule = obstacle_set((*problem_obstacles(ctx.problem), mast), D)
+    ctx = graph_context(ctx.problem, ctx.space, rule)
+    found = plan_connection(ctx, (150, 200, ALT), (450, 200, ALT))
+    assert found.option == "top"
+    climb_end = found.points[1]
+    assert climb_end[2] == pytest.approx(70.0 + D + CLIMB_MARGIN_M)
+    # Level by x ≈ 172 (over the mast's zone edge it is already above 72 m), not at x ≈ 239.
+    assert 150 < climb_end[0] < 178
+    assert_safe(ctx, found)
+
+
+def test_top_is_rejected_above_h_max():
+    ctx = context([LocalObstacle(box(250, 20, 350, 380), 70.0)], vehicle=Vehicle(h_max=75.0))
+    found = plan_connection(ctx, (150, 200, ALT), (450, 200, ALT))
+    assert found.option in ("left", "right")
+    assert "top" not in dict(found.candidates)
+    assert found.climb == 0.0
+    assert_safe(ctx, found)
+
+
+def test_no_fly_zone_is_never_overflown():
+    ctx = context([LocalObstacle(box(250, 20, 350, 380), math.inf)])
+    found = plan_connection(ctx, (150, 200, ALT), (450, 200, ALT))
+    assert found.option in ("left", "right")
+    assert_safe(ctx, found)
+
+
+def test_two_blocking_obstacles_fall_back_to_the_visibility_path():
+    ctx = context(
+        [LocalObstacle(box(200, 150, 260, 250), 140.0), LocalObstacle(box(340, 150, 400, 250), 140)]
+    )
+    found = plan_connection(ctx, (100, 200, ALT), (500, 200, ALT))
+    assert found.option == "visibility"  # 140 + 10.5 > H_max: no way over
+    assert_safe(ctx, found)
+
+
+def test_two_low_wide_obstacles_are_climbed_over_together():
+    ctx = context(
+        [LocalObstacle(box(200, 20, 260, 380), 70.0), LocalObstacle(box(340, 20, 400, 380), 80.0)]
+    )
+    found = plan_connection(ctx, (100, 200, ALT), (500, 200, ALT))
+    assert found.option == "top"
+    assert {o for o, _ in found.candidates} == {"top", "visibility"}
+    assert max(p[2] for p in found.points) == pytest.approx(80 + D + CLIMB_MARGIN_M)
+    assert_safe(ctx, found)
+
+
+def test_endpoint_inside_the_hull_uses_the_visibility_path_for_the_sides():
+    u_shape = Polygon(
+        [(200, 100), (400, 100), (400, 300), (360, 300), (360, 140), (240, 140), (240, 300),
+         (200, 300)]
+    )  # fmt: skip
+    ctx = context([LocalObstacle(u_shape, 120.0)], vehicle=Vehicle(h_max=100.0))
+    found = plan_connection(ctx, (300, 250, ALT), (300, 20, ALT))  # from inside the U
+    assert found.option == "visibility"
+    assert_safe(ctx, found)
+    ctx = context([LocalObstacle(u_shape, 80.0)])
+    found = plan_connection(ctx, (300, 250, ALT), (300, 20, ALT))
+    assert found.option == "top"
+    assert {o for o, _ in found.candidates} == {"top", "visibility"}
+    assert_safe(ctx, found)
+
+
+def test_side_blocked_by_a_neighbour_is_not_taken():
+    # The north detour's first tangent would cross a second tower (a cluster of its own, clear of
+    # the straight line); too tall to climb over, so only south remains.
+    tower = LocalObstacle(box(250, 170, 350, 230), 140.0)
+    neighbour = LocalObstacle(box(185, 218, 195, 228), 140.0)
+    ctx = context([tower, neighbour])
+    found = plan_connection(ctx, (150, 200, ALT), (450, 200, ALT))
+    assert "left" not in dict(found.candidates)
+    assert found.option == "right"
+    assert_safe(ctx, found)
+
+
+def test_connection_counts_options_and_waypoint_graph_joins_sweeps():
+    ctx = context([LocalObstacle(box(250, 150, 350, 230), 120.0)])
+    connection(ctx, (150, 200, ALT), (450, 200, ALT))
+    connection(ctx, (100, 50, ALT), (500, 60, ALT))
+    assert ctx.counts == {"left": 1, "straight": 1}
+    sweeps = [
+        Sweep((20, 200, ALT), (150, 200, ALT)),
+        Sweep((450, 200, ALT), (580, 200, ALT)),
+        Sweep((580, 50, ALT), (20, 50, ALT)),
+    ]
+    joined = waypoint_graph(ctx, sweeps)
+    assert [c.option for c in joined] == ["left", "straight"]
+    assert joined[0].leg().kind == "connection"
+    assert option_counts(joined) == {
+        "straight": 1, "left": 1, "right": 0, "top": 0, "visibility": 0
+    }  # fmt: skip
+
+
+def test_line_leaving_the_flight_boundary_goes_round_the_corner_not_over_it():
+    l_shape = Polygon([(0, 0), (600, 0), (600, 100), (100, 100), (100, 600), (0, 600)])
+    ctx = context([], area=l_shape)
+    found = plan_connection(ctx, (550, 50, ALT), (50, 550, ALT))
+    assert found.option == "visibility"
+    assert len(found.points) == 3
+    assert_safe(ctx, found)
+
+
+def test_endpoint_in_a_d_safe_zone_is_an_error():
+    ctx = context([LocalObstacle(box(250, 150, 350, 230), 140.0)])
+    with pytest.raises(PlanningError, match="no collision-free connection"):
+        plan_connection(ctx, (245, 200, ALT), (450, 200, ALT))
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.floats(80, 520),
+            st.floats(60, 340),
+            st.floats(10, 120),
+            st.floats(10, 120),
+            st.floats(0, 90),
+            st.one_of(st.floats(55, 160), st.just(math.inf)),
+        ),
+        min_size=1,
+        max_size=3,
+    ),
+    st.tuples(*[st.floats(0, 1)] * 4),
+    st.sampled_from([90.0, 150.0]),
+)
+def test_every_connection_keeps_the_clearance_rule(boxes, ends, h_max):
+    obstacles = [
+        LocalObstacle(affinity.rotate(box(x, y, x + w, y + h), ang, origin="centroid"), height)
+        for x, y, w, h, ang, height in boxes
+    ]
+    ctx = context(obstacles, vehicle=Vehicle(h_max=h_max))
+    region = ctx.space.region
+
+    def in_free(u, v):
+        p = Point(u * 600, v * 400)
+        return nearest_points(region, p)[0] if not region.covers(p) else p
+
+    a, b = in_free(*ends[:2]), in_free(*ends[2:])
+    try:
+        found = plan_connection(ctx, (a.x, a.y, ALT), (b.x, b.y, ALT))
+    except PlanningError:
+        return  # free space split and no way over: reported, not flown
+    assert found.points[0] == (a.x, a.y, ALT) and found.points[-1] == (b.x, b.y, ALT)
+    assert_safe(ctx, found)
+    if found.candidates:  # Eq. 7: the cheapest valid option
+        assert found.length == pytest.approx(min(cost for _, cost in found.candidates))
