@@ -6,11 +6,18 @@ by the name the CLI and the benchmarks use.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from ..errors import InputError
+from .footprint_sweep import PAPER, FootprintSweepPlanner
 from .grid import GridPlanner
 from .problem import Planner, Problem
 
-PLANNERS: dict[str, type] = {"grid": GridPlanner}
+PLANNERS: dict[str, Callable[[], Planner]] = {
+    "mavplan": FootprintSweepPlanner,
+    "paper": lambda: FootprintSweepPlanner(PAPER, "paper"),
+    "grid": GridPlanner,
+}
 
 
 def get_planner(name: str) -> Planner:

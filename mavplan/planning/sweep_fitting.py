@@ -18,6 +18,7 @@ import shapely
 from shapely import affinity
 from shapely.geometry import LineString, Polygon, box
 from shapely.geometry.base import BaseGeometry
+from shapely.ops import nearest_points
 
 from .problem import polygons_of
 
@@ -191,6 +192,7 @@ def complete_coverage(
     free, else the free line nearest to the piece's middle within half a footprint width.
     """
     extra: list[tuple[XY, XY]] = []
+    flight_inner: BaseGeometry | None = None
     strips = sweep_strips(sweeps, across, edge_reach)
     for _ in range(rounds):
         pieces = uncovered_parts(target, strips)
@@ -203,6 +205,13 @@ def complete_coverage(
                      for s in band]  # fmt: skip
             if not found:
                 found = _nearest_free_line(piece, flight, angle, across, edge_reach)
+            if not found:
+                # A corner or a sliver beside a wall: image it with short sweeps from wherever
+                # in free space a footprint, along or across the piece, holds all of it.
+                if flight_inner is None:
+                    flight_inner = flight.buffer(-MIN_SWEEP_M / 2 - 1e-6, quad_segs=2)
+                found = _spot_sweeps(piece, flight_inner, (angle, angle + math.pi / 2), across,
+                                     edge_reach)  # fmt: skip
             added.extend(found)
         if not added:
             break
@@ -257,3 +266,53 @@ def _nearest_free_line(
             xs = np.asarray(best.coords)[:, 0]
             return [(unrotate(float(xs.min()), float(y)), unrotate(float(xs.max()), float(y)))]
     return []
+
+
+def _spot_sweeps(
+    piece: Polygon,
+    flight_inner: BaseGeometry,
+    angles: tuple[float, ...],
+    across: float,
+    edge_reach: float,
+    depth: int = 5,
+) -> list[tuple[XY, XY]]:
+    """Shortest sweeps (MIN_SWEEP_M) whose strip contains ``piece``, centred where the strip fits
+    in free space; a piece no single strip can hold is halved (up to ``depth`` times) and each
+    half tried again.
+
+    A strip centred at c (half sizes MIN_SWEEP_M/2 + edge_reach along, across/2 across, rotated by
+    the angle) holds the piece iff c lies in the intersection of such strips centred at the
+    piece's vertices: in the rotated frame, a box. Its part inside ``flight_inner`` (the flight
+    space shrunk by half a sweep, so the whole sweep is free) is where to fly.
+    """
+    half_x = MIN_SWEEP_M / 2 + edge_reach
+    half_y = across / 2
+    for angle in angles:
+        deg = math.degrees(angle)
+        piece_r = affinity.rotate(piece, -deg, origin=(0, 0))
+        x0, y0, x1, y1 = piece_r.bounds
+        centres = box(x1 - half_x, y1 - half_y, x0 + half_x, y0 + half_y)
+        if x1 - x0 >= 2 * half_x or y1 - y0 >= 2 * half_y:
+            continue
+        centres = affinity.rotate(centres, deg, origin=(0, 0))
+        spots = centres.intersection(flight_inner)
+        if spots.is_empty:
+            continue
+        c = nearest_points(spots, piece.centroid)[0]
+        u = (math.cos(angle) * MIN_SWEEP_M / 2, math.sin(angle) * MIN_SWEEP_M / 2)
+        return [((c.x - u[0], c.y - u[1]), (c.x + u[0], c.y + u[1]))]
+    if depth == 0:
+        return []
+    minx, miny, maxx, maxy = piece.bounds
+    if maxx - minx >= maxy - miny:
+        mid = (minx + maxx) / 2
+        halves = (box(minx - 1, miny - 1, mid, maxy + 1), box(mid, miny - 1, maxx + 1, maxy + 1))
+    else:
+        mid = (miny + maxy) / 2
+        halves = (box(minx - 1, miny - 1, maxx + 1, mid), box(minx - 1, mid, maxx + 1, maxy + 1))
+    found: list[tuple[XY, XY]] = []
+    for half in halves:
+        for part in polygons_of(piece.intersection(half)):
+            if part.area > 1e-3:
+                found += _spot_sweeps(part, flight_inner, angles, across, edge_reach, depth - 1)
+    return found

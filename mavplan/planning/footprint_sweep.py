@@ -1,0 +1,258 @@
+"""The paper's planner ("mavplan"): footprint sweep fitting with an ACO visiting sequence.
+
+Majeed & Lee, "coverage flight path planning based on footprint sweep fitting", §3.1–3.7, one
+stage per module:
+
+=====================  ==========================================  ===========================
+§3.1 environment       buildings → 3D prisms                       :mod:`.environment`
+§3.2 free space        D_safe enlargement, clustering, H_min        :mod:`.free_space`
+§3.3 direction         spans H_s/V_s, free-space tendency, cost     :mod:`.direction`, here
+§3.4 sweep fitting     footprint-wide sweeps, coverage completion   :mod:`.sweep_fitting`
+§3.5 visiting order    TSP over sweeps by ant colony optimisation   :mod:`.sequence`
+§3.6 waypoint graph    left / right / top avoidance (Eq. 7–8)       :mod:`.waypoint_graph`
+§3.7 path search       p → sweeps → q, lead-ins for fixed-wing      :mod:`.path_search`
+=====================  ==========================================  ===========================
+
+:data:`PAPER` runs the stages as the paper describes them (box obstacles, direction along the
+larger span, ACO on Euclidean distances, no polish, no coverage completion); :data:`DEFAULT`
+adds what measured better (true footprints, direction chosen by cost among candidates and per
+region, coverage completion, 2-opt/or-opt polish, obstacle-aware ordering costs).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+from ..errors import PlanningError
+from ..metrics import MULTIROTOR_ACCEL_MPS2
+from ..model import Plan
+from .clearance import obstacle_set, problem_obstacles
+from .connect import free_space
+from .direction import candidate_directions, heading_deg, span_direction
+from .environment import ObstacleModel, environment_model
+from .free_space import FreeSpaceModel, extract_free_space
+from .path_search import build_path, edge_reach
+from .problem import Problem, polygons_of
+from .sequence import AcoParams, order_sweeps, zamboni_order
+from .sweep_fitting import complete_coverage, fit_band_sweeps
+from .waypoint_graph import connection, graph_context
+
+XY = tuple[float, float]
+Segment = tuple[XY, XY]
+
+
+@dataclass(frozen=True)
+class SweepPlannerConfig:
+    """Choices between the paper's variant of each stage and mavplan's."""
+
+    obstacle_model: ObstacleModel = "footprint"
+    direction: Literal["span", "best"] = "best"
+    per_region: bool = True
+    complete_coverage: bool = True
+    polish: bool = True
+    obstacle_aware_order: bool = True
+    aco: AcoParams = field(default_factory=AcoParams)
+
+
+DEFAULT = SweepPlannerConfig()
+PAPER = SweepPlannerConfig(
+    obstacle_model="box",
+    direction="span",
+    per_region=False,
+    complete_coverage=False,
+    polish=False,
+    obstacle_aware_order=False,
+)
+
+
+class FootprintSweepPlanner:
+    """The paper's pipeline; ``name`` is what ``--planner`` takes."""
+
+    def __init__(self, config: SweepPlannerConfig = DEFAULT, name: str = "mavplan") -> None:
+        self.config = config
+        self.name = name
+
+    def plan(self, problem: Problem) -> Plan:
+        return plan_footprint_sweeps(problem, self.config, self.name)
+
+
+def plan_footprint_sweeps(
+    problem: Problem, config: SweepPlannerConfig = DEFAULT, name: str = "mavplan"
+) -> Plan:
+    timings: dict[str, float] = {}
+    clock = time.perf_counter()
+
+    def lap(stage: str) -> None:
+        nonlocal clock
+        now = time.perf_counter()
+        timings[stage] = now - clock
+        clock = now
+
+    modelled = environment_model(problem, config.obstacle_model)
+    lap("environment")
+    fs = extract_free_space(modelled)
+    if fs.target.is_empty or fs.reachable.area < 1.0:
+        raise PlanningError(
+            "nothing left to survey: obstacles and no-fly zones cover the whole AOI"
+        )
+    lap("free_space")
+
+    img = problem.imaging
+    reach = edge_reach(problem)
+    regions = _regions(fs, config)
+    fitted: list[tuple[float, list[list[Segment]]]] = []
+    for region in regions:
+        fitted.append(_best_direction(region, fs, problem, config, reach))
+    lap("direction")
+
+    bands = [band for _, region_bands in fitted for band in region_bands]
+    sweeps = [s for band in bands for s in band]
+    if config.complete_coverage:
+        sweeps += complete_coverage(
+            fs.reachable, fs.flight, sweeps, img.spacing, img.footprint_across, reach
+        )
+    if not sweeps:
+        raise PlanningError("no sweep fits in the free space; lower the altitude or --dsafe")
+    lap("sweep_fitting")
+
+    space = free_space(fs.flight)
+    obstacles = obstacle_set(problem_obstacles(modelled), problem.vehicle.d_safe)
+    ctx = graph_context(modelled, space, obstacles, model=fs)
+    lap("waypoint_graph_setup")
+
+    ordered = _visiting_sequence(problem, config, bands, sweeps, fs)
+    lap("sequence")
+
+    legs = build_path(problem, ordered, space, lambda a, b: connection(ctx, a, b))
+    lap("path_search")
+
+    main_direction = fitted[0][0] if fitted else 0.0
+    return Plan(
+        legs=legs,
+        start=problem.start,
+        end=problem.start,
+        altitude=problem.altitude,
+        spacing=img.spacing,
+        trigger_distance=img.trigger_distance,
+        footprint=(img.footprint_across, img.footprint_along),
+        planner=name,
+        direction_deg=heading_deg(main_direction),
+        boundary=fs.boundary,
+        keep_out=fs.keep_out,
+        timings=timings,
+    )
+
+
+def _regions(fs: FreeSpaceModel, config: SweepPlannerConfig) -> list[Polygon]:
+    """Regions that may take their own coverage direction: the connected pieces of the ground
+    to image (obstacles can cut an AOI into parts whose shapes prefer different directions)."""
+    if not config.per_region:
+        return [fs.target]
+    pieces = sorted(polygons_of(fs.target), key=lambda p: -p.area)
+    return pieces or [fs.target]
+
+
+def turn_cost_m(problem: Problem) -> float:
+    """A U-turn at the end of a sweep in metres of straight flight: the flight-time model of
+    :mod:`mavplan.metrics` charges θ/180° · v/a seconds per turn, i.e. v²/a metres for 180°."""
+    v = problem.vehicle.cruise_speed
+    return v * v / MULTIROTOR_ACCEL_MPS2
+
+
+def direction_cost(bands: list[list[Segment]], spacing: float, turn_m: float) -> float:
+    """Named cost of a coverage direction (§3.3): sweep length + per sweep one spacing of
+    transition and one U-turn. Lower is better; it ranks directions, it is not the path length."""
+    sweeps = [s for band in bands for s in band]
+    length = sum(math.dist(a, b) for a, b in sweeps)
+    return length + len(sweeps) * (spacing + turn_m)
+
+
+def _best_direction(
+    region: Polygon,
+    fs: FreeSpaceModel,
+    problem: Problem,
+    config: SweepPlannerConfig,
+    reach: float,
+) -> tuple[float, list[list[Segment]]]:
+    spacing = problem.imaging.spacing
+    if config.direction == "span":
+        angle = span_direction(fs.aoi)
+        return angle, fit_band_sweeps(region, fs.flight, angle, spacing, reach)
+    turn_m = turn_cost_m(problem)
+    best: tuple[float, float, list[list[Segment]]] | None = None
+    nearby_clusters = [c for c in fs.clusters if c.intersects(region)]
+    for angle in candidate_directions(region, [region, *nearby_clusters]):
+        bands = fit_band_sweeps(region, fs.flight, angle, spacing, reach)
+        cost = direction_cost(bands, spacing, turn_m)
+        if best is None or cost < best[0] - 1e-6:
+            best = (cost, angle, bands)
+    assert best is not None
+    return best[1], best[2]
+
+
+def _visiting_sequence(
+    problem: Problem,
+    config: SweepPlannerConfig,
+    bands: list[list[Segment]],
+    sweeps: list[Segment],
+    fs: FreeSpaceModel,
+) -> list[Segment]:
+    """Order and direction of the sweeps (§3.5); fixed-wing: Zamboni with gap g (§3.6, Fig. 7b)."""
+    if problem.vehicle.is_fixed_wing:
+        return _zamboni(problem, bands, sweeps)
+    ends = np.asarray(sweeps, float)
+    cost = _obstacle_aware_cost(fs) if config.obstacle_aware_order else None
+    order = order_sweeps(
+        ends,
+        np.asarray(problem.home, float),
+        np.asarray(problem.home, float),
+        config.aco,
+        cost=cost,
+        polish=config.polish,
+    )
+    return [(sweeps[i][1], sweeps[i][0]) if flipped else sweeps[i] for i, flipped in order]
+
+
+def _obstacle_aware_cost(fs: FreeSpaceModel):
+    """Connection cost for ordering: the straight distance, or — when the straight line crosses
+    an obstacle's D_safe zone — the distance via the blocking zone's far side (straight length
+    plus the part of the zone's perimeter a detour must follow, estimated as the crossed chord
+    times π/2). Vectorised over all candidate pairs; exact detours are computed later."""
+    blocked = fs.blocked
+    if blocked.is_empty:
+        return None
+    shapely.prepare(blocked)
+
+    def cost(exits: np.ndarray, entries: np.ndarray) -> np.ndarray:
+        d = np.hypot(*(entries[:, :2] - exits[:, :2]).T)
+        lines = shapely.linestrings(np.stack([exits[:, :2], entries[:, :2]], axis=1))
+        hit = shapely.intersects(blocked, lines)
+        if hit.any():
+            chord = shapely.length(shapely.intersection(blocked, lines[hit]))
+            d = d.copy()
+            d[hit] += chord * (math.pi / 2 - 1)
+        return d
+
+    return cost
+
+
+def _zamboni(problem: Problem, bands: list[list[Segment]], sweeps: list[Segment]) -> list[Segment]:
+    """Fixed-wing order: within each run of bands, connect sweep i to i+g so that no turn is
+    tighter than the turn radius (g = ⌈2R / spacing⌉); completion sweeps follow in band order."""
+    gap = max(1, math.ceil(2 * problem.vehicle.turn_radius / problem.imaging.spacing))
+    main = [band[0] for band in bands if band]  # one sweep per band line keeps bands parallel
+    rest = [s for band in bands for s in band[1:]] + sweeps[sum(len(b) for b in bands):]
+    ordered: list[Segment] = []
+    for k, i in enumerate(zamboni_order(len(main), gap)):
+        a, b = main[i]
+        ordered.append((a, b) if k % 2 == 0 else (b, a))
+    for k, (a, b) in enumerate(rest):
+        ordered.append((a, b) if k % 2 == 0 else (b, a))
+    return ordered

@@ -1,0 +1,112 @@
+"""The paper's planner on random cities and on the real maps: safe, complete, deterministic."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from shapely import affinity
+from shapely.geometry import Polygon, box
+
+from mavplan.camera import footprint_imaging
+from mavplan.inputs import read_area, read_obstacles
+from mavplan.metrics import covered_mask, polyline
+from mavplan.model import Vehicle
+from mavplan.pipeline import plan_survey
+from mavplan.planning.clearance import obstacle_set, path_violations
+from mavplan.planning.footprint_sweep import PAPER, FootprintSweepPlanner
+from mavplan.planning.free_space import extract_free_space
+from mavplan.planning.problem import LocalObstacle, Problem
+
+SHARED = Path(__file__).resolve().parents[1].parent / "shared"
+MULTIROTOR = Vehicle()
+
+
+def coverage_of(plan, region, step=2.0) -> float:
+    minx, miny, maxx, maxy = region.bounds
+    xs = np.arange(minx + step / 2, maxx, step)
+    ys = np.arange(miny + step / 2, maxy, step)
+    gx, gy = (g.ravel() for g in np.meshgrid(xs, ys))
+    inside = shapely.contains_xy(region, gx, gy)
+    if not inside.any():
+        return 1.0
+    return float(covered_mask(plan, gx[inside], gy[inside]).mean())
+
+
+def violations(problem: Problem, plan) -> list:
+    return path_violations(obstacle_set(problem.obstacles, problem.vehicle.d_safe), polyline(plan))
+
+
+@st.composite
+def cities(draw):
+    """A random AOI (rotated rectangle or convex polygon) with random box buildings."""
+    w = draw(st.floats(200, 600))
+    h = draw(st.floats(150, 500))
+    area = affinity.rotate(box(0, 0, w, h), draw(st.floats(0, 180)), origin=(0, 0))
+    n = draw(st.integers(0, 12))
+    buildings = []
+    for _ in range(n):
+        cx = draw(st.floats(-100, w + 50))
+        cy = draw(st.floats(-100, h + 50))
+        bw, bh = draw(st.floats(8, 70)), draw(st.floats(8, 70))
+        b = affinity.rotate(box(cx, cy, cx + bw, cy + bh), draw(st.floats(0, 90)))
+        b = affinity.rotate(b, 0, origin=(0, 0))
+        buildings.append(LocalObstacle(b, draw(st.sampled_from([5.0, 30.0, 45.0, 80.0, 200.0]))))
+    seed = draw(st.integers(0, 3))
+    return area, tuple(buildings), seed
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(city=cities())
+def test_random_cities_are_safe_complete_and_deterministic(city):
+    area, buildings, seed = city
+    img = footprint_imaging(40, 30, 60, 20, 70)
+    home = tuple(np.asarray(area.exterior.coords[0]) + (-30.0, -30.0))
+    problem = Problem(area, buildings, home, img, MULTIROTOR, seed)
+    fs = extract_free_space(problem)
+    free_home = shapely.Point(home)
+    if not fs.flight.covers(free_home):
+        return  # home inside an obstacle zone: the planner refuses it (tested elsewhere)
+    plan = FootprintSweepPlanner().plan(problem)
+    assert violations(problem, plan) == []
+    assert coverage_of(plan, fs.reachable) >= 0.999
+    # every sweep flown exactly once: sweeps are distinct segments
+    sweeps = [tuple(sorted((s.a[:2], s.b[:2]))) for s in plan.sweeps]
+    assert len(sweeps) == len(set(sweeps))
+    assert FootprintSweepPlanner().plan(problem) == plan
+
+
+def test_paper_variant_runs_and_is_safe():
+    area = box(0, 0, 500, 400)
+    towers = (
+        LocalObstacle(box(100, 100, 160, 170), 120.0),
+        LocalObstacle(box(300, 220, 380, 260), 90.0),
+    )
+    img = footprint_imaging(20, 30, 60)
+    problem = Problem(area, towers, (-20.0, -20.0), img, MULTIROTOR, 1)
+    plan = FootprintSweepPlanner(PAPER, "paper").plan(problem)
+    assert plan.planner == "paper"
+    assert violations(problem, plan) == []
+
+
+@pytest.mark.parametrize("city", ["helsinki_centre", "rotterdam_delfshaven"])
+def test_real_city_blocks_at_60m(city):
+    data = SHARED / "data" / city
+    area = read_area(data / "aoi.geojson")
+    buildings = read_obstacles(data / "buildings.geojson")
+    survey = plan_survey(
+        area, buildings, footprint_imaging(40, 30, 60), Vehicle(d_safe=10.0), planner="mavplan"
+    )
+    problem, plan = survey.problem, survey.plan
+    assert violations(problem, plan) == []
+    tall = [o.footprint for o in problem.obstacles if o.height > 60.0]
+    ground = Polygon(problem.area.exterior)
+    if tall:
+        ground = ground.difference(shapely.union_all(tall))
+    assert coverage_of(plan, ground) >= 0.99
+    assert math.isfinite(survey.metrics.path_length_m)
