@@ -11,10 +11,11 @@ from __future__ import annotations
 import heapq
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import shapely
-from shapely.geometry import LineString, Point
+from shapely.geometry import LineString, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from ..errors import PlanningError
@@ -22,6 +23,10 @@ from .problem import polygons_of
 
 XY = tuple[float, float]
 
+# Search window (see connect): first major axis = stretch · |ab| + slack; doubled per try.
+WINDOW_STRETCH = 1.5
+WINDOW_SLACK_M = 60.0
+WINDOW_TRIES = 3
 # Visibility is tested against the free region grown by this much so that segments running along
 # its boundary, or ending on a vertex, are not rejected by floating-point noise.
 _TOLERANCE_M = 1e-6
@@ -29,19 +34,49 @@ _TOLERANCE_M = 1e-6
 
 @dataclass(frozen=True)
 class FreeSpace:
-    """A free region prepared for connection queries."""
+    """A free region prepared for connection queries.
+
+    A segment lies in the region iff it lies in the union of the parts' outer rings (``outer``)
+    and meets the interior of no hole: testing holes through an STRtree only looks at the few
+    holes near each segment, where testing the region as one polygon with hundreds of holes
+    walks all of their edges for every segment.
+    """
 
     region: BaseGeometry
-    tolerant: BaseGeometry
+    outer: BaseGeometry
+    holes: np.ndarray
+    hole_tree: shapely.STRtree
     vertices: np.ndarray
     _visibility: dict = field(default_factory=dict, compare=False, repr=False)
+
+    @cached_property
+    def tolerant(self) -> BaseGeometry:
+        """The region grown by the tolerance, for one-off ``covers`` tests of whole routes."""
+        grown = self.region.buffer(_TOLERANCE_M)
+        shapely.prepare(grown)
+        return grown
 
 
 def free_space(region: BaseGeometry) -> FreeSpace:
     """Prepare ``region`` (polygons with holes, ENU metres) for :func:`connect`."""
-    tolerant = region.buffer(_TOLERANCE_M)
-    shapely.prepare(tolerant)
-    return FreeSpace(region, tolerant, _reflex_vertices(region))
+    parts = polygons_of(region)
+    outer = shapely.union_all([Polygon(p.exterior) for p in parts]) if parts else Polygon()
+    outer = outer.buffer(_TOLERANCE_M, quad_segs=1)
+    shapely.prepare(outer)
+    rings = [Polygon(r) for p in parts for r in p.interiors]
+    holes = shapely.buffer(np.asarray(rings, dtype=object), -_TOLERANCE_M, quad_segs=1)
+    holes = holes[~shapely.is_empty(holes)] if len(rings) else np.empty(0, dtype=object)
+    return FreeSpace(region, outer, holes, shapely.STRtree(holes), _reflex_vertices(region))
+
+
+def segments_free(space: FreeSpace, lines: np.ndarray) -> np.ndarray:
+    """For each line, True if it lies in the free region (vectorised)."""
+    ok = np.asarray(shapely.covers(space.outer, lines), bool)
+    if len(space.holes) and ok.any():
+        candidates = np.flatnonzero(ok)
+        hit, _ = space.hole_tree.query(lines[candidates], predicate="intersects")
+        ok[candidates[np.unique(hit)]] = False
+    return ok
 
 
 def _reflex_vertices(region: BaseGeometry) -> np.ndarray:
@@ -66,24 +101,65 @@ def _reflex_vertices(region: BaseGeometry) -> np.ndarray:
 
 def is_free(space: FreeSpace, a: XY, b: XY) -> bool:
     """True if the straight segment a–b stays in the free region."""
-    if a == b:
-        return bool(shapely.covers(space.tolerant, Point(a)))
-    return bool(shapely.covers(space.tolerant, LineString([a, b])))
+    geom = Point(a) if a == b else LineString([a, b])
+    return bool(segments_free(space, np.asarray([geom], dtype=object))[0])
 
 
 def connect(space: FreeSpace, a: XY, b: XY) -> list[XY]:
     """Shortest polyline from ``a`` to ``b`` inside the free region, endpoints included.
+
+    The search runs first in an elliptical window around a and b: every path from a to b no
+    longer than L lies in the ellipse with foci a, b and major axis L, so a shortest path found in
+    (free region ∩ a polygon containing that ellipse) that is no longer than L is the shortest in
+    the whole region. The window spares the search the thousands of corners far away (a city of
+    200 blocks: ~2 s → ~30 ms per detour); L doubles until the criterion holds, the whole region
+    being the last resort.
 
     Raises :class:`PlanningError` when either point is outside the free region or no path exists.
     """
     if is_free(space, a, b):
         return [a, b]
     for label, p in (("start", a), ("end", b)):
-        if not shapely.covers(space.tolerant, Point(p)):
+        if not is_free(space, p, p):
             raise PlanningError(
                 f"connection {label} point ({p[0]:.1f}, {p[1]:.1f}) m is inside an obstacle's "
                 "D_safe zone or outside the flight area; move home or reduce --dsafe"
             )
+    reach = WINDOW_STRETCH * math.dist(a, b) + WINDOW_SLACK_M
+    for _ in range(WINDOW_TRIES):
+        local = free_space(space.region.intersection(ellipse_cover(a, b, reach)))
+        try:
+            found = _search(local, a, b)
+        except PlanningError:
+            found = None
+        if found is not None and _length(found) <= reach:
+            return found
+        reach *= 2
+    return _search(space, a, b)
+
+
+def ellipse_cover(a: XY, b: XY, reach: float, sides: int = 32) -> Polygon:
+    """A polygon containing the ellipse of foci a, b and major axis ``reach`` (> |ab|): the
+    affine image of a regular polygon circumscribing the unit circle."""
+    half = math.dist(a, b) / 2
+    major = reach / 2
+    minor = math.sqrt(max(major**2 - half**2, 0.0))
+    phi = np.linspace(0, 2 * math.pi, sides, endpoint=False)
+    grow = 1 / math.cos(math.pi / sides)
+    x = major * grow * np.cos(phi)
+    y = minor * grow * np.sin(phi)
+    angle = math.atan2(b[1] - a[1], b[0] - a[0])
+    cx, cy = (a[0] + b[0]) / 2, (a[1] + b[1]) / 2
+    cos_t, sin_t = math.cos(angle), math.sin(angle)
+    return Polygon(np.column_stack([cx + x * cos_t - y * sin_t, cy + x * sin_t + y * cos_t]))
+
+
+def _length(route: list[XY]) -> float:
+    return float(sum(math.dist(p, q) for p, q in zip(route, route[1:])))
+
+
+def _search(space: FreeSpace, a: XY, b: XY) -> list[XY]:
+    """A* over the reflex vertices of ``space`` (both endpoints known to be free)."""
     nodes = np.vstack([np.asarray([a, b], float), space.vertices])
     goal = nodes[1]
     dist_to_goal = np.hypot(nodes[:, 0] - goal[0], nodes[:, 1] - goal[1])
@@ -139,8 +215,7 @@ def _visible_mask(space: FreeSpace, origin: np.ndarray, targets: np.ndarray) -> 
     coords[:, 1] = targets
     same = np.all(targets == origin, axis=1)
     coords[same, 1] += 1e-9  # a zero-length line is invalid; the node itself is masked later
-    lines = shapely.linestrings(coords)
-    return np.asarray(shapely.covers(space.tolerant, lines), bool)
+    return segments_free(space, shapely.linestrings(coords))
 
 
 def _unwind(nodes: np.ndarray, parent: np.ndarray) -> list[XY]:

@@ -208,7 +208,8 @@ def _visiting_sequence(
     if problem.vehicle.is_fixed_wing:
         return _zamboni(problem, bands, sweeps)
     ends = np.asarray(sweeps, float)
-    cost = _obstacle_aware_cost(fs) if config.obstacle_aware_order else None
+    near = max(200.0, 10 * problem.imaging.spacing)
+    cost = _obstacle_aware_cost(fs, near) if config.obstacle_aware_order else None
     order = order_sweeps(
         ends,
         np.asarray(problem.home, float),
@@ -220,25 +221,35 @@ def _visiting_sequence(
     return [(sweeps[i][1], sweeps[i][0]) if flipped else sweeps[i] for i, flipped in order]
 
 
-def _obstacle_aware_cost(fs: FreeSpaceModel):
+def _obstacle_aware_cost(fs: FreeSpaceModel, near_m: float):
     """Connection cost for ordering: the straight distance, or — when the straight line crosses
-    an obstacle's D_safe zone — the distance via the blocking zone's far side (straight length
-    plus the part of the zone's perimeter a detour must follow, estimated as the crossed chord
-    times π/2). Vectorised over all candidate pairs; exact detours are computed later."""
-    blocked = fs.blocked
-    if blocked.is_empty:
+    an obstacle's D_safe zone — that plus the detour a connection must make, estimated as the
+    crossed chord × (π/2 − 1) (half way round a round obstacle instead of through it).
+
+    Only pairs closer than ``near_m`` are checked: ACO's visibility 1/d makes far transitions
+    rare, and checking all (2N)² pairs of a 600-sweep city would cost a minute. Exact detours are
+    computed later by the waypoint graph.
+    """
+    clusters = np.asarray(fs.clusters, dtype=object)
+    if len(clusters) == 0:
         return None
-    shapely.prepare(blocked)
+    tree = shapely.STRtree(clusters)
 
     def cost(exits: np.ndarray, entries: np.ndarray) -> np.ndarray:
         d = np.hypot(*(entries[:, :2] - exits[:, :2]).T)
-        lines = shapely.linestrings(np.stack([exits[:, :2], entries[:, :2]], axis=1))
-        hit = shapely.intersects(blocked, lines)
-        if hit.any():
-            chord = shapely.length(shapely.intersection(blocked, lines[hit]))
-            d = d.copy()
-            d[hit] += chord * (math.pi / 2 - 1)
-        return d
+        near = np.flatnonzero((d <= near_m) & (d > 0))
+        if len(near) == 0:
+            return d
+        lines = shapely.linestrings(np.stack([exits[near, :2], entries[near, :2]], axis=1))
+        line_idx, cluster_idx = tree.query(lines, predicate="intersects")
+        if len(line_idx) == 0:
+            return d
+        chords = shapely.length(shapely.intersection(lines[line_idx], clusters[cluster_idx]))
+        extra = np.zeros(len(near))
+        np.add.at(extra, line_idx, chords * (math.pi / 2 - 1))
+        out = d.copy()
+        out[near] += extra
+        return out
 
     return cost
 
@@ -248,7 +259,7 @@ def _zamboni(problem: Problem, bands: list[list[Segment]], sweeps: list[Segment]
     tighter than the turn radius (g = ⌈2R / spacing⌉); completion sweeps follow in band order."""
     gap = max(1, math.ceil(2 * problem.vehicle.turn_radius / problem.imaging.spacing))
     main = [band[0] for band in bands if band]  # one sweep per band line keeps bands parallel
-    rest = [s for band in bands for s in band[1:]] + sweeps[sum(len(b) for b in bands):]
+    rest = [s for band in bands for s in band[1:]] + sweeps[sum(len(b) for b in bands) :]
     ordered: list[Segment] = []
     for k, i in enumerate(zamboni_order(len(main), gap)):
         a, b = main[i]

@@ -33,7 +33,8 @@ class FreeSpaceModel:
 
     ``target``: ground to image (AOI minus keep-out footprints). ``reachable``: the part of it a
     camera in free space can see (within half the footprint's smaller side of ``flight``).
-    ``flight``: where legs at survey altitude may go (boundary minus clusters). ``free_target``:
+    ``flight``: where legs at survey altitude may go: the part of (boundary minus clusters)
+    connected to home — a pocket walled in by obstacles is not flown into. ``free_target``:
     the part of the AOI outside every cluster (where sweeps fit without touching an obstacle).
     """
 
@@ -65,7 +66,7 @@ def extract_free_space(problem: Problem, min_passage: float = MIN_PASSAGE_M) -> 
         blocked = Polygon()
         target = aoi
     boundary = flight_boundary(problem)
-    flight = boundary.difference(blocked) if keep_out else boundary
+    flight = _home_component(boundary.difference(blocked), problem.home) if keep_out else boundary
     reach = min(problem.imaging.footprint_across, problem.imaging.footprint_along) / 2
     reachable = target.intersection(flight.buffer(reach, quad_segs=4)) if keep_out else target
     free_target = aoi.difference(blocked) if keep_out else aoi
@@ -80,3 +81,12 @@ def extract_free_space(problem: Problem, min_passage: float = MIN_PASSAGE_M) -> 
         reachable=reachable,
         free_target=free_target,
     )
+
+
+def _home_component(region: BaseGeometry, home: tuple[float, float]) -> BaseGeometry:
+    """The connected part of ``region`` that holds (or, failing that, is nearest to) home."""
+    parts = polygons_of(region)
+    if len(parts) <= 1:
+        return region
+    here = shapely.Point(home)
+    return min(parts, key=lambda p: p.distance(here))

@@ -49,7 +49,7 @@ from shapely.geometry.polygon import orient
 from ..errors import PlanningError
 from ..model import Leg, Point3, Sweep
 from .clearance import ObstacleSet, altitude_clear, is_clear
-from .connect import FreeSpace, connect, free_space, is_free
+from .connect import FreeSpace, connect, is_free
 from .free_space import FreeSpaceModel, extract_free_space
 from .problem import Problem
 
@@ -303,52 +303,13 @@ def _flat_route_ok(ctx: GraphContext, route: list[XY], points: tuple[Point3, ...
 
 
 def _visibility_route(ctx: GraphContext, a: Point3, b: Point3) -> tuple[Point3, ...] | None:
-    """The shortest path in the 2D free space (:func:`.connect.connect`), searched first in an
-    elliptical window around a and b.
-
-    Every path from a to b no longer than L lies in the ellipse with foci a, b and major axis L,
-    so a shortest path found in (free space ∩ a polygon containing that ellipse) that is no
-    longer than L is the shortest in the whole free space. The window only spares the search the
-    thousands of corners far away; L doubles until the criterion holds, the whole free space
-    being the last resort.
-    """
-    a2, b2 = a[:2], b[:2]
-    reach = _WINDOW_STRETCH * math.dist(a2, b2) + _WINDOW_SLACK_D * ctx.d_safe
-    route = None
-    for _ in range(_WINDOW_TRIES):
-        window = _ellipse_cover(a2, b2, reach)
-        local = free_space(ctx.space.region.intersection(window))
-        try:
-            found = connect(local, a2, b2)
-        except PlanningError:
-            found = None
-        if found is not None and _length2d(found) <= reach:
-            route = found
-            break
-        reach *= 2
-    if route is None:
-        try:
-            route = connect(ctx.space, a2, b2)
-        except PlanningError:
-            return None
+    """The shortest path in the 2D free space (:func:`.connect.connect`), if clear in 3D."""
+    try:
+        route = connect(ctx.space, a[:2], b[:2])
+    except PlanningError:
+        return None
     points = _lift(route, a[2], b[2])
     return points if is_clear(ctx.obstacles, points) else None
-
-
-def _ellipse_cover(a2: XY, b2: XY, reach: float, sides: int = 32) -> Polygon:
-    """A polygon containing the ellipse of foci a, b and major axis ``reach`` (> |ab|): the
-    affine image of a regular polygon circumscribing the unit circle."""
-    half = math.dist(a2, b2) / 2
-    major = reach / 2
-    minor = math.sqrt(max(major**2 - half**2, 0.0))
-    phi = np.linspace(0, 2 * math.pi, sides, endpoint=False)
-    grow = 1 / math.cos(math.pi / sides)
-    x = major * grow * np.cos(phi)
-    y = minor * grow * np.sin(phi)
-    angle = math.atan2(b2[1] - a2[1], b2[0] - a2[0])
-    cx, cy = (a2[0] + b2[0]) / 2, (a2[1] + b2[1]) / 2
-    cos_t, sin_t = math.cos(angle), math.sin(angle)
-    return Polygon(np.column_stack([cx + x * cos_t - y * sin_t, cy + x * sin_t + y * cos_t]))
 
 
 def _length2d(route: Sequence[XY]) -> float:
