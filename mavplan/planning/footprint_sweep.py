@@ -28,6 +28,7 @@ from typing import Literal
 
 import numpy as np
 import shapely
+import shapely.affinity
 from shapely.geometry import Polygon
 
 from ..errors import PlanningError
@@ -186,15 +187,35 @@ def _best_direction(
         angle = span_direction(fs.aoi)
         return angle, fit_band_sweeps(region, fs.flight, angle, spacing, reach)
     turn_m = turn_cost_m(problem)
-    best: tuple[float, float, list[list[Segment]]] | None = None
     nearby_clusters = [c for c in fs.clusters if c.intersects(region)]
-    for angle in candidate_directions(region, [region, *nearby_clusters]):
-        bands = fit_band_sweeps(region, fs.flight, angle, spacing, reach)
-        cost = direction_cost(bands, spacing, turn_m)
-        if best is None or cost < best[0] - 1e-6:
-            best = (cost, angle, bands)
-    assert best is not None
-    return best[1], best[2]
+    candidates = candidate_directions(region, [region, *nearby_clusters])
+    costs = [estimated_direction_cost(region, a, spacing, reach, turn_m) for a in candidates]
+    angle = candidates[int(np.argmin(costs))]
+    return angle, fit_band_sweeps(region, fs.flight, angle, spacing, reach)
+
+
+def estimated_direction_cost(
+    region: Polygon, angle: float, spacing: float, reach: float, turn_m: float
+) -> float:
+    """:func:`direction_cost` estimated from the band centre lines alone (one vectorised
+    intersection instead of fitting every candidate): each piece of a centre line inside the
+    region stands for one sweep, ``reach`` shorter at both ends."""
+    deg = math.degrees(angle)
+    region_r = shapely.affinity.rotate(region, -deg, origin=(0, 0))
+    minx, miny, maxx, maxy = region_r.bounds
+    n_bands = max(1, math.ceil((maxy - miny) / spacing - 1e-9))
+    ys = miny + ((maxy - miny) - (n_bands - 1) * spacing) / 2 + spacing * np.arange(n_bands)
+    lines = shapely.linestrings(
+        np.stack([np.column_stack([np.full(n_bands, minx - 1), ys]),
+                  np.column_stack([np.full(n_bands, maxx + 1), ys])], axis=1)
+    )  # fmt: skip
+    hits = shapely.intersection(region_r, lines)
+    parts = shapely.get_parts(hits)
+    lengths = shapely.length(parts)
+    lengths = lengths[lengths > 0]
+    sweeps = len(lengths)
+    length = float(np.maximum(lengths - 2 * reach, 1.0).sum())
+    return length + sweeps * (spacing + turn_m)
 
 
 def _visiting_sequence(

@@ -31,8 +31,10 @@ MIN_PASSAGE_M = 2.0
 class FreeSpaceModel:
     """The free-space geometry of one problem, in ENU metres.
 
-    ``target``: ground to image (AOI minus keep-out footprints). ``reachable``: the part of it a
-    camera in free space can see (within half the footprint's smaller side of ``flight``).
+    ``target``: ground to image (AOI minus keep-out footprints). ``reachable``: the reachable free
+    space, the paper's coverage target — the AOI outside every D_safe zone, within half the
+    footprint's smaller side of ``flight`` (the rings inside D_safe zones are imaged where sweeps
+    pass by, but a footprint narrower than 2·D_safe cannot reach the foot of a wall).
     ``flight``: where legs at survey altitude may go: the part of (boundary minus clusters)
     connected to home — a pocket walled in by obstacles is not flown into. ``free_target``:
     the part of the AOI outside every cluster (where sweeps fit without touching an obstacle).
@@ -68,8 +70,8 @@ def extract_free_space(problem: Problem, min_passage: float = MIN_PASSAGE_M) -> 
     boundary = flight_boundary(problem)
     flight = _home_component(boundary.difference(blocked), problem.home) if keep_out else boundary
     reach = min(problem.imaging.footprint_across, problem.imaging.footprint_along) / 2
-    reachable = target.intersection(flight.buffer(reach, quad_segs=4)) if keep_out else target
     free_target = aoi.difference(blocked) if keep_out else aoi
+    reachable = free_target.intersection(flight.buffer(reach, quad_segs=4)) if keep_out else aoi
     return FreeSpaceModel(
         aoi=aoi,
         keep_out=keep_out,

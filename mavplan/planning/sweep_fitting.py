@@ -200,9 +200,11 @@ def complete_coverage(
             break
         added: list[tuple[XY, XY]] = []
         for piece in pieces:
-            angle = _long_axis(piece)
-            found = [s for band in fit_band_sweeps(piece, flight, angle, spacing, edge_reach)
-                     for s in band]  # fmt: skip
+            angle, width = _long_axis(piece)
+            found: list[tuple[XY, XY]] = []
+            if width >= spacing:
+                found = [s for band in fit_band_sweeps(piece, flight, angle, spacing, edge_reach)
+                         for s in band]  # fmt: skip
             if not found:
                 found = _nearest_free_line(piece, flight, angle, across, edge_reach)
             if not found:
@@ -220,14 +222,16 @@ def complete_coverage(
     return extra
 
 
-def _long_axis(piece: Polygon) -> float:
+def _long_axis(piece: Polygon) -> tuple[float, float]:
+    """Direction (radians) of the piece's longest side of its minimum rotated rectangle, and the
+    rectangle's width across that direction."""
     rect = piece.minimum_rotated_rectangle
     if rect.geom_type != "Polygon":
-        return 0.0
+        return 0.0, 0.0
     c = np.asarray(rect.exterior.coords)
     e1, e2 = c[1] - c[0], c[2] - c[1]
-    e = e1 if np.hypot(*e1) >= np.hypot(*e2) else e2
-    return float(np.mod(np.arctan2(e[1], e[0]), np.pi))
+    long, short = (e1, e2) if np.hypot(*e1) >= np.hypot(*e2) else (e2, e1)
+    return float(np.mod(np.arctan2(long[1], long[0]), np.pi)), float(np.hypot(*short))
 
 
 def _nearest_free_line(
