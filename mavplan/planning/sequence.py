@@ -8,21 +8,27 @@ after every iteration the pheromone evaporates and each ant deposits ``K/L_k`` o
 (Eq. 4–6). Here:
 
 * :func:`aco_tour` is that algorithm for a plain closed TSP over an ``(n, n)`` distance matrix.
-  All ants step simultaneously: one ``(ants, n)`` row of Eq. 3 weights per step, sampled with a
-  cumulative sum and one uniform draw per ant, so an iteration costs ``n`` numpy steps whatever the
-  number of ants.
+  All ants step simultaneously: each step gathers an ``(ants, c)`` matrix of Eq. 3 weights (the
+  ants' candidate lists, masked by what each ant has visited) and samples it with cumulative sums
+  and one uniform per ant, so an iteration is ``n`` numpy steps whatever the number of ants.
 * :func:`order_sweeps` is the problem the planner actually has: every sweep flown exactly once,
   from either end, on an open route from home ``p`` to the end point ``q``. An ant standing at the
   exit end of a sweep chooses the *entry end* of an unvisited sweep and leaves from that sweep's
   other end; pheromone lives on (exit end, entry end) pairs and only the connections are counted
   (sweep lengths are the same whatever the order).
-* :func:`two_opt`, :func:`or_opt` (closed tours) and :func:`polish_sweeps` (sweep routes) are
-  deterministic local searches that polish the ants' best tour. They share one engine on an open
-  route of *items* that have an entry and an exit node (a TSP city is an item whose entry is its
-  exit): reversing a run of items also swaps each item's entry and exit (flies each sweep the other
-  way), and the move gains are exact also for asymmetric costs.
+* :func:`two_opt`, :func:`or_opt`, :func:`polish_tour` (closed tours) and :func:`polish_sweeps`
+  (sweep routes) are deterministic local searches that polish the ants' best tour. They share one
+  engine on an open route of *items* that have an entry and an exit node (a TSP city is an item
+  whose entry is its exit): reversing a run of items also swaps each item's entry and exit (flies
+  each sweep the other way), and the move gains are exact for asymmetric costs too.
 * :func:`zamboni_order` is the fixed-wing back-and-forth/Zamboni pattern: consecutive sweeps at
   least ``g`` spacings apart so that every turn is wide enough for the turn radius.
+
+Measured with ``benchmarks/aco_tsp.py`` (random cities in a 1 km square, defaults: 20 ants, 60
+iterations; shared 2-vCPU VM): ACO takes 0.1 s for 50 points, 0.2 s for 100, 0.4 s for 200 and
+0.6–0.75 s for 400 (sweep problems of N sweeps about 1.5× that: the ants choose among 2N ends).
+Unpolished ACO tours are within 1–4 % of 2-opt from the nearest-neighbour tour up to 200 points
+and 10 % at 400; polished, they are 2–3 % shorter than 2-opt(NN).
 
 Everything is a plain function of its arguments; the only randomness is a ``numpy`` Generator
 seeded from :attr:`AcoParams.seed`, created per call, so the same inputs give the same tour.
@@ -30,6 +36,7 @@ seeded from :attr:`AcoParams.seed`, created per call, so the same inputs give th
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -39,7 +46,8 @@ import numpy as np
 # Cost of a connection from exit points (M, dim) to entry points (M, dim) -> (M,) lengths.
 CostFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
-# Polishing applies at most this many non-overlapping improving moves per pass (best first).
+# Polishing tries at most this many improving moves per pass (best first; 4× for 2-opt with
+# symmetric costs, where stale moves are re-evaluated instead of skipped).
 _MOVES_PER_PASS = 64
 # Improvements smaller than this fraction of the typical connection cost are noise.
 _REL_TOL = 1e-9
@@ -55,26 +63,29 @@ class AcoParams:
     """Ant colony parameters (paper §3.5, Eq. 3–6).
 
     * ``alpha`` — α in Eq. 3, the weight of the pheromone trail τ.
-    * ``beta`` — β in Eq. 3, the weight of the visibility η = 1/d. With β = 5 the ants follow
-      nearby points strongly; on random 50–400 city instances β = 5 gave tours 2–6 % shorter than
-      β = 2 or 3 for the same number of iterations (``benchmarks/aco_tsp.py``).
-    * ``rho`` — ρ in Eq. 4, the evaporation rate: τ ← (1 − ρ) τ + Δτ.
+    * ``beta`` — β in Eq. 3, the weight of the visibility η = 1/d. β = 5 makes the ants follow
+      near points strongly: on random 100/200-city instances (8 each) its unpolished tours were
+      2.6 %/5.7 % longer than 2-opt(NN), against 5.2 %/13.9 % for β = 2 and 2.5 %/10.1 % for
+      β = 3; after polishing all are within 1 %.
+    * ``rho`` — ρ in Eq. 4, the evaporation rate: τ ← (1 − ρ) τ + Δτ. (ρ = 0.3 was about 1 %
+      better unpolished on the same instances, and equal after polishing.)
     * ``deposit`` — K in Eq. 6: each ant k adds K/L_k to the edges it used. It is scale free: L_k
       is measured in units of a reference length (the best ant tour of the first iteration), so
-      K/L_k ≈ K whatever the units of the distances. The initial trail is τ₀ = ``ants`` · K (the
-      Ant System's τ₀ = l / C_nn in the same units).
+      K/L_k ≈ K whatever the units of the distances. The initial trail is τ₀ = l · K (the Ant
+      System's τ₀ = l / C_nn in the same units).
     * ``ants`` — l, the number of ants; ``None`` means min(20, n) for n points (or sweeps).
     * ``iterations`` — n_itr, the number of colony iterations.
-    * ``elitist`` — e, optional elitist ants (Dorigo's elitist Ant System, not in the paper):
-      after Eq. 4–6 the best-so-far tour gets an extra e · K/L_best. 0 is the paper's rule.
-      Measured on the benchmark instances (same 60 iterations × 20 ants): e = 5 shortens
-      unpolished tours by 1–4 % on 100–400 cities and is neutral on 50, and after polishing the
-      two are within 1 %. The default keeps a small elitist deposit, e = 5.
-    * ``candidates`` — size of the candidate lists (not in the paper; Dorigo & Stützle's standard
-      speed-up): an ant applies Eq. 3 to the ``candidates`` nearest allowed points of its current
-      point, and to all allowed points only when those are used up. With β = 5 the points beyond
-      the 20 nearest carry a negligible share of Eq. 3, and the step costs O(c) instead of O(n).
-      0 means every allowed point, always (the paper's rule, exactly).
+    * ``elitist`` — e, elitist ants (Dorigo's elitist Ant System, not in the paper): after
+      Eq. 4–6 the best-so-far tour also gets e · K/L_best. ``None`` means e = l; 0 is the paper's
+      rule exactly. Measured (same instances): e = l shortens unpolished tours by 1–2 %
+      (2.6 %/5.7 % over 2-opt(NN) against 3.6 %/7.6 % with e = 0) and is neutral (±1 %) after
+      polishing, so it is on by default.
+    * ``candidates`` — candidate list length (not in the paper; the standard ACO speed-up of
+      Dorigo & Stützle): an ant applies Eq. 3 to the ``candidates`` nearest points (sweeps: the
+      ends of about that many sweeps) of where it stands that it has not visited, and to all the
+      allowed points only when those are used up. With β = 5 the farther points carry a
+      negligible share of Eq. 3 (the tours were as good as with 0), and a step costs O(c) instead
+      of O(n). 0 means all allowed points always: the paper's Eq. 3 exactly.
     * ``seed`` — seed of the ``numpy`` Generator (start points and Eq. 3 draws): the same seed
       always gives the same tour.
     """
@@ -85,8 +96,8 @@ class AcoParams:
     deposit: float = 1.0
     ants: int | None = None
     iterations: int = 60
-    elitist: float = 5.0
-    candidates: int = 20
+    elitist: float | None = None
+    candidates: int = 24
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -100,7 +111,7 @@ class AcoParams:
             raise ValueError("ACO needs at least one ant")
         if self.iterations < 1:
             raise ValueError("ACO needs at least one iteration")
-        if not self.elitist >= 0:
+        if self.elitist is not None and not self.elitist >= 0:
             raise ValueError("ACO elitist weight must be >= 0")
         if self.candidates < 0:
             raise ValueError("ACO candidate list size must be >= 0 (0: all points)")
@@ -108,6 +119,10 @@ class AcoParams:
     def ants_for(self, n: int) -> int:
         """The number of ants l used for a problem with ``n`` points (or sweeps)."""
         return self.ants if self.ants is not None else max(1, min(20, n))
+
+    def elitist_for(self, ants: int) -> float:
+        """The elitist weight e used with ``ants`` ants."""
+        return float(ants) if self.elitist is None else float(self.elitist)
 
 
 # --------------------------------------------------------------------------------------------
@@ -175,23 +190,31 @@ _MAX_VISIBILITY = 1e200
 
 @dataclass(frozen=True)
 class _Colony:
-    """One ACO problem: ants stand on *rows* (exit states) and choose *entries*.
+    """One ACO problem: ants stand on *rows* (exit states) and choose *entries* (columns).
 
     ``cost[r, e]`` is the connection cost from row r to entry e and ``invalid[r, e]`` marks
-    entries never allowed from row r (the point itself; the ends of the sweep just flown).
-    Entering e uses up ``group[e]`` (the sweep; ``None``: the entry itself) and puts the ant on
-    row ``exit_row[e]`` (the sweep's other end; ``None``: the entry itself).
+    entries never allowed from row r. A TSP (``paired`` false) has one row and one entry per
+    point. Sweeps (``paired``) have the entries 2i, 2i+1 (the ends of sweep i) and the rows
+    0..2N−1 (standing at that end) plus row 2N (the start point): entering e uses up both ends of
+    its sweep and leaves the ant on row e ^ 1, the sweep's other end.
     """
 
     cost: np.ndarray
     invalid: np.ndarray
-    group: np.ndarray | None
-    exit_row: np.ndarray | None
-    n_groups: int
+    paired: bool
     closed: bool  # TSP: ants start on a random entry and return to it
     start_row: int  # open route: the row every ant starts from
     to_end: np.ndarray | None  # open route: (R,) cost from a row to the end point
     mirror: bool  # symmetric costs: deposit on (r, e) and (e, r)
+
+    @property
+    def n_items(self) -> int:
+        """Points or sweeps."""
+        m = self.cost.shape[1]
+        return m // 2 if self.paired else m
+
+    def exit_row(self, entries: np.ndarray) -> np.ndarray:
+        return entries ^ 1 if self.paired else entries
 
 
 # Eq. 3 weights are floored here so that an ant with an allowed entry always has a positive
@@ -206,95 +229,115 @@ def _weights(tau: np.ndarray, eta_b: np.ndarray, alpha: float) -> np.ndarray:
     return np.maximum(w, _MIN_WEIGHT, out=w)
 
 
-def _fallback(weights, rows, allowed_groups, group, u) -> np.ndarray:
-    """Eq. 3 over every allowed entry, for ants whose candidate list is used up."""
-    p = weights.take(rows, axis=0)
-    p *= allowed_groups if group is None else allowed_groups[:, group]
-    cs = _acc(p, axis=1)
-    return np.greater(cs, u * cs[:, -1:]).argmax(axis=1)
+def _fallback(trail, row: int, allowed: np.ndarray, u: float) -> int:
+    """Eq. 3 over every allowed entry (``allowed`` (M,) is 1 or 0), for an ant whose candidate
+    list is used up."""
+    tau, eta_b, alpha = trail
+    p = _weights(tau[row], eta_b[row], alpha)
+    p *= allowed
+    cs = _acc(p)
+    return int(cs.searchsorted(u * cs[-1], side="right"))
+
+
+@dataclass(frozen=True)
+class _Tables:
+    """The candidate lists laid out so that a step of all ants is a dozen numpy calls.
+
+    Every ant k owns a block of ``block`` cells of the flat ``allowed`` array, starting at
+    ``offset[k]``: cell e is 1 while entry e is allowed, the last cell is the sentinel's (always
+    1). ``cells`` has one row per ant and row, ``offset[k] + r``, holding the cells of row r's
+    candidates; the row an ant moves to has the same number as the cell it chose (a TSP) or that
+    number ^ 1 (sweeps, as the block is even). Slot 0 of every row is the sentinel, lighter than
+    any real entry: an ant picks it only when its candidates are used up.
+    """
+
+    cand: np.ndarray  # (R, c) candidate entries of each row, nearest first
+    flat: np.ndarray  # (R, c) their positions in a flattened (R, M) array
+    eta_b: np.ndarray  # (R, c) their η^β
+    block: int
+    cells: np.ndarray  # (ants · block, c + 1)
+    offset: np.ndarray  # (ants,)
+    slot_off: np.ndarray  # (ants,) ant k's offset in a flattened (ants, c + 1) gather
+
+
+def _tables(col: _Colony, cand: np.ndarray, eta_b: np.ndarray, ants: int) -> _Tables:
+    r_rows, width = cand.shape
+    m_entries = col.cost.shape[1]
+    block = m_entries + 2 if col.paired else m_entries + 1  # ≥ rows; even when paired
+    sentinel = block - 1
+    offset = np.arange(ants) * block
+    cells = np.full((block, width + 1), sentinel)  # rows past R only ever hold the sentinel
+    cells[:r_rows, 1:] = cand
+    flat = cand + np.arange(r_rows)[:, None] * m_entries
+    return _Tables(
+        cand=cand,
+        flat=flat,
+        eta_b=eta_b.reshape(-1).take(flat),
+        block=block,
+        cells=(cells[None] + offset[:, None, None]).reshape(-1, width + 1),
+        offset=offset,
+        slot_off=np.arange(ants) * (width + 1),
+    )
 
 
 def _construct(
-    weights: np.ndarray,
-    cand: np.ndarray,
+    tab: _Tables,
+    trail: tuple[np.ndarray, np.ndarray, float],
     col: _Colony,
     cur: np.ndarray,
-    visited: np.ndarray,
+    first: np.ndarray | None,
+    steps: int,
     draws: np.ndarray,
 ) -> np.ndarray:
     """All ants build their tours at once, one Eq. 3 choice per step.
 
-    ``weights`` (R, M) are the Eq. 3 numerators τ^α η^β and ``cand`` (R, c) the candidate
-    entries of each row, nearest first; ants start on rows ``cur``; ``visited`` (ants, groups)
-    marks the groups already used; ``draws`` (steps, ants, 1) are the uniforms, one per ant and
-    step. Each step gathers the (ants, c) candidate weights, masks them with the ants' allowed
-    sets and samples by cumulative sum; an ant whose candidates are all used up samples Eq. 3
-    over all allowed entries instead. Returns the chosen entries, (steps, ants).
-
-    To keep each step to a dozen numpy calls, every ant k has its own copy of the tables, indexed
-    by ``k·R + row``: the flat positions of the candidates' groups in the ants' ``allowed`` array,
-    and the table rows the ant moves to. Slot 0 of every row is a sentinel that is always allowed
-    and weighs far less than any real candidate, so an ant picks it only when its candidates are
-    used up, which is how those ants are found.
+    ``trail`` = (τ, η^β, α), each (R, M), gives the Eq. 3 numerators; the ants start on rows
+    ``cur``, having used up the entries ``first`` (a TSP: the start point); ``draws``
+    (steps, ants, 1) are the uniforms, one per ant and step. Each step gathers the (ants, c)
+    weights of the ants' candidate lists, masks them with the allowed cells and samples by
+    cumulative sum; an ant whose candidates are all used up samples Eq. 3 over all its allowed
+    entries instead. Returns the chosen entries, (steps, ants).
     """
-    ants, n_groups = visited.shape
-    r_rows, width = cand.shape
-    group = col.group if col.group is not None else np.arange(weights.shape[1])
-    exit_row = col.exit_row if col.exit_row is not None else np.arange(weights.shape[1])
-    allowed = np.ones((ants, n_groups + 1))  # the last column is the sentinel's, always 1
-    allowed[:, :n_groups] -= visited
-    aflat = allowed.reshape(-1)
-    aoff = np.arange(ants) * (n_groups + 1)
-    row_off = np.arange(ants) * r_rows
-    slot_off = np.arange(ants) * (width + 1)
-    rows_ix = np.arange(r_rows)[:, None]
-    base_w = np.column_stack([np.full(r_rows, _SENTINEL_WEIGHT), weights[rows_ix, cand]])
-    cells = np.column_stack([np.full(r_rows, n_groups), group[cand]])
-    same = col.group is None and col.exit_row is None
-    if same:  # TSP: with one padding row per ant, an ant's cell and its next row coincide
-        base_w = np.vstack([base_w, np.zeros((1, width + 1))])
-        cells = np.vstack([cells, cells[:1]])
-        row_off = aoff
-    wtab = np.tile(base_w, (ants, 1))
-    gtab = (cells[None] + aoff[:, None, None]).reshape(-1, width + 1)
-    if same:
-        ntab = gtab
-    else:  # the sentinel keeps the ant where it is (the fallback then moves it)
-        nxt_rows = np.column_stack([np.arange(r_rows), exit_row[cand]])
-        ntab = (nxt_rows[None] + row_off[:, None, None]).reshape(-1, width + 1)
-    upper = np.triu(np.ones((width + 1, width + 1)))  # p · upper: row-wise cumulative sums
-    moves = np.empty((draws.shape[0], ants), np.intp)  # the table rows the ants move to
-    at = cur + row_off
-    for s in range(draws.shape[0]):
-        cg = gtab.take(at, axis=0)
-        pc = wtab.take(at, axis=0)
-        pc *= aflat.take(cg)
-        cs = np.dot(pc, upper)
+    tau, eta_b, alpha = trail
+    ants = cur.size
+    m_entries = tau.shape[1]
+    width = tab.cand.shape[1]
+    wtab = np.zeros((tab.block, width + 1))
+    wtab[:, 0] = _SENTINEL_WEIGHT
+    wtab[: tab.cand.shape[0], 1:] = _weights(tau.reshape(-1).take(tab.flat), tab.eta_b, alpha)
+    allowed = np.ones(ants * tab.block)
+    cells, offset, slot_off = tab.cells, tab.offset, tab.slot_off
+    if first is not None:
+        allowed[offset + first] = 0.0
+    paired = col.paired
+    moves = np.empty((steps, ants), np.intp)  # the table rows the ants move to
+    at = cur + offset
+    for s in range(steps):
+        cg = cells.take(at, axis=0)
+        pc = wtab.take(cur, axis=0)
+        pc *= allowed.take(cg)
+        cs = _acc(pc, axis=1)
         slot = np.greater(cs, draws[s] * cs[:, -1:]).argmax(axis=1)
         stuck = _min(slot) == 0
         slot += slot_off
-        if same:
-            nxt = used = cg.take(slot, out=moves[s])
+        if paired:
+            used = cg.take(slot)  # the cell of the chosen entry
+            nxt = np.bitwise_xor(used, 1, out=moves[s])  # the sweep's other end
         else:
-            used = cg.take(slot)  # flat position in ``allowed`` of the chosen group
-            nxt = ntab.take(at, axis=0).take(slot, out=moves[s])
-        if stuck:
-            miss = (slot == slot_off).nonzero()[0]
-            rows = at[miss] - row_off[miss]
-            u = draws[s][miss]
-            e = _fallback(weights, rows, allowed[miss, :n_groups], col.group, u)
-            used[miss] = aoff[miss] + group[e]
-            nxt[miss] = row_off[miss] + exit_row[e]
-        aflat.put(used, 0.0)
+            nxt = used = cg.take(slot, out=moves[s])
+        if stuck:  # usually a single ant: plain indexing is cheaper than fancy indexing
+            for k in (slot == slot_off).nonzero()[0].tolist():
+                base = int(offset[k])
+                ok = allowed[base : base + m_entries]
+                e = _fallback(trail, int(cur[k]), ok, float(draws[s, k, 0]))
+                used[k] = base + e
+                nxt[k] = base + (e ^ 1 if paired else e)
+        allowed.put(used, 0.0)
+        if paired:
+            allowed.put(nxt, 0.0)
         at = nxt
-    return _entries_of_moves(moves - row_off, col)
-
-
-def _entries_of_moves(rows: np.ndarray, col: _Colony) -> np.ndarray:
-    """The entries that put the ants on ``rows`` (exit_row is the identity or e ↦ e ^ 1)."""
-    if col.exit_row is None:
-        return rows
-    return col.exit_row[rows]
+        cur = nxt - offset
+    return col.exit_row(moves - offset)
 
 
 def _run_colony(col: _Colony, params: AcoParams) -> tuple[np.ndarray, int]:
@@ -302,13 +345,14 @@ def _run_colony(col: _Colony, params: AcoParams) -> tuple[np.ndarray, int]:
     tour, its first entry (the ant's random start point, not repeated in the sequence)."""
     rng = np.random.default_rng(params.seed)
     r_rows, m_entries = col.cost.shape
-    ants = params.ants_for(col.n_groups)
-    steps = col.n_groups - 1 if col.closed else col.n_groups
-    exit_row = col.exit_row if col.exit_row is not None else np.arange(m_entries)
+    n_items = col.n_items
+    ants = params.ants_for(n_items)
+    steps = n_items - 1 if col.closed else n_items
 
     key = np.where(col.invalid, np.inf, col.cost)
     n_invalid = int(col.invalid.sum(axis=1).max())
-    width = m_entries if params.candidates == 0 else min(m_entries, params.candidates + n_invalid)
+    width = (2 if col.paired else 1) * params.candidates + n_invalid  # a sweep has two entries
+    width = m_entries if params.candidates == 0 else min(m_entries, width)
     cand = np.ascontiguousarray(np.argsort(key, axis=1, kind="stable")[:, :width])
     typical = _typical(col.cost)
     with np.errstate(divide="ignore", over="ignore"):
@@ -319,30 +363,29 @@ def _run_colony(col: _Colony, params: AcoParams) -> tuple[np.ndarray, int]:
     tau = np.full((r_rows, m_entries), float(ants) * params.deposit)
     scale = 1.0
 
-    ar = np.arange(ants)
+    tab = _tables(col, cand, eta_b, ants)
+    elite = params.elitist_for(ants)
     best_len = math.inf
     best_rows = best_picks = np.empty(0, np.intp)
     best_first = -1
     ref = 1.0
     for it in range(params.iterations):
-        weights = _weights(tau, eta_b, params.alpha)
-        visited = np.zeros((ants, col.n_groups))
         if col.closed:
             first = rng.integers(m_entries, size=ants)
-            visited[ar, first if col.group is None else col.group[first]] = 1.0
-            cur = exit_row[first]
+            cur = col.exit_row(first)
         else:
             first = np.full(ants, -1)
             cur = np.full(ants, col.start_row, np.intp)
         draws = rng.random((steps, ants, 1)) * _BELOW_ONE
-        picks = _construct(weights, cand, col, cur, visited, draws).T  # (ants, steps)
+        trail = (tau, eta_b, params.alpha)
+        picks = _construct(tab, trail, col, cur, first if col.closed else None, steps, draws).T
         if col.closed:
             picks = np.column_stack([picks, first])  # the closing edge back to the start
-            rows = exit_row[np.column_stack([first, picks[:, :-1]])]
+            rows = col.exit_row(np.column_stack([first, picks[:, :-1]]))
             lengths = col.cost[rows, picks].sum(axis=1)
         else:
-            rows = np.column_stack([cur, exit_row[picks[:, :-1]]])
-            lengths = col.cost[rows, picks].sum(axis=1) + col.to_end[exit_row[picks[:, -1]]]
+            rows = np.column_stack([cur, col.exit_row(picks[:, :-1])])
+            lengths = col.cost[rows, picks].sum(axis=1) + col.to_end[col.exit_row(picks[:, -1])]
         k = int(np.argmin(lengths))
         if it == 0:
             ref = float(lengths[k]) if lengths[k] > 0 else 1.0
@@ -356,8 +399,8 @@ def _run_colony(col: _Colony, params: AcoParams) -> tuple[np.ndarray, int]:
             scale = 1.0
         amount = params.deposit * ref / np.maximum(lengths, 1e-12 * ref) / scale
         _deposit(tau, rows, picks, amount[:, None], col.mirror)
-        if params.elitist > 0:
-            bonus = params.elitist * params.deposit * ref / max(best_len, 1e-12 * ref) / scale
+        if elite > 0:
+            bonus = elite * params.deposit * ref / max(best_len, 1e-12 * ref) / scale
             _deposit(tau, best_rows, best_picks, bonus, col.mirror)
     if col.closed:
         return best_picks[:-1], best_first
@@ -396,9 +439,7 @@ def aco_tour(dist: np.ndarray, params: AcoParams | None = None) -> np.ndarray:
     col = _Colony(
         cost=d,
         invalid=np.eye(n, dtype=bool),
-        group=None,
-        exit_row=None,
-        n_groups=n,
+        paired=False,
         closed=True,
         start_row=-1,
         to_end=None,
@@ -428,9 +469,9 @@ def _polish_route(
 
     Item k is entered at node ``entry[k-1]`` and left at ``exit_[k-1]``; the connection cost from
     node a to node b is ``c[a, b]``. Reversing items swaps each one's entry and exit. Every pass
-    evaluates all moves of a kind at once (numpy), then applies the best improving moves whose
-    spans do not overlap (at most ``_MOVES_PER_PASS``, best first, so the result does not depend
-    on anything but the inputs). Returns the new entry/exit arrays and the number of moves.
+    evaluates all moves of a kind at once (numpy), then applies the best improving ones in turn,
+    best first, skipping those that an earlier move of the pass made stale; the result depends on
+    nothing but the inputs. Returns the new entry/exit arrays and the number of moves.
     """
     y = entry.astype(np.intp).copy()
     x = exit_.astype(np.intp).copy()
@@ -442,11 +483,14 @@ def _polish_route(
         nbrs = _neighbours(c, start, end)
     # 2-opt moves (a, b) need a < b: the others are masked with +inf.
     lower = np.where(np.tri(n + 1, dtype=bool), np.inf, 0.0) if two else None
+    # Connections inside a route never touch the start or end node: only the rest must be.
+    inner = np.setdiff1d(np.arange(c.shape[0]), [start, end])
+    symmetric = bool(np.array_equal(c[np.ix_(inner, inner)], c[np.ix_(inner, inner)].T))
     moves = 0
     while True:
         found = 0
         if two:
-            while f := _two_opt_pass(y, x, start, end, c, tol, lower):
+            while f := _two_opt_pass(y, x, start, end, c, tol, lower, symmetric):
                 found += f
         if oropt:
             while f := _or_opt_pass(y, x, start, end, c, tol, nbrs):
@@ -468,12 +512,13 @@ def _route_views(y, x, start, end, c):
     return xv, yv, conn, prefix
 
 
-def _select(delta: np.ndarray, tol: float) -> np.ndarray:
-    """Flat indices of the best improving entries of ``delta``, best first (ties: lowest index)."""
+def _select(delta: np.ndarray, tol: float, most: int = _MOVES_PER_PASS) -> np.ndarray:
+    """Flat indices of the ``most`` best improving entries of ``delta``, best first (ties: lowest
+    index)."""
     flat = delta.ravel()
     cand = np.flatnonzero(flat < -tol)
-    if cand.size > _MOVES_PER_PASS:
-        cand = cand[np.argpartition(flat[cand], _MOVES_PER_PASS - 1)[:_MOVES_PER_PASS]]
+    if cand.size > most:
+        cand = cand[np.argpartition(flat[cand], most - 1)[:most]]
     return cand[np.lexsort((cand, flat[cand]))]
 
 
@@ -481,14 +526,19 @@ def _disjoint(spans: list[tuple[int, int]], lo: int, hi: int) -> bool:
     return all(hi <= a or lo >= b for a, b in spans)
 
 
-def _two_opt_pass(y, x, start, end, c, tol, lower) -> int:
+def _two_opt_pass(y, x, start, end, c, tol, lower, symmetric) -> int:
     """Reverse items a+1..b (0 ≤ a < b ≤ N): connections a and b are replaced by
-    X_a → X_b and Y_{a+1} → Y_{b+1}, the connections inside are flown backwards."""
+    X_a → X_b and Y_{a+1} → Y_{b+1}, the connections inside are flown backwards.
+
+    All moves are evaluated at once; then the best ones are applied in turn. With symmetric
+    costs a move's gain depends on its four end nodes only, so each is re-evaluated on the current
+    route just before it is applied; otherwise only moves disjoint from those applied are.
+    """
     n = y.size
     xv, yv, conn, prefix = _route_views(y, x, start, end, c)
     delta = (
-        c[xv[:, None], xv[None, :]]
-        + c[yv[:, None], yv[None, :]]
+        c.take(xv, axis=0).take(xv, axis=1)
+        + c.take(yv, axis=0).take(yv, axis=1)
         - conn[:, None]
         - conn[None, :]
         + prefix[None, : n + 1]
@@ -496,13 +546,21 @@ def _two_opt_pass(y, x, start, end, c, tol, lower) -> int:
         + lower
     )
     spans: list[tuple[int, int]] = []
-    for flat in _select(delta, tol):
+    applied = 0
+    for flat in _select(delta, tol, 4 * _MOVES_PER_PASS if symmetric else _MOVES_PER_PASS):
         a, b = divmod(int(flat), n + 1)
-        if not _disjoint(spans, a, b + 1):
+        if symmetric:
+            xa = start if a == 0 else x[a - 1]
+            ya, xb = y[a], x[b - 1]
+            yb = end if b == n else y[b]
+            if c[xa, xb] + c[ya, yb] - c[xa, ya] - c[xb, yb] >= -tol:
+                continue
+        elif not _disjoint(spans, a, b + 1):
             continue
         spans.append((a, b + 1))
         y[a:b], x[a:b] = x[a:b][::-1].copy(), y[a:b][::-1].copy()
-    return len(spans)
+        applied += 1
+    return applied
 
 
 def _neighbours(c: np.ndarray, start: int, end: int) -> tuple[np.ndarray, np.ndarray]:
@@ -701,9 +759,7 @@ def _sweep_colony(c: np.ndarray) -> _Colony:
     return _Colony(
         cost=c[: n_ends + 1, :n_ends],
         invalid=invalid,
-        group=ends_ix // 2,
-        exit_row=ends_ix ^ 1,
-        n_groups=n_ends // 2,
+        paired=True,
         closed=False,
         start_row=n_ends,
         to_end=c[: n_ends + 1, n_ends + 1],
@@ -775,8 +831,10 @@ def order_sweeps(
     cost, and then leaves from that sweep's other end; pheromone is laid on (exit end, entry end)
     pairs. All ants start at p; the route length L_k of Eq. 6 counts the connections only, p → …
     → q. ``cost(exits (M, dim), entries (M, dim)) -> (M,)`` replaces the Euclidean connection
-    length (e.g. obstacle-aware lengths; ``inf`` or a huge value forbids a connection). With
-    ``polish`` the ants' best route is finished with :func:`polish_sweeps`.
+    length (e.g. obstacle-aware lengths; ``inf`` or a huge value forbids a connection); it is
+    called once, with all M = (2N+1)² (exit, entry) pairs. With ``polish`` the ants' best route
+    is finished with :func:`polish_sweeps`, which shortened the connections by 1–3 % on 50
+    sweeps and 7–20 % on 400 in ``benchmarks/aco_tsp.py``. Deterministic for a given seed.
     """
     params = params or AcoParams()
     c = _sweep_costs(ends, start, end, cost)
@@ -817,28 +875,8 @@ def _zamboni_block(base: int, size: int) -> list[int]:
     return [base + v for v in seq]
 
 
-def zamboni_order(n: int, gap: int) -> list[int]:
-    """Back-and-forth/Zamboni order of ``n`` parallel sweeps (indices in band order) in which
-    consecutive sweeps are at least ``gap`` spacings apart (paper §3.6, Fig. 7b: fixed-wing
-    turns), every sweep once; the direction simply alternates from sweep to sweep.
-
-    The sweeps are cut into consecutive blocks of about 2g+1 sweeps, each flown as a small
-    Zamboni (interleaving its lower and upper half). A block of 2k−1 sweeps is flown
-    0, k, 1, k+1, …, 2k−2, k−1 and one of 2k sweeps k, 0, k+1, 1, …, 2k−1, k−1, so every turn
-    inside spans k or k±1 spacings; each block ends in its middle, ≥ g + 1 spacings below the
-    next block's first sweep. With q = ⌊n/(2g+1)⌋ blocks of 2g+1 (the first one even-sized when
-    the parity requires it, the remainder spread two sweeps at a time), every turn spans g or
-    g + 1 spacings in the standard blocks and at most about 2g + 2 overall, e.g. g = 2:
-    0, 3, 1, 4, 2, 5, 8, 6, 9, 7, …
-
-    For n ≥ 2g every consecutive pair is ≥ g apart. For n < 2g that is impossible (a middle
-    sweep has no partner g away); the same interleaving then keeps the turns as wide as the
-    field allows. ``gap`` ≤ 1 gives the plain serpentine 0, 1, …, n−1.
-    """
-    if n < 0:
-        raise ValueError("the number of sweeps must be >= 0")
-    if gap <= 1 or n <= 2:
-        return list(range(n))
+def _zamboni_blocks(n: int, gap: int) -> list[int]:
+    """Consecutive blocks of about 2g+1 sweeps, each a small Zamboni (see :func:`zamboni_order`)."""
     unit = 2 * gap + 1
     blocks = max(1, n // unit)
     if n < unit:
@@ -857,3 +895,74 @@ def zamboni_order(n: int, gap: int) -> list[int]:
         order.extend(_zamboni_block(base, size))
         base += size
     return order
+
+
+def _zamboni_racetrack(n: int, gap: int) -> list[int] | None:
+    """g passes over the field, pass r flying the sweeps r, r+g, r+2g, … up (r even) or down
+    (r odd), so every turn spans exactly g spacings except where one pass hands over to the
+    next. Each hand-over is re-ordered among the last w sweeps of one pass and the first w of
+    the next (w = 2, else 3, by brute force) for the shortest valid turns. ``None`` when the
+    passes are too short for that or a hand-over cannot be fixed."""
+    passes = [list(range(r, n, gap)) for r in range(gap)]
+    passes = [p if r % 2 == 0 else p[::-1] for r, p in enumerate(passes)]
+    if min(len(p) for p in passes) < 7:  # hand-over windows must not overlap
+        return None
+    order = passes[0]
+    for nxt in passes[1:]:
+        fixed = _hand_over(order, nxt, gap)
+        if fixed is None:
+            return None
+        order = fixed
+    return order
+
+
+def _hand_over(head: list[int], tail: list[int], gap: int) -> list[int] | None:
+    if abs(head[-1] - tail[0]) >= gap:
+        return head + tail
+    for w in (2, 3):
+        before, after = head[-w - 1], tail[w]
+        best: tuple[int, tuple[int, ...]] | None = None
+        for perm in itertools.permutations(head[-w:] + tail[:w]):
+            path = (before, *perm, after)
+            steps = [abs(a - b) for a, b in zip(path, path[1:])]
+            if min(steps) >= gap and (best is None or sum(steps) < best[0]):
+                best = (sum(steps), perm)
+        if best is not None:
+            return head[:-w] + list(best[1]) + tail[w:]
+    return None
+
+
+def zamboni_order(n: int, gap: int) -> list[int]:
+    """Back-and-forth/Zamboni order of ``n`` parallel sweeps (indices in band order) in which
+    consecutive sweeps are at least ``gap`` spacings apart (paper §3.6, Fig. 7b: fixed-wing
+    turns), every sweep once; the direction simply alternates from sweep to sweep.
+
+    Two patterns are built and the one with the smaller total turn span is returned:
+
+    * Blocks: the sweeps are cut into consecutive blocks of about 2g+1, each flown as a small
+      Zamboni (interleaving its lower and upper half). A block of 2k−1 sweeps is flown
+      0, k, 1, k+1, …, 2k−2, k−1 and one of 2k sweeps k, 0, k+1, 1, …, 2k−1, k−1, so every turn
+      inside spans k or k±1 spacings, and each block ends in its middle, ≥ g + 1 spacings below
+      the next block's first sweep. With ⌊n/(2g+1)⌋ blocks (the first one 2g long when the
+      parity requires it, the remainder spread two sweeps at a time) turns span g or g + 1
+      spacings, at most about 2g + 2, e.g. g = 2: 0, 3, 1, 4, 2, 5, 8, 6, 9, 7.
+    * Racetrack (long fields): g passes, pass r flying r, r+g, r+2g, … up or down, the
+      brief's 0, 2, 4, …, then back …, 5, 3, 1 for g = 2. Turns span exactly g spacings, except
+      at the g − 1 hand-overs between passes, which are re-ordered locally so that they too
+      span ≥ g; about n·g in total against the blocks' n·(g + ½).
+
+    For n ≥ 2g every consecutive pair is ≥ g apart. For n < 2g that is impossible (a middle
+    sweep has no partner g away); the block interleaving then keeps the turns as wide as the
+    field allows. ``gap`` ≤ 1 gives the plain serpentine 0, 1, …, n−1.
+    """
+    if n < 0:
+        raise ValueError("the number of sweeps must be >= 0")
+    if gap <= 1 or n <= 2:
+        return list(range(n))
+    best = _zamboni_blocks(n, gap)
+    track = _zamboni_racetrack(n, gap)
+    if track is not None:
+        span = sum(abs(a - b) for a, b in zip(track, track[1:]))
+        if span < sum(abs(a - b) for a, b in zip(best, best[1:])):
+            best = track
+    return best
