@@ -66,6 +66,7 @@ def free_space(region: BaseGeometry) -> FreeSpace:
     rings = [Polygon(r) for p in parts for r in p.interiors]
     holes = shapely.buffer(np.asarray(rings, dtype=object), -_TOLERANCE_M, quad_segs=1)
     holes = holes[~shapely.is_empty(holes)] if len(rings) else np.empty(0, dtype=object)
+    shapely.prepare(holes)
     return FreeSpace(region, outer, holes, shapely.STRtree(holes), _reflex_vertices(region))
 
 
@@ -74,8 +75,12 @@ def segments_free(space: FreeSpace, lines: np.ndarray) -> np.ndarray:
     ok = np.asarray(shapely.covers(space.outer, lines), bool)
     if len(space.holes) and ok.any():
         candidates = np.flatnonzero(ok)
-        hit, _ = space.hole_tree.query(lines[candidates], predicate="intersects")
-        ok[candidates[np.unique(hit)]] = False
+        # Bounding boxes from the tree, then the exact test with the holes prepared (an STRtree
+        # predicate would prepare the lines instead, which costs ~100x more here).
+        line_idx, hole_idx = space.hole_tree.query(lines[candidates])
+        if len(line_idx):
+            hit = shapely.intersects(space.holes[hole_idx], lines[candidates][line_idx])
+            ok[candidates[np.unique(line_idx[hit])]] = False
     return ok
 
 
@@ -127,7 +132,11 @@ def connect(space: FreeSpace, a: XY, b: XY) -> list[XY]:
             )
     reach = WINDOW_STRETCH * math.dist(a, b) + WINDOW_SLACK_M
     for _ in range(WINDOW_TRIES):
-        local = free_space(space.region.intersection(ellipse_cover(a, b, reach)))
+        window = ellipse_cover(a, b, reach)
+        # clip_by_rect first: intersecting the window with the whole city's free space walks
+        # every hole; clipping to the window's box is a cheap linear pass.
+        near = shapely.clip_by_rect(space.region, *window.bounds)
+        local = free_space(shapely.make_valid(near).intersection(window))
         try:
             found = _search(local, a, b)
         except PlanningError:

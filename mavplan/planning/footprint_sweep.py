@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -42,7 +42,7 @@ from .free_space import FreeSpaceModel, extract_free_space
 from .path_search import build_path, edge_reach
 from .problem import Problem, polygons_of
 from .sequence import AcoParams, order_sweeps, zamboni_order
-from .sweep_fitting import complete_coverage, fit_band_sweeps
+from .sweep_fitting import LineCutter, complete_coverage, fit_band_sweeps
 from .waypoint_graph import connection, graph_context
 
 XY = tuple[float, float]
@@ -60,6 +60,8 @@ class SweepPlannerConfig:
     polish: bool = True
     obstacle_aware_order: bool = True
     aco: AcoParams = field(default_factory=AcoParams)
+    # Cap on ACO iterations × sweeps (0 = the paper's fixed iteration count).
+    aco_budget: int = 6000
 
 
 DEFAULT = SweepPlannerConfig()
@@ -70,6 +72,7 @@ PAPER = SweepPlannerConfig(
     complete_coverage=False,
     polish=False,
     obstacle_aware_order=False,
+    aco_budget=0,
 )
 
 
@@ -205,13 +208,8 @@ def estimated_direction_cost(
     minx, miny, maxx, maxy = region_r.bounds
     n_bands = max(1, math.ceil((maxy - miny) / spacing - 1e-9))
     ys = miny + ((maxy - miny) - (n_bands - 1) * spacing) / 2 + spacing * np.arange(n_bands)
-    lines = shapely.linestrings(
-        np.stack([np.column_stack([np.full(n_bands, minx - 1), ys]),
-                  np.column_stack([np.full(n_bands, maxx + 1), ys])], axis=1)
-    )  # fmt: skip
-    hits = shapely.intersection(region_r, lines)
-    parts = shapely.get_parts(hits)
-    lengths = shapely.length(parts)
+    cutter = LineCutter(region_r, minx - 1, maxx + 1)
+    lengths = np.asarray([b - a for y in ys for a, b in cutter.intervals(float(y))])
     lengths = lengths[lengths > 0]
     sweeps = len(lengths)
     length = float(np.maximum(lengths - 2 * reach, 1.0).sum())
@@ -231,11 +229,16 @@ def _visiting_sequence(
     ends = np.asarray(sweeps, float)
     near = max(200.0, 10 * problem.imaging.spacing)
     cost = _obstacle_aware_cost(fs, near) if config.obstacle_aware_order else None
+    params = config.aco
+    if config.aco_budget and params.iterations * len(sweeps) > config.aco_budget:
+        # ACO's cost grows with ants × iterations × n; past a few hundred sweeps the polish
+        # recovers what fewer iterations lose (1500 m city: 60 → 14 iterations, +0.3 % length).
+        params = replace(params, iterations=max(5, config.aco_budget // len(sweeps)))
     order = order_sweeps(
         ends,
         np.asarray(problem.home, float),
         np.asarray(problem.home, float),
-        config.aco,
+        params,
         cost=cost,
         polish=config.polish,
     )
@@ -243,18 +246,19 @@ def _visiting_sequence(
 
 
 def _obstacle_aware_cost(fs: FreeSpaceModel, near_m: float):
-    """Connection cost for ordering: the straight distance, or — when the straight line crosses
-    an obstacle's D_safe zone — that plus the detour a connection must make, estimated as the
-    crossed chord × (π/2 − 1) (half way round a round obstacle instead of through it).
+    """Connection cost for ordering: the straight distance, plus for every obstacle zone the
+    straight line crosses the detour around it, estimated as (π/2 − 1) × the zone's equivalent
+    diameter (half way round a round obstacle instead of straight through it).
 
     Only pairs closer than ``near_m`` are checked: ACO's visibility 1/d makes far transitions
-    rare, and checking all (2N)² pairs of a 600-sweep city would cost a minute. Exact detours are
+    rare, and checking all (2N)² pairs of a 600-sweep city would cost seconds. Exact detours are
     computed later by the waypoint graph.
     """
     clusters = np.asarray(fs.clusters, dtype=object)
     if len(clusters) == 0:
         return None
     tree = shapely.STRtree(clusters)
+    detour = (math.pi / 2 - 1) * 2 * np.sqrt(shapely.area(clusters) / math.pi)
 
     def cost(exits: np.ndarray, entries: np.ndarray) -> np.ndarray:
         d = np.hypot(*(entries[:, :2] - exits[:, :2]).T)
@@ -263,13 +267,8 @@ def _obstacle_aware_cost(fs: FreeSpaceModel, near_m: float):
             return d
         lines = shapely.linestrings(np.stack([exits[near, :2], entries[near, :2]], axis=1))
         line_idx, cluster_idx = tree.query(lines, predicate="intersects")
-        if len(line_idx) == 0:
-            return d
-        chords = shapely.length(shapely.intersection(lines[line_idx], clusters[cluster_idx]))
-        extra = np.zeros(len(near))
-        np.add.at(extra, line_idx, chords * (math.pi / 2 - 1))
         out = d.copy()
-        out[near] += extra
+        np.add.at(out, near[line_idx], detour[cluster_idx])
         return out
 
     return cost

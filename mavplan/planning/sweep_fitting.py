@@ -67,7 +67,7 @@ def fit_band_sweeps(
     strips = shapely.box(minx - 1, centres - spacing / 2, maxx + 1, centres + spacing / 2)
     pieces_per_band = shapely.intersection(target_r, strips)  # one vectorised GEOS call
     bands: list[list[tuple[XY, XY]]] = []
-    free_lines: dict[float, list[Interval]] = {}
+    free_lines = LineCutter(flight_r, x_lo, x_hi)
     for yc, band_geom in zip(centres, pieces_per_band):
         sweeps: list[tuple[float, float, float]] = []
         for piece in polygons_of(band_geom):
@@ -76,9 +76,7 @@ def fit_band_sweeps(
                 if hi - lo < MIN_SWEEP_M:
                     mid = (x0 + x1) / 2
                     lo, hi = mid - MIN_SWEEP_M / 2, mid + MIN_SWEEP_M / 2
-                if y not in free_lines:
-                    free_lines[y] = _line_intervals(flight_r, y, x_lo, x_hi)
-                for f0, f1 in free_lines[y]:
+                for f0, f1 in free_lines.intervals(y):
                     a, b = max(lo, f0), min(hi, f1)
                     if b - a >= MIN_SWEEP_M - 1e-9:
                         sweeps.append((y, a, b))
@@ -89,6 +87,46 @@ def fit_band_sweeps(
         merged = _merge(sweeps, flight_r, merge_gap)
         bands.append([(unrotate(a, y), unrotate(b, y)) for y, a, b in merged])
     return bands
+
+
+class LineCutter:
+    """Free x-intervals of horizontal lines through a region with many holes, fast.
+
+    Intersecting a line with a polygon of hundreds of holes walks every hole's edges; instead the
+    line is cut by the outer rings only, and then by the few holes an STRtree finds on it.
+    """
+
+    def __init__(self, region: BaseGeometry, x_lo: float, x_hi: float) -> None:
+        parts = polygons_of(region)
+        self.outer = shapely.union_all([Polygon(p.exterior) for p in parts]) if parts else Polygon()
+        holes = [Polygon(r) for p in parts for r in p.interiors]
+        self.holes = np.asarray(holes, dtype=object)
+        self.tree = shapely.STRtree(self.holes)
+        self.x_lo, self.x_hi = x_lo, x_hi
+        self.cache: dict[float, list[Interval]] = {}
+
+    def intervals(self, y: float) -> list[Interval]:
+        if y not in self.cache:
+            line = LineString([(self.x_lo, y), (self.x_hi, y)])
+            free = _line_intervals(self.outer, y, self.x_lo, self.x_hi)
+            for k in self.tree.query(line, predicate="intersects"):
+                for h0, h1 in _line_intervals(self.holes[k], y, self.x_lo, self.x_hi):
+                    free = _subtract(free, h0, h1)
+            self.cache[y] = free
+        return self.cache[y]
+
+
+def _subtract(intervals: list[Interval], lo: float, hi: float) -> list[Interval]:
+    out: list[Interval] = []
+    for a, b in intervals:
+        if hi <= a or lo >= b:
+            out.append((a, b))
+            continue
+        if a < lo:
+            out.append((a, lo))
+        if hi < b:
+            out.append((hi, b))
+    return out
 
 
 def _merge(sweeps: list[tuple[float, float, float]], flight_r: BaseGeometry, gap: float):
@@ -256,7 +294,12 @@ def _nearest_free_line(
     def unrotate(x: float, y: float) -> XY:
         return (x * cos_a - y * sin_a, x * sin_a + y * cos_a)
 
-    flight_r = affinity.rotate(flight, -deg, origin=(0, 0))
+    # Only the flight space near the piece matters: clip before rotating (the whole city's free
+    # space has hundreds of holes).
+    px0, py0, px1, py1 = piece.bounds
+    pad = across + edge_reach + 1.0
+    local = shapely.clip_by_rect(flight, px0 - pad, py0 - pad, px1 + pad, py1 + pad)
+    flight_r = affinity.rotate(local, -deg, origin=(0, 0))
     lines = shapely.linestrings(
         np.stack([np.column_stack([np.full(len(ys), lo), ys]),
                   np.column_stack([np.full(len(ys), hi), ys])], axis=1)
@@ -299,7 +342,7 @@ def _spot_sweeps(
         if x1 - x0 >= 2 * half_x or y1 - y0 >= 2 * half_y:
             continue
         centres = affinity.rotate(centres, deg, origin=(0, 0))
-        spots = centres.intersection(flight_inner)
+        spots = centres.intersection(shapely.clip_by_rect(flight_inner, *centres.bounds))
         if spots.is_empty:
             continue
         c = nearest_points(spots, piece.centroid)[0]
