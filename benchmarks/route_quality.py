@@ -61,7 +61,8 @@ def table(title: str, rows: list[tuple]) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--seeds", type=int, default=3, help="seeds of the 1500 m map")
+    ap.add_argument("--time-seeds", type=int, default=5, help="seeds of the 2000 m timing map")
     args = ap.parse_args()
     img = footprint_imaging(20.0, 30.0, 60.0, 0.0, 0.0)
     vehicle = Vehicle(d_safe=10.0)
@@ -97,7 +98,7 @@ def main() -> None:
 
     times: dict[str, list[float]] = {p: [] for p in PLANNERS}
     stage_times: dict[str, list[float]] = {}
-    for seed in range(5):
+    for seed in range(args.time_seeds):
         area, buildings = random_city(2000, 2000, 200, side=(20, 80), heights=(20, 300), seed=seed)
         problem = Problem(area, buildings, (-20.0, -20.0), img, vehicle, seed)
         for p in PLANNERS:
@@ -109,7 +110,8 @@ def main() -> None:
                     stage_times.setdefault(k, []).append(v)
     rows = [("planner", "median s", "max s")]
     rows += [(p, f"{statistics.median(t):.3f}", f"{max(t):.3f}") for p, t in times.items()]
-    table("2000 x 2000 m, 200 buildings, 20 m sweeps, 5 seeds: planning time", rows)
+    table(f"2000 x 2000 m, 200 buildings, 20 m sweeps, {args.time_seeds} seeds: planning time",
+          rows)  # fmt: skip
     rows = [("mavplan stage", "median s")]
     rows += [(k, f"{statistics.median(v):.3f}") for k, v in stage_times.items()]
     table("time per stage (2000 x 2000 m)", rows)

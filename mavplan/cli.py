@@ -198,7 +198,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="M",
         help="highest allowed altitude, H_max (default 150)",
     )
-    p.add_argument("--planner", default="grid", help="planner (default: grid)")
+    p.add_argument(
+        "--planner",
+        default="mavplan",
+        choices=("mavplan", "paper", "grid"),
+        help="mavplan (default: the paper's pipeline, improved), paper (as published), "
+        "grid (QGC-style)",
+    )
     p.add_argument("--seed", type=int, default=0, metavar="N", help="random seed (default 0)")
     p.add_argument("--end", choices=("rtl", "land"), default="rtl", help="end action")
     p.add_argument(

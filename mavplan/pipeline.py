@@ -84,7 +84,7 @@ def plan_survey(
     *,
     home: tuple[float, float] | None = None,
     home_alt_amsl: float = 0.0,
-    planner: str = "grid",
+    planner: str = "mavplan",
     seed: int = 0,
     end_action: EndAction = "rtl",
 ) -> Survey:

@@ -39,6 +39,7 @@ from .connect import free_space
 from .direction import candidate_directions, heading_deg, span_direction
 from .environment import ObstacleModel, environment_model
 from .free_space import FreeSpaceModel, extract_free_space
+from .grid import serpentine
 from .path_search import build_path, edge_reach
 from .problem import Problem, polygons_of
 from .sequence import AcoParams, order_sweeps, zamboni_order
@@ -47,6 +48,11 @@ from .waypoint_graph import connection, graph_context
 
 XY = tuple[float, float]
 Segment = tuple[XY, XY]
+
+# Regions smaller than this are not given a coverage direction of their own.
+MIN_REGION_M2 = 100.0
+# Directions fitted in full and compared by :func:`direction_cost` after the quick estimate.
+SHORTLIST = 3
 
 
 @dataclass(frozen=True)
@@ -159,8 +165,10 @@ def _regions(fs: FreeSpaceModel, config: SweepPlannerConfig) -> list[Polygon]:
     to image (obstacles can cut an AOI into parts whose shapes prefer different directions)."""
     if not config.per_region:
         return [fs.target]
-    pieces = sorted(polygons_of(fs.target), key=lambda p: -p.area)
-    return pieces or [fs.target]
+    # Crumbs (a corner cut off by an obstacle) take no direction of their own: coverage
+    # completion images them.
+    pieces = [p for p in polygons_of(fs.target) if p.area >= MIN_REGION_M2]
+    return sorted(pieces, key=lambda p: -p.area) or [fs.target]
 
 
 def turn_cost_m(problem: Problem) -> float:
@@ -170,12 +178,14 @@ def turn_cost_m(problem: Problem) -> float:
     return v * v / MULTIROTOR_ACCEL_MPS2
 
 
-def direction_cost(bands: list[list[Segment]], spacing: float, turn_m: float) -> float:
-    """Named cost of a coverage direction (§3.3): sweep length + per sweep one spacing of
-    transition and one U-turn. Lower is better; it ranks directions, it is not the path length."""
-    sweeps = [s for band in bands for s in band]
-    length = sum(math.dist(a, b) for a, b in sweeps)
-    return length + len(sweeps) * (spacing + turn_m)
+def direction_cost(bands: list[list[Segment]], turn_m: float) -> float:
+    """Named cost of a coverage direction (§3.3): the length of flying its sweeps band by band in
+    serpentine order, plus one U-turn (``turn_m``) per transition. The visiting-sequence stage
+    then does better than serpentine, but the ranking of directions is what matters here."""
+    ordered = serpentine(bands)
+    length = sum(math.dist(a, b) for a, b in ordered)
+    length += sum(math.dist(p[1], q[0]) for p, q in zip(ordered, ordered[1:]))
+    return length + max(0, len(ordered) - 1) * turn_m
 
 
 def _best_direction(
@@ -192,17 +202,23 @@ def _best_direction(
     turn_m = turn_cost_m(problem)
     nearby_clusters = [c for c in fs.clusters if c.intersects(region)]
     candidates = candidate_directions(region, [region, *nearby_clusters])
-    costs = [estimated_direction_cost(region, a, spacing, reach, turn_m) for a in candidates]
-    angle = candidates[int(np.argmin(costs))]
-    return angle, fit_band_sweeps(region, fs.flight, angle, spacing, reach)
+    estimates = [estimated_direction_cost(region, a, spacing, reach, turn_m) for a in candidates]
+    best: tuple[float, float, list[list[Segment]]] | None = None
+    for k in np.argsort(estimates)[:SHORTLIST]:
+        bands = fit_band_sweeps(region, fs.flight, candidates[k], spacing, reach)
+        cost = direction_cost(bands, turn_m)
+        if best is None or cost < best[0] - 1e-6:
+            best = (cost, candidates[k], bands)
+    assert best is not None
+    return best[1], best[2]
 
 
 def estimated_direction_cost(
     region: Polygon, angle: float, spacing: float, reach: float, turn_m: float
 ) -> float:
-    """:func:`direction_cost` estimated from the band centre lines alone (one vectorised
-    intersection instead of fitting every candidate): each piece of a centre line inside the
-    region stands for one sweep, ``reach`` shorter at both ends."""
+    """A quick estimate for shortlisting directions, from the band centre lines alone: each piece
+    of a centre line inside the region stands for one sweep, ``reach`` shorter at both ends, and
+    costs one spacing of transition and one U-turn."""
     deg = math.degrees(angle)
     region_r = shapely.affinity.rotate(region, -deg, origin=(0, 0))
     minx, miny, maxx, maxy = region_r.bounds
