@@ -25,8 +25,8 @@ XY = tuple[float, float]
 
 # Search window (see connect): first major axis = stretch · |ab| + slack; doubled per try.
 WINDOW_STRETCH = 1.5
-WINDOW_SLACK_M = 60.0
-WINDOW_TRIES = 3
+WINDOW_SLACK_M = 150.0
+WINDOW_TRIES = 5
 # Visibility is tested against the free region grown by this much so that segments running along
 # its boundary, or ending on a vertex, are not rejected by floating-point noise.
 _TOLERANCE_M = 1e-6

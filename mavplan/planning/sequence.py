@@ -353,7 +353,7 @@ def _run_colony(col: _Colony, params: AcoParams) -> tuple[np.ndarray, int]:
     n_invalid = int(col.invalid.sum(axis=1).max())
     width = (2 if col.paired else 1) * params.candidates + n_invalid  # a sweep has two entries
     width = m_entries if params.candidates == 0 else min(m_entries, width)
-    cand = np.ascontiguousarray(np.argsort(key, axis=1, kind="stable")[:, :width])
+    cand = np.ascontiguousarray(_smallest(key, width))
     typical = _typical(col.cost)
     with np.errstate(divide="ignore", over="ignore"):
         eta = typical / np.maximum(key, _REL_EPS * typical)  # Eq. 3: η = 1/d (scale free)
@@ -572,9 +572,27 @@ def _neighbours(c: np.ndarray, start: int, end: int) -> tuple[np.ndarray, np.nda
         key[end, :] = np.inf
         key[:, start] = np.inf
     k = min(_NEIGHBOURS, key.shape[0] - 1)
-    out_of = np.argsort(key, axis=1, kind="stable")[:, :k]
-    into = np.argsort(key.T, axis=1, kind="stable")[:, :k]
+    out_of = _smallest(key, k)
+    into = _smallest(np.ascontiguousarray(key.T), k)
     return into, out_of
+
+
+def _smallest(key: np.ndarray, k: int) -> np.ndarray:
+    """Column indices of the k smallest entries of each row, in ascending order (ties by index).
+
+    Same result as ``argsort(kind="stable")[:, :k]``, in O(n) per row instead of O(n log n):
+    a partition finds the k-th value, then only the entries up to it are sorted.
+    """
+    n = key.shape[1]
+    if k >= n:
+        return np.argsort(key, axis=1, kind="stable")
+    kth = np.partition(key, k - 1, axis=1)[:, k - 1 : k]
+    out = np.empty((key.shape[0], k), dtype=np.intp)
+    for row in range(key.shape[0]):
+        idx = np.flatnonzero(key[row] <= kth[row, 0])
+        idx = idx[np.argsort(key[row, idx], kind="stable")][:k]
+        out[row] = idx
+    return out
 
 
 def _or_opt_pass(y, x, start, end, c, tol, nbrs) -> int:
