@@ -230,6 +230,7 @@ def complete_coverage(
     free, else the free line nearest to the piece's middle within half a footprint width.
     """
     extra: list[tuple[XY, XY]] = []
+    seen = {_key(s) for s in sweeps}
     flight_inner: BaseGeometry | None = None
     strips = sweep_strips(sweeps, across, edge_reach)
     for _ in range(rounds):
@@ -253,11 +254,25 @@ def complete_coverage(
                 found = _spot_sweeps(piece, flight_inner, (angle, angle + math.pi / 2), across,
                                      edge_reach)  # fmt: skip
             added.extend(found)
+        # Two pieces can call for the same spot, and a piece no sweep can image comes back every
+        # round: keep each sweep once.
+        unique = []
+        for s in added:
+            if _key(s) not in seen:
+                seen.add(_key(s))
+                unique.append(s)
+        added = unique
         if not added:
             break
         extra.extend(added)
         strips = np.concatenate([strips, sweep_strips(added, across, edge_reach)])
     return extra
+
+
+def _key(sweep: tuple[XY, XY]) -> tuple:
+    """A sweep regardless of its direction, to the millimetre."""
+    a, b = (tuple(round(c, 3) for c in p) for p in sweep)
+    return (a, b) if a <= b else (b, a)
 
 
 def _long_axis(piece: Polygon) -> tuple[float, float]:
