@@ -366,6 +366,8 @@ def cmd_info(args: argparse.Namespace) -> int:
         ("spacing_m", "sweep spacing", " m"),
         ("trigger_distance_m", "trigger distance", " m"),
         ("coverage_ratio", "coverage ratio", ""),
+        ("turns", "turns", ""),
+        ("path_overlap_m", "path overlapping", " m"),
     ):
         if key in meta:
             value = meta[key]

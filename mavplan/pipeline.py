@@ -133,6 +133,9 @@ def survey_metadata(
         "sweeps": metrics.sweeps,
         "photos": metrics.photos,
         "coverage_ratio": r(metrics.coverage_ratio or 0.0, 4),
+        "turns": metrics.turns,
+        "path_overlap_m": r(metrics.path_overlap_m, 1),
+        "planned_path_length_m": r(metrics.path_length_m, 1),
         "obstacles_blocking": len(problem.blocking_obstacles()),
     }
     if area is not None:  # [lat, lon] like every polygon in a .plan; outer ring only

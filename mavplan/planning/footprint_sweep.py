@@ -16,7 +16,7 @@ stage per module:
 :data:`PAPER` runs the stages as the paper describes them (box obstacles, direction along the
 larger span, ACO on Euclidean distances, no polish, no coverage completion); :data:`DEFAULT`
 adds what measured better (true footprints, direction chosen by cost among candidates and per
-region, coverage completion, 2-opt/or-opt polish, obstacle-aware ordering costs).
+region, coverage completion, 2-opt/or-opt polish); see ``benchmarks/ablation.py``.
 """
 
 from __future__ import annotations
@@ -64,7 +64,9 @@ class SweepPlannerConfig:
     per_region: bool = True
     complete_coverage: bool = True
     polish: bool = True
-    obstacle_aware_order: bool = True
+    # Measured (benchmarks/ablation.py): the zone-crossing penalty made tours 0.8 % longer than
+    # plain Euclidean costs, so it is off by default; kept to compare.
+    obstacle_aware_order: bool = False
     aco: AcoParams = field(default_factory=AcoParams)
     # Cap on ACO iterations × sweeps (0 = the paper's fixed iteration count).
     aco_budget: int = 6000
