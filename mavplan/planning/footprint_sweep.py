@@ -51,8 +51,9 @@ Segment = tuple[XY, XY]
 
 # Regions smaller than this are not given a coverage direction of their own.
 MIN_REGION_M2 = 100.0
-# Directions fitted in full and compared by :func:`direction_cost` after the quick estimate.
-SHORTLIST = 3
+# Directions fitted in full and compared by :func:`direction_cost` besides the span axes and the
+# minimum-width direction, picked by the quick estimate.
+SHORTLIST = 2
 
 
 @dataclass(frozen=True)
@@ -205,8 +206,11 @@ def _best_direction(
     nearby_clusters = [c for c in fs.clusters if c.intersects(region)]
     candidates = candidate_directions(region, [region, *nearby_clusters])
     estimates = [estimated_direction_cost(region, a, spacing, reach, turn_m) for a in candidates]
+    # The span axes and the minimum-width direction (candidates 0-2) are always fitted: the
+    # centre-line estimate undervalues slanted band ends, which favours diagonals.
+    shortlist = sorted(set(range(min(3, len(candidates)))) | set(np.argsort(estimates)[:SHORTLIST]))
     best: tuple[float, float, list[list[Segment]]] | None = None
-    for k in np.argsort(estimates)[:SHORTLIST]:
+    for k in shortlist:
         bands = fit_band_sweeps(region, fs.flight, candidates[k], spacing, reach)
         cost = direction_cost(bands, turn_m)
         if best is None or cost < best[0] - 1e-6:
