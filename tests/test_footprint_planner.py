@@ -110,3 +110,20 @@ def test_real_city_blocks_at_60m(city):
         ground = ground.difference(shapely.union_all(tall))
     assert coverage_of(plan, ground) >= 0.99
     assert math.isfinite(survey.metrics.path_length_m)
+
+
+def test_fixed_wing_flies_zamboni_so_no_turn_is_tighter_than_its_radius():
+    fw = Vehicle(kind="fixedwing", cruise_speed=16.0, turn_radius=45.0)
+    img = footprint_imaging(40, 30, 80, 20, 70)  # spacing 32 m → gap g = ⌈90 / 32⌉ = 3
+    problem = Problem(box(0, 0, 600, 320), (), (-50.0, -50.0), img, fw, 0)
+    plan = FootprintSweepPlanner().plan(problem)
+    sweeps = plan.sweeps
+    assert len(sweeps) == 10
+    offsets = [abs(a.a[1] - b.a[1]) for a, b in zip(sweeps, sweeps[1:])]
+    # Every turn between consecutive sweeps spans at least 2R, except where the field is too
+    # narrow to allow it (zamboni_order's documented end cases).
+    assert sum(o >= 2 * fw.turn_radius - 1e-6 for o in offsets) >= len(offsets) - 2
+    # Consecutive sweeps alternate direction (back and forth).
+    dirs = [math.copysign(1, s.b[0] - s.a[0]) for s in sweeps]
+    assert all(d1 != d2 for d1, d2 in zip(dirs, dirs[1:]))
+    assert violations(problem, plan) == []
