@@ -3,7 +3,9 @@
     python benchmarks/ablation.py [--seeds 2]
 
 1500 m × 1500 m AOI, 60 rotated box buildings above flight level (as route_quality.py), 20 m
-sweeps. Each row switches one stage of the default planner back to the paper's variant.
+sweeps. Each row switches one stage of the default planner back to the paper's variant (or, for
+the ordering costs, tries the obstacle-aware estimate that measured worse than the paper's
+Euclidean costs and is therefore off by default).
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ VARIANTS = {
     "box obstacles (§3.1 paper)": replace(DEFAULT, obstacle_model="box"),
     "span direction (§3.3 paper)": replace(DEFAULT, direction="span", per_region=False),
     "no coverage completion": replace(DEFAULT, complete_coverage=False),
-    "Euclidean ordering (§3.5 paper)": replace(DEFAULT, obstacle_aware_order=False),
+    "zone-crossing ordering costs": replace(DEFAULT, obstacle_aware_order=True),
     "no 2-opt/or-opt polish": replace(DEFAULT, polish=False),
     "paper (all of the above)": PAPER,
 }
