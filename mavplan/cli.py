@@ -226,6 +226,34 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("file", metavar="FILE")
     i.add_argument("--json", action="store_true", help="machine-readable output")
 
+    u = sub.add_parser(
+        "upload",
+        help="upload a mission file to a vehicle, verified",
+        description="Upload FILE's mission, geofence and rally points and verify them by "
+        "downloading them back; on failure the vehicle's previous lists are restored.",
+        epilog="examples:\n"
+        "  mavplan upload helsinki.plan --connect udpin://0.0.0.0:14540   # PX4 SITL\n"
+        "  mavplan upload helsinki.plan --connect tcpout://127.0.0.1:5760  # ArduPilot SITL",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    u.add_argument("file", metavar="FILE", help=".plan or .waypoints")
+    u.add_argument("--connect", required=True, metavar="URL", help="MAVSDK connection URL")
+    u.add_argument(
+        "--firmware",
+        choices=("auto", "px4", "ardupilot"),
+        default="auto",
+        help="dialect (default: from the vehicle's heartbeat)",
+    )
+    u.add_argument(
+        "--timeout",
+        type=_number("positive"),
+        default=10.0,
+        metavar="S",
+        help="seconds to wait for the vehicle (default 10)",
+    )
+    u.add_argument("--no-fence", action="store_true", help="leave the vehicle's geofence alone")
+    u.add_argument("--no-rally", action="store_true", help="leave the rally points alone")
+
     sub.add_parser("cameras", help="list camera presets")
     return parser
 
@@ -380,6 +408,26 @@ def cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_upload(args: argparse.Namespace) -> int:
+    from .formats import read_mission
+    from .vehicle.upload import upload_verified
+
+    mission = read_mission(args.file)
+    report = upload_verified(
+        args.connect,
+        mission,
+        firmware=args.firmware,
+        timeout_s=args.timeout,
+        with_fence=not args.no_fence,
+        with_rally=not args.no_rally,
+        log=lambda msg: print(msg, file=sys.stderr) if sys.stderr.isatty() else None,
+    )
+    counts = ", ".join(f"{n} {k}" for k, n in zip(("mission items", "fence items", "rally points"),
+                                                  report.counts.values()))  # fmt: skip
+    print(f"{args.connect}: uploaded and verified ({report.firmware}): {counts}")
+    return 0
+
+
 def cmd_cameras(_args: argparse.Namespace) -> int:
     for name in sorted(CAMERA_PRESETS):
         c = CAMERA_PRESETS[name]
@@ -392,7 +440,7 @@ def cmd_cameras(_args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    handlers = {"plan": cmd_plan, "info": cmd_info, "cameras": cmd_cameras}
+    handlers = {"plan": cmd_plan, "info": cmd_info, "upload": cmd_upload, "cameras": cmd_cameras}
     try:
         return handlers[args.command](args)
     except MavplanError as exc:

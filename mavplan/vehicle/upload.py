@@ -1,0 +1,234 @@
+"""Upload a mission to a vehicle and prove it arrived: MAVSDK 4.x ``mission_raw``.
+
+The vehicle must end up holding either exactly the planned mission (verified by downloading it
+back and comparing item by item) or its previous mission (backed up first, restored and verified
+if the upload or the verification fails). MAVSDK's transfer timeout is 2.5 s, so a link cut of a
+few seconds fails an upload and leaves the vehicle with a partial list: hence the retries and the
+restore (``shared/reference/mavsdk-notes.md``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from ..errors import MavplanError
+from ..mission.dialect import vehicle_items
+from ..mission.items import (
+    FRAME_GLOBAL,
+    FRAME_GLOBAL_RELATIVE_ALT,
+    FRAME_MISSION,
+    NAV_FENCE_CIRCLE_EXCLUSION,
+    NAV_FENCE_CIRCLE_INCLUSION,
+    NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+    NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+    NAV_RALLY_POINT,
+    Mission,
+    MissionItem,
+)
+
+MISSION, FENCE, RALLY = 0, 1, 2  # MAV_MISSION_TYPE
+LIST_NAMES = {MISSION: "mission", FENCE: "geofence", RALLY: "rally points"}
+UPLOAD_TRIES = 3
+
+
+class VehicleError(MavplanError):
+    """The vehicle could not be reached, or refused or garbled the upload."""
+
+
+@dataclass(frozen=True)
+class UploadReport:
+    firmware: str
+    counts: dict[int, int]
+    tries: dict[int, int]
+
+
+def fence_items(mission: Mission) -> list[MissionItem]:
+    """Geofence as mission items: one vertex item per polygon vertex, param1 = vertex count."""
+    items: list[MissionItem] = []
+    for poly in mission.fence_polygons:
+        cmd = (
+            NAV_FENCE_POLYGON_VERTEX_INCLUSION
+            if poly.inclusion
+            else NAV_FENCE_POLYGON_VERTEX_EXCLUSION
+        )
+        n = float(len(poly.vertices))
+        items += [MissionItem(cmd, FRAME_GLOBAL, (n, 0.0, 0.0, 0.0), lat, lon, 0.0)
+                  for lat, lon in poly.vertices]  # fmt: skip
+    for c in mission.fence_circles:
+        cmd = NAV_FENCE_CIRCLE_INCLUSION if c.inclusion else NAV_FENCE_CIRCLE_EXCLUSION
+        items.append(MissionItem(cmd, FRAME_GLOBAL, (c.radius, 0.0, 0.0, 0.0), *c.center, 0.0))
+    return items
+
+
+def rally_items(mission: Mission) -> list[MissionItem]:
+    zero = (0.0, 0.0, 0.0, 0.0)
+    return [MissionItem(NAV_RALLY_POINT, FRAME_GLOBAL_RELATIVE_ALT, zero, lat, lon, alt)
+            for lat, lon, alt in mission.rally_points]  # fmt: skip
+
+
+def to_wire(items: list[MissionItem], mission_type: int):
+    """mavsdk MissionItem list: MISSION_ITEM_INT fields, lat/lon × 1e7 (frame 2: raw params)."""
+    from mavsdk.plugins.mission_raw import MissionItem as WireItem
+
+    out = []
+    for seq, it in enumerate(items):
+        if it.frame == FRAME_MISSION:
+            x, y = int(_finite(it.lat)), int(_finite(it.lon))
+        else:
+            x, y = _e7(it.lat), _e7(it.lon)
+        out.append(WireItem(seq, it.frame, it.command, 1 if seq == 0 else 0, int(it.autocontinue),
+                            *it.params, x, y, it.alt, mission_type))  # fmt: skip
+    return out
+
+
+def from_wire(wire) -> list[MissionItem]:
+    out = []
+    for w in wire:
+        scale = 1.0 if w.frame == FRAME_MISSION else 1e-7
+        out.append(MissionItem(w.command, w.frame, (w.param1, w.param2, w.param3, w.param4),
+                               w.x * scale, w.y * scale, w.z, bool(w.autocontinue)))  # fmt: skip
+    return out
+
+
+def _e7(deg: float) -> int:
+    """MAVSDK's rounding (C++ std::round, half away from zero)."""
+    v = _finite(deg) * 1e7
+    return int(math.copysign(math.floor(abs(v) + 0.5), v))
+
+
+def _finite(v: float) -> float:
+    return 0.0 if not math.isfinite(v) else v
+
+
+def first_difference(
+    sent: list[MissionItem], got: list[MissionItem], home_first: bool
+) -> str | None:
+    """Why ``got`` is not ``sent`` (None if it is): semantically, as the notes of issue 4 say —
+    float32 params, lat/lon within 1e-7°, altitude within 1 cm, equivalent frames; item 0 of an
+    ArduPilot mission comes back as the vehicle's own home and is not compared."""
+    if len(sent) != len(got):
+        return f"the vehicle holds {len(got)} items, {len(sent)} were sent"
+    for seq, (a, b) in enumerate(zip(sent, got)):
+        if seq == 0 and home_first:
+            continue
+        if not a.same_as(b, deg_tol=1.01e-7, alt_tol=0.01):
+            return f"item {seq} differs: sent command {a.command} {a.params} at " \
+                   f"({a.lat:.7f}, {a.lon:.7f}, {a.alt:.2f}), vehicle holds command {b.command} " \
+                   f"{b.params} at ({b.lat:.7f}, {b.lon:.7f}, {b.alt:.2f})"  # fmt: skip
+    return None
+
+
+def upload_verified(
+    url: str,
+    mission: Mission,
+    *,
+    firmware: str = "auto",
+    timeout_s: float = 10.0,
+    with_fence: bool = True,
+    with_rally: bool = True,
+    log: Callable[[str], None] = lambda _msg: None,
+) -> UploadReport:
+    """Upload ``mission`` (and its fence and rally points) to the vehicle at ``url``, verified.
+
+    Raises :class:`VehicleError` saying which state the vehicle is left in.
+    """
+    import mavsdk
+    from mavsdk import Autopilot, ComponentType, Configuration, ConnectionResult, Mavsdk
+    from mavsdk.plugins.mission_raw import MissionRaw, MissionRawError, MissionRawResult
+
+    mavsdk.log_subscribe(lambda *_args: True)  # MAVSDK logs at debug level to stderr by default
+    with Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION)) as m:
+        result = m.add_any_connection(url)
+        if result != ConnectionResult.SUCCESS:
+            raise VehicleError(
+                f"cannot open {url}: {ConnectionResult(result).name}; check the URL "
+                "(udpin://0.0.0.0:14540, tcpout://127.0.0.1:5760, serial:///dev/ttyACM0:57600)"
+            )
+        system = m.first_autopilot(timeout_s)
+        if system is None:
+            raise VehicleError(f"no autopilot heard on {url} within {timeout_s:g} s; check the "
+                               "link and that the vehicle is powered")  # fmt: skip
+        detected = {Autopilot.PX4: "px4", Autopilot.ARDUPILOT: "ardupilot"}.get(
+            system.autopilot_type()
+        )
+        if firmware == "auto":
+            firmware = detected or mission.firmware
+        elif detected and detected != firmware:
+            raise VehicleError(f"the vehicle runs {detected}, not {firmware}; pass "
+                               f"--firmware {detected} or --firmware auto")  # fmt: skip
+        if detected and detected != mission.firmware and firmware != mission.firmware:
+            log(f"converting a {mission.firmware} plan to the {firmware} dialect")
+        raw = MissionRaw(system)
+        lists = {MISSION: vehicle_items(mission, firmware)}
+        if with_fence:
+            lists[FENCE] = fence_items(mission)
+        if with_rally:
+            lists[RALLY] = rally_items(mission)
+        ops = {
+            MISSION: (raw.upload_mission, raw.download_mission),
+            FENCE: (raw.upload_geofence, raw.download_geofence),
+            RALLY: (raw.upload_rally_points, raw.download_rallypoints),
+        }
+
+        def download(kind: int) -> list[MissionItem]:
+            try:
+                return from_wire(ops[kind][1]())
+            except MissionRawError as exc:
+                if exc.result == MissionRawResult.NO_MISSION_AVAILABLE:
+                    return []
+                raise
+
+        def put(kind: int, items: list[MissionItem]) -> str | None:
+            """Upload and verify once; the reason it failed, or None."""
+            try:
+                if items:
+                    ops[kind][0](to_wire(items, kind))
+                elif kind == MISSION:
+                    raw.clear_mission()
+                else:
+                    try:  # an empty upload is a clear; MAVSDK may answer it "no mission"
+                        ops[kind][0]([])
+                    except MissionRawError as exc:
+                        if exc.result != MissionRawResult.NO_MISSION_AVAILABLE:
+                            raise
+                back = download(kind)
+            except MissionRawError as exc:
+                return f"{exc.result.name}"
+            home_first = kind == MISSION and firmware == "ardupilot"
+            return first_difference(items, back, home_first=home_first)
+
+        backups: dict[int, list[MissionItem]] = {}
+        for kind in lists:
+            try:
+                backups[kind] = download(kind)
+            except MissionRawError as exc:
+                name = LIST_NAMES[kind]
+                reason = exc.result.name
+                raise VehicleError(
+                    f"cannot read the vehicle's current {name} ({reason}); nothing was changed"
+                ) from None
+        tries: dict[int, int] = {}
+        for kind, items in lists.items():
+            if not items and not backups[kind]:
+                tries[kind] = 0
+                continue
+            reason = None
+            for attempt in range(1, UPLOAD_TRIES + 1):
+                log(f"uploading {LIST_NAMES[kind]}: {len(items)} items (try {attempt})")
+                reason = put(kind, items)
+                tries[kind] = attempt
+                if reason is None:
+                    break
+            if reason is not None:
+                restored = all(put(k, backups[k]) is None for k in lists)
+                state = (
+                    "it holds its previous mission, fence and rally points (verified)"
+                    if restored
+                    else "restoring its previous lists failed too: its state is unknown — "
+                    "clear it before flight"
+                )
+                raise VehicleError(f"{LIST_NAMES[kind]} upload failed after {UPLOAD_TRIES} tries "
+                                   f"({reason}); {state}")  # fmt: skip
+        return UploadReport(firmware, {k: len(v) for k, v in lists.items()}, tries)

@@ -1,0 +1,90 @@
+"""Upload to a real MAVLink vehicle side (MAVSDK's mission_raw_server), verified, and the faults."""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from pathlib import Path
+
+import mavsdk
+import pytest
+from mavsdk import ComponentType, Configuration, Mavsdk
+from mavsdk.plugins.mission_raw_server import MissionRawServer
+from mavsdk_harness import free_udp_port
+
+from mavplan.cli import main
+from mavplan.formats import read_mission
+from mavplan.vehicle.upload import VehicleError, from_wire, upload_verified
+
+ROOT = Path(__file__).resolve().parents[1]
+HELSINKI = [
+    str(ROOT / "missions/helsinki_centre/aoi.geojson"),
+    "--obstacles",
+    str(ROOT / "missions/helsinki_centre/buildings.geojson"),
+    "--footprint", "40", "30", "--altitude", "60", "--home", "60.1655,24.9385",
+]  # fmt: skip
+
+
+@contextlib.contextmanager
+def vehicle(port: int):
+    """MAVSDK as the autopilot: it stores what it is sent and serves downloads."""
+    mavsdk.log_subscribe(lambda *_a: True)
+    received: dict[int, list] = {}
+    with Mavsdk(Configuration.create_with_component_type(ComponentType.AUTOPILOT)) as m:
+        m.add_any_connection(f"udpout://127.0.0.1:{port}")
+        server = MissionRawServer(m.server_component())
+
+        def on_incoming(_result, plan, _ud):
+            items = list(plan.mission_items)
+            if items:
+                received[items[0].mission_type] = items
+
+        server.subscribe_incoming_mission(on_incoming)
+        yield received
+
+
+def test_planned_city_mission_uploads_and_verifies(tmp_path: Path) -> None:
+    plan = tmp_path / "h.plan"
+    assert main(["plan", *HELSINKI, "-o", str(plan), "--quiet"]) == 0
+    mission = read_mission(plan)
+    port = free_udp_port()
+    with vehicle(port) as received:
+        report = upload_verified(f"udpin://127.0.0.1:{port}", mission, timeout_s=10)
+        deadline = time.monotonic() + 5
+        while len(received) < 2 and time.monotonic() < deadline:
+            time.sleep(0.05)
+    assert report.counts[0] == len(mission.items) > 50
+    assert report.counts[1] == sum(len(p.vertices) for p in mission.fence_polygons)
+    got = from_wire(received[0])
+    assert all(a.same_as(b) for a, b in zip(mission.items, got)) and len(got) == len(mission.items)
+
+
+def test_no_vehicle_gives_the_timeout_error_promptly() -> None:
+    port = free_udp_port()
+    from mavplan.mission.items import Mission
+
+    start = time.monotonic()
+    with pytest.raises(
+        VehicleError, match=r"no autopilot heard on udpin://127.0.0.1:\d+ within 2 s"
+    ):
+        upload_verified(f"udpin://127.0.0.1:{port}", Mission(items=(), home=(0, 0, 0)), timeout_s=2)
+    assert time.monotonic() - start <= 3.0
+
+
+def test_cli_upload_and_its_timeout_error(tmp_path: Path, capsys) -> None:
+    plan = tmp_path / "u.plan"
+    concave = str(ROOT / "missions/concave/aoi.geojson")
+    assert main(["plan", concave, "--footprint", "40", "30", "--altitude", "60", "-o", str(plan),
+                 "--quiet"]) == 0  # fmt: skip
+    port = free_udp_port()
+    with vehicle(port):
+        assert main(["upload", str(plan), "--connect", f"udpin://127.0.0.1:{port}"]) == 0
+    assert "uploaded and verified" in capsys.readouterr().out
+    port = free_udp_port()
+    code = main(["upload", str(plan), "--connect", f"udpin://127.0.0.1:{port}", "--timeout", "1"])
+    err = capsys.readouterr().err
+    assert (
+        code == 2
+        and err.startswith("mavplan: error: no autopilot heard on")
+        and err.count("\n") == 1
+    )
