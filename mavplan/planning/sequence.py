@@ -729,12 +729,16 @@ def _sweep_costs(ends, start, end, cost: CostFn | None) -> np.ndarray:
     n_ends = m - 2
     src = np.r_[0:n_ends, n_ends]
     dst = np.r_[0:n_ends, n_ends + 1]
+    c = np.zeros((m, m))
+    if cost is None:
+        # Plain distances by broadcasting: no (M², dim) copies of the nodes.
+        diff = nodes[src][:, None, :] - nodes[dst][None, :, :]
+        c[np.ix_(src, dst)] = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
+        return c
     ii, jj = np.meshgrid(src, dst, indexing="ij")
-    fn = cost or _euclidean
-    values = np.asarray(fn(nodes[ii.ravel()], nodes[jj.ravel()]), dtype=float)
+    values = np.asarray(cost(nodes[ii.ravel()], nodes[jj.ravel()]), dtype=float)
     if values.shape != (ii.size,):
         raise ValueError(f"cost must return one length per pair, shape ({ii.size},)")
-    c = np.zeros((m, m))
     c[ii, jj] = _check_costs(values, "connection cost").reshape(ii.shape)
     return c
 
