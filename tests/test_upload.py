@@ -88,3 +88,39 @@ def test_cli_upload_and_its_timeout_error(tmp_path: Path, capsys) -> None:
         and err.startswith("mavplan: error: no autopilot heard on")
         and err.count("\n") == 1
     )
+
+
+def test_link_cut_during_upload_restores_the_previous_mission(tmp_path: Path) -> None:
+    """The relay drops everything while the upload and its retries run, then the link comes back:
+    the vehicle must end up with its old mission, verified, and the error must say so."""
+    from udp_relay import relay
+
+    from mavplan.mission.items import Mission, MissionItem
+
+    old = Mission(items=(MissionItem(16, 3, (0, 0, 0, 0), 60.17, 24.94, 50.0),
+                         MissionItem(20, 2)), home=(60.17, 24.94, 0.0))  # fmt: skip
+    plan = tmp_path / "u.plan"
+    concave = str(ROOT / "missions/concave/aoi.geojson")
+    assert main(["plan", concave, "--footprint", "40", "30", "--altitude", "60", "-o", str(plan),
+                 "--quiet"]) == 0  # fmt: skip
+    new = read_mission(plan)
+    gcs_port = free_udp_port()
+    with relay(gcs_port) as link, vehicle(link.port) as received:
+        url = f"udpin://127.0.0.1:{gcs_port}"
+        upload_verified(url, old, timeout_s=10, with_fence=False, with_rally=False)
+
+        def cut(message: str) -> None:
+            if message.startswith("uploading mission"):
+                link.drop.set()
+            if "restoring" in message:
+                link.drop.clear()
+
+        start = time.monotonic()
+        with pytest.raises(VehicleError) as err:
+            upload_verified(url, new, timeout_s=10, with_fence=False, with_rally=False, log=cut)
+        elapsed = time.monotonic() - start
+    assert "upload failed after 3 tries (TIMEOUT)" in str(err.value)
+    assert "it holds its previous mission, fence and rally points (verified)" in str(err.value)
+    assert link.dropped > 0
+    assert [(i.command, round(i.lat, 5)) for i in from_wire(received[0])] == [(16, 60.17), (20, 0)]
+    assert elapsed < 30

@@ -222,6 +222,7 @@ def upload_verified(
                 if reason is None:
                     break
             if reason is not None:
+                log(f"{LIST_NAMES[kind]} upload failed ({reason}); restoring the previous lists")
                 restored = all(put(k, backups[k]) is None for k in lists)
                 state = (
                     "it holds its previous mission, fence and rally points (verified)"
