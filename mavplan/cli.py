@@ -254,6 +254,18 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--no-fence", action="store_true", help="leave the vehicle's geofence alone")
     u.add_argument("--no-rally", action="store_true", help="leave the rally points alone")
 
+    d = sub.add_parser(
+        "download",
+        help="download a vehicle's mission, fence and rally points as a .plan",
+        description="Write the vehicle's mission, geofence and rally points to OUT.plan.",
+        epilog="example:\n  mavplan download --connect tcpout://127.0.0.1:5760 -o onboard.plan",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    d.add_argument("--connect", required=True, metavar="URL", help="MAVSDK connection URL")
+    d.add_argument("--timeout", type=_number("positive"), default=10.0, metavar="S",
+                   help="seconds to wait for the vehicle (default 10)")  # fmt: skip
+    d.add_argument("-o", "--output", required=True, metavar="OUT", help="OUT.plan or .waypoints")
+
     sub.add_parser("cameras", help="list camera presets")
     return parser
 
@@ -428,6 +440,20 @@ def cmd_upload(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_download(args: argparse.Namespace) -> int:
+    from .formats import write_mission
+    from .vehicle.upload import download_lists
+
+    suffix = Path(args.output).suffix.lower()
+    if suffix not in (".plan", ".waypoints"):
+        raise InputError(f"cannot write '{args.output}': use OUT.plan or OUT.waypoints")
+    mission = download_lists(args.connect, args.timeout)
+    write_mission(args.output, mission)
+    print(f"{args.output}: {len(mission.items)} items, {len(mission.fence_polygons)} fence "
+          f"polygons, {len(mission.rally_points)} rally points")  # fmt: skip
+    return 0
+
+
 def cmd_cameras(_args: argparse.Namespace) -> int:
     for name in sorted(CAMERA_PRESETS):
         c = CAMERA_PRESETS[name]
@@ -440,7 +466,13 @@ def cmd_cameras(_args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    handlers = {"plan": cmd_plan, "info": cmd_info, "upload": cmd_upload, "cameras": cmd_cameras}
+    handlers = {
+        "plan": cmd_plan,
+        "info": cmd_info,
+        "upload": cmd_upload,
+        "download": cmd_download,
+        "cameras": cmd_cameras,
+    }
     try:
         return handlers[args.command](args)
     except MavplanError as exc:

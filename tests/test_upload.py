@@ -124,3 +124,19 @@ def test_link_cut_during_upload_restores_the_previous_mission(tmp_path: Path) ->
     assert link.dropped > 0
     assert [(i.command, round(i.lat, 5)) for i in from_wire(received[0])] == [(16, 60.17), (20, 0)]
     assert elapsed < 30
+
+
+def test_download_reproduces_the_uploaded_plan(tmp_path: Path) -> None:
+    plan, back = tmp_path / "h.plan", tmp_path / "back.plan"
+    assert main(["plan", *HELSINKI, "-o", str(plan), "--quiet"]) == 0
+    port = free_udp_port()
+    with vehicle(port):
+        url = f"udpin://127.0.0.1:{port}"
+        assert main(["upload", str(plan), "--connect", url]) == 0
+        assert main(["download", "--connect", url, "-o", str(back)]) == 0
+    sent, got = read_mission(plan), read_mission(back)
+    assert len(sent.items) == len(got.items)
+    assert all(a.same_as(b) for a, b in zip(sent.items, got.items))
+    assert [(p.inclusion, len(p.vertices)) for p in got.fence_polygons] == [
+        (p.inclusion, len(p.vertices)) for p in sent.fence_polygons
+    ]

@@ -9,8 +9,9 @@ restore (``shared/reference/mavsdk-notes.md``).
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 from ..errors import MavplanError
@@ -24,6 +25,8 @@ from ..mission.items import (
     NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
     NAV_FENCE_POLYGON_VERTEX_INCLUSION,
     NAV_RALLY_POINT,
+    FenceCircle,
+    FencePolygon,
     Mission,
     MissionItem,
 )
@@ -35,6 +38,90 @@ UPLOAD_TRIES = 3
 
 class VehicleError(MavplanError):
     """The vehicle could not be reached, or refused or garbled the upload."""
+
+
+@contextlib.contextmanager
+def autopilot_link(url: str, timeout_s: float) -> Iterator[tuple[object, str | None]]:
+    """A MAVSDK ground station connected to the first autopilot heard on ``url``, and the
+    autopilot's firmware as its heartbeat says ("px4", "ardupilot" or None for others)."""
+    import mavsdk
+    from mavsdk import Autopilot, ComponentType, Configuration, ConnectionResult, Mavsdk
+
+    mavsdk.log_subscribe(lambda *_args: True)  # MAVSDK logs at debug level to stderr by default
+    with Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION)) as m:
+        result = m.add_any_connection(url)
+        if result != ConnectionResult.SUCCESS:
+            raise VehicleError(
+                f"cannot open {url}: {ConnectionResult(result).name}; check the URL "
+                "(udpin://0.0.0.0:14540, tcpout://127.0.0.1:5760, serial:///dev/ttyACM0:57600)"
+            )
+        system = m.first_autopilot(timeout_s)
+        if system is None:
+            raise VehicleError(f"no autopilot heard on {url} within {timeout_s:g} s; check the "
+                               "link and that the vehicle is powered")  # fmt: skip
+        detected = {Autopilot.PX4: "px4", Autopilot.ARDUPILOT: "ardupilot"}.get(
+            system.autopilot_type()
+        )
+        yield system, detected
+
+
+def download_lists(url: str, timeout_s: float = 10.0) -> Mission:
+    """The vehicle's mission, geofence and rally points as a :class:`Mission`.
+
+    ArduPilot's item 0 is its home and becomes ``Mission.home``; for other autopilots the home
+    is taken from the first positional item (altitude unknown: 0).
+    """
+    from mavsdk.plugins.mission_raw import MissionRaw, MissionRawError, MissionRawResult
+
+    with autopilot_link(url, timeout_s) as (system, detected):
+        raw = MissionRaw(system)
+        lists = {}
+        for kind, fetch in ((MISSION, raw.download_mission), (FENCE, raw.download_geofence),
+                            (RALLY, raw.download_rallypoints)):  # fmt: skip
+            try:
+                lists[kind] = from_wire(fetch())
+            except MissionRawError as exc:
+                if exc.result != MissionRawResult.NO_MISSION_AVAILABLE:
+                    raise VehicleError(f"cannot download the vehicle's {LIST_NAMES[kind]} "
+                                       f"({exc.result.name})") from None  # fmt: skip
+                lists[kind] = []
+    items = lists[MISSION]
+    if detected == "ardupilot" and items:
+        home_item, items = items[0], items[1:]
+        home = (home_item.lat, home_item.lon, home_item.alt)
+    else:
+        first = next((i for i in items if i.is_positional), None)
+        home = (first.lat, first.lon, 0.0) if first else (0.0, 0.0, 0.0)
+    return Mission(
+        items=tuple(items),
+        home=home,
+        firmware=detected or "px4",
+        fence_polygons=_fence_polygons(lists[FENCE]),
+        fence_circles=tuple(
+            FenceCircle((i.lat, i.lon), i.params[0], i.command == NAV_FENCE_CIRCLE_INCLUSION)
+            for i in lists[FENCE]
+            if i.command in (NAV_FENCE_CIRCLE_INCLUSION, NAV_FENCE_CIRCLE_EXCLUSION)
+        ),
+        rally_points=tuple((i.lat, i.lon, i.alt) for i in lists[RALLY]),
+    )
+
+
+def _fence_polygons(items: list[MissionItem]) -> tuple[FencePolygon, ...]:
+    """Vertex items back to polygons: runs of the same command, param1 vertices long."""
+    polygons = []
+    k = 0
+    vertex_cmds = (NAV_FENCE_POLYGON_VERTEX_INCLUSION, NAV_FENCE_POLYGON_VERTEX_EXCLUSION)
+    while k < len(items):
+        item = items[k]
+        if item.command not in vertex_cmds:
+            k += 1
+            continue
+        n = max(1, int(item.params[0]))
+        run = items[k : k + n]
+        inclusion = item.command == NAV_FENCE_POLYGON_VERTEX_INCLUSION
+        polygons.append(FencePolygon(tuple((i.lat, i.lon) for i in run), inclusion))
+        k += n
+    return tuple(polygons)
 
 
 @dataclass(frozen=True)
@@ -105,9 +192,9 @@ def _finite(v: float) -> float:
 def first_difference(
     sent: list[MissionItem], got: list[MissionItem], home_first: bool
 ) -> str | None:
-    """Why ``got`` is not ``sent`` (None if it is): semantically, as the notes of issue 4 say —
-    float32 params, lat/lon within 1e-7°, altitude within 1 cm, equivalent frames; item 0 of an
-    ArduPilot mission comes back as the vehicle's own home and is not compared."""
+    """Why ``got`` is not ``sent`` (None if it is), compared semantically: float32 params,
+    lat/lon within 1e-7°, altitude within 1 cm, equivalent frames; item 0 of an ArduPilot
+    mission comes back as the vehicle's own home and is not compared."""
     if len(sent) != len(got):
         return f"the vehicle holds {len(got)} items, {len(sent)} were sent"
     for seq, (a, b) in enumerate(zip(sent, got)):
@@ -134,25 +221,9 @@ def upload_verified(
 
     Raises :class:`VehicleError` saying which state the vehicle is left in.
     """
-    import mavsdk
-    from mavsdk import Autopilot, ComponentType, Configuration, ConnectionResult, Mavsdk
     from mavsdk.plugins.mission_raw import MissionRaw, MissionRawError, MissionRawResult
 
-    mavsdk.log_subscribe(lambda *_args: True)  # MAVSDK logs at debug level to stderr by default
-    with Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION)) as m:
-        result = m.add_any_connection(url)
-        if result != ConnectionResult.SUCCESS:
-            raise VehicleError(
-                f"cannot open {url}: {ConnectionResult(result).name}; check the URL "
-                "(udpin://0.0.0.0:14540, tcpout://127.0.0.1:5760, serial:///dev/ttyACM0:57600)"
-            )
-        system = m.first_autopilot(timeout_s)
-        if system is None:
-            raise VehicleError(f"no autopilot heard on {url} within {timeout_s:g} s; check the "
-                               "link and that the vehicle is powered")  # fmt: skip
-        detected = {Autopilot.PX4: "px4", Autopilot.ARDUPILOT: "ardupilot"}.get(
-            system.autopilot_type()
-        )
+    with autopilot_link(url, timeout_s) as (system, detected):
         if firmware == "auto":
             firmware = detected or mission.firmware
         elif detected and detected != firmware:
