@@ -214,6 +214,8 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="OUT",
         help="output: OUT.plan, OUT.waypoints or OUT.geojson",
     )
+    p.add_argument("--upload", metavar="URL",
+                   help="also upload the mission to the vehicle at URL, verified")  # fmt: skip
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
 
     i = sub.add_parser(
@@ -360,6 +362,12 @@ def cmd_plan(args: argparse.Namespace) -> int:
         write_geojson(args.output, survey.plan, survey.frame)
     else:
         write_mission(args.output, survey.mission)
+    if args.upload:
+        from .vehicle.upload import upload_verified
+
+        upload_verified(args.upload, survey.mission, firmware=args.firmware)
+        if not args.quiet:
+            print(f"{args.upload}: uploaded and verified")
     if not args.quiet:
         m = survey.metrics
         print(

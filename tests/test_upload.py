@@ -140,3 +140,26 @@ def test_download_reproduces_the_uploaded_plan(tmp_path: Path) -> None:
     assert [(p.inclusion, len(p.vertices)) for p in got.fence_polygons] == [
         (p.inclusion, len(p.vertices)) for p in sent.fence_polygons
     ]
+
+
+def test_plan_with_upload_writes_the_file_and_uploads_it(tmp_path: Path) -> None:
+    plan = tmp_path / "p.plan"
+    port = free_udp_port()
+    with vehicle(port) as received:
+        args = [
+            "plan",
+            str(ROOT / "missions/concave/aoi.geojson"),
+            "--footprint",
+            "40",
+            "30",
+            "--altitude",
+            "60",
+            "-o",
+            str(plan),
+            "--upload",
+            f"udpin://127.0.0.1:{port}",
+        ]
+        assert main(args) == 0  # fmt: skip
+    assert [i.command for i in from_wire(received[0])] == [
+        i.command for i in read_mission(plan).items
+    ]
