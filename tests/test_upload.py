@@ -163,3 +163,27 @@ def test_plan_with_upload_writes_the_file_and_uploads_it(tmp_path: Path) -> None
     assert [i.command for i in from_wire(received[0])] == [
         i.command for i in read_mission(plan).items
     ]
+
+
+def test_a_mission_too_long_for_mavlink_is_refused_before_connecting() -> None:
+    from mavplan.mission.items import Mission, MissionItem
+
+    huge = Mission(items=(MissionItem(16, 3, (0, 0, 0, 0), 60.1, 24.9, 50.0),) * 65535,
+                   home=(60.1, 24.9, 0.0))  # fmt: skip
+    start = time.monotonic()
+    with pytest.raises(
+        VehicleError, match="the mission has 65536 items, more than MAVLink's 65535"
+    ):
+        upload_verified("udpin://127.0.0.1:9", huge, timeout_s=5)
+    assert time.monotonic() - start < 1.0
+
+
+def test_refusals_name_the_item_a_px4_cannot_take() -> None:
+    from mavplan.mission.items import MissionItem
+    from mavplan.vehicle.upload import refusal_reason
+
+    items = [MissionItem(16, 3, (0, 0, 0, 0), 60.1, 24.9, 50.0), MissionItem(178, 3, (1, 5, -1, 0))]
+    msg = refusal_reason("UNSUPPORTED", items, "px4", "mission")
+    assert "item 1 (command 178) is in frame 3" in msg
+    assert "no room for 2 mission items" in refusal_reason("TOO_MANY_MISSION_ITEMS", items, "px4",
+                                                           "mission")  # fmt: skip

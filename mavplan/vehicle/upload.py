@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
@@ -34,6 +35,11 @@ from ..mission.items import (
 MISSION, FENCE, RALLY = 0, 1, 2  # MAV_MISSION_TYPE
 LIST_NAMES = {MISSION: "mission", FENCE: "geofence", RALLY: "rally points"}
 UPLOAD_TRIES = 3
+RETRY_DELAY_S = 3.0
+# MISSION_COUNT is a uint16.
+MAX_ITEMS = 65535
+# Answers that a retry cannot change: the vehicle refuses these items.
+REFUSALS = frozenset({"TOO_MANY_MISSION_ITEMS", "UNSUPPORTED", "DENIED", "INVALID_ARGUMENT"})
 
 
 class VehicleError(MavplanError):
@@ -189,6 +195,26 @@ def _finite(v: float) -> float:
     return 0.0 if not math.isfinite(v) else v
 
 
+def refusal_reason(reason: str, items: list[MissionItem], firmware: str, name: str) -> str:
+    """A one-line account of a refused upload, naming the first item the vehicle cannot take
+    where the dialect rules (survey-mavlink-notes §C.3) tell which one it is."""
+    if reason == "TOO_MANY_MISSION_ITEMS":
+        return (
+            f"the vehicle has no room for {len(items)} {name} items (NO_SPACE); split the "
+            "area into smaller surveys, or fly higher / with less overlap for fewer sweeps"
+        )
+    for seq, it in enumerate(items):
+        if firmware == "px4" and not it.is_positional and it.frame != FRAME_MISSION:
+            return (f"the vehicle refused the {name} ({reason}): item {seq} (command {it.command}) "
+                    f"is in frame {it.frame}, PX4 takes commands without a position only in "
+                    "frame 2; re-plan or re-save the file for px4")  # fmt: skip
+        if firmware == "px4" and it.frame in (10, 11):
+            return (f"the vehicle refused the {name} ({reason}): item {seq} (command {it.command}) "
+                    "uses a terrain frame, which PX4 rejects")  # fmt: skip
+    return (f"the vehicle refused the {name} ({reason}); mavplan cannot tell which item: check the "
+            "commands and frames this firmware supports")  # fmt: skip
+
+
 def first_difference(
     sent: list[MissionItem], got: list[MissionItem], home_first: bool
 ) -> str | None:
@@ -223,6 +249,13 @@ def upload_verified(
     """
     from mavsdk.plugins.mission_raw import MissionRaw, MissionRawError, MissionRawResult
 
+    for label, count in (
+        ("mission", len(mission.items) + 1),
+        ("geofence", len(fence_items(mission))),
+    ):
+        if count > MAX_ITEMS:
+            raise VehicleError(f"the {label} has {count} items, more than MAVLink's {MAX_ITEMS}; "
+                               "split the area into smaller surveys")  # fmt: skip
     with autopilot_link(url, timeout_s) as (system, detected):
         if firmware == "auto":
             firmware = detected or mission.firmware
@@ -287,10 +320,14 @@ def upload_verified(
                 continue
             reason = None
             for attempt in range(1, UPLOAD_TRIES + 1):
+                if attempt > 1:
+                    # After a timeout the vehicle keeps requesting items for its own 2.5 s; an
+                    # immediate retry is answered BUSY (mavsdk-notes: one 3 s later succeeds).
+                    time.sleep(RETRY_DELAY_S)
                 log(f"uploading {LIST_NAMES[kind]}: {len(items)} items (try {attempt})")
                 reason = put(kind, items)
                 tries[kind] = attempt
-                if reason is None:
+                if reason is None or reason in REFUSALS:
                     break
             if reason is not None:
                 log(f"{LIST_NAMES[kind]} upload failed ({reason}); restoring the previous lists")
@@ -301,6 +338,9 @@ def upload_verified(
                     else "restoring its previous lists failed too: its state is unknown — "
                     "clear it before flight"
                 )
-                raise VehicleError(f"{LIST_NAMES[kind]} upload failed after {UPLOAD_TRIES} tries "
-                                   f"({reason}); {state}")  # fmt: skip
+                if reason in REFUSALS:
+                    what = refusal_reason(reason, items, firmware, LIST_NAMES[kind])
+                else:
+                    what = f"{LIST_NAMES[kind]} upload failed after {tries[kind]} tries ({reason})"
+                raise VehicleError(f"{what}; {state}")
         return UploadReport(firmware, {k: len(v) for k, v in lists.items()}, tries)
