@@ -65,7 +65,11 @@ def fit_band_sweeps(
 
     centres = first + spacing * np.arange(n_bands)
     strips = shapely.box(minx - 1, centres - spacing / 2, maxx + 1, centres + spacing / 2)
-    pieces_per_band = shapely.intersection(target_r, strips)  # one vectorised GEOS call
+    # clip_by_rect is a linear pass per band, where a general intersection of a city-sized
+    # polygon with each strip costs ~3 ms; its output may be invalid (it says so), hence make_valid.
+    pieces_per_band = [
+        shapely.make_valid(shapely.clip_by_rect(target_r, *strip.bounds)) for strip in strips
+    ]
     bands: list[list[tuple[XY, XY]]] = []
     free_lines = LineCutter(flight_r, x_lo, x_hi)
     for yc, band_geom in zip(centres, pieces_per_band):
