@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 import shapely
+import shapely.errors
 from shapely import affinity
 from shapely.geometry import LineString, Polygon, box
 from shapely.geometry.base import BaseGeometry
@@ -67,9 +68,7 @@ def fit_band_sweeps(
     strips = shapely.box(minx - 1, centres - spacing / 2, maxx + 1, centres + spacing / 2)
     # clip_by_rect is a linear pass per band, where a general intersection of a city-sized
     # polygon with each strip costs ~3 ms; its output may be invalid (it says so), hence make_valid.
-    pieces_per_band = [
-        shapely.make_valid(shapely.clip_by_rect(target_r, *strip.bounds)) for strip in strips
-    ]
+    pieces_per_band = [_clip(target_r, strip) for strip in strips]
     bands: list[list[tuple[XY, XY]]] = []
     free_lines = LineCutter(flight_r, x_lo, x_hi)
     for yc, band_geom in zip(centres, pieces_per_band):
@@ -131,6 +130,13 @@ def _subtract(intervals: list[Interval], lo: float, hi: float) -> list[Interval]
         if hi < b:
             out.append((hi, b))
     return out
+
+
+def _clip(geom: BaseGeometry, strip: Polygon) -> BaseGeometry:
+    try:
+        return shapely.make_valid(shapely.clip_by_rect(geom, *strip.bounds))
+    except shapely.errors.GEOSException:  # degenerate slivers: the exact operation copes
+        return geom.intersection(strip)
 
 
 def _merge(sweeps: list[tuple[float, float, float]], flight_r: BaseGeometry, gap: float):
