@@ -4,6 +4,7 @@ Run from the repository root::
 
     .venv/bin/python benchmarks/aco_tsp.py            # the table
     .venv/bin/python benchmarks/aco_tsp.py --compare  # also β and elitist variants
+    .venv/bin/python benchmarks/aco_tsp.py --sizes 50 --large 1200  # long-route polish
 
 Instances are seeded, so the lengths are reproducible; the times are wall-clock seconds of this
 process. Columns:
@@ -127,6 +128,29 @@ def sweep_row(kind: str, n: int, seed: int, params: AcoParams) -> str:
     )
 
 
+def large_rows(n: int, seed: int) -> None:
+    """Polish of a long route (past ``_DENSE_TWO_OPT`` items): the neighbour-list 2-opt the
+    planner uses against the all-moves 2-opt, from the same 5-iteration ACO route."""
+    from mavplan.planning import sequence
+
+    print(f"\n{'problem':<8}{'n':>6}{'aco':>10}{'nbr s':>8}{'nbr':>10}{'all s':>8}{'all':>10}")
+    for kind in ("random", "bands"):
+        ends = random_sweeps(n, seed) if kind == "random" else band_sweeps(n, seed)
+        home = np.array([500.0, -50.0]) if kind == "random" else np.array([-30.0, -30.0])
+        order = order_sweeps(ends, home, home, AcoParams(iterations=5), polish=False)
+        cells = []
+        dense = sequence._DENSE_TWO_OPT
+        for limit in (dense, 10**9):
+            sequence._DENSE_TWO_OPT = limit
+            try:
+                polished, t = timed(polish_sweeps, order, ends, home, home)
+            finally:
+                sequence._DENSE_TWO_OPT = dense
+            cells.append(f"{t:>8.3f}{sweep_connection_length(polished, ends, home, home):>10.0f}")
+        aco = sweep_connection_length(order, ends, home, home)
+        print(f"{kind:<8}{n:>6}{aco:>10.0f}" + "".join(cells), flush=True)
+
+
 def compare(sizes: list[int], seeds: int) -> None:
     """Mean ACO length over 2-opt(NN), unpolished and polished, for parameter variants."""
     variants = {
@@ -158,6 +182,9 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--compare", action="store_true", help="also compare parameter variants")
     parser.add_argument("--compare-seeds", type=int, default=4)
+    parser.add_argument(
+        "--large", type=int, default=0, help="also polish N sweeps: neighbour-list vs all-moves"
+    )
     args = parser.parse_args()
     params = AcoParams()
     print(
@@ -171,6 +198,8 @@ def main() -> None:
     for kind in ("random", "bands"):
         for n in args.sizes:
             print(sweep_row(kind, n, args.seed + n, params), flush=True)
+    if args.large:
+        large_rows(args.large, args.seed + args.large)
     if args.compare:
         compare([n for n in args.sizes if n <= 200], args.compare_seeds)
 

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from mavplan.planning import sequence
 from mavplan.planning.sequence import (
     AcoParams,
     aco_tour,
@@ -263,6 +264,45 @@ def test_random_sweeps_each_flown_once_and_polish_helps():
     check_order(greedy, 60)
     assert raw_len < sweep_connection_length(greedy, ends, home, home)
     assert order_sweeps(ends, home, home) == polished  # deterministic
+
+
+def test_long_routes_use_neighbour_list_two_opt(monkeypatch):
+    """Past ``_DENSE_TWO_OPT`` sweeps 2-opt only tries neighbour-list moves: about as short as the
+    all-moves 2-opt, never longer than its input, deterministic, and asymmetric costs still work."""
+    n = 360
+    assert n > sequence._DENSE_TWO_OPT
+    ends = random_sweeps(n, seed=8)
+    home = np.array([500.0, -50.0])
+    start = greedy_sweeps(ends, home, home)
+    sparse = polish_sweeps(start, ends, home, home)
+    check_order(sparse, n)
+    assert polish_sweeps(start, ends, home, home) == sparse
+    sparse_len = sweep_connection_length(sparse, ends, home, home)
+    assert sparse_len < sweep_connection_length(start, ends, home, home)
+    monkeypatch.setattr(sequence, "_DENSE_TWO_OPT", 10**9)
+    dense_len = sweep_connection_length(polish_sweeps(start, ends, home, home), ends, home, home)
+    assert sparse_len <= 1.015 * dense_len
+    monkeypatch.undo()
+
+    def uphill(a, b):  # climbing costs double: asymmetric
+        d = np.hypot(*(b - a).T)
+        return d + np.maximum(b[:, 1] - a[:, 1], 0.0)
+
+    asym = polish_sweeps(start, ends, home, home, cost=uphill)
+    check_order(asym, n)
+    before = sweep_connection_length(start, ends, home, home, cost=uphill)
+    assert sweep_connection_length(asym, ends, home, home, cost=uphill) < before
+
+
+def test_smallest_matches_a_stable_argsort():
+    rng = np.random.default_rng(5)
+    for _ in range(100):
+        rows, cols = rng.integers(1, 20), rng.integers(2, 30)
+        k = int(rng.integers(1, cols + 1))
+        key = rng.integers(0, 4, (rows, cols)).astype(float)  # many ties
+        key[rng.random((rows, cols)) < 0.2] = np.inf
+        expected = np.argsort(key, axis=1, kind="stable")[:, :k]
+        assert np.array_equal(sequence._smallest(key, k), expected)
 
 
 def test_polish_sweeps_flips_a_single_sweep():

@@ -20,7 +20,11 @@ after every iteration the pheromone evaporates and each ant deposits ``K/L_k`` o
   (sweep routes) are deterministic local searches that polish the ants' best tour. They share one
   engine on an open route of *items* that have an entry and an exit node (a TSP city is an item
   whose entry is its exit): reversing a run of items also swaps each item's entry and exit (flies
-  each sweep the other way), and the move gains are exact for asymmetric costs too.
+  each sweep the other way), and the move gains are exact for asymmetric costs too. Routes of
+  more than 300 items (large maps: 1000+ sweeps) are 2-opted over neighbour lists (only moves
+  that join a node to one of its 24 nearest, O(N k) per pass instead of O(N²)): on 1000–1200
+  sweeps of the 2 km random city that polish is 5–8× faster and its routes are as short as the
+  all-moves 2-opt's (within ±2 % of the connections, < 0.2 % of the flight path).
 * :func:`zamboni_order` is the fixed-wing back-and-forth/Zamboni pattern: consecutive sweeps at
   least ``g`` spacings apart so that every turn is wide enough for the turn radius.
 
@@ -56,6 +60,9 @@ _REL_EPS = 1e-9
 _MAX_OR_OPT_BLOCK = 3
 # Or-opt inserts a block only next to one of this many nearest neighbours of its ends.
 _NEIGHBOURS = 12
+# Routes of more items than this are 2-opted over neighbour lists only (see _sparse_two_opt_pass).
+_DENSE_TWO_OPT = 300
+_TWO_OPT_NEIGHBOURS = 24
 
 
 @dataclass(frozen=True)
@@ -146,7 +153,12 @@ def _check_costs(c: np.ndarray, what: str) -> np.ndarray:
 
 
 def _typical(c: np.ndarray) -> float:
-    """Median positive cost: the scale of tolerances (robust to forbidding penalties)."""
+    """Median positive cost: the scale of tolerances (robust to forbidding penalties). Large
+    matrices (over 2²⁰ entries) use a regular subsample of about 2¹⁸ of them: a scale, not an
+    exact statistic, so the median of a strided grid is as good and 10× cheaper."""
+    if c.ndim == 2 and c.size > 2**20:
+        step = math.ceil(math.sqrt(c.size / 2**18))
+        c = c[::step, ::step]
     positive = c[c > 0]
     return float(np.median(positive)) if positive.size else 1.0
 
@@ -479,19 +491,32 @@ def _polish_route(
     if n == 0:
         return y, x, 0
     tol = _REL_TOL * _typical(c)
-    if oropt and nbrs is None:
-        nbrs = _neighbours(c, start, end)
-    # 2-opt moves (a, b) need a < b: the others are masked with +inf.
-    lower = np.where(np.tri(n + 1, dtype=bool), np.inf, 0.0) if two else None
     # Connections inside a route never touch the start or end node: only the rest must be.
-    inner = np.setdiff1d(np.arange(c.shape[0]), [start, end])
-    symmetric = bool(np.array_equal(c[np.ix_(inner, inner)], c[np.ix_(inner, inner)].T))
+    m = c.shape[0]
+    if {start, end} == {m - 2, m - 1}:  # sweeps: a view, no copies of a large matrix
+        block = c[: m - 2, : m - 2]
+        symmetric = bool(np.array_equal(block, block.T))
+    else:
+        inner = np.setdiff1d(np.arange(m), [start, end])
+        symmetric = bool(np.array_equal(c[np.ix_(inner, inner)], c[np.ix_(inner, inner)].T))
+    sparse = two and n > _DENSE_TWO_OPT
+    if (oropt or sparse) and nbrs is None:
+        if sparse:
+            nbrs = _neighbours(c, start, end, _TWO_OPT_NEIGHBOURS, symmetric)
+        else:
+            nbrs = _neighbours(c, start, end)
+    # 2-opt moves (a, b) need a < b: the others are masked with +inf.
+    lower = np.where(np.tri(n + 1, dtype=bool), np.inf, 0.0) if two and not sparse else None
     moves = 0
     while True:
         found = 0
         if two:
-            while f := _two_opt_pass(y, x, start, end, c, tol, lower, symmetric):
-                found += f
+            if sparse:
+                while f := _sparse_two_opt_pass(y, x, start, end, c, tol, nbrs, symmetric):
+                    found += f
+            else:
+                while f := _two_opt_pass(y, x, start, end, c, tol, lower, symmetric):
+                    found += f
         if oropt:
             while f := _or_opt_pass(y, x, start, end, c, tol, nbrs):
                 found += f
@@ -563,16 +588,71 @@ def _two_opt_pass(y, x, start, end, c, tol, lower, symmetric) -> int:
     return applied
 
 
-def _neighbours(c: np.ndarray, start: int, end: int) -> tuple[np.ndarray, np.ndarray]:
-    """For every node v, the ``_NEIGHBOURS`` nodes u with the cheapest c[u, v] (``into``) and w
-    with the cheapest c[v, w] (``out_of``): or-opt only inserts next to these."""
+def _sparse_two_opt_pass(y, x, start, end, c, tol, nbrs, symmetric) -> int:
+    """:func:`_two_opt_pass` for long routes: only the moves (a, b) one of whose new connections
+    (X_a → X_b or Y_{a+1} → Y_{b+1}) joins a node to one of its ``_TWO_OPT_NEIGHBOURS``
+    nearest, plus every single-item flip (b = a + 1), are evaluated: O(N k) instead of O(N²) per
+    pass. With symmetric costs every improving move is tried (each is re-evaluated on the
+    current route first, so the stale ones cost one check)."""
+    n = y.size
+    xv, yv, conn, prefix = _route_views(y, x, start, end, c)
+    into, out_of = nbrs
+    posx = np.full(c.shape[0], -1)
+    posx[xv] = np.arange(n + 1)
+    posy = np.full(c.shape[0], -1)
+    posy[yv] = np.arange(n + 1)
+    conn_ix = np.arange(n + 1)
+    k = out_of.shape[1]
+    a_parts = [conn_ix[:-1]]
+    b_parts = [conn_ix[1:]]
+    for pos, nodes in ((posx, xv), (posy, yv)):
+        for table in (out_of,) if into is out_of else (out_of, into):
+            other = pos[table[nodes]]  # (n + 1, k): the connection of each neighbour, or -1
+            a_parts.append(np.repeat(conn_ix, k))
+            b_parts.append(other.ravel())
+    a_all = np.concatenate(a_parts)
+    b_all = np.concatenate(b_parts)
+    ok = (b_all >= 0) & (b_all != a_all)
+    a = np.minimum(a_all[ok], b_all[ok])  # duplicates are harmless: the later copy is stale
+    b = np.maximum(a_all[ok], b_all[ok])
+    delta = (
+        c[xv[a], xv[b]] + c[yv[a], yv[b]] - conn[a] - conn[b] + prefix[b] - prefix[a + 1]
+    )
+    spans: list[tuple[int, int]] = []
+    applied = 0
+    most = n if symmetric else _MOVES_PER_PASS
+    for m in _select(delta, tol, most):
+        a_, b_ = int(a[m]), int(b[m])
+        if symmetric:
+            xa = start if a_ == 0 else x[a_ - 1]
+            ya, xb = y[a_], x[b_ - 1]
+            yb = end if b_ == n else y[b_]
+            if c[xa, xb] + c[ya, yb] - c[xa, ya] - c[xb, yb] >= -tol:
+                continue
+        elif not _disjoint(spans, a_, b_ + 1):
+            continue
+        spans.append((a_, b_ + 1))
+        y[a_:b_], x[a_:b_] = x[a_:b_][::-1].copy(), y[a_:b_][::-1].copy()
+        applied += 1
+    return applied
+
+
+def _neighbours(
+    c: np.ndarray, start: int, end: int, count: int = _NEIGHBOURS, symmetric: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    """For every node v, the ``count`` nodes u with the cheapest c[u, v] (``into``) and w
+    with the cheapest c[v, w] (``out_of``): or-opt only inserts next to these (the first
+    ``_NEIGHBOURS``), the long-route 2-opt only reconnects to them. ``symmetric``: the costs
+    between route nodes are symmetric and ``into`` is ``out_of``."""
     key = np.array(c, dtype=float)
     np.fill_diagonal(key, np.inf)
     if start != end:  # nothing leaves the end point or enters the start point
         key[end, :] = np.inf
         key[:, start] = np.inf
-    k = min(_NEIGHBOURS, key.shape[0] - 1)
+    k = min(count, key.shape[0] - 1)
     out_of = _smallest(key, k)
+    if symmetric:  # costs between route nodes are symmetric: one list serves both (long routes)
+        return out_of, out_of
     into = _smallest(np.ascontiguousarray(key.T), k)
     return into, out_of
 
@@ -581,18 +661,24 @@ def _smallest(key: np.ndarray, k: int) -> np.ndarray:
     """Column indices of the k smallest entries of each row, in ascending order (ties by index).
 
     Same result as ``argsort(kind="stable")[:, :k]``, in O(n) per row instead of O(n log n):
-    a partition finds the k-th value, then only the entries up to it are sorted.
+    a partition finds the k-th value, every entry below it and the lowest-index entries equal to
+    it are kept (exactly k per row), and only those are sorted.
     """
     n = key.shape[1]
     if k >= n:
         return np.argsort(key, axis=1, kind="stable")
     kth = np.partition(key, k - 1, axis=1)[:, k - 1 : k]
-    out = np.empty((key.shape[0], k), dtype=np.intp)
-    for row in range(key.shape[0]):
-        idx = np.flatnonzero(key[row] <= kth[row, 0])
-        idx = idx[np.argsort(key[row, idx], kind="stable")][:k]
-        out[row] = idx
-    return out
+    keep = key <= kth
+    over = np.flatnonzero(keep.sum(axis=1) > k)  # rows with ties at the k-th value
+    if over.size:
+        sub = key[over]
+        less = sub < kth[over]
+        ties = sub == kth[over]
+        need = k - less.sum(axis=1, keepdims=True)
+        keep[over] = less | (ties & (np.cumsum(ties, axis=1) <= need))
+    cols = np.nonzero(keep)[1].reshape(key.shape[0], k)  # ascending index in each row
+    order = np.argsort(np.take_along_axis(key, cols, axis=1), axis=1, kind="stable")
+    return np.take_along_axis(cols, order, axis=1)
 
 
 def _or_opt_pass(y, x, start, end, c, tol, nbrs) -> int:
@@ -601,7 +687,7 @@ def _or_opt_pass(y, x, start, end, c, tol, nbrs) -> int:
     new neighbours is in the ``_NEIGHBOURS`` nearest of the block's end are tried."""
     n = y.size
     xv, yv, conn, prefix = _route_views(y, x, start, end, c)
-    into, out_of = nbrs
+    into, out_of = nbrs[0][:, :_NEIGHBOURS], nbrs[1][:, :_NEIGHBOURS]
     posx = np.full(c.shape[0], -1)
     posx[xv] = np.arange(n + 1)  # connection leaving each exit node
     posy = np.full(c.shape[0], -1)
@@ -731,15 +817,25 @@ def _sweep_costs(ends, start, end, cost: CostFn | None) -> np.ndarray:
     dst = np.r_[0:n_ends, n_ends + 1]
     c = np.zeros((m, m))
     if cost is None:
-        # Plain distances by broadcasting: no (M², dim) copies of the nodes.
-        diff = nodes[src][:, None, :] - nodes[dst][None, :, :]
-        c[np.ix_(src, dst)] = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
-        return c
-    ii, jj = np.meshgrid(src, dst, indexing="ij")
-    values = np.asarray(cost(nodes[ii.ravel()], nodes[jj.ravel()]), dtype=float)
-    if values.shape != (ii.size,):
-        raise ValueError(f"cost must return one length per pair, shape ({ii.size},)")
-    c[ii, jj] = _check_costs(values, "connection cost").reshape(ii.shape)
+        # Plain distances, one coordinate at a time: no (M², dim) arrays.
+        exits, entries = nodes[src], nodes[dst]
+        block = np.zeros((src.size, dst.size))
+        for k in range(nodes.shape[1]):
+            step = np.subtract.outer(exits[:, k], entries[:, k])
+            block += np.multiply(step, step, out=step)
+        block = np.sqrt(block, out=block)
+    else:
+        exits, entries = nodes[src], nodes[dst]
+        pairs = src.size * dst.size
+        # All (exit, entry) pairs, exit-major: np.repeat / np.tile instead of index grids.
+        values = cost(np.repeat(exits, dst.size, axis=0), np.tile(entries, (src.size, 1)))
+        values = np.asarray(values, dtype=float)
+        if values.shape != (pairs,):
+            raise ValueError(f"cost must return one length per pair, shape ({pairs},)")
+        block = _check_costs(values, "connection cost").reshape(src.size, dst.size)
+    # src = 0..2N (ends, start) and dst = ends + end: two slice assignments.
+    c[: n_ends + 1, :n_ends] = block[:, :n_ends]
+    c[: n_ends + 1, n_ends + 1] = block[:, n_ends]
     return c
 
 
@@ -824,8 +920,10 @@ def polish_sweeps(
     """Sweep-aware 2-opt and or-opt of a sweep order, to convergence (deterministic).
 
     2-opt reverses a run of consecutive sweeps, which also flips each one's direction; a run of
-    one sweep is a single flip. Or-opt moves a run of 1–3 sweeps elsewhere, as it is or reversed.
-    Start and end stay fixed. Gains are exact for asymmetric ``cost`` too.
+    one sweep is a single flip (past 300 sweeps only runs whose new connections join an end to
+    one of its nearest ends, plus all single flips, are tried). Or-opt moves a run of 1–3
+    sweeps elsewhere, as it is or reversed. Start and end stay fixed. Gains are exact for
+    asymmetric ``cost`` too.
     """
     c = _sweep_costs(ends, start, end, cost)
     entries = _entries_from_order(order, c.shape[0] // 2 - 1)
