@@ -418,3 +418,39 @@ def test_every_connection_keeps_the_clearance_rule(boxes, ends, h_max):
     assert_safe(ctx, found)
     if found.candidates:  # Eq. 7: the cheapest valid option
         assert found.length == pytest.approx(min(cost for _, cost in found.candidates))
+
+
+def test_is_clear_agrees_with_path_violations_near_obstacles():
+    """is_clear's quick accept never hides a violation: same verdict as the exact measure."""
+    towers = [
+        LocalObstacle(box(100, 100, 160, 140), 80.0, "a"),
+        LocalObstacle(Polygon([(300, 100), (360, 130), (320, 190)]), 40.0, "b"),
+        LocalObstacle(box(420, 250, 470, 300), math.inf, "nfz"),
+    ]
+    rule = obstacle_set(towers, D)
+    rng = np.random.default_rng(7)
+    for _ in range(400):
+        k = int(rng.integers(1, 4))
+        pts = np.column_stack([rng.uniform(50, 520, (k, 2)), rng.uniform(0, 120, k)])
+        if k > 1 and rng.random() < 0.3:
+            pts[1, :2] = pts[0, :2]  # a vertical climb
+        points = [tuple(p) for p in pts]
+        assert is_clear(rule, points) == (path_violations(rule, points) == [])
+
+
+def test_windowed_visibility_search_matches_the_unbounded_one():
+    """The bounded, lazy A* of a connect window returns the unbounded search's path."""
+    from mavplan.planning import connect as C
+
+    blocks = [
+        box(100 + 80 * i, 60 + 50 * (i % 3), 140 + 80 * i, 300 - 30 * (i % 2)) for i in range(5)
+    ]
+    region = box(0, 0, 600, 400).difference(shapely.union_all(blocks))
+    a, b = (20.0, 200.0), (580.0, 180.0)
+    exact = C._search(C.free_space(region), a, b)
+    length = C._length(exact)
+    assert C._search(C.free_space(region), a, b, lazy=True, bound=length + 1e-6) == exact
+    assert C._search(C.free_space(region), a, b, lazy=True) == exact
+    with pytest.raises(PlanningError):
+        C._search(C.free_space(region), a, b, lazy=True, bound=length - 1.0)
+    assert C.connect(C.free_space(region), a, b) == exact

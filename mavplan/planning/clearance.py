@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
@@ -68,6 +69,13 @@ class ObstacleSet:
 
     def __len__(self) -> int:
         return len(self.heights)
+
+    @cached_property
+    def bounds(self) -> np.ndarray:
+        """Each footprint's (xmin, ymin, xmax, ymax), for the quick reject of :func:`is_clear`."""
+        if len(self.footprints) == 0:
+            return np.empty((0, 4))
+        return np.asarray(shapely.bounds(self.footprints), float).reshape(-1, 4)
 
 
 def obstacle_set(obstacles: Sequence[LocalObstacle], d_safe: float) -> ObstacleSet:
@@ -144,8 +152,34 @@ def path_violations(obstacles: ObstacleSet, points: Sequence[Point3]) -> list[Vi
 
 
 def is_clear(obstacles: ObstacleSet, points: Sequence[Point3]) -> bool:
-    """True when the polyline through ``points`` breaks the clearance rule nowhere."""
-    return not path_violations(obstacles, points)
+    """True when the polyline through ``points`` breaks the clearance rule nowhere.
+
+    Quick accept first: a segment can only break the rule near an obstacle whose footprint's
+    bounding box meets the segment's box grown by D_safe and whose height + D_safe is above the
+    segment's lowest point (the candidates and altitude test of :func:`path_violations`); when no
+    (segment, obstacle) pair passes both, the polyline is clear without the exact zone walk.
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    if len(pts) == 0 or len(obstacles) == 0:
+        return True
+    p, q = (pts, pts) if len(pts) == 1 else (pts[:-1], pts[1:])
+    d = obstacles.d_safe
+    bounds = obstacles.bounds
+    limit = obstacles.heights + d
+    lo_xy = np.minimum(p[:, :2], q[:, :2]) - d
+    hi_xy = np.maximum(p[:, :2], q[:, :2]) + d
+    z_low = np.minimum(p[:, 2], q[:, 2])
+    maybe = (
+        (lo_xy[:, None, 0] <= bounds[None, :, 2])
+        & (hi_xy[:, None, 0] >= bounds[None, :, 0])
+        & (lo_xy[:, None, 1] <= bounds[None, :, 3])
+        & (hi_xy[:, None, 1] >= bounds[None, :, 1])
+        & (z_low[:, None] < limit[None, :])
+    )
+    seg, obs = np.nonzero(maybe)
+    if len(seg) == 0:
+        return True
+    return not np.any(_pair_violations(obstacles, p, q, (seg, obs))[3])
 
 
 def altitude_clear(obstacles: ObstacleSet, p: Sequence[float], q: Sequence[float]) -> float:
@@ -165,25 +199,29 @@ def altitude_clear(obstacles: ObstacleSet, p: Sequence[float], q: Sequence[float
 
 
 def _pair_violations(
-    obstacles: ObstacleSet, p: np.ndarray, q: np.ndarray
+    obstacles: ObstacleSet,
+    p: np.ndarray,
+    q: np.ndarray,
+    pairs: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """For every (segment, obstacle) pair within D_safe horizontally: segment index, obstacle
-    index, violating 3D length, and whether the pair violates the rule."""
+    index, violating 3D length, and whether the pair violates the rule.
+
+    ``pairs`` (segment, obstacle indices) replaces the bounding-box candidates when given; it must
+    hold every pair whose boxes meet (extra pairs are harmless).
+    """
     d = obstacles.d_safe
     # Horizontally shorter than a nanometre: a point (a hover or a vertical climb).
     flat2d = np.hypot(*(q[:, :2] - p[:, :2]).T) <= 1e-9
-    geoms = np.empty(len(p), dtype=object)
-    if np.any(flat2d):
-        geoms[flat2d] = shapely.points(p[flat2d, :2])
-    if np.any(~flat2d):
-        coords = np.stack([p[~flat2d, :2], q[~flat2d, :2]], axis=1)
-        geoms[~flat2d] = shapely.linestrings(coords)
-    # Candidates by bounding box grown by D_safe; the altitude test below is cheaper than any
-    # distance, so it runs before the exact (vectorised) dwithin on what is left.
-    lo_xy = np.minimum(p[:, :2], q[:, :2]) - d
-    hi_xy = np.maximum(p[:, :2], q[:, :2]) + d
-    boxes = shapely.box(lo_xy[:, 0], lo_xy[:, 1], hi_xy[:, 0], hi_xy[:, 1])
-    seg, obs = obstacles.tree.query(boxes)
+    if pairs is None:
+        # Candidates by bounding box grown by D_safe; the altitude test below is cheaper than
+        # any distance, so it runs before the exact (vectorised) dwithin on what is left.
+        lo_xy = np.minimum(p[:, :2], q[:, :2]) - d
+        hi_xy = np.maximum(p[:, :2], q[:, :2]) + d
+        boxes = shapely.box(lo_xy[:, 0], lo_xy[:, 1], hi_xy[:, 0], hi_xy[:, 1])
+        seg, obs = obstacles.tree.query(boxes)
+    else:
+        seg, obs = pairs
 
     # Altitude condition: z(t) = z0 + t·dz < H holds on one interval [ta, tb] of t.
     limit = obstacles.heights[obs] + d
@@ -200,9 +238,23 @@ def _pair_violations(
     ta[level_high], tb[level_high] = 1.0, 0.0
     low = tb > ta
     seg, obs, ta, tb = seg[low], obs[low], ta[low], tb[low]
+    if len(seg) == 0:
+        return seg, obs, np.zeros(0), np.zeros(0, bool)
+    # Geometries only for the segments still in a pair.
+    geoms = np.empty(len(p), dtype=object)
+    used = np.zeros(len(p), bool)
+    used[seg] = True
+    points_needed, lines_needed = used & flat2d, used & ~flat2d
+    if np.any(points_needed):
+        geoms[points_needed] = shapely.points(p[points_needed, :2])
+    if np.any(lines_needed):
+        coords = np.stack([p[lines_needed, :2], q[lines_needed, :2]], axis=1)
+        geoms[lines_needed] = shapely.linestrings(coords)
     with np.errstate(all="ignore"):  # GEOS flags FP noise on subnormal coordinates
         near = shapely.dwithin(obstacles.footprints[obs], geoms[seg], d)
     seg, obs, ta, tb = seg[near], obs[near], ta[near], tb[near]
+    if len(seg) == 0:
+        return seg, obs, np.zeros(0), np.zeros(0, bool)
 
     length3d = np.linalg.norm(q[seg] - p[seg], axis=1)
     measure = np.zeros(len(seg))  # violating fraction of t in [0, 1]

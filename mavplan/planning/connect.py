@@ -30,6 +30,9 @@ WINDOW_TRIES = 5
 # Visibility is tested against the free region grown by this much so that segments running along
 # its boundary, or ending on a vertex, are not rejected by floating-point noise.
 _TOLERANCE_M = 1e-6
+# A windowed search ignores nodes whose A* estimate exceeds the window's reach by more than this:
+# a route that long would be rejected anyway (floating-point sums differ by far less).
+_BOUND_SLACK_M = 1e-6
 
 
 @dataclass(frozen=True)
@@ -138,7 +141,7 @@ def connect(space: FreeSpace, a: XY, b: XY) -> list[XY]:
         near = shapely.clip_by_rect(space.region, *window.bounds)
         local = free_space(shapely.make_valid(near).intersection(window))
         try:
-            found = _search(local, a, b)
+            found = _search(local, a, b, lazy=True, bound=reach + _BOUND_SLACK_M)
         except PlanningError:
             found = None
         if found is not None and _length(found) <= reach:
@@ -167,8 +170,18 @@ def _length(route: list[XY]) -> float:
     return float(sum(math.dist(p, q) for p, q in zip(route, route[1:])))
 
 
-def _search(space: FreeSpace, a: XY, b: XY) -> list[XY]:
-    """A* over the reflex vertices of ``space`` (both endpoints known to be free)."""
+def _search(
+    space: FreeSpace, a: XY, b: XY, lazy: bool = False, bound: float = math.inf
+) -> list[XY]:
+    """A* over the reflex vertices of ``space`` (both endpoints known to be free).
+
+    ``lazy`` (for a throw-away space): test visibility only towards the nodes an expansion could
+    improve (open, and reached more cheaply through u), instead of all vertices for the cache of a
+    space queried again; the nodes relaxed, and so the path, are the same. With ``bound`` too,
+    nodes whose estimate g + h exceeds it are not relaxed: they would be popped after the goal
+    whenever the shortest path is no longer than ``bound``, so that path is returned unchanged,
+    and when it is longer the search raises :class:`PlanningError` (no path within the bound).
+    """
     nodes = np.vstack([np.asarray([a, b], float), space.vertices])
     goal = nodes[1]
     dist_to_goal = np.hypot(nodes[:, 0] - goal[0], nodes[:, 1] - goal[1])
@@ -184,11 +197,18 @@ def _search(space: FreeSpace, a: XY, b: XY) -> list[XY]:
         if u == 1:
             return _unwind(nodes, parent)
         closed[u] = True
-        visible = _visible_from(space, nodes, u)
         steps = np.hypot(nodes[:, 0] - nodes[u, 0], nodes[:, 1] - nodes[u, 1])
         candidate = best[u] + steps
-        improve = visible & ~closed & (candidate < best - 1e-9)
-        for v in np.flatnonzero(improve):
+        if lazy:
+            improve = np.flatnonzero(
+                ~closed & (candidate < best - 1e-9) & (candidate + dist_to_goal <= bound)
+            )
+            if len(improve):
+                improve = improve[_visible_mask(space, nodes[u], nodes[improve])]
+        else:
+            visible = _visible_from(space, nodes, u)
+            improve = np.flatnonzero(visible & ~closed & (candidate < best - 1e-9))
+        for v in improve:
             best[v] = candidate[v]
             parent[v] = u
             heapq.heappush(heap, (candidate[v] + dist_to_goal[v], int(v)))

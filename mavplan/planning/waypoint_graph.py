@@ -42,7 +42,7 @@ from typing import Literal
 import numpy as np
 import shapely
 from shapely import STRtree
-from shapely.geometry import LineString, MultiPoint, Polygon
+from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 
@@ -255,7 +255,8 @@ def _side_routes(hull: BaseGeometry, a2: XY, b2: XY) -> list[tuple[Option, list[
     """
     if not isinstance(hull, Polygon) or hull.is_empty:
         return []
-    combined = shapely.convex_hull(MultiPoint([*hull.exterior.coords[:-1], a2, b2]))
+    corners = shapely.get_coordinates(hull.exterior)[:-1]
+    combined = shapely.convex_hull(shapely.multipoints(np.vstack([corners, [a2, b2]])))
     if not isinstance(combined, Polygon):
         return []
     ring = [tuple(map(float, c)) for c in orient(combined, 1.0).exterior.coords[:-1]]
@@ -360,12 +361,12 @@ def _first_clear(obstacles: ObstacleSet, legs: Iterable[tuple[Point3, Point3]]):
 
 def _lift(route: Sequence[XY], za: float, zb: float) -> tuple[Point3, ...]:
     """A 2D route as 3D points, z going linearly from za to zb with distance flown."""
-    xy = np.asarray(route, float)
+    xy = np.asarray(route, float).reshape(-1, 2)
     steps = np.hypot(*np.diff(xy, axis=0).T) if len(xy) > 1 else np.zeros(0)
     run = np.concatenate([[0.0], np.cumsum(steps)])
     frac = run / run[-1] if run[-1] > 0 else np.zeros(len(xy))
     z = za + frac * (zb - za)
-    return tuple((float(x), float(y), float(h)) for (x, y), h in zip(xy, z))
+    return tuple(zip(xy[:, 0].tolist(), xy[:, 1].tolist(), np.asarray(z, float).tolist()))
 
 
 def _dedupe(points: Sequence[Point3]) -> tuple[Point3, ...]:
