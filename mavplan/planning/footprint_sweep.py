@@ -40,7 +40,7 @@ from .direction import candidate_directions, heading_deg, span_direction
 from .environment import ObstacleModel, environment_model
 from .free_space import FreeSpaceModel, extract_free_space
 from .grid import serpentine
-from .path_search import build_path, edge_reach
+from .path_search import assemble_plan, build_path, edge_reach
 from .problem import Problem, polygons_of
 from .sequence import AcoParams, order_sweeps, zamboni_order
 from .sweep_fitting import LineCutter, complete_coverage, fit_band_sweeps
@@ -147,14 +147,9 @@ def plan_footprint_sweeps(
     lap("path_search")
 
     main_direction = fitted[0][0] if fitted else 0.0
-    return Plan(
-        legs=legs,
-        start=problem.start,
-        end=problem.start,
-        altitude=problem.altitude,
-        spacing=img.spacing,
-        trigger_distance=img.trigger_distance,
-        footprint=(img.footprint_across, img.footprint_along),
+    return assemble_plan(
+        problem,
+        legs,
         planner=name,
         direction_deg=heading_deg(main_direction),
         boundary=fs.boundary,

@@ -20,7 +20,7 @@ from ..model import Plan
 from .connect import free_space
 from .direction import heading_deg, minimum_width_direction
 from .free_space import extract_free_space
-from .path_search import build_path, edge_reach
+from .path_search import assemble_plan, build_path, edge_reach
 from .problem import Problem
 from .sweep_fitting import fit_band_sweeps
 
@@ -67,14 +67,9 @@ def plan_grid(problem: Problem) -> Plan:
     legs = build_path(problem, ordered, space)
     timings["path_search"] = time.perf_counter() - t0
 
-    return Plan(
-        legs=legs,
-        start=problem.start,
-        end=problem.start,
-        altitude=problem.altitude,
-        spacing=img.spacing,
-        trigger_distance=img.trigger_distance,
-        footprint=(img.footprint_across, img.footprint_along),
+    return assemble_plan(
+        problem,
+        legs,
         planner="grid",
         direction_deg=heading_deg(angle),
         boundary=fs.boundary,

@@ -15,7 +15,7 @@ import shapely
 from shapely.geometry import LineString, Polygon
 from shapely.ops import nearest_points
 
-from ..model import Leg, Point3
+from ..model import Leg, Plan, Point3
 from .connect import FreeSpace, connect, is_free
 from .problem import Problem
 
@@ -149,3 +149,32 @@ def _straight_run(space: FreeSpace, origin: XY, direction: np.ndarray, length: f
 
 def _lift(points: list[XY], z: float) -> tuple[Point3, ...]:
     return tuple((float(x), float(y), float(z)) for x, y in points)
+
+
+def assemble_plan(
+    problem: Problem,
+    legs: tuple[Leg, ...],
+    *,
+    planner: str,
+    direction_deg: float,
+    boundary: Polygon,
+    keep_out: tuple[Polygon, ...],
+    timings: dict[str, float],
+) -> Plan:
+    """The :class:`~mavplan.model.Plan` every planner returns: its legs plus the problem's
+    imaging figures, from p back to p."""
+    img = problem.imaging
+    return Plan(
+        legs=legs,
+        start=problem.start,
+        end=problem.start,
+        altitude=problem.altitude,
+        spacing=img.spacing,
+        trigger_distance=img.trigger_distance,
+        footprint=(img.footprint_across, img.footprint_along),
+        planner=planner,
+        direction_deg=direction_deg,
+        boundary=boundary,
+        keep_out=keep_out,
+        timings=timings,
+    )

@@ -615,9 +615,7 @@ def _sparse_two_opt_pass(y, x, start, end, c, tol, nbrs, symmetric) -> int:
     ok = (b_all >= 0) & (b_all != a_all)
     a = np.minimum(a_all[ok], b_all[ok])  # duplicates are harmless: the later copy is stale
     b = np.maximum(a_all[ok], b_all[ok])
-    delta = (
-        c[xv[a], xv[b]] + c[yv[a], yv[b]] - conn[a] - conn[b] + prefix[b] - prefix[a + 1]
-    )
+    delta = c[xv[a], xv[b]] + c[yv[a], yv[b]] - conn[a] - conn[b] + prefix[b] - prefix[a + 1]
     spans: list[tuple[int, int]] = []
     applied = 0
     most = n if symmetric else _MOVES_PER_PASS
