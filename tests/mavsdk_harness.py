@@ -113,6 +113,26 @@ def vehicle_link(timeout_s: float = 5.0, watchdog_s: float = 20.0) -> Iterator[V
         faulthandler.cancel_dump_traceback_later()
 
 
+@contextlib.contextmanager
+def mission_server(port: int) -> Iterator[dict[int, list[Any]]]:
+    """MAVSDK as the autopilot on ``udpout://127.0.0.1:port``: it stores what it is sent and
+    serves downloads. Yields the latest list received per mission type (for a ground station
+    under test that connects by itself, e.g. ``mavplan upload``)."""
+    mavsdk.log_subscribe(_silent)
+    received: dict[int, list[Any]] = {}
+
+    def on_incoming(_result: Any, plan: Any, _ud: Any) -> None:
+        items = list(plan.mission_items)
+        if items:
+            received[items[0].mission_type] = items
+
+    with Mavsdk(Configuration.create_with_component_type(ComponentType.AUTOPILOT)) as vehicle:
+        _connect(vehicle, f"udpout://127.0.0.1:{port}")
+        server = MissionRawServer(vehicle.server_component())
+        server.subscribe_incoming_mission(on_incoming)
+        yield received
+
+
 def _connect(instance: Mavsdk, url: str) -> None:
     result = instance.add_any_connection(url)
     if result != ConnectionResult.SUCCESS:

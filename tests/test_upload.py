@@ -2,15 +2,11 @@
 
 from __future__ import annotations
 
-import contextlib
 import time
 from pathlib import Path
 
-import mavsdk
 import pytest
-from mavsdk import ComponentType, Configuration, Mavsdk
-from mavsdk.plugins.mission_raw_server import MissionRawServer
-from mavsdk_harness import free_udp_port
+from mavsdk_harness import free_udp_port, mission_server
 
 from mavplan.cli import main
 from mavplan.formats import read_mission
@@ -25,30 +21,12 @@ HELSINKI = [
 ]  # fmt: skip
 
 
-@contextlib.contextmanager
-def vehicle(port: int):
-    """MAVSDK as the autopilot: it stores what it is sent and serves downloads."""
-    mavsdk.log_subscribe(lambda *_a: True)
-    received: dict[int, list] = {}
-    with Mavsdk(Configuration.create_with_component_type(ComponentType.AUTOPILOT)) as m:
-        m.add_any_connection(f"udpout://127.0.0.1:{port}")
-        server = MissionRawServer(m.server_component())
-
-        def on_incoming(_result, plan, _ud):
-            items = list(plan.mission_items)
-            if items:
-                received[items[0].mission_type] = items
-
-        server.subscribe_incoming_mission(on_incoming)
-        yield received
-
-
 def test_planned_city_mission_uploads_and_verifies(tmp_path: Path) -> None:
     plan = tmp_path / "h.plan"
     assert main(["plan", *HELSINKI, "-o", str(plan), "--quiet"]) == 0
     mission = read_mission(plan)
     port = free_udp_port()
-    with vehicle(port) as received:
+    with mission_server(port) as received:
         report = upload_verified(f"udpin://127.0.0.1:{port}", mission, timeout_s=10)
         deadline = time.monotonic() + 5
         while len(received) < 2 and time.monotonic() < deadline:
@@ -77,7 +55,7 @@ def test_cli_upload_and_its_timeout_error(tmp_path: Path, capsys) -> None:
     assert main(["plan", concave, "--footprint", "40", "30", "--altitude", "60", "-o", str(plan),
                  "--quiet"]) == 0  # fmt: skip
     port = free_udp_port()
-    with vehicle(port):
+    with mission_server(port):
         assert main(["upload", str(plan), "--connect", f"udpin://127.0.0.1:{port}"]) == 0
     assert "uploaded and verified" in capsys.readouterr().out
     port = free_udp_port()
@@ -105,7 +83,7 @@ def test_link_cut_during_upload_restores_the_previous_mission(tmp_path: Path) ->
                  "--quiet"]) == 0  # fmt: skip
     new = read_mission(plan)
     gcs_port = free_udp_port()
-    with relay(gcs_port) as link, vehicle(link.port) as received:
+    with relay(gcs_port) as link, mission_server(link.port) as received:
         url = f"udpin://127.0.0.1:{gcs_port}"
         upload_verified(url, old, timeout_s=10, with_fence=False, with_rally=False)
 
@@ -130,7 +108,7 @@ def test_download_reproduces_the_uploaded_plan(tmp_path: Path) -> None:
     plan, back = tmp_path / "h.plan", tmp_path / "back.plan"
     assert main(["plan", *HELSINKI, "-o", str(plan), "--quiet"]) == 0
     port = free_udp_port()
-    with vehicle(port):
+    with mission_server(port):
         url = f"udpin://127.0.0.1:{port}"
         assert main(["upload", str(plan), "--connect", url]) == 0
         assert main(["download", "--connect", url, "-o", str(back)]) == 0
@@ -145,7 +123,7 @@ def test_download_reproduces_the_uploaded_plan(tmp_path: Path) -> None:
 def test_plan_with_upload_writes_the_file_and_uploads_it(tmp_path: Path) -> None:
     plan = tmp_path / "p.plan"
     port = free_udp_port()
-    with vehicle(port) as received:
+    with mission_server(port) as received:
         args = [
             "plan",
             str(ROOT / "missions/concave/aoi.geojson"),

@@ -63,10 +63,6 @@ CLIMB_MARGIN_M = 0.5
 _MEETS_M = 1e-6
 # Points closer than this are the same point when locating a and b on a hull ring.
 _ON_RING_M = 1e-6
-# Visibility search window (see _visibility_route): first major axis = stretch·|ab| + slack·D_safe.
-_WINDOW_STRETCH = 1.5
-_WINDOW_SLACK_D = 6.0
-_WINDOW_TRIES = 3
 # Fractions of the distance from a to the D_safe zone at which the climb may end, tried in turn.
 _CLIMB_STARTS = (1.0, 0.5, 0.25, 0.0)
 
@@ -311,10 +307,6 @@ def _visibility_route(ctx: GraphContext, a: Point3, b: Point3) -> tuple[Point3, 
         return None
     points = _lift(route, a[2], b[2])
     return points if is_clear(ctx.obstacles, points) else None
-
-
-def _length2d(route: Sequence[XY]) -> float:
-    return float(sum(math.dist(p, q) for p, q in zip(route, route[1:])))
 
 
 def _top_route(
