@@ -418,6 +418,9 @@ def test_every_connection_keeps_the_clearance_rule(boxes, ends, h_max):
     assert_safe(ctx, found)
     if found.candidates:  # Eq. 7: the cheapest valid option
         assert found.length == pytest.approx(min(cost for _, cost in found.candidates))
+    # The planner's lazy evaluation (shortest first, hopeless options skipped) flies the same.
+    lazy = plan_connection(ctx, (a.x, a.y, ALT), (b.x, b.y, ALT), exhaustive=False)
+    assert (lazy.option, lazy.points) == (found.option, found.points)
 
 
 def test_is_clear_agrees_with_path_violations_near_obstacles():

@@ -182,6 +182,19 @@ def is_clear(obstacles: ObstacleSet, points: Sequence[Point3]) -> bool:
     return not np.any(_pair_violations(obstacles, p, q, (seg, obs))[3])
 
 
+def segments_clear(obstacles: ObstacleSet, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """For each independent straight segment p[i]–q[i] (3D), True when it breaks the rule nowhere:
+    :func:`is_clear` of many two-point paths in one vectorised pass."""
+    p = np.asarray(p, float).reshape(-1, 3)
+    q = np.asarray(q, float).reshape(-1, 3)
+    ok = np.ones(len(p), bool)
+    if len(p) == 0 or len(obstacles) == 0:
+        return ok
+    seg, _, _, violated = _pair_violations(obstacles, p, q)
+    ok[seg[violated]] = False
+    return ok
+
+
 def altitude_clear(obstacles: ObstacleSet, p: Sequence[float], q: Sequence[float]) -> float:
     """Lowest altitude at which the horizontal segment p–q (x, y; z ignored) is clear: the largest
     height + D_safe of the obstacles it passes within D_safe of (inf for a no-fly zone), 0 if none.

@@ -39,12 +39,17 @@ from .connect import free_space
 from .direction import candidate_directions, heading_deg, span_direction
 from .environment import ObstacleModel, environment_model
 from .free_space import FreeSpaceModel, extract_free_space
-from .grid import serpentine
 from .path_search import assemble_plan, build_path, edge_reach
 from .problem import Problem, polygons_of
-from .sequence import AcoParams, order_sweeps, zamboni_order
-from .sweep_fitting import LineCutter, complete_coverage, fit_band_sweeps
-from .waypoint_graph import connection, graph_context
+from .sequence import AcoParams, order_sweeps, serpentine, zamboni_order
+from .sweep_fitting import (
+    complete_coverage,
+    fit_band_sweeps,
+    ring_segments,
+    rotated_edges,
+    scan_intervals,
+)
+from .waypoint_graph import connection, graph_context, prime_straight
 
 XY = tuple[float, float]
 Segment = tuple[XY, XY]
@@ -143,6 +148,10 @@ def plan_footprint_sweeps(
     ordered = _visiting_sequence(problem, config, bands, sweeps, fs)
     lap("sequence")
 
+    if not problem.vehicle.is_fixed_wing:  # fixed-wing connections start at overshoot ends
+        z = problem.altitude
+        stops = [problem.home, *(p for sweep in ordered for p in sweep), problem.home]
+        prime_straight(ctx, [((*a, z), (*b, z)) for a, b in zip(stops[::2], stops[1::2])])
     legs = build_path(problem, ordered, space, lambda a, b: connection(ctx, a, b))
     lap("path_search")
 
@@ -200,7 +209,8 @@ def _best_direction(
     turn_m = turn_cost_m(problem)
     nearby_clusters = [c for c in fs.clusters if c.intersects(region)]
     candidates = candidate_directions(region, [region, *nearby_clusters])
-    estimates = [estimated_direction_cost(region, a, spacing, reach, turn_m) for a in candidates]
+    segments = ring_segments(region)
+    estimates = [estimated_direction_cost(segments, a, spacing, reach, turn_m) for a in candidates]
     # The span axes and the minimum-width direction (candidates 0-2) are always fitted: the
     # centre-line estimate undervalues slanted band ends, which favours diagonals.
     shortlist = sorted(set(range(min(3, len(candidates)))) | set(np.argsort(estimates)[:SHORTLIST]))
@@ -215,18 +225,22 @@ def _best_direction(
 
 
 def estimated_direction_cost(
-    region: Polygon, angle: float, spacing: float, reach: float, turn_m: float
+    region: Polygon | np.ndarray, angle: float, spacing: float, reach: float, turn_m: float
 ) -> float:
     """A quick estimate for shortlisting directions, from the band centre lines alone: each piece
     of a centre line inside the region stands for one sweep, ``reach`` shorter at both ends, and
-    costs one spacing of transition and one U-turn."""
-    deg = math.degrees(angle)
-    region_r = shapely.affinity.rotate(region, -deg, origin=(0, 0))
-    minx, miny, maxx, maxy = region_r.bounds
+    costs one spacing of transition and one U-turn. ``region`` may be given as its ring segments."""
+    segments = region if isinstance(region, np.ndarray) else ring_segments(region)
+    e = rotated_edges(segments, angle)
+    if len(e) == 0:
+        return 0.0
+    minx, maxx = float(min(e[:, 0].min(), e[:, 2].min())), float(max(e[:, 0].max(), e[:, 2].max()))
+    miny, maxy = float(e[:, 1].min()), float(e[:, 3].max())
     n_bands = max(1, math.ceil((maxy - miny) / spacing - 1e-9))
     ys = miny + ((maxy - miny) - (n_bands - 1) * spacing) / 2 + spacing * np.arange(n_bands)
-    cutter = LineCutter(region_r, minx - 1, maxx + 1)
-    lengths = np.asarray([b - a for y in ys for a, b in cutter.intervals(float(y))])
+    lengths = np.asarray(
+        [b - a for y in ys for a, b in scan_intervals(e, float(y), minx - 1, maxx + 1)]
+    )
     lengths = lengths[lengths > 0]
     sweeps = len(lengths)
     length = float(np.maximum(lengths - 2 * reach, 1.0).sum())

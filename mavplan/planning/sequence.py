@@ -1084,3 +1084,24 @@ def zamboni_order(n: int, gap: int) -> list[int]:
         if span < sum(abs(a - b) for a, b in zip(best, best[1:])):
             best = track
     return best
+
+
+Segment2 = tuple[tuple[float, float], tuple[float, float]]
+
+
+def serpentine(bands: list[list[Segment2]]) -> list[Segment2]:
+    """Boustrophedon order: band by band, alternating direction, each sweep flown along it.
+
+    Used by the grid baseline and by the coverage-direction cost (it ranks directions by the
+    length of flying their bands in this order)."""
+    ordered: list = []
+    forward = True
+    for band in bands:
+        if not band:
+            continue
+        if forward:
+            ordered.extend(band)
+        else:
+            ordered.extend((b, a) for a, b in reversed(band))
+        forward = not forward
+    return ordered

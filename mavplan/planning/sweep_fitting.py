@@ -93,43 +93,73 @@ def fit_band_sweeps(
 
 
 class LineCutter:
-    """Free x-intervals of horizontal lines through a region with many holes, fast.
+    """Inside x-intervals of horizontal lines through a region with many holes, fast.
 
-    Intersecting a line with a polygon of hundreds of holes walks every hole's edges; instead the
-    line is cut by the outer rings only, and then by the few holes an STRtree finds on it.
+    A scanline over the region's ring edges: a line at height y crosses the edges whose y-range
+    holds it (half-open, so a vertex on the line counts once), and by the even-odd rule the sorted
+    crossings pair up into the inside intervals. One numpy pass over the edges per line, where a
+    GEOS line-polygon intersection walks every hole's edges and builds geometries.
     """
 
     def __init__(self, region: BaseGeometry, x_lo: float, x_hi: float) -> None:
-        parts = polygons_of(region)
-        self.outer = shapely.union_all([Polygon(p.exterior) for p in parts]) if parts else Polygon()
-        holes = [Polygon(r) for p in parts for r in p.interiors]
-        self.holes = np.asarray(holes, dtype=object)
-        self.tree = shapely.STRtree(self.holes)
+        self.edges = ring_edges(region)
         self.x_lo, self.x_hi = x_lo, x_hi
         self.cache: dict[float, list[Interval]] = {}
 
     def intervals(self, y: float) -> list[Interval]:
         if y not in self.cache:
-            line = LineString([(self.x_lo, y), (self.x_hi, y)])
-            free = _line_intervals(self.outer, y, self.x_lo, self.x_hi)
-            for k in self.tree.query(line, predicate="intersects"):
-                for h0, h1 in _line_intervals(self.holes[k], y, self.x_lo, self.x_hi):
-                    free = _subtract(free, h0, h1)
-            self.cache[y] = free
+            self.cache[y] = scan_intervals(self.edges, y, self.x_lo, self.x_hi)
         return self.cache[y]
 
 
-def _subtract(intervals: list[Interval], lo: float, hi: float) -> list[Interval]:
-    out: list[Interval] = []
-    for a, b in intervals:
-        if hi <= a or lo >= b:
-            out.append((a, b))
-            continue
-        if a < lo:
-            out.append((a, lo))
-        if hi < b:
-            out.append((hi, b))
-    return out
+def ring_segments(geom: BaseGeometry) -> np.ndarray:
+    """All edges of all rings of ``geom`` as rows (x0, y0, x1, y1)."""
+    rings = [r for p in polygons_of(geom) for r in (p.exterior, *p.interiors)]
+    if not rings:
+        return np.empty((0, 4))
+    segments = []
+    for ring in rings:
+        c = shapely.get_coordinates(ring)
+        segments.append(np.column_stack([c[:-1], c[1:]]))
+    return np.concatenate(segments)
+
+
+def scan_edges(segments: np.ndarray) -> np.ndarray:
+    """The segments a horizontal scanline can cross: non-horizontal, oriented so y0 < y1."""
+    e = segments[segments[:, 1] != segments[:, 3]]
+    flip = e[:, 1] > e[:, 3]
+    e[flip] = e[flip][:, [2, 3, 0, 1]]
+    return e
+
+
+def ring_edges(geom: BaseGeometry) -> np.ndarray:
+    """``scan_edges`` of all rings of ``geom``."""
+    return scan_edges(ring_segments(geom))
+
+
+def rotated_edges(segments: np.ndarray, angle: float) -> np.ndarray:
+    """``scan_edges`` of the geometry rotated by −angle about the origin, from its
+    ``ring_segments`` (all of them: an edge horizontal before the rotation is not after it)."""
+    c, s = math.cos(angle), math.sin(angle)
+    x0 = segments[:, 0] * c + segments[:, 1] * s
+    y0 = -segments[:, 0] * s + segments[:, 1] * c
+    x1 = segments[:, 2] * c + segments[:, 3] * s
+    y1 = -segments[:, 2] * s + segments[:, 3] * c
+    return scan_edges(np.column_stack([x0, y0, x1, y1]))
+
+
+def scan_intervals(edges: np.ndarray, y: float, x_lo: float, x_hi: float) -> list[Interval]:
+    """Sorted x-intervals, within [x_lo, x_hi], where the line at height ``y`` is inside the
+    region whose ``ring_edges`` these are."""
+    hit = (edges[:, 1] <= y) & (y < edges[:, 3])
+    if not hit.any():
+        return []
+    e = edges[hit]
+    xs = np.sort(e[:, 0] + (y - e[:, 1]) * (e[:, 2] - e[:, 0]) / (e[:, 3] - e[:, 1]))
+    lo = np.clip(xs[0::2], x_lo, x_hi)
+    hi = np.clip(xs[1::2], x_lo, x_hi)
+    keep = hi - lo > 1e-9
+    return list(zip(lo[keep].tolist(), hi[keep].tolist()))
 
 
 def _clip(geom: BaseGeometry, strip: Polygon) -> BaseGeometry:
@@ -167,6 +197,9 @@ def _sweeps_in_piece(piece: Polygon, yc: float, x_lo: float, x_hi: float):
     if not crossings:
         y = (pminy + pmaxy) / 2
         crossings = _line_intervals(piece, y, x_lo, x_hi) or [(pminx, pmaxx)]
+    if len(crossings) == 1:  # the common case: the whole piece is this crossing's
+        yield y, (min(crossings[0][0], pminx), max(crossings[0][1], pmaxx))
+        return
     cuts = [x_lo] + [(a[1] + b[0]) / 2 for a, b in zip(crossings, crossings[1:])] + [x_hi]
     for (c0, c1), (s0, s1) in zip(zip(cuts, cuts[1:]), crossings):
         part = piece.intersection(box(c0, pminy - 1, c1, pmaxy + 1))
@@ -179,14 +212,7 @@ def _sweeps_in_piece(piece: Polygon, yc: float, x_lo: float, x_hi: float):
 
 def _line_intervals(geom: BaseGeometry, y: float, x_lo: float, x_hi: float) -> list[Interval]:
     """Sorted x-intervals where the horizontal line at ``y`` lies in ``geom``."""
-    hit = geom.intersection(LineString([(x_lo, y), (x_hi, y)]))
-    parts = getattr(hit, "geoms", [hit])
-    out = []
-    for g in parts:
-        if g.geom_type == "LineString" and not g.is_empty and g.length > 1e-9:
-            xs = np.asarray(g.coords)[:, 0]
-            out.append((float(xs.min()), float(xs.max())))
-    return sorted(out)
+    return scan_intervals(ring_edges(geom), y, x_lo, x_hi)
 
 
 def sweep_strips(sweeps: list[tuple[XY, XY]], across: float, edge_reach: float) -> np.ndarray:

@@ -48,8 +48,8 @@ from shapely.geometry.polygon import orient
 
 from ..errors import PlanningError
 from ..model import Leg, Point3, Sweep
-from .clearance import ObstacleSet, altitude_clear, is_clear
-from .connect import FreeSpace, connect, is_free
+from .clearance import ObstacleSet, altitude_clear, is_clear, segments_clear
+from .connect import FreeSpace, connect, is_free, segments_free
 from .free_space import FreeSpaceModel, extract_free_space
 from .problem import Problem
 
@@ -88,6 +88,8 @@ class GraphContext:
     d_safe: float
     h_max: float
     counts: Counter = field(default_factory=Counter)
+    # Straight connections already tested in one batch (:func:`prime_straight`): pair -> clear.
+    straight: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -163,9 +165,25 @@ def graph_context(
 def connection(ctx: GraphContext, a: Point3, b: Point3) -> tuple[Point3, ...]:
     """The 3D polyline from sweep end ``a`` to sweep start ``b`` (both at survey altitude), and
     the option taken tallied in ``ctx.counts``. See :func:`plan_connection`."""
-    found = plan_connection(ctx, a, b)
+    found = plan_connection(ctx, a, b, exhaustive=False)
     ctx.counts[found.option] += 1
     return found.points
+
+
+def prime_straight(ctx: GraphContext, pairs: Sequence[tuple[Point3, Point3]]) -> None:
+    """Test the straight connections of many (a, b) pairs in one vectorised pass, so that
+    :func:`plan_connection` only does per-pair work where the straight line is blocked: most
+    connections of a survey join neighbouring sweeps and are straight."""
+    pairs = [(_p3(a), _p3(b)) for a, b in pairs]
+    pairs = [(a, b) for a, b in pairs if a[:2] != b[:2] and (a, b) not in ctx.straight]
+    if not pairs:
+        return
+    ends = np.asarray(pairs, float)  # (n, 2, 3)
+    lines = shapely.linestrings(ends[:, :, :2])
+    ok = segments_free(ctx.space, lines)
+    rows = np.flatnonzero(ok)
+    ok[rows] = segments_clear(ctx.obstacles, ends[rows, 0], ends[rows, 1])
+    ctx.straight.update(zip(pairs, ok.tolist()))
 
 
 def waypoint_graph(ctx: GraphContext, sweeps: Sequence[Sweep]) -> tuple[Connection, ...]:
@@ -180,8 +198,14 @@ def option_counts(connections: Iterable[Connection]) -> dict[Option, int]:
     return {option: counted.get(option, 0) for option in OPTIONS}
 
 
-def plan_connection(ctx: GraphContext, a: Point3, b: Point3) -> Connection:
+def plan_connection(
+    ctx: GraphContext, a: Point3, b: Point3, exhaustive: bool = True
+) -> Connection:
     """Algorithm 1, lines 4–8: straight when clear, else the cheapest valid option (Eq. 7).
+
+    ``exhaustive`` validates every option so that ``candidates`` lists them all (for reports and
+    tests); otherwise options are validated shortest first and those that cannot win are skipped
+    (a top route is at least :func:`_top_bound` long) — the same connection, less work.
 
     Raises :class:`PlanningError` when no option is valid (an endpoint in a D_safe zone, or the
     free space split with no way over).
@@ -191,30 +215,43 @@ def plan_connection(ctx: GraphContext, a: Point3, b: Point3) -> Connection:
     a2, b2 = a[:2], b[:2]
     if a2 == b2:
         return _result((a, b), "straight", ())
-    if is_free(ctx.space, a2, b2) and is_clear(ctx.obstacles, (a, b)):
+    known = ctx.straight.get((a, b))
+    if known is None:
+        known = is_free(ctx.space, a2, b2) and is_clear(ctx.obstacles, (a, b))
+    if known:
         return _result((a, b), "straight", ())
 
     met = _met_clusters(ctx, a2, b2)
     found: list[tuple[Option, tuple[Point3, ...]]] = []
     if len(met) == 1:
         k = int(met[0])
-        for option, route in _side_routes(ctx.hulls[k], a2, b2):
-            points = _lift(route, a[2], b[2])
+        sides = [(option, _lift(route, a[2], b[2]), route)
+                 for option, route in _side_routes(ctx.hulls[k], a2, b2)]  # fmt: skip
+        if not exhaustive:  # shortest first (stable: left before right on a tie)
+            sides.sort(key=lambda side: _length(side[1]))
+        for option, points, route in sides:
             if _flat_route_ok(ctx, route, points):
                 found.append((option, points))
-        top = _top_route(ctx, met, a, b, ctx.tops[k] + ctx.d_safe + CLIMB_MARGIN_M)
-        if top is not None:
-            found.append(("top", top))
+                if not exhaustive:
+                    break
+        level = ctx.tops[k] + ctx.d_safe + CLIMB_MARGIN_M
+        shortest = _length(found[0][1]) if found else math.inf
+        if exhaustive or _top_bound(a, b, level) < shortest:
+            top = _top_route(ctx, met, a, b, level)
+            if top is not None and (exhaustive or _length(top) < shortest):
+                found.append(("top", top))
     if not any(option in ("left", "right") for option, _ in found):
         visibility = _visibility_route(ctx, a, b)
         if visibility is not None:
             found.append(("visibility", visibility))
         if len(met) > 1:
             tallest = float(np.max(ctx.tops[met])) + ctx.d_safe
-            level = max(altitude_clear(ctx.obstacles, a, b), tallest)
-            top = _top_route(ctx, met, a, b, level + CLIMB_MARGIN_M)
-            if top is not None:
-                found.append(("top", top))
+            level = max(altitude_clear(ctx.obstacles, a, b), tallest) + CLIMB_MARGIN_M
+            shortest = _length(visibility) if visibility is not None else math.inf
+            if exhaustive or _top_bound(a, b, level) < shortest:
+                top = _top_route(ctx, met, a, b, level)
+                if top is not None:
+                    found.append(("top", top))
     if not found:
         raise PlanningError(
             f"no collision-free connection from ({a[0]:.1f}, {a[1]:.1f}) to ({b[0]:.1f}, "
@@ -224,6 +261,13 @@ def plan_connection(ctx: GraphContext, a: Point3, b: Point3) -> Connection:
     costed = tuple((option, _length(points)) for option, points in found)
     best = min(range(len(found)), key=lambda i: costed[i][1])
     return _result(found[best][1], found[best][0], costed)
+
+
+def _top_bound(a: Point3, b: Point3, level: float) -> float:
+    """A lower bound on the length of any route a → up to ``level`` → b: its horizontal parts add
+    up to at least |ab| and its vertical ones to the climb plus the descent (Minkowski)."""
+    climb = max(0.0, level - a[2]) + max(0.0, level - b[2])
+    return math.hypot(math.dist(a[:2], b[:2]), climb)
 
 
 def _result(points: tuple[Point3, ...], option: Option, costed) -> Connection:
