@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -233,6 +234,119 @@ def first_difference(
     return None
 
 
+@dataclass(frozen=True)
+class Failure:
+    """Why one upload, or its verification, of one list failed."""
+
+    reason: str  # MissionRawResult name, or what the verification found
+    ack: int | None = None  # MISSION_ACK error type the vehicle answered, if one was heard
+    seq: int | None = None  # highest item the vehicle had asked for when it answered
+    supported: int | None = None  # item limit the vehicle stated (STATUSTEXT), if any
+    booting: bool = False  # NO_SPACE while the heartbeat says BOOT / CALIBRATING
+
+    @property
+    def refused(self) -> bool:
+        """A retry cannot change this answer."""
+        if self.ack is not None:
+            return self.ack in REFUSED_ACKS
+        return self.reason in REFUSALS
+
+
+# MAV_MISSION_RESULT (common.xml): what the vehicle said, in words, and which are refusals.
+ACK_WORDS = {
+    1: "generic error",
+    2: "coordinate frame not supported",
+    3: "command not supported",
+    4: "no space for the items",
+    5: "a parameter is invalid",
+    6: "param1 is invalid",
+    7: "param2 is invalid",
+    8: "param3 is invalid",
+    9: "param4 is invalid",
+    10: "x / latitude is invalid",
+    11: "y / longitude is invalid",
+    12: "param7 / altitude is invalid",
+    13: "item out of sequence",
+    14: "not accepting missions from this ground station",
+    15: "operation cancelled",
+}
+MAV_MISSION_NO_SPACE = 4
+MAV_MISSION_DENIED = 14
+REFUSED_ACKS = frozenset({2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 14})
+
+
+def mavlink_name(enum: str, value: int) -> str:
+    """``value`` as MAVLink names it without the enum prefix (NAV_WAYPOINT, GLOBAL_RELATIVE_ALT),
+    or the number if pymavlink's common dialect does not know it."""
+    from pymavlink.dialects.v20 import common
+
+    entry = common.enums.get(enum, {}).get(value)
+    if entry is None or not entry.name.startswith(enum + "_"):
+        return str(value)
+    return entry.name[len(enum) + 1 :]
+
+
+def _fix_for(failure: Failure, item: MissionItem) -> str:
+    cmd = mavlink_name("MAV_CMD", item.command)
+    ack = failure.ack
+    if ack == 2:
+        frame = mavlink_name("MAV_FRAME", item.frame)
+        return (f"this vehicle does not take {cmd} in frame {frame}: plan or re-save the file "
+                "for its firmware (--firmware px4|ardupilot)")  # fmt: skip
+    if ack == 3:
+        return (f"this vehicle does not support {cmd}: plan for its firmware "
+                "(--firmware px4|ardupilot) or leave the command out")  # fmt: skip
+    if ack is not None and 6 <= ack <= 12:
+        values = (*item.params, item.lat, item.lon, item.alt)
+        names = ("param1", "param2", "param3", "param4", "latitude", "longitude", "altitude")
+        k = ack - 6
+        return (f"{names[k]} = {values[k]:g} is out of range for this vehicle: change the "
+                "planning option that sets it, or check the vehicle's parameters")  # fmt: skip
+    if ack == MAV_MISSION_DENIED:
+        return ("the vehicle takes no mission now (another ground station may be uploading, "
+                "or it is flying the mission): wait or disconnect the other one, then upload "
+                "again")  # fmt: skip
+    return "check the item's command, frame and parameters against the firmware's documentation"
+
+
+def _no_room_fix(kind: int) -> str:
+    return {
+        MISSION: "split the area into smaller surveys, or fly higher / with less overlap for "
+        "fewer sweeps",
+        FENCE: "simplify the obstacles and no-fly zones (fewer vertices) or upload with --no-fence",
+        RALLY: "use fewer rally points or upload with --no-rally",
+    }[kind]
+
+
+def failure_message(failure: Failure, items: list[MissionItem], kind: int, firmware: str) -> str:
+    """One line on a refused upload: the item and command the vehicle refused (the highest seq
+    it had requested, :mod:`.link_watch`), the reason in words and the fix; for NO_SPACE the
+    vehicle's limit where it stated one."""
+    name = LIST_NAMES[kind]
+    n = len(items)
+    if failure.ack == MAV_MISSION_NO_SPACE or failure.reason == "TOO_MANY_MISSION_ITEMS":
+        if failure.supported is not None:
+            what = (f"the vehicle holds at most {failure.supported} {name} items, this {name} "
+                    f"has {n}")  # fmt: skip
+        elif failure.seq is not None and 0 < failure.seq < n:
+            what = (f"the vehicle ran out of room at {name} item {failure.seq}: it holds at most "
+                    f"{failure.seq} items, this {name} has {n}")  # fmt: skip
+        else:
+            what = (f"the vehicle has no room for {n} {name} items (NO_SPACE; it did not say how "
+                    "many it holds)")  # fmt: skip
+        return f"{what}; {_no_room_fix(kind)}"
+    if failure.ack is not None and failure.seq is not None and 0 <= failure.seq < n:
+        item = items[failure.seq]
+        ack_name = f"MAV_MISSION_{mavlink_name('MAV_MISSION', failure.ack)}"
+        return (f"the vehicle refused {name} item {failure.seq} "
+                f"({mavlink_name('MAV_CMD', item.command)}): {ACK_WORDS.get(failure.ack, '?')} "
+                f"({ack_name}); {_fix_for(failure, item)}")  # fmt: skip
+    return refusal_reason(failure.reason, items, firmware, name)
+
+
+TRANSFER_STALL_S = 30.0  # MAVSDK gives up after 2.5 s without an answer; this only guards a hang
+
+
 def upload_verified(
     url: str,
     mission: Mission,
@@ -242,12 +356,20 @@ def upload_verified(
     with_fence: bool = True,
     with_rally: bool = True,
     log: Callable[[str], None] = lambda _msg: None,
+    progress: Callable[[str, int, int], None] | None = None,
 ) -> UploadReport:
     """Upload ``mission`` (and its fence and rally points) to the vehicle at ``url``, verified.
 
-    Raises :class:`VehicleError` saying which state the vehicle is left in.
+    ``progress(stage, done, total)`` is told, on the calling thread, how far each upload
+    ("uploading mission", …) and each verifying download ("verifying mission", …) has got:
+    ``done`` never decreases within a stage and reaches ``total`` when the stage succeeds.
+    A vehicle that answers NO_SPACE while its heartbeat says BOOT or CALIBRATING is waited for
+    (at most ``timeout_s``) and asked again. Raises :class:`VehicleError` naming the refused
+    item, where the vehicle refused one, and saying which state the vehicle is left in.
     """
     from mavsdk.plugins.mission_raw import MissionRaw, MissionRawError, MissionRawResult
+
+    from .link_watch import LinkWatch
 
     for label, count in (
         ("mission", len(mission.items) + 1),
@@ -265,82 +387,168 @@ def upload_verified(
         if detected and detected != mission.firmware and firmware != mission.firmware:
             log(f"converting a {mission.firmware} plan to the {firmware} dialect")
         raw = MissionRaw(system)
-        lists = {MISSION: vehicle_items(mission, firmware)}
-        if with_fence:
-            lists[FENCE] = fence_items(mission)
-        if with_rally:
-            lists[RALLY] = rally_items(mission)
-        ops = {
-            MISSION: (raw.upload_mission, raw.download_mission),
-            FENCE: (raw.upload_geofence, raw.download_geofence),
-            RALLY: (raw.upload_rally_points, raw.download_rallypoints),
-        }
+        watch = LinkWatch(system, system.get_system_id())
+        try:
+            lists = {MISSION: vehicle_items(mission, firmware)}
+            if with_fence:
+                lists[FENCE] = fence_items(mission)
+            if with_rally:
+                lists[RALLY] = rally_items(mission)
+            uploads = {MISSION: raw.upload_mission_async, FENCE: raw.upload_geofence_async,
+                       RALLY: raw.upload_rally_points_async}  # fmt: skip
+            downloads = {MISSION: raw.download_mission_async, FENCE: raw.download_geofence_async,
+                         RALLY: raw.download_rallypoints_async}  # fmt: skip
 
-        def download(kind: int) -> list[MissionItem]:
-            try:
-                return from_wire(ops[kind][1]())
-            except MissionRawError as exc:
-                if exc.result == MissionRawResult.NO_MISSION_AVAILABLE:
+            def transfer(start, args, kind: int, stage: str | None, total: int, upload: bool):
+                """Run one async MAVSDK transfer, reporting progress from what the vehicle
+                requests (upload) or sends (download); (result, downloaded items)."""
+                done = threading.Event()
+                box: list = []
+
+                def finished(result, *rest) -> None:  # MAVSDK's thread
+                    box.append((result, rest[0] if len(rest) > 1 else None))
+                    done.set()
+
+                watch.begin(kind)
+                start(*args, finished)
+                shown, last_change = -1, time.monotonic()
+                while not done.wait(0.05):
+                    t = watch.transfer(kind)
+                    n = min(t.requested if upload else t.received, total)
+                    if n > shown:
+                        shown, last_change = n, time.monotonic()
+                        if progress and stage:
+                            progress(stage, max(n, 0), total)
+                    elif time.monotonic() - last_change > TRANSFER_STALL_S:
+                        raise VehicleError(
+                            f"the {LIST_NAMES[kind]} transfer stalled for {TRANSFER_STALL_S:g} s; "
+                            "check the link, then download the vehicle's lists to see its state"
+                        )
+                result, items = box[0]
+                if result == MissionRawResult.SUCCESS and progress and stage:
+                    progress(stage, total, total)
+                return result, items
+
+            def download(kind: int, stage: str | None = None, total: int = 0):
+                """The vehicle's list, or the failed result's name."""
+                result, wire = transfer(downloads[kind], (), kind, stage, total, upload=False)
+                if result == MissionRawResult.SUCCESS:
+                    return from_wire(wire or [])
+                if result == MissionRawResult.NO_MISSION_AVAILABLE:
                     return []
-                raise
+                return result.name
 
-        def put(kind: int, items: list[MissionItem]) -> str | None:
-            """Upload and verify once; the reason it failed, or None."""
-            try:
-                if items:
-                    ops[kind][0](to_wire(items, kind))
-                elif kind == MISSION:
-                    raw.clear_mission()
-                else:
-                    try:  # an empty upload is a clear; MAVSDK may answer it "no mission"
-                        ops[kind][0]([])
-                    except MissionRawError as exc:
-                        if exc.result != MissionRawResult.NO_MISSION_AVAILABLE:
-                            raise
-                back = download(kind)
-            except MissionRawError as exc:
-                return f"{exc.result.name}"
-            home_first = kind == MISSION and firmware == "ardupilot"
-            return first_difference(items, back, home_first=home_first)
-
-        backups: dict[int, list[MissionItem]] = {}
-        for kind in lists:
-            try:
-                backups[kind] = download(kind)
-            except MissionRawError as exc:
+            def put(kind: int, items: list[MissionItem], show: bool = False) -> Failure | None:
+                """Upload and verify once; why it failed, or None."""
                 name = LIST_NAMES[kind]
-                reason = exc.result.name
-                raise VehicleError(
-                    f"cannot read the vehicle's current {name} ({reason}); nothing was changed"
-                ) from None
-        tries: dict[int, int] = {}
-        for kind, items in lists.items():
-            if not items and not backups[kind]:
-                tries[kind] = 0
-                continue
-            reason = None
-            for attempt in range(1, UPLOAD_TRIES + 1):
-                if attempt > 1:
-                    # After a timeout the vehicle keeps requesting items for its own 2.5 s; an
-                    # immediate retry is answered BUSY (mavsdk-notes: one 3 s later succeeds).
-                    time.sleep(RETRY_DELAY_S)
-                log(f"uploading {LIST_NAMES[kind]}: {len(items)} items (try {attempt})")
-                reason = put(kind, items)
-                tries[kind] = attempt
-                if reason is None or reason in REFUSALS:
-                    break
-            if reason is not None:
-                log(f"{LIST_NAMES[kind]} upload failed ({reason}); restoring the previous lists")
-                restored = all(put(k, backups[k]) is None for k in lists)
-                state = (
-                    "it holds its previous mission, fence and rally points (verified)"
-                    if restored
-                    else "restoring its previous lists failed too: its state is unknown — "
-                    "clear it before flight"
-                )
-                if reason in REFUSALS:
-                    what = refusal_reason(reason, items, firmware, LIST_NAMES[kind])
+                if items:
+                    stage = f"uploading {name}" if show else None
+                    result, _ = transfer(uploads[kind], (to_wire(items, kind),), kind, stage,
+                                         len(items), upload=True)  # fmt: skip
+                    if result != MissionRawResult.SUCCESS:
+                        ack = None
+                        if result != MissionRawResult.TIMEOUT:
+                            ack = watch.wait_ack(kind)
+                        t = watch.transfer(kind)
+                        ack = ack if ack else None  # 0 = ACCEPTED: not an answer to report
+                        return Failure(
+                            result.name,
+                            ack,
+                            t.requested if t.requested >= 0 else None,
+                            watch.items_supported(),
+                            ack == MAV_MISSION_NO_SPACE and watch.booting(),
+                        )
+                elif kind == MISSION:
+                    try:
+                        raw.clear_mission()
+                    except MissionRawError as exc:
+                        return Failure(exc.result.name)
                 else:
-                    what = f"{LIST_NAMES[kind]} upload failed after {tries[kind]} tries ({reason})"
-                raise VehicleError(f"{what}; {state}")
-        return UploadReport(firmware, {k: len(v) for k, v in lists.items()}, tries)
+                    # MAVSDK refuses an empty upload locally (NO_MISSION_AVAILABLE) and sends
+                    # nothing; the verification below says whether the vehicle's list is empty.
+                    uploads[kind]([], lambda *_a: None)
+                back = download(kind, f"verifying {name}" if show and items else None, len(items))
+                if isinstance(back, str):
+                    return Failure(back)
+                home_first = kind == MISSION and firmware == "ardupilot"
+                diff = first_difference(items, back, home_first=home_first)
+                return Failure(diff) if diff else None
+
+            backups: dict[int, list[MissionItem]] = {}
+            for kind in lists:
+                back = download(kind)
+                if isinstance(back, str):
+                    raise VehicleError(f"cannot read the vehicle's current {LIST_NAMES[kind]} "
+                                       f"({back}); nothing was changed")  # fmt: skip
+                backups[kind] = back
+
+            def restore(failed_kind: int) -> bool:
+                """Put every list back as it was, verified; lists the vehicle still holds
+                unchanged are only checked."""
+                watch.wait_quiet(failed_kind)  # let a vehicle still in the transfer time out
+                for kind in lists:
+                    home_first = kind == MISSION and firmware == "ardupilot"
+                    for attempt in range(UPLOAD_TRIES):
+                        if attempt:
+                            time.sleep(RETRY_DELAY_S)
+                        now = download(kind)
+                        if not isinstance(now, str) and first_difference(
+                            backups[kind], now, home_first=home_first
+                        ) is None:
+                            break
+                        if put(kind, backups[kind]) is None:
+                            break
+                    else:
+                        return False
+                return True
+
+            tries: dict[int, int] = {}
+            for kind, items in lists.items():
+                if not items and not backups[kind]:
+                    tries[kind] = 0
+                    continue
+                failure = None
+                waited = False
+                for attempt in range(1, UPLOAD_TRIES + 1):
+                    if attempt > 1 and not waited:
+                        # After a timeout the vehicle keeps requesting items for its own 2.5 s;
+                        # an immediate retry is answered BUSY (mavsdk-notes: 3 s later works).
+                        time.sleep(RETRY_DELAY_S)
+                    waited = False
+                    log(f"uploading {LIST_NAMES[kind]}: {len(items)} items (try {attempt})")
+                    failure = put(kind, items, show=True)
+                    tries[kind] = attempt
+                    if failure is None:
+                        break
+                    if failure.booting:
+                        log(f"the vehicle is still booting (NO_SPACE); waiting up to "
+                            f"{timeout_s:g} s for it to be ready")  # fmt: skip
+                        if watch.wait_ready(timeout_s):
+                            waited = True
+                            continue
+                        break
+                    if failure.refused:
+                        break
+                if failure is not None:
+                    name = LIST_NAMES[kind]
+                    log(f"{name} upload failed ({failure.reason}); restoring the previous lists")
+                    restored = restore(kind)
+                    state = (
+                        "it holds its previous mission, fence and rally points (verified)"
+                        if restored
+                        else "restoring its previous lists failed too: its state is unknown — "
+                        "clear it before flight"
+                    )
+                    if failure.booting:
+                        what = (f"the vehicle is still booting after {timeout_s:g} s (heartbeat "
+                                "BOOT/CALIBRATING, answers NO_SPACE); let it finish starting "
+                                "(ArduPilot SITL needs a ground station connected) or raise "
+                                "--timeout")  # fmt: skip
+                    elif failure.refused:
+                        what = failure_message(failure, items, kind, firmware)
+                    else:
+                        what = f"{name} upload failed after {tries[kind]} tries ({failure.reason})"
+                    raise VehicleError(f"{what}; {state}")
+            return UploadReport(firmware, {k: len(v) for k, v in lists.items()}, tries)
+        finally:
+            watch.close()
