@@ -71,10 +71,13 @@ def fit_band_sweeps(
     pieces_per_band = [_clip(target_r, strip) for strip in strips]
     bands: list[list[tuple[XY, XY]]] = []
     free_lines = LineCutter(flight_r, x_lo, x_hi)
-    for yc, band_geom in zip(centres, pieces_per_band):
+    band_pieces = [polygons_of(g) for g in pieces_per_band]
+    piece_edges = iter(_scan_edges_of([p for ps in band_pieces for p in ps]))
+    for yc, pieces in zip(centres, band_pieces):
         sweeps: list[tuple[float, float, float]] = []
-        for piece in polygons_of(band_geom):
-            for y, (x0, x1) in _sweeps_in_piece(piece, float(yc), x_lo, x_hi):
+        for piece in pieces:
+            edges = next(piece_edges)
+            for y, (x0, x1) in _sweeps_in_piece(piece, edges, float(yc), x_lo, x_hi):
                 lo, hi = x0 + edge_reach, x1 - edge_reach
                 if hi - lo < MIN_SWEEP_M:
                     mid = (x0 + x1) / 2
@@ -183,7 +186,22 @@ def _merge(sweeps: list[tuple[float, float, float]], flight_r: BaseGeometry, gap
     return sorted(merged, key=lambda s: s[1])
 
 
-def _sweeps_in_piece(piece: Polygon, yc: float, x_lo: float, x_hi: float):
+def _scan_edges_of(polygons: list[Polygon]) -> list[np.ndarray]:
+    """:func:`ring_edges` of each polygon, for many small polygons in one vectorised pass."""
+    if not polygons:
+        return []
+    rings, owner = shapely.get_rings(np.asarray(polygons, dtype=object), return_index=True)
+    coords, coord_ring = shapely.get_coordinates(rings, return_index=True)
+    same = coord_ring[1:] == coord_ring[:-1]
+    segments = np.column_stack([coords[:-1], coords[1:]])[same]
+    seg_owner = owner[coord_ring[:-1][same]]
+    keep = segments[:, 1] != segments[:, 3]
+    edges = scan_edges(segments)
+    splits = np.searchsorted(seg_owner[keep], np.arange(1, len(polygons)))
+    return np.split(edges, splits)
+
+
+def _sweeps_in_piece(piece: Polygon, edges: np.ndarray, yc: float, x_lo: float, x_hi: float):
     """(y, (x0, x1)) of the lines that image one connected piece of a band.
 
     The sweep sits on the band's centre line where that line crosses the piece, otherwise on the
@@ -193,10 +211,10 @@ def _sweeps_in_piece(piece: Polygon, yc: float, x_lo: float, x_hi: float):
     """
     pminx, pminy, pmaxx, pmaxy = piece.bounds
     y = yc if pminy <= yc <= pmaxy else (pminy + pmaxy) / 2
-    crossings = _line_intervals(piece, y, x_lo, x_hi)
+    crossings = scan_intervals(edges, y, x_lo, x_hi)
     if not crossings:
         y = (pminy + pmaxy) / 2
-        crossings = _line_intervals(piece, y, x_lo, x_hi) or [(pminx, pmaxx)]
+        crossings = scan_intervals(edges, y, x_lo, x_hi) or [(pminx, pmaxx)]
     if len(crossings) == 1:  # the common case: the whole piece is this crossing's
         yield y, (min(crossings[0][0], pminx), max(crossings[0][1], pmaxx))
         return
@@ -208,11 +226,6 @@ def _sweeps_in_piece(piece: Polygon, yc: float, x_lo: float, x_hi: float):
             continue
         bx0, _, bx1, _ = part.bounds
         yield y, (min(s0, bx0), max(s1, bx1))
-
-
-def _line_intervals(geom: BaseGeometry, y: float, x_lo: float, x_hi: float) -> list[Interval]:
-    """Sorted x-intervals where the horizontal line at ``y`` lies in ``geom``."""
-    return scan_intervals(ring_edges(geom), y, x_lo, x_hi)
 
 
 def sweep_strips(sweeps: list[tuple[XY, XY]], across: float, edge_reach: float) -> np.ndarray:
@@ -237,10 +250,14 @@ def uncovered_parts(
     target: BaseGeometry, strips: np.ndarray, min_width: float = 0.5
 ) -> list[Polygon]:
     """Pieces of ``target`` outside every strip, ignoring slivers thinner than ``min_width``."""
-    if len(strips) == 0:
-        rest = target
-    else:
-        rest = target.difference(shapely.union_all(strips))
+    return _thick_pieces(_uncovered(target, strips), min_width)
+
+
+def _uncovered(target: BaseGeometry, strips: np.ndarray) -> BaseGeometry:
+    return target if len(strips) == 0 else target.difference(shapely.union_all(strips))
+
+
+def _thick_pieces(rest: BaseGeometry, min_width: float) -> list[Polygon]:
     pieces = polygons_of(rest)
     if not pieces:
         return []
@@ -268,9 +285,11 @@ def complete_coverage(
     extra: list[tuple[XY, XY]] = []
     seen = {_key(s) for s in sweeps}
     flight_inner: BaseGeometry | None = None
-    strips = sweep_strips(sweeps, across, edge_reach)
+    # What is still uncovered only shrinks: each round subtracts just the new sweeps' strips
+    # from the previous remainder instead of re-uniting every strip of the plan.
+    rest = _uncovered(target, sweep_strips(sweeps, across, edge_reach))
     for _ in range(rounds):
-        pieces = uncovered_parts(target, strips)
+        pieces = _thick_pieces(rest, 0.5)
         if not pieces:
             break
         added: list[tuple[XY, XY]] = []
@@ -301,7 +320,7 @@ def complete_coverage(
         if not added:
             break
         extra.extend(added)
-        strips = np.concatenate([strips, sweep_strips(added, across, edge_reach)])
+        rest = _uncovered(shapely.union_all(pieces), sweep_strips(added, across, edge_reach))
     return extra
 
 
