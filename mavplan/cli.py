@@ -31,7 +31,14 @@ DEFAULT_TURN_RADIUS = {"multirotor": 0.0, "fixedwing": 50.0}
 PLAN_EXAMPLE = """example:
   mavplan plan missions/helsinki_centre/aoi.geojson \\
       --obstacles missions/helsinki_centre/buildings.geojson \\
-      --camera sony-a6000-16mm --altitude 60 --home 60.1655,24.9385 -o helsinki.plan
+      --camera sony-a6000-16mm --altitude 60 --home 60.1655,24.9385 -o helsinki.plan \\
+      --preview helsinki.png
+"""
+
+PREVIEW_EXAMPLE = """examples:
+  mavplan preview helsinki.plan --obstacles missions/helsinki_centre/buildings.geojson \\
+      -o helsinki.png
+  mavplan preview helsinki.plan -o helsinki.html   # map: SVG offline, OSM tiles online
 """
 
 
@@ -201,9 +208,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--planner",
         default="mavplan",
-        choices=("mavplan", "paper", "grid"),
+        choices=("mavplan", "paper", "bcd", "grid"),
         help="mavplan (default: the paper's pipeline, improved), paper (as published), "
-        "grid (QGC-style)",
+        "bcd (boustrophedon cell decomposition baseline), grid (QGC-style)",
     )
     p.add_argument("--seed", type=int, default=0, metavar="N", help="random seed (default 0)")
     p.add_argument("--end", choices=("rtl", "land"), default="rtl", help="end action")
@@ -214,6 +221,8 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="OUT",
         help="output: OUT.plan, OUT.waypoints or OUT.geojson",
     )
+    p.add_argument("--preview", metavar="PNG_OR_HTML",
+                   help="also draw the plan: PREVIEW.png or MAP.html")  # fmt: skip
     p.add_argument("--upload", metavar="URL",
                    help="also upload the mission to the vehicle at URL, verified")  # fmt: skip
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
@@ -255,6 +264,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     u.add_argument("--no-fence", action="store_true", help="leave the vehicle's geofence alone")
     u.add_argument("--no-rally", action="store_true", help="leave the rally points alone")
+    u.add_argument("--quiet", action="store_true",
+                   help="print nothing on success (no progress bar either)")  # fmt: skip
 
     d = sub.add_parser(
         "download",
@@ -267,6 +278,25 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--timeout", type=_number("positive"), default=10.0, metavar="S",
                    help="seconds to wait for the vehicle (default 10)")  # fmt: skip
     d.add_argument("-o", "--output", required=True, metavar="OUT", help="OUT.plan or .waypoints")
+    d.add_argument("--quiet", action="store_true",
+                   help="print nothing on success (no progress bar either)")  # fmt: skip
+
+    v = sub.add_parser(
+        "preview",
+        help="draw a mission file as a PNG picture or an HTML map",
+        description="Draw FILE's path (sweeps, connections, climbs, photos) over the AOI, "
+        "keep-out zones and, with --obstacles, the buildings.",
+        epilog=PREVIEW_EXAMPLE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    v.add_argument("file", metavar="FILE", help=".plan or .waypoints")
+    v.add_argument("--obstacles", metavar="FILE", help="buildings: GeoJSON polygons with height")
+    v.add_argument("--height-key", default="height", metavar="KEY",
+                   help="obstacle height property (default: height)")  # fmt: skip
+    v.add_argument("--default-height", type=_number("nonnegative"), metavar="M",
+                   help="height for obstacles that have none")  # fmt: skip
+    v.add_argument("-o", "--output", required=True, metavar="OUT",
+                   help="OUT.png (picture) or OUT.html (map)")  # fmt: skip
 
     sub.add_parser("cameras", help="list camera presets")
     return parser
@@ -335,6 +365,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from .pipeline import plan_survey
 
     kind = _output_kind(args.output)
+    if args.preview:
+        from .preview import preview_kind
+
+        preview_kind(args.preview)  # a bad name fails before planning, not after
     imaging = _imaging(args)
     speed = args.speed or DEFAULT_SPEED[args.vehicle]
     turn = args.turn_radius if args.turn_radius is not None else DEFAULT_TURN_RADIUS[args.vehicle]
@@ -362,6 +396,12 @@ def cmd_plan(args: argparse.Namespace) -> int:
         write_geojson(args.output, survey.plan, survey.frame)
     else:
         write_mission(args.output, survey.mission)
+    if args.preview:
+        from .preview import write_preview
+        from .preview.layers import mission_layers
+
+        layers = mission_layers(survey.mission, obstacles=obstacles, title=Path(args.output).name)
+        write_preview(args.preview, layers)
     if args.upload:
         from .vehicle.upload import upload_verified
 
@@ -430,21 +470,29 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 def cmd_upload(args: argparse.Namespace) -> int:
     from .formats import read_mission
+    from .progress import terminal_progress
     from .vehicle.upload import upload_verified
 
     mission = read_mission(args.file)
-    report = upload_verified(
-        args.connect,
-        mission,
-        firmware=args.firmware,
-        timeout_s=args.timeout,
-        with_fence=not args.no_fence,
-        with_rally=not args.no_rally,
-        log=lambda msg: print(msg, file=sys.stderr) if sys.stderr.isatty() else None,
-    )
+    bar = terminal_progress(args.quiet)  # None off a terminal or with --quiet
+    try:
+        report = upload_verified(
+            args.connect,
+            mission,
+            firmware=args.firmware,
+            timeout_s=args.timeout,
+            with_fence=not args.no_fence,
+            with_rally=not args.no_rally,
+            log=bar.note if bar else lambda _msg: None,
+            progress=bar,
+        )
+    finally:
+        if bar:
+            bar.close()
     counts = ", ".join(f"{n} {k}" for k, n in zip(("mission items", "fence items", "rally points"),
                                                   report.counts.values()))  # fmt: skip
-    print(f"{args.connect}: uploaded and verified ({report.firmware}): {counts}")
+    if not args.quiet:
+        print(f"{args.connect}: uploaded and verified ({report.firmware}): {counts}")
     return 0
 
 
@@ -455,10 +503,31 @@ def cmd_download(args: argparse.Namespace) -> int:
     suffix = Path(args.output).suffix.lower()
     if suffix not in (".plan", ".waypoints"):
         raise InputError(f"cannot write '{args.output}': use OUT.plan or OUT.waypoints")
-    mission = download_lists(args.connect, args.timeout)
+    from .progress import terminal_progress
+
+    bar = terminal_progress(args.quiet)  # None off a terminal or with --quiet
+    try:
+        mission = download_lists(args.connect, args.timeout, progress=bar)
+    finally:
+        if bar:
+            bar.close()
     write_mission(args.output, mission)
-    print(f"{args.output}: {len(mission.items)} items, {len(mission.fence_polygons)} fence "
-          f"polygons, {len(mission.rally_points)} rally points")  # fmt: skip
+    if not args.quiet:
+        print(f"{args.output}: {len(mission.items)} items, {len(mission.fence_polygons)} fence "
+              f"polygons, {len(mission.rally_points)} rally points")  # fmt: skip
+    return 0
+
+
+def cmd_preview(args: argparse.Namespace) -> int:
+    from .preview import preview_kind, write_preview
+    from .preview.layers import read_layers
+
+    preview_kind(args.output)
+    layers = read_layers(args.file, obstacles_path=args.obstacles, height_key=args.height_key,
+                         default_height=args.default_height)  # fmt: skip
+    write_preview(args.output, layers)
+    f = layers.figures
+    print(f"{args.output}: {f.line()}")
     return 0
 
 
@@ -479,6 +548,7 @@ def main(argv: list[str] | None = None) -> int:
         "info": cmd_info,
         "upload": cmd_upload,
         "download": cmd_download,
+        "preview": cmd_preview,
         "cameras": cmd_cameras,
     }
     try:

@@ -1,0 +1,423 @@
+"""What a preview draws, computed once from a mission file for every renderer (PNG, HTML, KML).
+
+The flown path is read back from the mission items alone, as the autopilot will fly them, not
+from the planner's internal legs: the picture shows what is in the file, so a ``.plan`` edited in
+QGC or a ``.waypoints`` from Mission Planner preview just as faithfully. The camera is on between a
+DO_SET_CAM_TRIGG_DIST with a distance and the next one with 0 (the item pattern of
+:mod:`mavplan.mission.builder`: WP, 206 [t, 0, 1], WP, 206 [0, 0, 1]); those stretches are the
+sweeps, the rest are connections. Photo centres are placed along each sweep as
+:func:`mavplan.metrics.photo_offsets` counts them (start line, every trigger distance, end line).
+
+Everything is in metres in the ENU frame at home (:class:`mavplan.geodesy.LocalFrame`), the frame
+the autopilot flies in; :func:`flight_pieces` also gives the geodetic coordinates for KML.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field, replace
+from typing import Literal
+
+import numpy as np
+import shapely
+from shapely.geometry import Point, Polygon
+
+from ..geodesy import LocalFrame
+from ..metrics import photo_offsets
+from ..mission.items import (
+    DO_SET_CAM_TRIGG_DIST,
+    FRAME_GLOBAL,
+    FRAME_GLOBAL_INT,
+    NAV_LAND,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_TAKEOFF,
+    Mission,
+)
+from ..mission.summary import summarize
+
+PieceKind = Literal["sweep", "connection"]
+LatLonAlt = tuple[float, float, float]
+# A leg counts as a climb when it is flown this much above the survey altitude (altimeter-level
+# differences are not climbs).
+CLIMB_TOLERANCE_M = 0.5
+# Buildings farther than this from the path or the AOI are not drawn (they only slow rendering).
+BUILDING_MARGIN_M = 150.0
+
+
+@dataclass(frozen=True)
+class PathPiece:
+    """A run of the flown path with the camera in one state.
+
+    ``points`` are (lat, lon, alt above home) as the items give them; ``trigger_distance`` is the
+    camera's distance between photos on a sweep (0 on a connection).
+    """
+
+    kind: PieceKind
+    points: tuple[LatLonAlt, ...]
+    trigger_distance: float = 0.0
+
+
+@dataclass(frozen=True)
+class KeyFigures:
+    """The numbers a surveyor checks before flying (title block of the PNG, header of the map)."""
+
+    path_length_m: float
+    photos: int
+    flight_time_s: float
+    sweeps: int
+    coverage_ratio: float | None = None
+    altitude_m: float | None = None
+    gsd_cm: float | None = None
+    camera: str | None = None
+    planner: str | None = None
+    max_altitude_m: float = 0.0
+
+    def line(self) -> str:
+        """One line, e.g. ``20.79 km · 1138 photos · ~72.9 min · coverage 1.000``."""
+        parts = [
+            f"{self.path_length_m / 1000:.2f} km",
+            f"{self.photos} photos",
+            f"~{self.flight_time_s / 60:.1f} min",
+            f"coverage {self.coverage_ratio:.3f}"
+            if self.coverage_ratio is not None
+            else "coverage n/a",
+            f"{self.sweeps} sweeps",
+        ]
+        return " · ".join(parts)
+
+    def detail(self) -> str:
+        """Second line: altitude, GSD, camera, planner (what is known)."""
+        parts = []
+        if self.altitude_m is not None:
+            parts.append(f"survey altitude {self.altitude_m:g} m")
+        parts.append(f"max {self.max_altitude_m:.1f} m above home")
+        if self.gsd_cm is not None:
+            parts.append(f"GSD {self.gsd_cm:.2f} cm/px")
+        if self.camera:
+            parts.append(self.camera)
+        if self.planner:
+            parts.append(f"planner {self.planner}")
+        return " · ".join(parts)
+
+
+@dataclass(frozen=True)
+class PreviewLayers:
+    """The drawable layers, ENU metres at home; polygons are shapely, paths (n, 3) arrays.
+
+    ``climbs`` are the path segments flown above the survey altitude (over buildings, the paper's
+    "top" option, §3.6), drawn over the connections they belong to.
+    """
+
+    frame: LocalFrame
+    title: str
+    figures: KeyFigures
+    aoi: tuple[Polygon, ...] = ()
+    buildings: tuple[tuple[Polygon, float], ...] = ()
+    exclusions: tuple[Polygon, ...] = ()
+    inclusions: tuple[Polygon, ...] = ()
+    sweeps: tuple[np.ndarray, ...] = ()
+    connections: tuple[np.ndarray, ...] = ()
+    climbs: tuple[np.ndarray, ...] = ()
+    photos: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    home: tuple[float, float] = (0.0, 0.0)
+    start: tuple[float, float] | None = None
+    end: tuple[float, float] | None = None
+    survey_altitude: float | None = None
+    details: tuple[tuple[str, str], ...] = ()
+
+    def bounds(self) -> tuple[float, float, float, float]:
+        """(min e, min n, max e, max n) of everything but the buildings, with margins."""
+        xs: list[np.ndarray] = [np.array([self.home[0]])]
+        ys: list[np.ndarray] = [np.array([self.home[1]])]
+        for piece in (*self.sweeps, *self.connections):
+            xs.append(piece[:, 0])
+            ys.append(piece[:, 1])
+        for poly in (*self.aoi, *self.exclusions, *self.inclusions):
+            ring = np.asarray(poly.exterior.coords)
+            xs.append(ring[:, 0])
+            ys.append(ring[:, 1])
+        x = np.concatenate(xs)
+        y = np.concatenate(ys)
+        span = max(x.max() - x.min(), y.max() - y.min())
+        pad = max(20.0, 0.04 * span)
+        # A strip below the drawing for the scale bar, so it never hides home or the path.
+        strip = 0.07 * span + pad
+        return (
+            float(x.min() - pad),
+            float(y.min() - strip),
+            float(x.max() + pad),
+            float(y.max() + pad),
+        )
+
+    def to_lonlat(self, points) -> np.ndarray:
+        """(n, 2+) ENU points → (n, 2) [lon, lat] degrees (for GeoJSON and Leaflet)."""
+        pts = np.asarray(points, float).reshape(-1, np.shape(points)[-1])
+        lon, lat = self.frame.surface_to_geodetic(pts[:, 0], pts[:, 1])
+        return np.column_stack([np.atleast_1d(lon), np.atleast_1d(lat)])
+
+
+def flight_pieces(mission: Mission) -> list[PathPiece]:
+    """The flown path from the mission items, split where the camera goes on or off.
+
+    From home on the ground: the takeoff climb, every positional item in order (items at 0, 0
+    mean "here" and are skipped, as in :mod:`mavplan.mission.summary`), then RTL back over home
+    (at the last altitude) and down, or LAND. Altitudes are above home: frame 0 (AMSL, as
+    ``.waypoints`` store some items) is converted with the home altitude.
+    """
+    home_lat, home_lon, home_alt = mission.home
+    pieces: list[PathPiece] = []
+    current: list[LatLonAlt] = [(home_lat, home_lon, 0.0)]
+    kind: PieceKind = "connection"
+    trigger = 0.0
+
+    def add(p: LatLonAlt) -> None:
+        if p != current[-1]:
+            current.append(p)
+
+    def switch(new_kind: PieceKind, new_trigger: float) -> None:
+        nonlocal current, kind, trigger
+        if new_kind == kind and new_trigger == trigger:
+            return
+        last = current[-1]
+        if len(current) > 1:
+            pieces.append(PathPiece(kind, tuple(current), trigger))
+        current, kind, trigger = [last], new_kind, new_trigger
+
+    for item in mission.items:
+        if item.command == DO_SET_CAM_TRIGG_DIST:
+            distance = item.params[0]
+            if math.isfinite(distance) and distance > 0:
+                switch("sweep", float(distance))
+            else:
+                switch("connection", 0.0)
+        elif item.command in (NAV_RETURN_TO_LAUNCH, NAV_LAND):
+            if item.command == NAV_LAND and not (item.lat == 0 and item.lon == 0):
+                target = (item.lat, item.lon)
+            elif item.command == NAV_LAND:
+                target = current[-1][:2]
+            else:
+                target = (home_lat, home_lon)
+            add((target[0], target[1], current[-1][2]))
+            add((target[0], target[1], 0.0))
+        elif item.is_positional and not (item.lat == 0 and item.lon == 0):
+            amsl = item.frame in (FRAME_GLOBAL, FRAME_GLOBAL_INT)
+            alt = item.alt - home_alt if amsl else item.alt
+            if not math.isfinite(alt):
+                alt = current[-1][2]
+            add((float(item.lat), float(item.lon), float(alt)))
+        elif item.command == NAV_TAKEOFF:
+            add((current[-1][0], current[-1][1], float(item.alt)))
+    if len(current) > 1:
+        pieces.append(PathPiece(kind, tuple(current), trigger))
+    return pieces
+
+
+def photo_centres(points: np.ndarray, trigger_distance: float) -> np.ndarray:
+    """Photo positions along one sweep polyline (n, 3): start, every trigger distance, end."""
+    steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    cumulative = np.concatenate([[0.0], np.cumsum(steps)])
+    along = photo_offsets(float(cumulative[-1]), trigger_distance)
+    return np.column_stack([np.interp(along, cumulative, points[:, k]) for k in range(3)])
+
+
+def mission_layers(
+    mission: Mission,
+    *,
+    obstacles: list | None = None,
+    title: str = "",
+) -> PreviewLayers:
+    """All layers of ``mission`` (+ buildings from ``obstacles``, :class:`mavplan.model.Obstacle`).
+
+    The AOI comes from the file's ``mavplan`` block (``aoi``, [lat, lon]); exclusions and the
+    inclusion boundary from its geofence (mavplan writes the inflated keep-out zones there).
+    """
+    home_lat, home_lon, _ = mission.home
+    frame = LocalFrame(home_lat, home_lon, 0.0)
+    meta = mission.metadata or {}
+
+    def enu_points(points) -> np.ndarray:
+        arr = np.asarray(points, float).reshape(-1, 3)
+        e, n, _ = frame.to_enu(arr[:, 1], arr[:, 0], 0.0)
+        return np.column_stack([e, n, arr[:, 2]])
+
+    def enu_polygon(latlon) -> Polygon | None:
+        arr = np.asarray(latlon, float).reshape(-1, 2)
+        if len(arr) < 3:
+            return None
+        e, n, _ = frame.to_enu(arr[:, 1], arr[:, 0], 0.0)
+        return _valid_polygon(Polygon(np.column_stack([e, n])))
+
+    pieces = flight_pieces(mission)
+    sweeps = tuple(enu_points(p.points) for p in pieces if p.kind == "sweep")
+    triggers = [p.trigger_distance for p in pieces if p.kind == "sweep"]
+    connections = tuple(enu_points(p.points) for p in pieces if p.kind == "connection")
+    photos = [photo_centres(s, t) for s, t in zip(sweeps, triggers)]
+
+    survey_alt = meta.get("altitude_m")
+    if not isinstance(survey_alt, (int, float)) and sweeps:
+        survey_alt = float(np.median(np.concatenate([s[:, 2] for s in sweeps])))
+    climbs = tuple(_climbs(connections, survey_alt)) if survey_alt is not None else ()
+
+    aoi = ()
+    if isinstance(meta.get("aoi"), list):
+        poly = enu_polygon(meta["aoi"])
+        aoi = (poly,) if poly is not None else ()
+    exclusions = []
+    inclusions = []
+    for fence in mission.fence_polygons:
+        poly = enu_polygon(fence.vertices)
+        if poly is not None:
+            (inclusions if fence.inclusion else exclusions).append(poly)
+    for circle in mission.fence_circles:
+        e, n, _ = frame.to_enu(circle.center[1], circle.center[0], 0.0)
+        disc = Point(float(e), float(n)).buffer(circle.radius, quad_segs=16)
+        (inclusions if circle.inclusion else exclusions).append(disc)
+
+    start = end = None
+    if sweeps:  # where the survey begins and ends (home is drawn on its own)
+        start, end = tuple(sweeps[0][0, :2]), tuple(sweeps[-1][-1, :2])
+    else:
+        airborne = [q for piece in pieces for q in piece.points if q[2] > 0]
+        if airborne:
+            start = tuple(enu_points([airborne[0]])[0, :2])
+            end = tuple(enu_points([airborne[-1]])[0, :2])
+
+    summary = summarize(mission)
+    coverage = meta.get("coverage_ratio")
+    figures = KeyFigures(
+        path_length_m=summary.path_length_m,
+        photos=summary.photos,
+        flight_time_s=summary.flight_time_s,
+        sweeps=summary.sweeps,
+        coverage_ratio=float(coverage) if isinstance(coverage, (int, float)) else None,
+        altitude_m=float(survey_alt) if survey_alt is not None else None,
+        gsd_cm=meta.get("gsd_cm"),
+        camera=meta.get("camera"),
+        planner=meta.get("planner"),
+        max_altitude_m=summary.max_altitude_m,
+    )
+    layers = PreviewLayers(
+        frame=frame,
+        title=title,
+        figures=figures,
+        aoi=aoi,
+        exclusions=tuple(exclusions),
+        inclusions=tuple(inclusions),
+        sweeps=sweeps,
+        connections=connections,
+        climbs=climbs,
+        photos=np.vstack(photos) if photos else np.zeros((0, 3)),
+        start=start,
+        end=end,
+        survey_altitude=float(survey_alt) if survey_alt is not None else None,
+        details=_details(mission, meta),
+    )
+    if obstacles:
+        layers = _with_buildings(layers, obstacles)
+    return layers
+
+
+def _details(mission: Mission, meta: dict) -> tuple[tuple[str, str], ...]:
+    """The plan's settings worth a second look (label, value), from the items and ``mavplan``."""
+    rows = [
+        ("firmware", mission.firmware),
+        ("mission items", str(len(mission.items))),
+        ("fence polygons", str(len(mission.fence_polygons))),
+    ]
+    for key, label, unit in (
+        ("footprint_m", "footprint (across x along)", " m"),
+        ("spacing_m", "sweep spacing", " m"),
+        ("trigger_distance_m", "trigger distance", " m"),
+        ("side_overlap_pct", "side overlap", " %"),
+        ("front_overlap_pct", "front overlap", " %"),
+        ("direction_deg", "sweep heading", "°"),
+        ("d_safe_m", "D_safe", " m"),
+        ("area_m2", "area", " m²"),
+    ):
+        value = meta.get(key)
+        if isinstance(value, list):
+            rows.append((label, " x ".join(f"{v:.1f}" for v in value) + unit))
+        elif isinstance(value, (int, float)):
+            rows.append((label, f"{value:,.1f}{unit}" if key == "area_m2" else f"{value:g}{unit}"))
+    return tuple(rows)
+
+
+def _valid_polygon(poly: Polygon) -> Polygon | None:
+    """A drawable polygon: self-intersecting rings repaired, the largest part kept."""
+    if poly.is_valid:
+        return poly if not poly.is_empty else None
+    fixed = shapely.make_valid(poly)
+    parts = [g for g in getattr(fixed, "geoms", [fixed]) if isinstance(g, Polygon)]
+    return max(parts, key=lambda g: g.area) if parts else None
+
+
+def _climbs(connections, survey_alt: float):
+    """Runs of connection segments flown above the survey altitude, horizontal extent > 0.
+
+    The takeoff climb and the final descent are vertical (no horizontal extent): not drawn.
+    """
+    for piece in connections:
+        above = (piece[:-1, 2] > survey_alt + CLIMB_TOLERANCE_M) | (
+            piece[1:, 2] > survey_alt + CLIMB_TOLERANCE_M
+        )
+        horizontal = np.linalg.norm(np.diff(piece[:, :2], axis=0), axis=1) > 0.5
+        flags = above & horizontal
+        i = 0
+        while i < len(flags):
+            if not flags[i]:
+                i += 1
+                continue
+            j = i
+            while j + 1 < len(flags) and flags[j + 1]:
+                j += 1
+            yield piece[i : j + 2]
+            i = j + 1
+
+
+def _with_buildings(layers: PreviewLayers, obstacles: list) -> PreviewLayers:
+    """Add the buildings near the path or the AOI, in ENU, with their heights."""
+    buildings = [o for o in obstacles if math.isfinite(o.height)]
+    if not buildings:
+        return layers
+    footprints = layers.frame.geometry_to_enu(
+        np.array([o.footprint for o in buildings], dtype=object)
+    )
+    minx, miny, maxx, maxy = layers.bounds()
+    view = shapely.box(minx, miny, maxx, maxy).buffer(BUILDING_MARGIN_M)
+    near = shapely.intersects(footprints, view)
+    kept = tuple(
+        (fp, float(o.height))
+        for fp, o, k in zip(footprints, buildings, near)
+        if k and not fp.is_empty
+    )
+    return replace(layers, buildings=kept)
+
+
+def read_layers(
+    path: str | os.PathLike[str],
+    *,
+    obstacles_path: str | os.PathLike[str] | None = None,
+    height_key: str = "height",
+    default_height: float | None = None,
+) -> PreviewLayers:
+    """Read a ``.plan`` / ``.waypoints`` (and optionally buildings) into preview layers."""
+    from ..formats import read_mission
+    from ..inputs import read_obstacles
+
+    mission = read_mission(path)
+    obstacles = (
+        read_obstacles(obstacles_path, height_key, default_height) if obstacles_path else None
+    )
+    return mission_layers(mission, obstacles=obstacles, title=os.path.basename(os.fspath(path)))
+
+
+__all__ = [
+    "KeyFigures",
+    "PathPiece",
+    "PreviewLayers",
+    "flight_pieces",
+    "mission_layers",
+    "photo_centres",
+    "read_layers",
+]

@@ -1,0 +1,28 @@
+"""One palette and one scale-bar rule for the PNG and the HTML map, so both read the same."""
+
+from __future__ import annotations
+
+import math
+
+COLORS = {
+    "aoi": "#2e7d32",
+    "aoi_fill": "#e8f5e9",
+    "building_low": "#e0e0e0",
+    "building_high": "#424242",
+    "exclusion": "#c62828",
+    "inclusion": "#00838f",
+    "sweep": "#1565c0",
+    "connection": "#8e24aa",
+    "climb": "#ef6c00",
+    "photo": "#0d47a1",
+    "home": "#000000",
+    "start": "#2e7d32",
+    "end": "#c62828",
+}
+
+
+def nice_length(span: float) -> float:
+    """A round scale-bar length (1, 2 or 5 × 10^k) of at most a fifth of ``span`` metres."""
+    target = max(span, 1e-3) / 5
+    power = 10 ** math.floor(math.log10(target))
+    return next((m * power for m in (5, 2, 1) if m * power <= target), power)
