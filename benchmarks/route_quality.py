@@ -25,12 +25,12 @@ from maps import random_city  # noqa: E402
 from mavplan.camera import footprint_imaging  # noqa: E402
 from mavplan.metrics import plan_metrics, polyline  # noqa: E402
 from mavplan.model import Vehicle  # noqa: E402
-from mavplan.planning import get_planner  # noqa: E402
+from mavplan.planners import get_planner  # noqa: E402
 from mavplan.planning.clearance import obstacle_set, path_violations  # noqa: E402
 from mavplan.planning.free_space import extract_free_space  # noqa: E402
 from mavplan.planning.problem import Problem  # noqa: E402
 
-PLANNERS = ["mavplan", "paper", "grid"]
+PLANNERS = ["mavplan", "paper", "bcd", "grid"]
 
 
 def run(planner: str, problem: Problem) -> dict:

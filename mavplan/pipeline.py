@@ -22,7 +22,7 @@ from .metrics import PlanMetrics, plan_metrics
 from .mission.builder import EndAction, build_mission
 from .mission.items import Mission
 from .model import Area, Obstacle, Plan, Vehicle
-from .planning import get_planner
+from .planners import get_planner
 from .planning.direction import minimum_width_direction, widths_for_directions
 from .planning.free_space import extract_free_space
 from .planning.problem import LocalObstacle, Problem

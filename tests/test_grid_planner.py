@@ -10,11 +10,11 @@ from hypothesis import strategies as st
 from shapely import affinity
 from shapely.geometry import LineString, Point, Polygon, box
 
+from mavplan.baselines.grid import GridPlanner
 from mavplan.camera import footprint_imaging
 from mavplan.metrics import covered_mask, plan_metrics
 from mavplan.model import Vehicle
 from mavplan.planning.free_space import extract_free_space
-from mavplan.planning.grid import GridPlanner
 from mavplan.planning.problem import LocalObstacle, Problem
 
 U_SHAPE = Polygon(

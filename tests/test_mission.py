@@ -5,6 +5,7 @@ import math
 import pytest
 from shapely.geometry import Point, Polygon, box
 
+from mavplan.baselines.grid import GridPlanner
 from mavplan.camera import footprint_imaging
 from mavplan.errors import InputError
 from mavplan.geodesy import LocalFrame
@@ -12,7 +13,6 @@ from mavplan.mission.builder import build_mission
 from mavplan.mission.dialect import vehicle_items
 from mavplan.mission.items import Mission, MissionItem
 from mavplan.model import Vehicle
-from mavplan.planning.grid import GridPlanner
 from mavplan.planning.problem import Problem
 
 FRAME = LocalFrame(60.17, 24.94)

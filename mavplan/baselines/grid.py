@@ -17,12 +17,13 @@ from shapely.geometry import Polygon
 
 from ..errors import PlanningError
 from ..model import Plan
-from .connect import free_space
-from .direction import heading_deg, minimum_width_direction
-from .free_space import extract_free_space
-from .path_search import assemble_plan, build_path, edge_reach
-from .problem import Problem
-from .sweep_fitting import fit_band_sweeps
+from ..planning.connect import free_space
+from ..planning.direction import heading_deg, minimum_width_direction
+from ..planning.free_space import extract_free_space
+from ..planning.path_search import assemble_plan, build_path, edge_reach
+from ..planning.problem import Problem
+from ..planning.sequence import serpentine
+from ..planning.sweep_fitting import fit_band_sweeps
 
 XY = tuple[float, float]
 
@@ -76,18 +77,3 @@ def plan_grid(problem: Problem) -> Plan:
         keep_out=fs.keep_out,
         timings=timings,
     )
-
-
-def serpentine(bands: list[list[tuple[XY, XY]]]) -> list[tuple[XY, XY]]:
-    """Boustrophedon order: band by band, alternating direction, each sweep flown along it."""
-    ordered: list[tuple[XY, XY]] = []
-    forward = True
-    for band in bands:
-        if not band:
-            continue
-        if forward:
-            ordered.extend(band)
-        else:
-            ordered.extend((b, a) for a, b in reversed(band))
-        forward = not forward
-    return ordered

@@ -1,0 +1,34 @@
+"""The planner registry: the names ``--planner`` and the benchmarks take.
+
+It sits above :mod:`mavplan.planning` and :mod:`mavplan.baselines` so that the planning stages
+never import the baselines that are built from them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from .baselines import BcdPlanner, GridPlanner
+from .errors import InputError
+from .planning.footprint_sweep import PAPER, FootprintSweepPlanner
+from .planning.problem import Planner
+
+PLANNERS: dict[str, Callable[[], Planner]] = {
+    "mavplan": FootprintSweepPlanner,
+    "paper": lambda: FootprintSweepPlanner(PAPER, "paper"),
+    "bcd": BcdPlanner,
+    "grid": GridPlanner,
+}
+
+
+def get_planner(name: str) -> Planner:
+    """A fresh planner by name; an unknown name is an input error listing the choices."""
+    try:
+        return PLANNERS[name]()
+    except KeyError:
+        raise InputError(
+            f"unknown planner '{name}'; choose one of: {', '.join(sorted(PLANNERS))}"
+        ) from None
+
+
+__all__ = ["PLANNERS", "get_planner"]
