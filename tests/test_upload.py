@@ -10,7 +10,7 @@ from mavsdk_harness import free_udp_port, mission_server
 
 from mavplan.cli import main
 from mavplan.formats import read_mission
-from mavplan.vehicle.upload import VehicleError, from_wire, upload_verified
+from mavplan.vehicle.upload import RETRY_DELAY_S, VehicleError, from_wire, upload_verified
 
 ROOT = Path(__file__).resolve().parents[1]
 HELSINKI = [
@@ -165,3 +165,208 @@ def test_refusals_name_the_item_a_px4_cannot_take() -> None:
     assert "item 1 (command 178) is in frame 3" in msg
     assert "no room for 2 mission items" in refusal_reason("TOO_MANY_MISSION_ITEMS", items, "px4",
                                                            "mission")  # fmt: skip
+
+
+# Vehicle faults through the relay: a vehicle that refuses an item, one that is still booting,
+# one with room for fewer items than the mission has. The vehicle side is MAVSDK's server; the
+# relay answers for it with real MAVLink (tests/udp_relay.py).
+
+MAV_MISSION_UNSUPPORTED_FRAME = 2
+MAV_MISSION_INVALID_PARAM1 = 6
+OLD_ITEMS = ((16, 60.17), (20, 0.0))
+
+
+def _old_mission():
+    from mavplan.mission.items import Mission, MissionItem
+
+    return Mission(items=(MissionItem(16, 3, (0, 0, 0, 0), 60.17, 24.94, 50.0),
+                          MissionItem(20, 2)), home=(60.17, 24.94, 0.0))  # fmt: skip
+
+
+def _concave(tmp_path: Path):
+    plan = tmp_path / "c.plan"
+    concave = str(ROOT / "missions/concave/aoi.geojson")
+    assert main(["plan", concave, "--footprint", "40", "30", "--altitude", "60", "-o", str(plan),
+                 "--quiet"]) == 0  # fmt: skip
+    return read_mission(plan)
+
+
+def _vehicle_holds(url: str):
+    """What the vehicle holds, downloaded by a fresh ground station."""
+    from mavplan.vehicle.upload import download_lists
+
+    onboard = download_lists(url, timeout_s=5)
+    return [(i.command, round(i.lat, 5)) for i in onboard.items], onboard
+
+
+@pytest.mark.parametrize(
+    ("mission_type", "ack", "words"),
+    [
+        (0, MAV_MISSION_UNSUPPORTED_FRAME,
+         "coordinate frame not supported (MAV_MISSION_UNSUPPORTED_FRAME)"),
+        (1, MAV_MISSION_INVALID_PARAM1, "param1 is invalid (MAV_MISSION_INVALID_PARAM1)"),
+    ],
+)  # fmt: skip
+def test_a_refused_item_is_named_and_the_vehicle_keeps_its_old_lists(
+    tmp_path: Path, mission_type: int, ack: int, words: str
+) -> None:
+    """The vehicle asks for item N, gets it and answers MISSION_ACK with an error (as PX4 and
+    ArduPilot do): the error names seq N and its command as MAVLink spells it, says why and
+    what to do, and the vehicle ends up with its previous lists (checked by downloading)."""
+    from udp_relay import relay
+
+    from mavplan.mission.dialect import vehicle_items
+    from mavplan.vehicle.upload import fence_items
+
+    new = _concave(tmp_path)
+    sent = vehicle_items(new, "px4") if mission_type == 0 else fence_items(new)
+    # the first camera trigger of the mission, the fourth fence vertex
+    seq = next(k for k, i in enumerate(sent) if i.command == 206) if mission_type == 0 else 3
+    name = {206: "DO_SET_CAM_TRIGG_DIST", 5001: "NAV_FENCE_POLYGON_VERTEX_INCLUSION"}
+    expected_item = f"item {seq} ({name[sent[seq].command]})"
+    gcs_port = free_udp_port()
+    with relay(gcs_port) as link, mission_server(link.port):
+        url = f"udpin://127.0.0.1:{gcs_port}"
+        upload_verified(url, _old_mission(), timeout_s=10)
+        link.refuse_item = (seq, ack, mission_type)
+        with pytest.raises(VehicleError) as err:
+            upload_verified(url, new, timeout_s=10)
+        link.refuse_item = None
+        held, onboard = _vehicle_holds(url)
+    msg = str(err.value)
+    list_name = "mission" if mission_type == 0 else "geofence"
+    assert f"the vehicle refused {list_name} {expected_item}: {words}" in msg
+    assert "--firmware" in msg or "param1 = " in msg  # the fix
+    assert msg.endswith("it holds its previous mission, fence and rally points (verified)")
+    assert link.refused == 1  # refused once: a refusal is not retried
+    assert held == [(c, lat) for c, lat in OLD_ITEMS]
+    assert onboard.fence_polygons == ()
+
+
+def test_a_booting_vehicle_is_waited_for_then_the_upload_verifies(tmp_path: Path) -> None:
+    """ArduPilot answers NO_SPACE until it has booted: with heartbeats saying BOOT, mavplan
+    waits for the vehicle to be ready and uploads again instead of failing."""
+    from udp_relay import relay
+
+    new = _concave(tmp_path)
+    gcs_port = free_udp_port()
+    messages: list[str] = []
+    with relay(gcs_port) as link, mission_server(link.port) as received:
+        link.boot_for_s = 4.0
+        report = upload_verified(f"udpin://127.0.0.1:{gcs_port}", new, timeout_s=10,
+                                 log=messages.append)  # fmt: skip
+        deadline = time.monotonic() + 5
+        while len(received) < 2 and time.monotonic() < deadline:
+            time.sleep(0.05)
+    assert link.refused >= 1 and link.booting_heartbeats >= 1  # it really was booting
+    assert any("still booting" in m for m in messages)
+    assert report.tries[0] == 2
+    got = from_wire(received[0])
+    assert len(got) == len(new.items) and all(a.same_as(b) for a, b in zip(new.items, got))
+
+
+def test_a_vehicle_that_never_finishes_booting_gives_up_within_the_timeout(tmp_path: Path) -> None:
+    from udp_relay import relay
+
+    new = _concave(tmp_path)
+    gcs_port = free_udp_port()
+    with relay(gcs_port) as link, mission_server(link.port):
+        url = f"udpin://127.0.0.1:{gcs_port}"
+        upload_verified(url, _old_mission(), timeout_s=10, with_fence=False)
+        link.boot_for_s = 1000.0
+        start = time.monotonic()
+        with pytest.raises(VehicleError, match="still booting after 2 s") as err:
+            upload_verified(url, new, timeout_s=2, with_fence=False)
+        elapsed = time.monotonic() - start
+        link.boot_for_s = 0.0
+        held, _ = _vehicle_holds(url)
+    assert "(verified)" in str(err.value)
+    assert elapsed < 2 + 6  # the wait is bounded by the timeout (+ connect, backup, check)
+    assert held == [(c, lat) for c, lat in OLD_ITEMS]
+
+
+def test_too_many_items_for_the_vehicle_says_its_limit_without_retrying(tmp_path: Path) -> None:
+    """An ArduPilot with room for 20 items answers NO_SPACE and says "Only 20 items are
+    supported": one clear error with the limit and a fix, no retries, old mission kept."""
+    from udp_relay import relay
+
+    new = _concave(tmp_path)
+    gcs_port = free_udp_port()
+    with relay(gcs_port) as link, mission_server(link.port):
+        url = f"udpin://127.0.0.1:{gcs_port}"
+        upload_verified(url, _old_mission(), timeout_s=10)
+        link.max_items = 20
+        start = time.monotonic()
+        with pytest.raises(VehicleError) as err:
+            upload_verified(url, new, timeout_s=10)
+        elapsed = time.monotonic() - start
+        link.max_items = None
+        held, _ = _vehicle_holds(url)
+    msg = str(err.value)
+    assert f"the vehicle holds at most 20 mission items, this mission has {len(new.items)}" in msg
+    assert "split the area into smaller surveys" in msg and msg.endswith("(verified)")
+    assert [c for c in link.counts_seen if c > 20] == [len(new.items)]  # asked once
+    assert elapsed < RETRY_DELAY_S + 3  # no retry loop burning the timeout
+    assert held == [(c, lat) for c, lat in OLD_ITEMS]
+
+
+def test_progress_rises_per_stage_to_the_total(tmp_path: Path) -> None:
+    plan = tmp_path / "h.plan"
+    assert main(["plan", *HELSINKI, "-o", str(plan), "--quiet"]) == 0
+    mission = read_mission(plan)
+    calls: list[tuple[str, int, int]] = []
+    port = free_udp_port()
+    with mission_server(port):
+        upload_verified(f"udpin://127.0.0.1:{port}", mission, timeout_s=10,
+                        progress=lambda *a: calls.append(a))  # fmt: skip
+    stages = list(dict.fromkeys(s for s, _, _ in calls))
+    assert stages == ["uploading mission", "verifying mission",
+                      "uploading geofence", "verifying geofence"]  # fmt: skip
+    for stage in stages:
+        done = [d for s, d, _ in calls if s == stage]
+        totals = {t for s, _, t in calls if s == stage}
+        assert done == sorted(done) and len(totals) == 1
+        assert done[-1] == totals.pop() > 0
+    assert {t for s, _, t in calls if s == "uploading mission"} == {len(mission.items)}
+
+
+def test_the_progress_line_is_drawn_on_a_terminal_only() -> None:
+    import io
+
+    from mavplan.progress import TextProgress, terminal_progress
+
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    tty = Terminal()
+    bar = TextProgress(tty, min_interval_s=0.0)
+    for k in range(0, 301, 50):
+        bar("uploading mission", k, 300)
+    bar("verifying mission", 300, 300)
+    lines = tty.getvalue().split("\n")
+    assert lines[0].endswith("300/300 100%") and "uploading mission" in lines[0]
+    assert " 50/300  16%" in lines[0] and lines[1].endswith("verifying mission [" + "#" * 24 +
+                                                            "] 300/300 100%")  # fmt: skip
+    pipe = io.StringIO()
+    TextProgress(pipe)("uploading mission", 1, 2)
+    assert pipe.getvalue() == "" and terminal_progress(stream=pipe) is None
+    assert terminal_progress(quiet=True, stream=Terminal()) is None
+
+
+def test_cli_upload_and_download_print_nothing_on_stderr_off_a_terminal(
+    tmp_path: Path, capsys
+) -> None:
+    plan, back = tmp_path / "h.plan", tmp_path / "back.plan"
+    assert main(["plan", *HELSINKI, "-o", str(plan), "--quiet"]) == 0
+    capsys.readouterr()
+    port = free_udp_port()
+    with mission_server(port):
+        url = f"udpin://127.0.0.1:{port}"
+        assert main(["upload", str(plan), "--connect", url]) == 0
+        out = capsys.readouterr()
+        assert out.err == "" and "uploaded and verified" in out.out
+        assert main(["upload", str(plan), "--connect", url, "--quiet"]) == 0
+        assert main(["download", "--connect", url, "-o", str(back), "--quiet"]) == 0
+    assert capsys.readouterr() == ("", "")
+    assert len(read_mission(back).items) == len(read_mission(plan).items)

@@ -59,6 +59,23 @@ class LinkWatch:
     def close(self) -> None:
         self._direct.destroy()
 
+    def clear(self, kind: int, tries: int = 3, timeout_s: float = 1.0) -> bool:
+        """Empty the vehicle's list of ``kind`` the protocol's way, MISSION_COUNT 0, and wait
+        for its MISSION_ACK ACCEPTED. MAVSDK's ``mission_raw`` can only clear the mission: an
+        empty geofence or rally upload is refused locally and nothing is sent."""
+        from mavsdk.plugins.mavlink_direct import MavlinkMessage
+
+        fields = {"target_system": self._sysid, "target_component": 1, "count": 0,
+                  "mission_type": kind, "opaque_id": 0}  # fmt: skip
+        for _ in range(tries):
+            self.begin(kind)
+            self._direct.send_message(MavlinkMessage("MISSION_COUNT", 0, 0, self._sysid, 1,
+                                                     json.dumps(fields)))  # fmt: skip
+            ack = self.wait_ack(kind, timeout_s)
+            if ack is not None:
+                return ack == 0
+        return False
+
     def _on_message(self, msg, _user_data) -> None:
         """MAVSDK's thread: decode and store, nothing blocking."""
         if msg.system_id != self._sysid:
@@ -111,15 +128,20 @@ class LinkWatch:
                 self._cond.wait(left)
             return self._transfers[kind].ack
 
-    def items_supported(self) -> int | None:
-        """The item limit a STATUSTEXT of this transfer stated, if any (ArduPilot says
-        "Only N items are supported" with its NO_SPACE)."""
+    def items_supported(self, wait_s: float = 0.0) -> int | None:
+        """The item limit a STATUSTEXT of this transfer stated, if any (ArduPilot sends
+        "Only N items are supported" just after its NO_SPACE): waits up to ``wait_s`` for it."""
+        deadline = time.monotonic() + wait_s
         with self._cond:
-            for text in self._texts:
-                m = _ITEMS_SUPPORTED.search(text)
-                if m:
-                    return int(m.group(1))
-        return None
+            while True:
+                for text in self._texts:
+                    m = _ITEMS_SUPPORTED.search(text)
+                    if m:
+                        return int(m.group(1))
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return None
+                self._cond.wait(left)
 
     def booting(self, timeout_s: float = 1.5) -> bool:
         """Whether the vehicle's latest heartbeat says it is not ready (BOOT, CALIBRATING);

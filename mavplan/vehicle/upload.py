@@ -32,6 +32,7 @@ from ..mission.items import (
     Mission,
     MissionItem,
 )
+from ..progress import Progress
 
 MISSION, FENCE, RALLY = 0, 1, 2  # MAV_MISSION_TYPE
 LIST_NAMES = {MISSION: "mission", FENCE: "geofence", RALLY: "rally points"}
@@ -72,26 +73,41 @@ def autopilot_link(url: str, timeout_s: float) -> Iterator[tuple[object, str | N
         yield system, detected
 
 
-def download_lists(url: str, timeout_s: float = 10.0) -> Mission:
+def download_lists(
+    url: str, timeout_s: float = 10.0, progress: Progress | None = None
+) -> Mission:
     """The vehicle's mission, geofence and rally points as a :class:`Mission`.
 
     ArduPilot's item 0 is its home and becomes ``Mission.home``; for other autopilots the home
-    is taken from the first positional item (altitude unknown: 0).
+    is taken from the first positional item (altitude unknown: 0). ``progress(stage, done,
+    total)`` follows each list ("downloading mission", …) as :func:`upload_verified` does.
     """
-    from mavsdk.plugins.mission_raw import MissionRaw, MissionRawError, MissionRawResult
+    from mavsdk.plugins.mission_raw import MissionRaw, MissionRawResult
+
+    from .link_watch import LinkWatch
 
     with autopilot_link(url, timeout_s) as (system, detected):
         raw = MissionRaw(system)
+        watch = LinkWatch(system, system.get_system_id())
         lists = {}
-        for kind, fetch in ((MISSION, raw.download_mission), (FENCE, raw.download_geofence),
-                            (RALLY, raw.download_rallypoints)):  # fmt: skip
-            try:
-                lists[kind] = from_wire(fetch())
-            except MissionRawError as exc:
-                if exc.result != MissionRawResult.NO_MISSION_AVAILABLE:
-                    raise VehicleError(f"cannot download the vehicle's {LIST_NAMES[kind]} "
-                                       f"({exc.result.name})") from None  # fmt: skip
-                lists[kind] = []
+        try:
+            for kind, fetch in ((MISSION, raw.download_mission_async),
+                                (FENCE, raw.download_geofence_async),
+                                (RALLY, raw.download_rallypoints_async)):  # fmt: skip
+                result, wire = run_transfer(watch, fetch, (), kind, upload=False,
+                                            stage=f"downloading {LIST_NAMES[kind]}",
+                                            progress=progress)  # fmt: skip
+                if result == MissionRawResult.SUCCESS:
+                    lists[kind] = from_wire(wire or [])
+                elif result == MissionRawResult.NO_MISSION_AVAILABLE:
+                    lists[kind] = []
+                else:
+                    raise VehicleError(
+                        f"cannot download the vehicle's {LIST_NAMES[kind]} ({result.name}); "
+                        "check the link and try again"
+                    )
+        finally:
+            watch.close()
     items = lists[MISSION]
     if detected == "ardupilot" and items:
         home_item, items = items[0], items[1:]
@@ -275,15 +291,16 @@ MAV_MISSION_DENIED = 14
 REFUSED_ACKS = frozenset({2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 14})
 
 
-def mavlink_name(enum: str, value: int) -> str:
-    """``value`` as MAVLink names it without the enum prefix (NAV_WAYPOINT, GLOBAL_RELATIVE_ALT),
-    or the number if pymavlink's common dialect does not know it."""
+def mavlink_name(enum: str, value: int, prefix: str | None = None) -> str:
+    """``value`` as MAVLink names it, without ``prefix`` (default: the enum's name):
+    NAV_WAYPOINT, GLOBAL_RELATIVE_ALT; the number if pymavlink's common dialect does not know it."""
     from pymavlink.dialects.v20 import common
 
     entry = common.enums.get(enum, {}).get(value)
-    if entry is None or not entry.name.startswith(enum + "_"):
+    prefix = enum + "_" if prefix is None else prefix
+    if entry is None or not entry.name.startswith(prefix):
         return str(value)
-    return entry.name[len(enum) + 1 :]
+    return entry.name[len(prefix) :]
 
 
 def _fix_for(failure: Failure, item: MissionItem) -> str:
@@ -337,7 +354,7 @@ def failure_message(failure: Failure, items: list[MissionItem], kind: int, firmw
         return f"{what}; {_no_room_fix(kind)}"
     if failure.ack is not None and failure.seq is not None and 0 <= failure.seq < n:
         item = items[failure.seq]
-        ack_name = f"MAV_MISSION_{mavlink_name('MAV_MISSION', failure.ack)}"
+        ack_name = mavlink_name("MAV_MISSION_RESULT", failure.ack, prefix="")
         return (f"the vehicle refused {name} item {failure.seq} "
                 f"({mavlink_name('MAV_CMD', item.command)}): {ACK_WORDS.get(failure.ack, '?')} "
                 f"({ack_name}); {_fix_for(failure, item)}")  # fmt: skip
@@ -345,6 +362,43 @@ def failure_message(failure: Failure, items: list[MissionItem], kind: int, firmw
 
 
 TRANSFER_STALL_S = 30.0  # MAVSDK gives up after 2.5 s without an answer; this only guards a hang
+
+
+def run_transfer(watch, start, args: tuple, kind: int, *, upload: bool, stage: str | None = None,
+                 total: int | None = None, progress: Progress | None = None):  # fmt: skip
+    """Run one async MAVSDK transfer (``start(*args, callback)``) and wait for it on this thread,
+    telling ``progress`` how many items the vehicle has asked for (upload) or sent (download;
+    ``total`` None: the count the vehicle announced). Returns (result, downloaded items)."""
+    from mavsdk.plugins.mission_raw import MissionRawResult
+
+    done = threading.Event()
+    box: list = []
+
+    def finished(result, *rest) -> None:  # MAVSDK's thread
+        box.append((result, rest[0] if len(rest) > 1 else None))
+        done.set()
+
+    watch.begin(kind)
+    start(*args, finished)
+    shown, last_change = -1, time.monotonic()
+    while not done.wait(0.05):
+        t = watch.transfer(kind)
+        n = t.requested if upload else t.received
+        if n > shown:
+            shown, last_change = n, time.monotonic()
+            of = total if total is not None else t.count
+            if progress and stage and of:
+                progress(stage, min(max(n, 0), of), of)
+        elif time.monotonic() - last_change > TRANSFER_STALL_S:
+            raise VehicleError(
+                f"the {LIST_NAMES[kind]} transfer stalled for {TRANSFER_STALL_S:g} s; "
+                "check the link, then download the vehicle's lists to see its state"
+            )
+    result, items = box[0]
+    if result == MissionRawResult.SUCCESS and progress and stage:
+        of = total if total is not None else len(items or [])
+        progress(stage, of, of)
+    return result, items
 
 
 def upload_verified(
@@ -356,7 +410,7 @@ def upload_verified(
     with_fence: bool = True,
     with_rally: bool = True,
     log: Callable[[str], None] = lambda _msg: None,
-    progress: Callable[[str, int, int], None] | None = None,
+    progress: Progress | None = None,
 ) -> UploadReport:
     """Upload ``mission`` (and its fence and rally points) to the vehicle at ``url``, verified.
 
@@ -399,39 +453,11 @@ def upload_verified(
             downloads = {MISSION: raw.download_mission_async, FENCE: raw.download_geofence_async,
                          RALLY: raw.download_rallypoints_async}  # fmt: skip
 
-            def transfer(start, args, kind: int, stage: str | None, total: int, upload: bool):
-                """Run one async MAVSDK transfer, reporting progress from what the vehicle
-                requests (upload) or sends (download); (result, downloaded items)."""
-                done = threading.Event()
-                box: list = []
-
-                def finished(result, *rest) -> None:  # MAVSDK's thread
-                    box.append((result, rest[0] if len(rest) > 1 else None))
-                    done.set()
-
-                watch.begin(kind)
-                start(*args, finished)
-                shown, last_change = -1, time.monotonic()
-                while not done.wait(0.05):
-                    t = watch.transfer(kind)
-                    n = min(t.requested if upload else t.received, total)
-                    if n > shown:
-                        shown, last_change = n, time.monotonic()
-                        if progress and stage:
-                            progress(stage, max(n, 0), total)
-                    elif time.monotonic() - last_change > TRANSFER_STALL_S:
-                        raise VehicleError(
-                            f"the {LIST_NAMES[kind]} transfer stalled for {TRANSFER_STALL_S:g} s; "
-                            "check the link, then download the vehicle's lists to see its state"
-                        )
-                result, items = box[0]
-                if result == MissionRawResult.SUCCESS and progress and stage:
-                    progress(stage, total, total)
-                return result, items
-
-            def download(kind: int, stage: str | None = None, total: int = 0):
+            def download(kind: int, stage: str | None = None, total: int | None = None):
                 """The vehicle's list, or the failed result's name."""
-                result, wire = transfer(downloads[kind], (), kind, stage, total, upload=False)
+                result, wire = run_transfer(watch, downloads[kind], (), kind, upload=False,
+                                            stage=stage, total=total,
+                                            progress=progress)  # fmt: skip
                 if result == MissionRawResult.SUCCESS:
                     return from_wire(wire or [])
                 if result == MissionRawResult.NO_MISSION_AVAILABLE:
@@ -443,30 +469,28 @@ def upload_verified(
                 name = LIST_NAMES[kind]
                 if items:
                     stage = f"uploading {name}" if show else None
-                    result, _ = transfer(uploads[kind], (to_wire(items, kind),), kind, stage,
-                                         len(items), upload=True)  # fmt: skip
+                    result, _ = run_transfer(watch, uploads[kind], (to_wire(items, kind),), kind,
+                                             upload=True, stage=stage, total=len(items),
+                                             progress=progress)  # fmt: skip
                     if result != MissionRawResult.SUCCESS:
                         ack = None
                         if result != MissionRawResult.TIMEOUT:
                             ack = watch.wait_ack(kind)
                         t = watch.transfer(kind)
                         ack = ack if ack else None  # 0 = ACCEPTED: not an answer to report
-                        return Failure(
-                            result.name,
-                            ack,
-                            t.requested if t.requested >= 0 else None,
-                            watch.items_supported(),
-                            ack == MAV_MISSION_NO_SPACE and watch.booting(),
-                        )
+                        booting = ack == MAV_MISSION_NO_SPACE and watch.booting()
+                        limit = None
+                        if ack == MAV_MISSION_NO_SPACE and not booting:
+                            limit = watch.items_supported(wait_s=0.5)
+                        requested = t.requested if t.requested >= 0 else None
+                        return Failure(result.name, ack, requested, limit, booting)
                 elif kind == MISSION:
                     try:
                         raw.clear_mission()
                     except MissionRawError as exc:
                         return Failure(exc.result.name)
-                else:
-                    # MAVSDK refuses an empty upload locally (NO_MISSION_AVAILABLE) and sends
-                    # nothing; the verification below says whether the vehicle's list is empty.
-                    uploads[kind]([], lambda *_a: None)
+                elif not watch.clear(kind):
+                    return Failure(f"the vehicle did not acknowledge clearing its {name}")
                 back = download(kind, f"verifying {name}" if show and items else None, len(items))
                 if isinstance(back, str):
                     return Failure(back)
@@ -508,26 +532,27 @@ def upload_verified(
                     tries[kind] = 0
                     continue
                 failure = None
-                waited = False
-                for attempt in range(1, UPLOAD_TRIES + 1):
-                    if attempt > 1 and not waited:
+                boot_wait = False  # one wait for a booting vehicle, not counted as a retry
+                attempt = 0
+                while attempt < UPLOAD_TRIES + boot_wait:
+                    attempt += 1
+                    if attempt > 1 and not (failure and failure.booting):
                         # After a timeout the vehicle keeps requesting items for its own 2.5 s;
                         # an immediate retry is answered BUSY (mavsdk-notes: 3 s later works).
                         time.sleep(RETRY_DELAY_S)
-                    waited = False
                     log(f"uploading {LIST_NAMES[kind]}: {len(items)} items (try {attempt})")
                     failure = put(kind, items, show=True)
                     tries[kind] = attempt
-                    if failure is None:
+                    if failure is None or (failure.booting and boot_wait):
                         break
                     if failure.booting:
+                        # ArduPilot answers NO_SPACE until it has booted (issue 4)
                         log(f"the vehicle is still booting (NO_SPACE); waiting up to "
                             f"{timeout_s:g} s for it to be ready")  # fmt: skip
-                        if watch.wait_ready(timeout_s):
-                            waited = True
-                            continue
-                        break
-                    if failure.refused:
+                        boot_wait = True
+                        if not watch.wait_ready(timeout_s):
+                            break
+                    elif failure.refused:
                         break
                 if failure is not None:
                     name = LIST_NAMES[kind]
