@@ -24,7 +24,7 @@ from .camera import (
 from .errors import InputError, MavplanError
 from .model import Vehicle
 
-OUTPUT_SUFFIXES = (".plan", ".waypoints", ".geojson")
+OUTPUT_SUFFIXES = (".plan", ".waypoints", ".geojson", ".kml")
 DEFAULT_SPEED = {"multirotor": 5.0, "fixedwing": 15.0}
 DEFAULT_TURN_RADIUS = {"multirotor": 0.0, "fixedwing": 50.0}
 
@@ -219,7 +219,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--output",
         required=True,
         metavar="OUT",
-        help="output: OUT.plan, OUT.waypoints or OUT.geojson",
+        help="output: OUT.plan, OUT.waypoints, OUT.geojson or OUT.kml (Google Earth)",
     )
     p.add_argument("--preview", metavar="PNG_OR_HTML",
                    help="also draw the plan: PREVIEW.png or MAP.html")  # fmt: skip

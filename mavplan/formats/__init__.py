@@ -20,29 +20,41 @@ _READERS: dict[str, Callable[[str | os.PathLike[str]], Mission]] = {
     ".waypoints": read_waypoints,
     ".txt": read_waypoints,
 }
+
+
+def _write_kml(path: str | os.PathLike[str], mission: Mission) -> None:
+    # Imported here: the KML writer reads the path through mavplan.preview, which imports this
+    # package's atomic writer.
+    from mavplan.formats.kml_out import write_kml
+
+    write_kml(path, mission)
+
+
 _WRITERS: dict[str, Callable[[str | os.PathLike[str], Mission], None]] = {
     ".plan": write_plan,
     ".waypoints": write_waypoints,
     ".txt": write_waypoints,
+    ".kml": _write_kml,  # Google Earth: the path only (written, never read back as a mission)
 }
 
 
 def read_mission(path: str | os.PathLike[str]) -> Mission:
     """Read a ``.plan``, ``.waypoints`` or ``.txt`` (QGC WPL) mission file."""
-    return _READERS[_suffix(path)](path)
+    return _READERS[_suffix(path, _READERS)](path)
 
 
 def write_mission(path: str | os.PathLike[str], mission: Mission) -> None:
-    """Write ``mission`` atomically in the format ``path``'s suffix names."""
-    _WRITERS[_suffix(path)](path, mission)
+    """Write ``mission`` atomically in the format ``path``'s suffix names (also ``.kml``)."""
+    _WRITERS[_suffix(path, _WRITERS)](path, mission)
 
 
-def _suffix(path: str | os.PathLike[str]) -> str:
+def _suffix(path: str | os.PathLike[str], table: dict) -> str:
     suffix = Path(path).suffix.lower()
-    if suffix not in _READERS:
+    if suffix not in table:
         shown = f"suffix {suffix!r}" if suffix else "no suffix"
+        also = " (or .kml to write the path for Google Earth)" if table is _WRITERS else ""
         raise InputError(
             f"{path}: unknown mission file type ({shown}); use .plan (QGroundControl) or "
-            ".waypoints / .txt (QGC WPL 110, Mission Planner)"
+            f".waypoints / .txt (QGC WPL 110, Mission Planner){also}"
         )
     return suffix
