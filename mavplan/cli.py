@@ -208,9 +208,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--planner",
         default="mavplan",
-        choices=("mavplan", "paper", "grid"),
+        choices=("mavplan", "paper", "bcd", "grid"),
         help="mavplan (default: the paper's pipeline, improved), paper (as published), "
-        "grid (QGC-style)",
+        "bcd (boustrophedon cell decomposition baseline), grid (QGC-style)",
     )
     p.add_argument("--seed", type=int, default=0, metavar="N", help="random seed (default 0)")
     p.add_argument("--end", choices=("rtl", "land"), default="rtl", help="end action")
@@ -264,6 +264,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     u.add_argument("--no-fence", action="store_true", help="leave the vehicle's geofence alone")
     u.add_argument("--no-rally", action="store_true", help="leave the rally points alone")
+    u.add_argument("--quiet", action="store_true",
+                   help="print nothing on success (no progress bar either)")  # fmt: skip
 
     d = sub.add_parser(
         "download",
@@ -276,6 +278,8 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--timeout", type=_number("positive"), default=10.0, metavar="S",
                    help="seconds to wait for the vehicle (default 10)")  # fmt: skip
     d.add_argument("-o", "--output", required=True, metavar="OUT", help="OUT.plan or .waypoints")
+    d.add_argument("--quiet", action="store_true",
+                   help="print nothing on success (no progress bar either)")  # fmt: skip
 
     v = sub.add_parser(
         "preview",
@@ -466,21 +470,29 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 def cmd_upload(args: argparse.Namespace) -> int:
     from .formats import read_mission
+    from .progress import terminal_progress
     from .vehicle.upload import upload_verified
 
     mission = read_mission(args.file)
-    report = upload_verified(
-        args.connect,
-        mission,
-        firmware=args.firmware,
-        timeout_s=args.timeout,
-        with_fence=not args.no_fence,
-        with_rally=not args.no_rally,
-        log=lambda msg: print(msg, file=sys.stderr) if sys.stderr.isatty() else None,
-    )
+    bar = terminal_progress(args.quiet)  # None off a terminal or with --quiet
+    try:
+        report = upload_verified(
+            args.connect,
+            mission,
+            firmware=args.firmware,
+            timeout_s=args.timeout,
+            with_fence=not args.no_fence,
+            with_rally=not args.no_rally,
+            log=bar.note if bar else lambda _msg: None,
+            progress=bar,
+        )
+    finally:
+        if bar:
+            bar.close()
     counts = ", ".join(f"{n} {k}" for k, n in zip(("mission items", "fence items", "rally points"),
                                                   report.counts.values()))  # fmt: skip
-    print(f"{args.connect}: uploaded and verified ({report.firmware}): {counts}")
+    if not args.quiet:
+        print(f"{args.connect}: uploaded and verified ({report.firmware}): {counts}")
     return 0
 
 
@@ -491,10 +503,18 @@ def cmd_download(args: argparse.Namespace) -> int:
     suffix = Path(args.output).suffix.lower()
     if suffix not in (".plan", ".waypoints"):
         raise InputError(f"cannot write '{args.output}': use OUT.plan or OUT.waypoints")
-    mission = download_lists(args.connect, args.timeout)
+    from .progress import terminal_progress
+
+    bar = terminal_progress(args.quiet)  # None off a terminal or with --quiet
+    try:
+        mission = download_lists(args.connect, args.timeout, progress=bar)
+    finally:
+        if bar:
+            bar.close()
     write_mission(args.output, mission)
-    print(f"{args.output}: {len(mission.items)} items, {len(mission.fence_polygons)} fence "
-          f"polygons, {len(mission.rally_points)} rally points")  # fmt: skip
+    if not args.quiet:
+        print(f"{args.output}: {len(mission.items)} items, {len(mission.fence_polygons)} fence "
+              f"polygons, {len(mission.rally_points)} rally points")  # fmt: skip
     return 0
 
 
