@@ -238,3 +238,14 @@ def test_cli_plans_the_concave_example_with_bcd(tmp_path: Path) -> None:
     assert main(["plan", *args, "-o", str(out), "--quiet"]) == 0
     mission = read_mission(out)
     assert len(mission.items) > 10
+
+
+def test_coverage_completion_only_adds_sweeps_and_stays_safe():
+    problem = city_problem(0, 0.0)
+    pure, completed = BcdPlanner().plan(problem), BcdPlanner(complete=True).plan(problem)
+    key = {tuple(sorted((s.a[:2], s.b[:2]))) for s in pure.sweeps}
+    assert key <= {tuple(sorted((s.a[:2], s.b[:2]))) for s in completed.sweeps}
+    obstacles = obstacle_set(problem.obstacles, problem.vehicle.d_safe)
+    assert path_violations(obstacles, polyline(completed)) == []
+    target = extract_free_space(problem).reachable
+    assert coverage_of(completed, target) >= coverage_of(pure, target)
