@@ -43,19 +43,31 @@ def mission_of(n: int) -> Mission:
     return Mission(items=tuple(items), home=(60.17, 24.94, 0.0))
 
 
+def seen_by(calls: list):
+    """A progress callback that only records its calls."""
+    return lambda stage, done, total: calls.append((stage, done, total))
+
+
 def main() -> None:
     mavsdk.log_subscribe(lambda *_a: True)
-    print("items  runs  median s  max s   (backup download + upload + verify download)")
+    print("items  progress  runs  median s  max s  progress calls   "
+          "(backup download + upload + verify download)")  # fmt: skip
     for n in (1000, 5000):
-        times = []
-        for _ in range(3):
-            port = free_port()
-            with vehicle(port):
-                t0 = time.perf_counter()
-                upload_verified(f"udpin://127.0.0.1:{port}", mission_of(n), with_fence=False,
-                                with_rally=False)  # fmt: skip
-                times.append(time.perf_counter() - t0)
-        print(f"{n:5d}  {len(times):4d}  {statistics.median(times):8.2f}  {max(times):5.2f}")
+        for with_progress in (False, True):
+            times, calls = [], []
+            for _ in range(3):
+                seen: list[tuple[str, int, int]] = []
+                port = free_port()
+                with vehicle(port):
+                    t0 = time.perf_counter()
+                    upload_verified(f"udpin://127.0.0.1:{port}", mission_of(n), with_fence=False,
+                                    with_rally=False,
+                                    progress=seen_by(seen) if with_progress else None)  # fmt: skip
+                    times.append(time.perf_counter() - t0)
+                calls.append(len(seen))
+            print(f"{n:5d}  {'yes' if with_progress else 'no':>8}  {len(times):4d}  "
+                  f"{statistics.median(times):8.2f}  {max(times):5.2f}  "
+                  f"{statistics.median(calls):14.0f}")  # fmt: skip
 
 
 if __name__ == "__main__":
