@@ -12,6 +12,7 @@ import http.server
 import json
 import os
 import re
+import shlex
 import shutil
 import subprocess
 import threading
@@ -259,6 +260,22 @@ def test_html_map_builds_the_leaflet_map_when_leaflet_loads(helsinki, tmp_path) 
 class _QuietHandler(http.server.SimpleHTTPRequestHandler):
     def log_message(self, *args) -> None:
         pass
+
+
+def test_the_preview_commands_in_the_helsinki_readme_run(helsinki, tmp_path, monkeypatch) -> None:
+    """The README's preview commands, as written, on the README's helsinki.plan (cwd = repo)."""
+    readme = (ROOT / "missions/helsinki_centre/README.md").read_text(encoding="utf-8")
+    commands = [shlex.split(line) for line in readme.splitlines()
+                if line.startswith(".venv/bin/mavplan preview ")]  # fmt: skip
+    assert {c[-1] for c in commands} == {"helsinki.png", "helsinki.html"}
+    work = tmp_path / "repo"
+    work.mkdir()
+    (work / "missions").symlink_to(ROOT / "missions")
+    shutil.copy(helsinki["plan"], work / "helsinki.plan")
+    monkeypatch.chdir(work)
+    for argv in commands:
+        assert main(argv[1:]) == 0, argv
+        assert (work / argv[-1]).stat().st_size > 10_000
 
 
 # ------------------------------------------------------------------------------------ bad input
