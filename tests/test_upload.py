@@ -370,3 +370,23 @@ def test_cli_upload_and_download_print_nothing_on_stderr_off_a_terminal(
         assert main(["download", "--connect", url, "-o", str(back), "--quiet"]) == 0
     assert capsys.readouterr() == ("", "")
     assert len(read_mission(back).items) == len(read_mission(plan).items)
+
+
+def test_refusal_messages_name_the_value_or_the_room_the_vehicle_had() -> None:
+    """What the relay tests do not reach: an invalid parameter is named with its value, and a
+    vehicle that says NO_SPACE after taking N items (PX4, ArduPilot storage full) holds N."""
+    from mavplan.mission.items import MissionItem
+    from mavplan.vehicle.upload import Failure, failure_message
+
+    items = [MissionItem(16, 3, (0, 0, 0, 0), 60.1, 24.9, 50.0),
+             MissionItem(206, 2, (25.5, 0, 1, 0))] * 5  # fmt: skip
+    invalid = failure_message(Failure("INVALID_ARGUMENT", 6, 3), items, 0, "px4")
+    assert invalid.startswith(
+        "the vehicle refused mission item 3 (DO_SET_CAM_TRIGG_DIST): param1 is invalid "
+        "(MAV_MISSION_INVALID_PARAM1); param1 = 25.5"
+    )
+    full = failure_message(Failure("TOO_MANY_MISSION_ITEMS", 4, 7), items, 0, "px4")
+    assert full.startswith("the vehicle ran out of room at mission item 7: it holds at most 7 "
+                           "mission items, this mission has 10; split the area")  # fmt: skip
+    silent = failure_message(Failure("TOO_MANY_MISSION_ITEMS", 4), items, 2, "px4")
+    assert "no room for 10 rally points (NO_SPACE" in silent and "--no-rally" in silent

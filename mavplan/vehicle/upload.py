@@ -342,16 +342,21 @@ def failure_message(failure: Failure, items: list[MissionItem], kind: int, firmw
     name = LIST_NAMES[kind]
     n = len(items)
     if failure.ack == MAV_MISSION_NO_SPACE or failure.reason == "TOO_MANY_MISSION_ITEMS":
+        noun = {MISSION: "mission items", FENCE: "geofence items", RALLY: "rally points"}[kind]
+        this = {MISSION: "this mission", FENCE: "this geofence", RALLY: "the plan"}[kind]
         if failure.supported is not None:
-            what = (f"the vehicle holds at most {failure.supported} {name} items, this {name} "
-                    f"has {n}")  # fmt: skip
+            what = f"the vehicle holds at most {failure.supported} {noun}, {this} has {n}"
         elif failure.seq is not None and 0 < failure.seq < n:
             what = (f"the vehicle ran out of room at {name} item {failure.seq}: it holds at most "
-                    f"{failure.seq} items, this {name} has {n}")  # fmt: skip
+                    f"{failure.seq} {noun}, {this} has {n}")  # fmt: skip
         else:
-            what = (f"the vehicle has no room for {n} {name} items (NO_SPACE; it did not say how "
-                    "many it holds)")  # fmt: skip
+            what = (f"the vehicle has no room for {n} {noun} (NO_SPACE; it did not say how many "
+                    "it holds)")  # fmt: skip
         return f"{what}; {_no_room_fix(kind)}"
+    if failure.ack == MAV_MISSION_DENIED and failure.seq is None:
+        return (f"the vehicle refused the {name} (MAV_MISSION_DENIED): it takes no mission now "
+                "(another ground station may be uploading, or it is flying the mission); wait "
+                "or disconnect the other one, then upload again")  # fmt: skip
     if failure.ack is not None and failure.seq is not None and 0 <= failure.seq < n:
         item = items[failure.seq]
         ack_name = mavlink_name("MAV_MISSION_RESULT", failure.ack, prefix="")
