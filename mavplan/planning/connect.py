@@ -23,9 +23,11 @@ from .problem import polygons_of
 
 XY = tuple[float, float]
 
-# Search window (see connect): first major axis = stretch · |ab| + slack; doubled per try.
+# Search window (see connect): first major axis = stretch · |ab| + slack; doubled per try. Most
+# detours of a city survey are a few metres longer than |ab| (1100-sweep city: median 2.5 m, 90 %
+# under 100 m), so a small first window is usually enough; a larger one only costs corners.
 WINDOW_STRETCH = 1.5
-WINDOW_SLACK_M = 150.0
+WINDOW_SLACK_M = 50.0
 WINDOW_TRIES = 5
 # Visibility is tested against the free region grown by this much so that segments running along
 # its boundary, or ending on a vertex, are not rejected by floating-point noise.

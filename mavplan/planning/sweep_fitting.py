@@ -100,18 +100,42 @@ class LineCutter:
 
     A scanline over the region's ring edges: a line at height y crosses the edges whose y-range
     holds it (half-open, so a vertex on the line counts once), and by the even-odd rule the sorted
-    crossings pair up into the inside intervals. One numpy pass over the edges per line, where a
-    GEOS line-polygon intersection walks every hole's edges and builds geometries.
+    crossings pair up into the inside intervals. The edges are binned by height, so a line only
+    looks at the edges of its bin, where a GEOS line-polygon intersection walks every hole's
+    edges and builds geometries.
     """
 
     def __init__(self, region: BaseGeometry, x_lo: float, x_hi: float) -> None:
         self.edges = ring_edges(region)
         self.x_lo, self.x_hi = x_lo, x_hi
         self.cache: dict[float, list[Interval]] = {}
+        e = self.edges
+        n_bins = max(1, min(1024, len(e) // 8))
+        self.y0 = float(e[:, 1].min()) if len(e) else 0.0
+        span = float(e[:, 3].max()) - self.y0 if len(e) else 1.0
+        self.bin_h = max(span / n_bins, 1e-9)
+        self.n_bins = n_bins
+        if len(e) == 0:
+            self.indptr, self.members = np.zeros(2, np.intp), np.zeros(0, np.intp)
+            return
+        first = self._bin(e[:, 1])
+        last = self._bin(e[:, 3])
+        counts = last - first + 1
+        owner = np.repeat(np.arange(len(e)), counts)
+        start = np.repeat(np.cumsum(counts) - counts, counts)
+        bins = np.repeat(first, counts) + (np.arange(len(owner)) - start)
+        order = np.argsort(bins, kind="stable")
+        self.members = owner[order]
+        self.indptr = np.concatenate([[0], np.cumsum(np.bincount(bins, minlength=n_bins))])
+
+    def _bin(self, y: np.ndarray) -> np.ndarray:
+        return np.clip(((y - self.y0) / self.bin_h).astype(np.intp), 0, self.n_bins - 1)
 
     def intervals(self, y: float) -> list[Interval]:
         if y not in self.cache:
-            self.cache[y] = scan_intervals(self.edges, y, self.x_lo, self.x_hi)
+            k = int(self._bin(np.asarray(y)))
+            near = self.edges[self.members[self.indptr[k] : self.indptr[k + 1]]]
+            self.cache[y] = scan_intervals(near, y, self.x_lo, self.x_hi)
         return self.cache[y]
 
 
@@ -215,17 +239,11 @@ def _sweeps_in_piece(piece: Polygon, edges: np.ndarray, yc: float, x_lo: float, 
     if not crossings:
         y = (pminy + pmaxy) / 2
         crossings = scan_intervals(edges, y, x_lo, x_hi) or [(pminx, pmaxx)]
-    if len(crossings) == 1:  # the common case: the whole piece is this crossing's
-        yield y, (min(crossings[0][0], pminx), max(crossings[0][1], pmaxx))
-        return
+    # The part of the piece between two cuts spans x from max(c0, pminx) to min(c1, pmaxx): a
+    # connected piece's x-projection is the interval [pminx, pmaxx].
     cuts = [x_lo] + [(a[1] + b[0]) / 2 for a, b in zip(crossings, crossings[1:])] + [x_hi]
     for (c0, c1), (s0, s1) in zip(zip(cuts, cuts[1:]), crossings):
-        part = piece.intersection(box(c0, pminy - 1, c1, pmaxy + 1))
-        if part.is_empty:
-            yield y, (s0, s1)
-            continue
-        bx0, _, bx1, _ = part.bounds
-        yield y, (min(s0, bx0), max(s1, bx1))
+        yield y, (min(s0, max(c0, pminx)), max(s1, min(c1, pmaxx)))
 
 
 def sweep_strips(sweeps: list[tuple[XY, XY]], across: float, edge_reach: float) -> np.ndarray:
