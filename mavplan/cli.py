@@ -89,7 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="mavplan",
         description="Camera survey missions for drones over cities.",
         epilog="example:\n  mavplan plan aoi.geojson --footprint 40 30 --altitude 60 -o out.plan\n"
-        "  mavplan info out.plan",
+        "  mavplan info out.plan\n  mavplan preview out.plan -o out.png",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"mavplan {__version__}")
