@@ -79,9 +79,9 @@ def layers_geojson(layers: PreviewLayers) -> dict[str, dict]:
     top = max((h for _, h in layers.buildings), default=0.0)
     markers = [("home", layers.home, "home (takeoff, RTL)")]
     if layers.start is not None:
-        markers.append(("start", layers.start, "survey start"))
+        markers.append(("start", layers.start, layers.start_label))
     if layers.end is not None:
-        markers.append(("end", layers.end, "survey end"))
+        markers.append(("end", layers.end, layers.end_label))
     photos = []
     if len(layers.photos):
         photos = [
@@ -203,8 +203,8 @@ def svg_drawing(layers: PreviewLayers) -> str:
     )
     marks = []
     for key, point, label in (
-        ("start", layers.start, "survey start"),
-        ("end", layers.end, "survey end"),
+        ("start", layers.start, layers.start_label),
+        ("end", layers.end, layers.end_label),
         ("home", layers.home, "home (takeoff, RTL)"),
     ):
         if point is not None:

@@ -150,6 +150,15 @@ class PreviewLayers:
             float(y.max() + pad),
         )
 
+    @property
+    def start_label(self) -> str:
+        """Survey start on a survey; a mission without sweeps just has a first waypoint."""
+        return "survey start" if self.sweeps else "first waypoint"
+
+    @property
+    def end_label(self) -> str:
+        return "survey end" if self.sweeps else "last waypoint"
+
     def to_lonlat(self, points) -> np.ndarray:
         """(n, 2+) ENU points → (n, 2) [lon, lat] degrees (for GeoJSON and Leaflet)."""
         pts = np.asarray(points, float).reshape(-1, np.shape(points)[-1])

@@ -59,9 +59,12 @@ def render_png(layers: PreviewLayers) -> tuple[bytes, RenderedPng]:
         (left / width_in, bottom / height_in, MAP_WIDTH_IN / width_in, map_h / height_in)
     )
     ax.set_facecolor("#fafafa")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlim(minx, maxx)
-    ax.set_ylim(miny, maxy)
+    # Limits that fill the map box at equal scale (the shorter side's range grows, centred).
+    scale = max(dx / MAP_WIDTH_IN, dy / map_h)
+    cx, cy = (minx + maxx) / 2, (miny + maxy) / 2
+    ax.set_xlim(cx - scale * MAP_WIDTH_IN / 2, cx + scale * MAP_WIDTH_IN / 2)
+    ax.set_ylim(cy - scale * map_h / 2, cy + scale * map_h / 2)
+    ax.set_aspect("equal", adjustable="box")
 
     handles = _draw_layers(ax, layers)
     norm = _building_norm(layers)
@@ -364,8 +367,8 @@ def _draw_layers(ax, layers: PreviewLayers) -> list:
             )
         )
     for key, point, marker, label, size in (
-        ("start", layers.start, "o", "survey start", 9),
-        ("end", layers.end, "s", "survey end", 8),
+        ("start", layers.start, "o", layers.start_label, 9),
+        ("end", layers.end, "s", layers.end_label, 8),
         ("home", layers.home, "^", "home (takeoff, RTL)", 11),
     ):
         if point is None:
