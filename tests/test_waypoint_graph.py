@@ -24,7 +24,7 @@ from mavplan.planning.clearance import (
     problem_obstacles,
     segment_violations,
 )
-from mavplan.planning.connect import free_space
+from mavplan.planning.connect import connect, free_space
 from mavplan.planning.free_space import extract_free_space
 from mavplan.planning.problem import LocalObstacle, Problem
 from mavplan.planning.waypoint_graph import (
@@ -328,6 +328,10 @@ def test_endpoint_inside_the_hull_uses_the_visibility_path_for_the_sides():
     found = plan_connection(ctx, (300, 250, ALT), (300, 20, ALT))  # from inside the U
     assert found.option == "visibility"
     assert_safe(ctx, found)
+    # Found around the U alone, it is still the shortest path in the whole free space.
+    whole = connect(ctx.space, (300, 250), (300, 20), window=False)
+    assert found.length == pytest.approx(LineString(whole).length)
+    assert max(p[1] for p in found.points) >= 300 + D  # out through the U's mouth
     ctx = context([LocalObstacle(u_shape, 80.0)])
     found = plan_connection(ctx, (300, 250, ALT), (300, 20, ALT))
     assert found.option == "top"

@@ -115,8 +115,10 @@ def is_free(space: FreeSpace, a: XY, b: XY) -> bool:
     return bool(segments_free(space, np.asarray([geom], dtype=object))[0])
 
 
-def connect(space: FreeSpace, a: XY, b: XY) -> list[XY]:
+def connect(space: FreeSpace, a: XY, b: XY, window: bool = True) -> list[XY]:
     """Shortest polyline from ``a`` to ``b`` inside the free region, endpoints included.
+
+    ``window=False`` searches the whole region at once: the choice for a small region.
 
     The search runs first in an elliptical window around a and b: every path from a to b no
     longer than L lies in the ellipse with foci a, b and major axis L, so a shortest path found in
@@ -135,6 +137,8 @@ def connect(space: FreeSpace, a: XY, b: XY) -> list[XY]:
                 f"connection {label} point ({p[0]:.1f}, {p[1]:.1f}) m is inside an obstacle's "
                 "D_safe zone or outside the flight area; move home or reduce --dsafe"
             )
+    if not window:
+        return _search(space, a, b, lazy=True)
     reach = WINDOW_STRETCH * math.dist(a, b) + WINDOW_SLACK_M
     for _ in range(WINDOW_TRIES):
         window = ellipse_cover(a, b, reach)

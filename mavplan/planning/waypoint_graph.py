@@ -49,7 +49,7 @@ from shapely.geometry.polygon import orient
 from ..errors import PlanningError
 from ..model import Leg, Point3, Sweep
 from .clearance import ObstacleSet, altitude_clear, is_clear, segments_clear
-from .connect import FreeSpace, connect, is_free, segments_free
+from .connect import FreeSpace, connect, free_space, is_free, segments_free
 from .free_space import FreeSpaceModel, extract_free_space
 from .problem import Problem
 
@@ -90,6 +90,8 @@ class GraphContext:
     counts: Counter = field(default_factory=Counter)
     # Straight connections already tested in one batch (:func:`prime_straight`): pair -> clear.
     straight: dict = field(default_factory=dict)
+    # Cluster k alone as a hole in the flight boundary's box (:func:`_around_cluster`).
+    cluster_spaces: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -241,7 +243,9 @@ def plan_connection(
             if top is not None and (exhaustive or _length(top) < shortest):
                 found.append(("top", top))
     if not any(option in ("left", "right") for option, _ in found):
-        visibility = _visibility_route(ctx, a, b)
+        visibility = _around_cluster(ctx, int(met[0]), a, b) if len(met) == 1 else None
+        if visibility is None:
+            visibility = _visibility_route(ctx, a, b)
         if visibility is not None:
             found.append(("visibility", visibility))
         if len(met) > 1:
@@ -351,6 +355,30 @@ def _visibility_route(ctx: GraphContext, a: Point3, b: Point3) -> tuple[Point3, 
         return None
     points = _lift(route, a[2], b[2])
     return points if is_clear(ctx.obstacles, points) else None
+
+
+def _around_cluster(ctx: GraphContext, k: int, a: Point3, b: Point3) -> tuple[Point3, ...] | None:
+    """The visibility shortest path when cluster ``k`` is the only one in the way, found around
+    that cluster alone; None when it is not valid in the whole free space (then the full search
+    decides).
+
+    The region "boundary box minus cluster k" contains the whole free space, so its shortest
+    path, when it lies in the free space, is the free space's shortest path too: the same length
+    as :func:`_visibility_route` finds, from a region of one cluster's corners instead of a
+    window of the city's (built once per cluster and kept: clusters are met again and again).
+    """
+    space = ctx.cluster_spaces.get(k)
+    if space is None:
+        x0, y0, x1, y1 = ctx.boundary.bounds
+        shell = shapely.box(x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0)
+        space = free_space(shell.difference(Polygon(ctx.clusters[k].exterior)))
+        ctx.cluster_spaces[k] = space
+    try:
+        route = connect(space, a[:2], b[:2], window=False)
+    except PlanningError:
+        return None
+    points = _lift(route, a[2], b[2])
+    return points if _flat_route_ok(ctx, route, points) else None
 
 
 def _top_route(
