@@ -402,7 +402,8 @@ def run_transfer(watch, start, args: tuple, kind: int, *, upload: bool, stage: s
     result, items = box[0]
     if result == MissionRawResult.SUCCESS and progress and stage:
         of = total if total is not None else len(items or [])
-        progress(stage, of, of)
+        if of:  # an empty list is no stage to show
+            progress(stage, of, of)
     return result, items
 
 
