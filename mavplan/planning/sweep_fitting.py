@@ -387,19 +387,13 @@ def _nearest_free_line(
     px0, py0, px1, py1 = piece.bounds
     pad = across + edge_reach + 1.0
     local = shapely.clip_by_rect(flight, px0 - pad, py0 - pad, px1 + pad, py1 + pad)
-    flight_r = affinity.rotate(local, -deg, origin=(0, 0))
-    lines = shapely.linestrings(
-        np.stack([np.column_stack([np.full(len(ys), lo), ys]),
-                  np.column_stack([np.full(len(ys), hi), ys])], axis=1)
-    )  # fmt: skip
-    hits = shapely.intersection(flight_r, lines)
-    for y, hit in zip(ys, hits):
-        parts = [g for g in getattr(hit, "geoms", [hit]) if g.geom_type == "LineString"]
-        parts = [g for g in parts if not g.is_empty and g.length >= MIN_SWEEP_M - 1e-9]
+    edges = rotated_edges(ring_segments(shapely.make_valid(local)), angle)
+    for y in ys:
+        parts = [(a, b) for a, b in scan_intervals(edges, float(y), lo, hi)
+                 if b - a >= MIN_SWEEP_M - 1e-9]  # fmt: skip
         if parts:
-            best = max(parts, key=lambda g: g.length)
-            xs = np.asarray(best.coords)[:, 0]
-            return [(unrotate(float(xs.min()), float(y)), unrotate(float(xs.max()), float(y)))]
+            a, b = max(parts, key=lambda ab: ab[1] - ab[0])
+            return [(unrotate(a, float(y)), unrotate(b, float(y)))]
     return []
 
 
