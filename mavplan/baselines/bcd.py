@@ -176,41 +176,49 @@ def decompose(region: BaseGeometry, angle: float) -> Decomposition:
     ey0, ey1 = lv[k0], lv[k1]
     dxdy = (hi_pt[:, 0] - lo_pt[:, 0]) / (ey1 - ey0)
 
+    # Each edge crosses the slabs k0 .. k1-1: one row per (slab, edge) crossing, sorted by slab
+    # and then by x at mid-slab (edges do not cross inside a slab), so that consecutive pairs
+    # in a slab are the left and right sides of its trapezoids (even-odd rule).
+    counts = k1 - k0
+    edge = np.repeat(np.arange(len(k0)), counts)
+    first = np.cumsum(counts) - counts
+    slab = np.repeat(k0, counts) + (np.arange(len(edge)) - np.repeat(first, counts))
+    x0, y0e, slope = lo_pt[edge, 0], ey0[edge], dxdy[edge]
+    xb = x0 + (lv[slab] - y0e) * slope
+    xt = x0 + (lv[slab + 1] - y0e) * slope
+    order = np.lexsort((xb + xt, slab))
+    slab, xb, xt = slab[order], xb[order], xt[order]
+    bounds = np.searchsorted(slab, np.arange(len(lv)))
+
     # Sweep the slabs bottom-up; each trapezoid either continues the cell below or opens one.
     cell_rows: list[list[tuple[float, ...]]] = []
     adjacency: list[set[int]] = []
     prev: list[tuple[float, float, int]] = []  # tops of the slab below: (xl1, xr1, cell)
     for k in range(len(lv) - 1):
-        y0, y1 = lv[k], lv[k + 1]
-        act = np.flatnonzero((k0 <= k) & (k1 > k))
+        y0, y1 = float(lv[k]), float(lv[k + 1])
+        lo, hi = int(bounds[k]), int(bounds[k + 1])
+        hi = lo + (hi - lo) // 2 * 2
+        bot, top = xb[lo:hi].tolist(), xt[lo:hi].tolist()
+        traps = [(bot[i], bot[i + 1], top[i], top[i + 1]) for i in range(0, hi - lo, 2)]
+        below = _contacts([(p[0], p[1]) for p in prev], [(t[0], t[1]) for t in traps])
+        up_count = [0] * len(prev)
+        for js in below:
+            for j in js:
+                up_count[j] += 1
         cur: list[tuple[float, float, int]] = []
-        if len(act) >= 2:
-            xb = lo_pt[act, 0] + (y0 - ey0[act]) * dxdy[act]
-            xt = lo_pt[act, 0] + (y1 - ey0[act]) * dxdy[act]
-            xm = lo_pt[act, 0] + ((y0 + y1) / 2 - ey0[act]) * dxdy[act]
-            order = np.argsort(xm, kind="stable")
-            xb, xt = xb[order], xt[order]
-            n = len(order) // 2 * 2
-            traps = [(float(xb[i]), float(xb[i + 1]), float(xt[i]), float(xt[i + 1]))
-                     for i in range(0, n, 2)]  # fmt: skip
-            below = _contacts([(p[0], p[1]) for p in prev], [(t[0], t[1]) for t in traps])
-            up_count = [0] * len(prev)
-            for js in below:
+        for t, js in zip(traps, below):
+            if len(js) == 1 and up_count[js[0]] == 1:
+                cell = prev[js[0]][2]
+            else:
+                cell = len(cell_rows)
+                cell_rows.append([])
+                adjacency.append(set())
                 for j in js:
-                    up_count[j] += 1
-            for t, js in zip(traps, below):
-                if len(js) == 1 and up_count[js[0]] == 1:
-                    cell = prev[js[0]][2]
-                else:
-                    cell = len(cell_rows)
-                    cell_rows.append([])
-                    adjacency.append(set())
-                    for j in js:
-                        other = prev[j][2]
-                        adjacency[cell].add(other)
-                        adjacency[other].add(cell)
-                cell_rows[cell].append((y0, y1, t[0], t[1], t[2], t[3]))
-                cur.append((t[2], t[3], cell))
+                    other = prev[j][2]
+                    adjacency[cell].add(other)
+                    adjacency[other].add(cell)
+            cell_rows[cell].append((y0, y1, t[0], t[1], t[2], t[3]))
+            cur.append((t[2], t[3], cell))
         prev = cur
 
     cells = []
