@@ -1,8 +1,43 @@
-"""Seeded synthetic urban maps for benchmarks: an AOI with random rotated box buildings.
+"""Seeded synthetic urban maps for benchmarks, in the local ENU frame (metres, z up).
 
-The paper's experiments (§4, Table 1) use rectangular AOIs with random box buildings of random
-heights at low / medium / high density; :func:`random_city` draws such maps in the local ENU frame
-(metres), reproducibly from a seed.
+Every generator is reproducible from its ``seed`` (numpy ``default_rng``); the same seed gives the
+same map on any machine.
+
+:func:`random_city` (used by ``route_quality.py``, ``ablation.py``): a ``width`` × ``height``
+rectangle with a given *number* of random rotated boxes (kept as it was).
+
+The paper's evaluation (§4) is reproduced with maps of a given *density* (:func:`urban_map`):
+
+* **density** = building-footprint area / AOI area. ``low`` 5 %, ``medium`` 12 %, ``high`` 20 %
+  (:data:`DENSITIES`); buildings are added until the fraction is reached (the last one may push
+  it up to one building's area over).
+* **buildings**: boxes with sides uniform in 20–80 m, rotated uniformly in [0°, 180°), wholly
+  inside the AOI, at least 5 m apart (their 2.5 m buffers do not touch); heights uniform in
+  [10 m, ``hmax``]. At the benchmarks' 60 m flight level with D_safe 10 m a building of at most
+  50 m is overflown (paper §3.2.2, H_min rule), so about 14 % (hmax 300 m) / 10 % (hmax 400 m) of
+  the buildings are below the flight level and the altitude rule matters; the rest are flown
+  around.
+
+**Table 1 / Table 2 maps** (:data:`TABLE1_SIZES`, :func:`table1_map`): rectangles with the
+south-west corner at (0, 0): 500 × 600 and 1000 × 1200 and 1200 × 1400 m with hmax 300 m,
+1500 × 1500 and 2000 × 2000 m with hmax 400 m (the paper's "AOI size × height" column), each at
+low / medium / high density: 15 maps per seed.
+
+**Table 3 maps** (:data:`SHAPES`, :func:`shape_map`): AOI shapes of 0.8–2.3 km², medium
+density (12 %), hmax 300 m:
+
+* ``square``: 1500 × 1500 m;
+* ``rectangle``: 1600 × 500 m (aspect 3.2);
+* ``convex``: a convex heptagon, vertices at 7 random angles (seeded) on an ellipse with
+  semi-axes 850 × 650 m, so its shape changes with the seed;
+* ``non-convex``: an L-shape, a 1400 × 1400 m square without its 800 × 800 m north-east
+  quarter (1.32 km²), rotated by 20° about its first corner;
+* ``irregular``: a star-shaped polygon of 18 vertices at equal angles with radii uniform in
+  450–800 m (seeded; many concave corners), with one 150 × 100 m rectangular hole (a no-fly
+  courtyard) near its centre.
+
+Home (the start and end of every path) is 20 m outside the AOI's south-west corner of its
+bounding box: ``(minx - 20, miny - 20)`` (:func:`home_of`).
 """
 
 from __future__ import annotations
@@ -57,3 +92,127 @@ def random_city(
         LocalObstacle(b, float(z), f"b{i}") for i, (b, z) in enumerate(zip(placed, hs))
     )
     return area, obstacles
+
+
+DENSITIES: dict[str, float] = {"low": 0.05, "medium": 0.12, "high": 0.20}
+TABLE1_SIZES: tuple[tuple[float, float, float], ...] = (
+    (500.0, 600.0, 300.0),
+    (1000.0, 1200.0, 300.0),
+    (1200.0, 1400.0, 300.0),
+    (1500.0, 1500.0, 400.0),
+    (2000.0, 2000.0, 400.0),
+)
+SHAPES: tuple[str, ...] = ("square", "rectangle", "convex", "non-convex", "irregular")
+SIDE_M = (20.0, 80.0)
+MIN_HEIGHT_M = 10.0
+MIN_GAP_M = 5.0
+
+
+def home_of(area: Polygon) -> tuple[float, float]:
+    """The benchmarks' home: 20 m outside the AOI's bounding box, south-west."""
+    minx, miny, _, _ = area.bounds
+    return (minx - 20.0, miny - 20.0)
+
+
+def urban_map(
+    area: Polygon,
+    density: float,
+    hmax: float,
+    *,
+    seed: int = 0,
+    side: tuple[float, float] = SIDE_M,
+    hmin: float = MIN_HEIGHT_M,
+    min_gap: float = MIN_GAP_M,
+    max_buildings: int | None = None,
+) -> tuple[LocalObstacle, ...]:
+    """Random rotated boxes inside ``area`` until their footprints cover ``density`` of it.
+
+    Sides uniform in ``side``, orientation uniform, heights uniform in [``hmin``, ``hmax``], at
+    least ``min_gap`` apart and wholly inside ``area`` (holes excluded). ``max_buildings`` stops
+    earlier (used by the building-count scaling series). Raises ValueError if the density cannot
+    be reached after many tries.
+    """
+    rng = np.random.default_rng(seed)
+    minx, miny, maxx, maxy = area.bounds
+    shapely.prepare(area)
+    goal = density * area.area
+    placed: list[Polygon] = []
+    grown: list[Polygon] = []
+    boxes = np.empty((0, 4))  # bounding boxes of the grown buildings, for a quick reject
+    covered = 0.0
+    tries = 0
+    while covered < goal and (max_buildings is None or len(placed) < max_buildings):
+        tries += 1
+        if tries > 2000 + 300 * max(1, len(placed)):
+            raise ValueError(
+                f"could not reach density {density:.2f} in {area.area / 1e6:.2f} km² "
+                f"({len(placed)} buildings, {covered / area.area:.3f})"
+            )
+        w, h = rng.uniform(*side, size=2)
+        cx, cy = rng.uniform(minx, maxx), rng.uniform(miny, maxy)
+        b = affinity.rotate(
+            box(cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2), float(rng.uniform(0, 180))
+        )
+        if not area.contains(b):
+            continue
+        g = b.buffer(min_gap / 2, join_style="mitre")
+        gx0, gy0, gx1, gy1 = g.bounds
+        if len(boxes):
+            near = np.flatnonzero(
+                (boxes[:, 0] <= gx1) & (boxes[:, 2] >= gx0)
+                & (boxes[:, 1] <= gy1) & (boxes[:, 3] >= gy0)
+            )  # fmt: skip
+            if any(g.intersects(grown[i]) for i in near):
+                continue
+        placed.append(b)
+        grown.append(g)
+        boxes = np.vstack([boxes, [gx0, gy0, gx1, gy1]])
+        covered += b.area
+    heights = rng.uniform(hmin, hmax, size=len(placed))
+    return tuple(
+        LocalObstacle(b, float(z), f"b{i}") for i, (b, z) in enumerate(zip(placed, heights))
+    )
+
+
+def table1_map(
+    width: float, height: float, hmax: float, density: str, seed: int = 0
+) -> tuple[Polygon, tuple[LocalObstacle, ...]]:
+    """A Table 1 map: ``width`` × ``height`` m rectangle at ``density`` (low / medium / high)."""
+    area = box(0.0, 0.0, width, height)
+    return area, urban_map(area, DENSITIES[density], hmax, seed=seed)
+
+
+def shape_aoi(shape: str, seed: int = 0, scale: float = 1.0) -> Polygon:
+    """The AOI of a Table 3 map (see the module docstring), lengths times ``scale``."""
+    aoi = _shape_aoi(shape, seed)
+    return aoi if scale == 1.0 else affinity.scale(aoi, scale, scale, origin=(0, 0))
+
+
+def _shape_aoi(shape: str, seed: int) -> Polygon:
+    rng = np.random.default_rng(10_000 + seed)
+    if shape == "square":
+        return box(0.0, 0.0, 1500.0, 1500.0)
+    if shape == "rectangle":
+        return box(0.0, 0.0, 1600.0, 500.0)
+    if shape == "convex":
+        t = np.sort(rng.uniform(0, 2 * np.pi, size=7))
+        return Polygon(np.c_[850 + 850 * np.cos(t), 650 + 650 * np.sin(t)]).convex_hull
+    if shape == "non-convex":
+        ell = Polygon([(0, 0), (1400, 0), (1400, 600), (600, 600), (600, 1400), (0, 1400)])
+        return affinity.rotate(ell, 20.0, origin=(0, 0))
+    if shape == "irregular":
+        t = np.linspace(0, 2 * np.pi, 18, endpoint=False)
+        r = rng.uniform(450.0, 800.0, size=len(t))
+        outer = np.c_[800 + r * np.cos(t), 800 + r * np.sin(t)]
+        hole = [(725, 750), (875, 750), (875, 850), (725, 850)]
+        return Polygon(outer, [hole])
+    raise ValueError(f"unknown shape {shape!r}; choose one of {', '.join(SHAPES)}")
+
+
+def shape_map(
+    shape: str, seed: int = 0, scale: float = 1.0
+) -> tuple[Polygon, tuple[LocalObstacle, ...]]:
+    """A Table 3 map: the AOI of ``shape`` (lengths times ``scale``) at medium density, hmax
+    300 m."""
+    area = shape_aoi(shape, seed, scale)
+    return area, urban_map(area, DENSITIES["medium"], 300.0, seed=seed)
