@@ -59,6 +59,8 @@ MIN_REGION_M2 = 100.0
 # Directions fitted in full and compared by :func:`direction_cost` besides the span axes and the
 # minimum-width direction, picked by the quick estimate.
 SHORTLIST = 2
+# Fewest ACO iterations however many sweeps (see SweepPlannerConfig.aco_budget).
+MIN_ACO_ITERATIONS = 3
 
 
 @dataclass(frozen=True)
@@ -74,8 +76,9 @@ class SweepPlannerConfig:
     # plain Euclidean costs, so it is off by default; kept to compare.
     obstacle_aware_order: bool = False
     aco: AcoParams = field(default_factory=AcoParams)
-    # Cap on ACO iterations × sweeps (0 = the paper's fixed iteration count).
-    aco_budget: int = 6000
+    # Cap on ACO iterations × sweeps (0 = the paper's fixed iteration count), at least
+    # MIN_ACO_ITERATIONS.
+    aco_budget: int = 3200
 
 
 DEFAULT = SweepPlannerConfig()
@@ -263,8 +266,11 @@ def _visiting_sequence(
     params = config.aco
     if config.aco_budget and params.iterations * len(sweeps) > config.aco_budget:
         # ACO's cost grows with ants × iterations × n; past a few hundred sweeps the polish
-        # recovers what fewer iterations lose (1500 m city: 60 → 14 iterations, +0.3 % length).
-        params = replace(params, iterations=max(5, config.aco_budget // len(sweeps)))
+        # recovers what fewer iterations lose. Measured after polish (3 seeds each): 1500 m city
+        # (~600 sweeps) 10 vs 5 iterations +0.06 % length; 2000 m city (~1100 sweeps) 5 vs 3
+        # iterations −0.35 % length for 0.2 s more.
+        iterations = max(MIN_ACO_ITERATIONS, config.aco_budget // len(sweeps))
+        params = replace(params, iterations=iterations)
     order = order_sweeps(
         ends,
         np.asarray(problem.home, float),
