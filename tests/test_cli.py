@@ -288,3 +288,25 @@ def test_a_plan_we_wrote_is_an_aoi_that_replans_to_the_same_mission(tmp_path: Pa
     assert run([*CONCAVE, "-o", str(first)]) == 0
     assert run([str(first), *CONCAVE[1:], "-o", str(second)]) == 0
     assert json.loads(first.read_text())["mission"] == json.loads(second.read_text())["mission"]
+
+
+@pytest.mark.parametrize(
+    "extra", [[], ["--planner", "paper", "--altitude", "40"]], ids=["mavplan", "paper-40m"]
+)
+def test_the_planned_path_never_crosses_its_own_fence_exclusions(tmp_path: Path, extra) -> None:
+    """Fence polygons have no height on PX4 or ArduPilot: a building the path climbs over (Eq.
+    7's "top" option; Helsinki's return leg climbs over Hotelli Torni) must not be an exclusion
+    zone, or the vehicle would breach its own fence on the planned flight."""
+    from shapely.geometry import LineString, Polygon
+
+    out = tmp_path / "x.plan"
+    assert run([*HELSINKI, *extra, "-o", str(out)]) == 0
+    mission = read_mission(out)
+    track = LineString([(it.lon, it.lat) for it in mission.items if it.is_positional])
+    exclusions = [p for p in mission.fence_polygons if not p.inclusion]
+    if extra:  # at 40 m, tall buildings the path goes round are still fenced off
+        assert exclusions
+    for p in exclusions:
+        assert not track.intersects(Polygon([(lon, lat) for lat, lon in p.vertices]))
+    alts = [it.alt for it in mission.items if it.is_positional]
+    assert max(alts) > min(a for a in alts if a > 0) + 1  # some leg does climb over a building

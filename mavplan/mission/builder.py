@@ -140,13 +140,21 @@ def _lonlat(frame: LocalFrame, points) -> list[tuple[float, float]]:
 
 def _fence(plan: Plan, frame: LocalFrame, vehicle: Vehicle) -> tuple[FencePolygon, ...]:
     """Inclusion: the flight boundary grown by D_safe. Exclusion: every keep-out footprint that
-    reaches into the boundary (buildings above flight level, no-fly zones, AOI holes)."""
+    reaches into the boundary (buildings above flight level, no-fly zones, AOI holes), except
+    buildings the path climbs over (the waypoint graph's "top" option, paper Eq. 7–8): fence
+    polygons have no height on PX4 or ArduPilot, so an exclusion there would be breached by the
+    planned flight itself. Those buildings are kept clear by the planned altitudes alone."""
     inclusion = plan.boundary.buffer(vehicle.d_safe, quad_segs=2)
     polygons = [FencePolygon(_ring_latlon(frame, _outer(inclusion)), True)]
+    lines = [[(x, y) for x, y, _ in leg.points] for leg in plan.legs if len(leg.points) >= 2]
+    path = shapely.MultiLineString(lines) if lines else None
     for footprint in plan.keep_out:
         if not footprint.intersects(plan.boundary):
             continue
-        polygons.append(FencePolygon(_ring_latlon(frame, _outer(footprint)), False))
+        exclusion = _outer(footprint)
+        if path is not None and path.intersects(exclusion):
+            continue
+        polygons.append(FencePolygon(_ring_latlon(frame, exclusion), False))
     return tuple(polygons)
 
 
