@@ -52,7 +52,9 @@ def test_console_script_plans_the_readme_example(tmp_path: Path) -> None:
 def test_planned_city_mission_reaches_a_mavlink_vehicle_unchanged(tmp_path: Path) -> None:
     """mavplan plan → .plan → MAVSDK's importer → mission upload → MAVSDK's vehicle side."""
     out = tmp_path / "x.plan"
-    assert run([*HELSINKI, "-o", str(out)]) == 0
+    # --hmax 60: no climbing, so Hotelli Torni is flown round and fenced off (a building the path
+    # climbs over gets no exclusion polygon: fence polygons have no height).
+    assert run([*HELSINKI, "--hmax", "60", "-o", str(out)]) == 0
     text = out.read_text()
     plan = json.loads(text)
     with vehicle_link() as link:

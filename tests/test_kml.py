@@ -27,6 +27,8 @@ HELSINKI = [
     "60",
     "--home",
     "60.1655,24.9385",
+    "--hmax",  # no climbing: Hotelli Torni stays a fence exclusion (a keep-out polygon here)
+    "60",
 ]
 K = "{http://www.opengis.net/kml/2.2}"
 

@@ -125,9 +125,11 @@ def test_layers_follow_the_mission_items(helsinki) -> None:
     assert np.diff(along)[:-1] == pytest.approx(meta["trigger_distance_m"], abs=1e-6)
     assert all(any(LineString(s[:, :2]).distance(Point(p[:2])) < 1e-6 for s in layers.sweeps)
                for p in layers.photos[::37])  # fmt: skip
-    # Buildings near the survey, with their heights; the keep-out zone from the fence.
+    # Buildings near the survey, with their heights; the keep-out zones from the fence (none here:
+    # the only building above 50 m, Hotelli Torni, is climbed over, and a fence polygon has no
+    # height, so it is not an exclusion; test_cli checks that with --hmax 60 it is).
     assert len(layers.buildings) > 100 and max(h for _, h in layers.buildings) == 70
-    assert len(layers.exclusions) == sum(not f.inclusion for f in mission.fence_polygons) == 1
+    assert len(layers.exclusions) == sum(not f.inclusion for f in mission.fence_polygons) == 0
 
 
 def test_waypoints_file_previews_without_survey_metadata(helsinki, tmp_path) -> None:
