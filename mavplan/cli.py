@@ -10,6 +10,7 @@ import argparse
 import json
 import math
 import sys
+import textwrap
 from pathlib import Path
 
 from . import __version__
@@ -29,10 +30,8 @@ DEFAULT_SPEED = {"multirotor": 5.0, "fixedwing": 15.0}
 DEFAULT_TURN_RADIUS = {"multirotor": 0.0, "fixedwing": 50.0}
 
 PLAN_EXAMPLE = """example:
-  mavplan plan missions/helsinki_centre/aoi.geojson \\
-      --obstacles missions/helsinki_centre/buildings.geojson \\
-      --camera sony-a6000-16mm --altitude 60 --home 60.1655,24.9385 -o helsinki.plan \\
-      --preview helsinki.png
+  mavplan plan missions/helsinki_centre/aoi.geojson --camera sony-a6000-16mm --altitude 60 \\
+      --obstacles missions/helsinki_centre/buildings.geojson -o helsinki.plan --preview h.png
 """
 
 PREVIEW_EXAMPLE = """examples:
@@ -47,6 +46,60 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str):  # noqa: D401 - argparse API
         self.exit(2, f"mavplan: error: {message} (see '{self.prog} --help')\n")
+
+
+class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Help that fits one screen: the options :func:`_terse` marks share lines, the rest get one
+    line each (help column wide enough for ``--footprint ACROSS ALONG``)."""
+
+    def __init__(self, prog: str) -> None:
+        super().__init__(prog, max_help_position=28)
+
+    def _fill_text(self, text: str, width: int, indent: str) -> str:
+        """Descriptions and examples as written, but a line too long for the screen wrapped."""
+        lines = [
+            textwrap.fill(line, width, initial_indent=indent, subsequent_indent=indent)
+            if len(indent + line) > width else indent + line
+            for line in text.splitlines()
+        ]  # fmt: skip
+        return "\n".join(lines) + ("\n" if text.endswith("\n") else "")
+
+    def add_arguments(self, actions) -> None:
+        terse = [a for a in actions if getattr(a, "terse", False)]
+        super().add_arguments([a for a in actions if a not in terse])
+        if terse:
+            self.add_text(_packed(terse, self._width - self._current_indent))
+
+
+def _terse(group, *args, **kwargs) -> argparse.Action:
+    """Add a rarely used option whose help is a short phrase, shown packed with the others."""
+    action = group.add_argument(*args, **kwargs)
+    action.terse = True
+    return action
+
+
+def option_synopsis(action: argparse.Action) -> str:
+    """``--speed MPS``, ``--vehicle multirotor|fixedwing``, ``--portrait``: how it is typed."""
+    if action.choices:
+        value = "|".join(action.choices)
+    elif action.nargs == 0:
+        value = ""
+    elif isinstance(action.metavar, tuple):
+        value = " ".join(action.metavar)
+    else:
+        value = action.metavar or action.dest.upper()
+    return f"{action.option_strings[-1]} {value}".strip()
+
+
+def _packed(actions: list[argparse.Action], width: int) -> str:
+    lines: list[str] = []
+    for action in actions:
+        entry = f"{option_synopsis(action)} {action.help or ''}".strip()
+        if lines and len(lines[-1]) + 3 + len(entry) <= width:
+            lines[-1] += "   " + entry
+        else:
+            lines.append(entry)
+    return "\n".join(lines) + "\n"
 
 
 def _number(kind: str):
@@ -88,42 +141,31 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="mavplan",
         description="Camera survey missions for drones over cities.",
-        epilog="example:\n  mavplan plan aoi.geojson --footprint 40 30 --altitude 60 -o out.plan\n"
+        epilog="example:\n"
+        "  mavplan plan missions/concave/aoi.geojson --footprint 40 30 --altitude 60 -o out.plan\n"
         "  mavplan info out.plan\n  mavplan preview out.plan -o out.png",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=_HelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"mavplan {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser(
         "plan",
-        help="plan a survey of an area and write .plan / .waypoints / .geojson",
-        description="Plan a complete-coverage camera survey of AOI (GeoJSON, KML or .plan).",
+        help="plan a survey of an area: .plan, .waypoints, .geojson or .kml",
+        usage="%(prog)s AOI CAMERA (--altitude M | --gsd CM) -o OUT [options]",
+        description="Plan a complete-coverage camera survey of AOI and write it to OUT.",
         epilog=PLAN_EXAMPLE,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=_HelpFormatter,
+        add_help=False,
     )
-    p.add_argument("aoi", metavar="AOI", help="area: .geojson/.json, .kml or QGC .plan")
-    p.add_argument("--obstacles", metavar="FILE", help="buildings: GeoJSON polygons with height")
-    p.add_argument("--nfz", metavar="FILE", help="no-fly zones: GeoJSON polygons")
-    p.add_argument(
-        "--height-key",
-        default="height",
-        metavar="KEY",
-        help="obstacle height property, metres above ground (default: height)",
-    )
-    p.add_argument(
-        "--default-height",
-        type=_number("nonnegative"),
-        metavar="M",
-        help="height for obstacles that have none",
-    )
-    cam = p.add_argument_group("camera (one of)")
+    area = p.add_argument_group("area and obstacles")
+    area.add_argument("aoi", metavar="AOI", help="area: .geojson/.json, .kml or QGC .plan")
+    area.add_argument("--obstacles", metavar="FILE", help="buildings: GeoJSON polygons with height")
+    area.add_argument("--nfz", metavar="FILE", help="no-fly zones: GeoJSON polygons")
+    cam = p.add_argument_group("CAMERA (one of --camera, --footprint, --sensor) and altitude")
     cam.add_argument(
         "--camera", metavar="NAME", help=f"preset: {', '.join(sorted(CAMERA_PRESETS))}"
     )
-    cam.add_argument("--sensor", nargs=2, type=_number("positive"), metavar=("W_MM", "H_MM"))
-    cam.add_argument("--image", nargs=2, type=_number("positive"), metavar=("W_PX", "H_PX"))
-    cam.add_argument("--focal", type=_number("positive"), metavar="MM")
     cam.add_argument(
         "--footprint",
         nargs=2,
@@ -131,110 +173,76 @@ def build_parser() -> argparse.ArgumentParser:
         metavar=("ACROSS", "ALONG"),
         help="ground footprint in metres (as in the paper: 20 30)",
     )
-    height = p.add_mutually_exclusive_group(required=True)
-    height.add_argument(
+    cam.add_argument(
         "--altitude", type=_number("positive"), metavar="M", help="survey altitude above home"
     )
-    height.add_argument(
+    cam.add_argument(
         "--gsd", type=_number("positive"), metavar="CM", help="target GSD in cm/px (sets altitude)"
     )
-    p.add_argument(
-        "--side-overlap",
-        type=_number("nonnegative"),
-        metavar="PCT",
-        help="default 70 with a camera, 0 with --footprint",
-    )
-    p.add_argument(
-        "--front-overlap",
-        type=_number("nonnegative"),
-        metavar="PCT",
-        help="default 70 with a camera, 0 with --footprint",
-    )
-    p.add_argument("--portrait", action="store_true", help="camera long side along the track")
-    p.add_argument("--vehicle", choices=("multirotor", "fixedwing"), default="multirotor")
-    p.add_argument(
-        "--speed",
-        type=_number("positive"),
-        metavar="MPS",
-        help="survey speed (default 5 multirotor, 15 fixed-wing)",
-    )
-    p.add_argument(
-        "--turn-radius",
-        type=_number("nonnegative"),
-        metavar="M",
-        help="fixed-wing turn radius (default 50)",
-    )
-    p.add_argument(
-        "--takeoff-alt",
-        type=_number("positive"),
-        metavar="M",
-        help="takeoff altitude (default: survey altitude)",
-    )
-    p.add_argument("--firmware", choices=("px4", "ardupilot"), default="px4")
-    p.add_argument(
-        "--home",
-        type=_lat_lon,
-        metavar="LAT,LON",
-        help="takeoff and landing point (default: the AOI's first vertex)",
-    )
-    p.add_argument(
-        "--home-alt",
-        type=_number("any"),
-        default=0.0,
-        metavar="M",
-        help="home altitude AMSL for the planned home position (default 0)",
-    )
-    p.add_argument(
-        "--dsafe",
-        type=_number("nonnegative"),
-        default=10.0,
-        metavar="M",
-        help="clearance from obstacles, D_safe (default 10)",
-    )
-    p.add_argument(
-        "--hmin",
-        type=_number("nonnegative"),
-        default=25.0,
-        metavar="M",
-        help="lowest allowed altitude, H_min (default 25)",
-    )
-    p.add_argument(
-        "--hmax",
-        type=_number("positive"),
-        default=150.0,
-        metavar="M",
-        help="highest allowed altitude, H_max (default 150)",
-    )
-    p.add_argument(
-        "--planner",
-        default="mavplan",
-        choices=("mavplan", "paper", "bcd", "grid"),
-        help="mavplan (default: the paper's pipeline, improved), paper (as published), "
-        "bcd (boustrophedon cell decomposition baseline), grid (QGC-style)",
-    )
-    p.add_argument("--seed", type=int, default=0, metavar="N", help="random seed (default 0)")
-    p.add_argument("--end", choices=("rtl", "land"), default="rtl", help="end action")
-    p.add_argument(
+    cam.add_argument("--side-overlap", type=_number("nonnegative"), metavar="PCT",
+                     help="default 70 with a camera, 0 with --footprint")  # fmt: skip
+    cam.add_argument("--front-overlap", type=_number("nonnegative"), metavar="PCT",
+                     help="default 70 with a camera, 0 with --footprint")  # fmt: skip
+    _terse(cam, "--sensor", nargs=2, type=_number("positive"), metavar=("W_MM", "H_MM"),
+           help="custom camera, with --image, --focal")  # fmt: skip
+    _terse(cam, "--image", nargs=2, type=_number("positive"), metavar=("W_PX", "H_PX"),
+           help="(with --sensor)")  # fmt: skip
+    _terse(cam, "--focal", type=_number("positive"), metavar="MM", help="(with --sensor)")
+    _terse(cam, "--portrait", action="store_true", help="camera long side along the track")
+    out = p.add_argument_group("output")
+    out.add_argument(
         "-o",
         "--output",
         required=True,
         metavar="OUT",
-        help="output: OUT.plan, OUT.waypoints, OUT.geojson or OUT.kml (Google Earth)",
+        help="OUT.plan, OUT.waypoints, OUT.geojson or OUT.kml (Google Earth)",
     )
-    p.add_argument("--preview", metavar="PNG_OR_HTML",
-                   help="also draw the plan: PREVIEW.png or MAP.html")  # fmt: skip
-    p.add_argument("--upload", metavar="URL",
-                   help="also upload the mission to the vehicle at URL, verified")  # fmt: skip
-    p.add_argument("--quiet", action="store_true", help="print nothing on success")
+    out.add_argument("--preview", metavar="PNG_OR_HTML",
+                     help="also draw the plan: PREVIEW.png or MAP.html")  # fmt: skip
+    out.add_argument("--upload", metavar="URL",
+                     help="also upload the mission to the vehicle at URL, verified")  # fmt: skip
+    out.add_argument("--quiet", action="store_true",
+                     help="print nothing on success (no progress either)")  # fmt: skip
+    out.add_argument("-h", "--help", action="help", help="show this help and exit")
+    rare = p.add_argument_group("rarely needed [default]")
+    _terse(rare, "--vehicle", choices=("multirotor", "fixedwing"), default="multirotor",
+           help="vehicle type [multirotor]")  # fmt: skip
+    _terse(rare, "--speed", type=_number("positive"), metavar="MPS",
+           help="survey speed [5, fixed-wing 15]")  # fmt: skip
+    _terse(rare, "--turn-radius", type=_number("nonnegative"), metavar="M",
+           help="turn radius [fixed-wing 50]")  # fmt: skip
+    _terse(rare, "--takeoff-alt", type=_number("positive"), metavar="M",
+           help="takeoff height [survey altitude]")  # fmt: skip
+    _terse(rare, "--firmware", choices=("px4", "ardupilot"), default="px4",
+           help="autopilot [px4]")
+    _terse(rare, "--home", type=_lat_lon, metavar="LAT,LON",
+           help="takeoff point [AOI's first vertex]")  # fmt: skip
+    _terse(rare, "--home-alt", type=_number("any"), default=0.0, metavar="M",
+           help="home AMSL [0]")  # fmt: skip
+    _terse(rare, "--dsafe", type=_number("nonnegative"), default=10.0, metavar="M",
+           help="obstacle clearance D_safe [10]")  # fmt: skip
+    _terse(rare, "--hmin", type=_number("nonnegative"), default=25.0, metavar="M",
+           help="H_min [25]")  # fmt: skip
+    _terse(rare, "--hmax", type=_number("positive"), default=150.0, metavar="M",
+           help="H_max [150]")  # fmt: skip
+    _terse(rare, "--planner", default="mavplan", choices=("mavplan", "paper", "bcd", "grid"),
+           help="algorithm [mavplan]")  # fmt: skip
+    _terse(rare, "--seed", type=int, default=0, metavar="N", help="random seed [0]")
+    _terse(rare, "--end", choices=("rtl", "land"), default="rtl", help="end action [rtl]")
+    _terse(rare, "--height-key", default="height", metavar="KEY",
+           help="obstacle height property [height]")  # fmt: skip
+    _terse(rare, "--default-height", type=_number("nonnegative"), metavar="M",
+           help="for obstacles without one [error]")  # fmt: skip
 
     i = sub.add_parser(
         "info",
         help="summarise a mission file",
-        description="Items, sweeps, path length, photos and flight time of a .plan/.waypoints.",
-        epilog="example:\n  mavplan info helsinki.plan --json",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Items, sweeps, path length, photos and flight time of a .plan/.waypoints:\n"
+        "a table (mission, survey, vehicle, timings), or JSON for scripts.",
+        epilog="examples:\n  mavplan info helsinki.plan\n  mavplan info helsinki.plan --json",
+        formatter_class=_HelpFormatter,
     )
-    i.add_argument("file", metavar="FILE")
+    i.add_argument("file", metavar="FILE", help=".plan or .waypoints")
     i.add_argument("--json", action="store_true", help="machine-readable output")
 
     u = sub.add_parser(
@@ -245,7 +253,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="examples:\n"
         "  mavplan upload helsinki.plan --connect udpin://0.0.0.0:14540   # PX4 SITL\n"
         "  mavplan upload helsinki.plan --connect tcpout://127.0.0.1:5760  # ArduPilot SITL",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=_HelpFormatter,
     )
     u.add_argument("file", metavar="FILE", help=".plan or .waypoints")
     u.add_argument("--connect", required=True, metavar="URL", help="MAVSDK connection URL")
@@ -272,7 +280,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="download a vehicle's mission, fence and rally points as a .plan",
         description="Write the vehicle's mission, geofence and rally points to OUT.plan.",
         epilog="example:\n  mavplan download --connect tcpout://127.0.0.1:5760 -o onboard.plan",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=_HelpFormatter,
     )
     d.add_argument("--connect", required=True, metavar="URL", help="MAVSDK connection URL")
     d.add_argument("--timeout", type=_number("positive"), default=10.0, metavar="S",
@@ -287,7 +295,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Draw FILE's path (sweeps, connections, climbs, photos) over the AOI, "
         "keep-out zones and, with --obstacles, the buildings.",
         epilog=PREVIEW_EXAMPLE,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=_HelpFormatter,
     )
     v.add_argument("file", metavar="FILE", help=".plan or .waypoints")
     v.add_argument("--obstacles", metavar="FILE", help="buildings: GeoJSON polygons with height")
@@ -298,7 +306,9 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("-o", "--output", required=True, metavar="OUT",
                    help="OUT.png (picture) or OUT.html (map)")  # fmt: skip
 
-    sub.add_parser("cameras", help="list camera presets")
+    sub.add_parser("cameras", help="list camera presets", description="The camera presets "
+                   "--camera takes: sensor, image size, focal length and their source.",
+                   epilog="example:\n  mavplan cameras", formatter_class=_HelpFormatter)
     return parser
 
 
@@ -362,7 +372,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from .formats import write_mission
     from .formats.geojson_out import write_geojson
     from .inputs import read_area, read_no_fly_zones, read_obstacles
-    from .pipeline import plan_survey
+    from .pipeline import StageProgress, plan_survey
+    from .progress import terminal_progress
 
     kind = _output_kind(args.output)
     if args.preview:
@@ -381,33 +392,42 @@ def cmd_plan(args: argparse.Namespace) -> int:
         obstacles += read_obstacles(args.obstacles, args.height_key, args.default_height)
     if args.nfz:
         obstacles += read_no_fly_zones(args.nfz)
-    survey = plan_survey(
-        area,
-        obstacles,
-        imaging,
-        vehicle,
-        home=args.home,
-        home_alt_amsl=args.home_alt,
-        planner=args.planner,
-        seed=args.seed,
-        end_action=args.end,
-    )
-    if kind == ".geojson":
-        write_geojson(args.output, survey.plan, survey.frame)
-    else:
-        write_mission(args.output, survey.mission)
-    if args.preview:
-        from .preview import write_preview
-        from .preview.layers import mission_layers
+    bar = terminal_progress(args.quiet)  # None off a terminal or with --quiet
+    try:
+        survey = plan_survey(
+            area,
+            obstacles,
+            imaging,
+            vehicle,
+            home=args.home,
+            home_alt_amsl=args.home_alt,
+            planner=args.planner,
+            seed=args.seed,
+            end_action=args.end,
+            progress=bar,
+        )
+        if kind == ".geojson":
+            write_geojson(args.output, survey.plan, survey.frame)
+        else:
+            write_mission(args.output, survey.mission)
+        if args.preview:
+            from .preview import write_preview
+            from .preview.layers import mission_layers
 
-        layers = mission_layers(survey.mission, obstacles=obstacles, title=Path(args.output).name)
-        write_preview(args.preview, layers)
-    if args.upload:
-        from .vehicle.upload import upload_verified
+            with StageProgress(bar, total=1)("drawing preview"):
+                layers = mission_layers(survey.mission, obstacles=obstacles,
+                                        title=Path(args.output).name)  # fmt: skip
+                write_preview(args.preview, layers)
+        if args.upload:
+            from .vehicle.upload import upload_verified
 
-        upload_verified(args.upload, survey.mission, firmware=args.firmware)
-        if not args.quiet:
-            print(f"{args.upload}: uploaded and verified")
+            upload_verified(args.upload, survey.mission, firmware=args.firmware,
+                            log=bar.note if bar else lambda _msg: None, progress=bar)  # fmt: skip
+    finally:
+        if bar:
+            bar.close()
+    if args.upload and not args.quiet:
+        print(f"{args.upload}: uploaded and verified")
     if not args.quiet:
         m = survey.metrics
         print(
@@ -421,50 +441,15 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
 def cmd_info(args: argparse.Namespace) -> int:
     from .formats import read_mission
-    from .mission.summary import summarize
+    from .mission.summary import info_table, summarize
 
     mission = read_mission(args.file)
-    data = summarize(mission).as_dict()
     if args.json:
+        data = summarize(mission).as_dict()
         data["survey"] = mission.metadata
         print(json.dumps(data, indent=2, sort_keys=True))
         return 0
-    rows = [
-        ("file", args.file),
-        ("firmware", data["firmware"]),
-        ("mission items", data["items"]),
-        ("waypoints", data["waypoints"]),
-        ("sweeps (camera on)", data["sweeps"]),
-        ("photos", data["photos"]),
-        ("path length", f"{data['path_length_m'] / 1000:.3f} km"),
-        ("speed", f"{data['speed_mps']:.1f} m/s"),
-        ("max altitude", f"{data['max_altitude_m']:.1f} m above home"),
-        ("est. flight time", f"{data['flight_time_s'] / 60:.1f} min"),
-        ("fence polygons", data["fence_polygons"]),
-        ("rally points", data["rally_points"]),
-    ]
-    meta = mission.metadata
-    for key, label, unit in (
-        ("planner", "planner", ""),
-        ("camera", "camera", ""),
-        ("area_m2", "area", " m²"),
-        ("altitude_m", "survey altitude", " m"),
-        ("gsd_cm", "GSD", " cm/px"),
-        ("footprint_m", "footprint (across x along)", " m"),
-        ("spacing_m", "sweep spacing", " m"),
-        ("trigger_distance_m", "trigger distance", " m"),
-        ("coverage_ratio", "coverage ratio", ""),
-        ("turns", "turns", ""),
-        ("path_overlap_m", "path overlapping", " m"),
-    ):
-        if key in meta:
-            value = meta[key]
-            if isinstance(value, list):
-                value = " x ".join(f"{v:g}" for v in value)
-            rows.append((label, f"{value}{unit}"))
-    width = max(len(k) for k, _ in rows)
-    for k, v in rows:
-        print(f"{k:<{width}}  {v}")
+    print(info_table(mission, args.file))
     return 0
 
 

@@ -7,7 +7,10 @@ what is tested and measured.
 from __future__ import annotations
 
 import math
+import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -26,6 +29,10 @@ from .planners import get_planner
 from .planning.direction import minimum_width_direction, widths_for_directions
 from .planning.free_space import extract_free_space
 from .planning.problem import LocalObstacle, Problem
+from .progress import Progress
+
+# A planning stage that runs longer than this shows a progress line (on a terminal).
+STAGE_PROGRESS_AFTER_S = 1.0
 
 # Obstacles farther than this from the AOI cannot matter: the flight boundary is the AOI grown by
 # about one footprint, far less than this.
@@ -87,25 +94,79 @@ def plan_survey(
     planner: str = "mavplan",
     seed: int = 0,
     end_action: EndAction = "rtl",
+    progress: Progress | None = None,
 ) -> Survey:
+    """Plan ``area`` and build its mission. ``progress(stage, done, total)`` (e.g. a
+    :class:`~mavplan.progress.TextProgress`) hears of the stages that run longer than a second
+    (:class:`StageProgress`): the planner is one stage, its inner steps report nothing."""
+    stages = StageProgress(progress, total=4)
     t0 = time.perf_counter()
-    frame, problem = local_problem(area, obstacles, imaging, vehicle, home, seed)
+    with stages("reading inputs"):
+        frame, problem = local_problem(area, obstacles, imaging, vehicle, home, seed)
     setup = time.perf_counter() - t0
-    plan = get_planner(planner).plan(problem)
+    with stages(f"planning ({planner})"):
+        plan = get_planner(planner).plan(problem)
     plan.timings["inputs"] = setup
     t0 = time.perf_counter()
-    mission = build_mission(
-        plan, frame, vehicle, home_alt_amsl=home_alt_amsl, end_action=end_action
-    )
+    with stages("mission items"):
+        mission = build_mission(
+            plan, frame, vehicle, home_alt_amsl=home_alt_amsl, end_action=end_action
+        )
     plan.timings["mission"] = time.perf_counter() - t0
-    metrics = plan_metrics(
-        plan,
-        speed=vehicle.cruise_speed,
-        fixed_wing=vehicle.is_fixed_wing,
-        target=extract_free_space(problem).reachable,
-    )
+    with stages("coverage check"):
+        metrics = plan_metrics(
+            plan,
+            speed=vehicle.cruise_speed,
+            fixed_wing=vehicle.is_fixed_wing,
+            target=extract_free_space(problem).reachable,
+        )
     mission = replace(mission, metadata=survey_metadata(problem, plan, metrics, area))
     return Survey(frame, problem, plan, mission, metrics)
+
+
+class StageProgress:
+    """Stages of a job on a progress line, each drawn only once it has run ``after_s``.
+
+    ``with stages("planning"): ...`` runs one stage; a stage still running after ``after_s``
+    (1 s) is drawn as ``planning [######..................] 1/4  25%`` (stages done of
+    ``total``), and drawn again when it ends, so quick jobs print nothing. The first draw comes
+    from a timer thread; the lock keeps it from racing the stage's end, and ``progress`` is
+    never called by two threads at once.
+    """
+
+    def __init__(self, progress: Progress | None, total: int, after_s: float | None = None):
+        self.progress = progress
+        self.total = total
+        self.after_s = STAGE_PROGRESS_AFTER_S if after_s is None else after_s
+        self.done = 0
+        self._lock = threading.Lock()
+
+    @contextmanager
+    def __call__(self, name: str) -> Iterator[None]:
+        if self.progress is None:
+            yield
+            self.done += 1
+            return
+        state = {"drawn": False, "ended": False}
+
+        def show() -> None:
+            with self._lock:
+                if not state["ended"]:
+                    self.progress(name, self.done, self.total)
+                    state["drawn"] = True
+
+        timer = threading.Timer(self.after_s, show)
+        timer.daemon = True
+        timer.start()
+        try:
+            yield
+        finally:
+            with self._lock:
+                state["ended"] = True
+                timer.cancel()
+            self.done += 1
+            if state["drawn"]:
+                self.progress(name, self.done, self.total)
 
 
 def survey_metadata(

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -312,3 +314,64 @@ def test_the_planned_path_never_crosses_its_own_fence_exclusions(tmp_path: Path,
         assert not track.intersects(Polygon([(lon, lat) for lat, lon in p.vertices]))
     alts = [it.alt for it in mission.items if it.is_positional]
     assert max(alts) > min(a for a in alts if a > 0) + 1  # some leg does climb over a building
+
+
+def test_info_is_a_table_grouped_mission_survey_vehicle_timings(tmp_path: Path, capsys) -> None:
+    plan, wps = tmp_path / "u.plan", tmp_path / "u.waypoints"
+    assert run([*CONCAVE, "-o", str(plan)]) == 0
+    assert run([*CONCAVE, "--firmware", "ardupilot", "-o", str(wps)]) == 0
+    capsys.readouterr()
+    assert main(["info", str(plan), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert main(["info", str(plan)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line for line in lines if not line.startswith(" ")] == [
+        "mission", "survey", "vehicle", "timings"]  # fmt: skip
+    rows = dict(line.strip().split("  ", 1) for line in lines if line.startswith("  "))
+    rows = {k: v.strip() for k, v in rows.items()}
+    value_columns = {len(line) - len(line[2:].split("  ", 1)[1].lstrip())
+                     for line in lines if line.startswith("  ")}  # fmt: skip
+    assert len(value_columns) == 1  # one aligned value column across all groups
+    assert rows["sweeps (camera on)"] == str(data["sweeps"])
+    assert rows["photos"] == str(data["photos"])
+    assert rows["path length"] == f"{data['path_length_m'] / 1000:.3f} km"
+    assert rows["coverage ratio"] == f"{data['survey']['coverage_ratio']:.4f}"
+    assert rows["type"] == "multirotor" and rows["speed"] == "5.0 m/s"
+    # --footprint 40 30 has no front overlap: a photo every 30 m, at 5 m/s every 6 s.
+    assert rows["trigger distance"] == "30 m" and rows["photo interval"] == "6.0 s"
+    assert main(["info", str(wps)]) == 0  # a .waypoints has no mavplan block: no survey group
+    groups = [line for line in capsys.readouterr().out.splitlines() if not line.startswith(" ")]
+    assert groups == ["mission", "vehicle", "timings"]
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_plan_shows_stage_progress_on_a_terminal_only(tmp_path, monkeypatch, capsys) -> None:
+    import mavplan.pipeline
+
+    monkeypatch.setattr(mavplan.pipeline, "STAGE_PROGRESS_AFTER_S", 0.0)  # every stage is "long"
+    args = ["plan", *CONCAVE, "-o", str(tmp_path / "u.plan")]
+    assert main(args) == 0
+    assert capsys.readouterr().err == ""  # stderr is not a terminal here
+    for quiet, expect in (([], True), (["--quiet"], False)):
+        monkeypatch.setattr(sys, "stderr", _Terminal())
+        assert main([*args, *quiet]) == 0
+        err = sys.stderr.getvalue()
+        monkeypatch.undo()
+        assert ("planning (mavplan) [" in err and err.endswith("4/4 100%\n")) is expect, err
+        assert expect or err == ""
+
+
+def test_only_stages_longer_than_the_threshold_are_drawn() -> None:
+    from mavplan.pipeline import StageProgress
+
+    calls = []
+    stages = StageProgress(lambda *a: calls.append(a), total=2, after_s=0.3)
+    with stages("quick"):
+        pass
+    with stages("slow"):
+        time.sleep(0.6)
+    assert calls == [("slow", 1, 2), ("slow", 2, 2)]

@@ -110,3 +110,74 @@ def summarize(mission: Mission) -> MissionSummary:
 def _append(points: list, cumulative: list, p: tuple[float, float, float]) -> None:
     cumulative.append(cumulative[-1] + math.dist(points[-1], p))
     points.append(p)
+
+
+def info_table(mission: Mission, file: str = "") -> str:
+    """``mavplan info``'s text: aligned ``label  value`` rows in groups (mission, survey,
+    vehicle, timings). The survey group comes from the ``mavplan`` block, so a mission mavplan
+    did not write (QGC's, Mission Planner's, one downloaded from a vehicle) has none."""
+    s = summarize(mission)
+    meta = mission.metadata
+    fixed_wing = mission.vehicle_type == MAV_TYPE_FIXED_WING
+    lat, lon, alt = mission.home
+
+    def m(key: str, fmt: str = "{}") -> str | None:
+        value = meta.get(key)
+        if value is None:
+            return None
+        if isinstance(value, list):
+            return " x ".join(fmt.format(v) for v in value)
+        return fmt.format(value)
+
+    groups: list[tuple[str, list[tuple[str, str | None]]]] = [
+        ("mission", [
+            ("file", file or None),
+            ("firmware", s.firmware),
+            ("mission items", str(s.items)),
+            ("waypoints", str(s.waypoints)),
+            ("sweeps (camera on)", str(s.sweeps)),
+            ("photos", str(s.photos)),
+            ("path length", f"{s.path_length_m / 1000:.3f} km"),
+            ("max altitude", f"{s.max_altitude_m:.1f} m above home"),
+            ("fence polygons", str(s.fence_polygons)),
+            ("rally points", str(s.rally_points)),
+        ]),
+        ("survey", [
+            ("planner", m("planner")),
+            ("camera", m("camera")),
+            ("area", m("area_m2", "{:,.0f} m²")),
+            ("altitude", m("altitude_m", "{:g} m above home")),
+            ("GSD", m("gsd_cm", "{:g} cm/px")),
+            ("footprint", (m("footprint_m", "{:g}") or "") + " m (across x along)"
+             if "footprint_m" in meta else None),
+            ("overlap", f"{meta['side_overlap_pct']:g} % side, {meta['front_overlap_pct']:g} % "
+             "front" if "side_overlap_pct" in meta and "front_overlap_pct" in meta else None),
+            ("sweep spacing", m("spacing_m", "{:g} m")),
+            ("trigger distance", m("trigger_distance_m", "{:g} m")),
+            ("sweep heading", m("direction_deg", "{:g}° from north")),
+            ("coverage ratio", m("coverage_ratio", "{:.4f}")),
+            ("turns", m("turns")),
+            ("path overlapping", m("path_overlap_m", "{:g} m")),
+            ("blocking obstacles", m("obstacles_blocking")),
+            ("seed", m("seed")),
+        ]),
+        ("vehicle", [
+            ("type", "fixed-wing" if fixed_wing else "multirotor"),
+            ("speed", f"{s.speed_mps:.1f} m/s"),
+            ("home", f"{lat:.7f}, {lon:.7f}, {alt:g} m AMSL"),
+            ("D_safe", m("d_safe_m", "{:g} m")),
+        ]),
+        ("timings", [
+            ("est. flight time", f"{s.flight_time_s / 60:.1f} min"),
+            ("photo interval", f"{meta['trigger_distance_m'] / s.speed_mps:.1f} s"
+             if meta.get("trigger_distance_m") and s.speed_mps > 0 else None),
+        ]),
+    ]  # fmt: skip
+    shown = [(title, [(k, v) for k, v in rows if v is not None]) for title, rows in groups]
+    shown = [(title, rows) for title, rows in shown if rows]
+    width = max(len(k) for _, rows in shown for k, _ in rows)
+    lines: list[str] = []
+    for title, rows in shown:
+        lines.append(title)
+        lines += [f"  {k:<{width}}  {v}" for k, v in rows]
+    return "\n".join(lines)
