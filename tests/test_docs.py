@@ -1,0 +1,382 @@
+"""Docs that rot fail CI: every command the docs show is run, every figure they promise checked.
+
+* Shell blocks (```sh / bash / shell / console) in ``README.md``, ``docs/*.md`` and
+  ``missions/*/README.md``: each command line that starts with ``mavplan`` or
+  ``.venv/bin/mavplan`` is run, in order per file, in one temporary directory per file (so a
+  later command can use an earlier one's output). Arguments naming a file of the repository
+  (``missions/…``) are resolved from the repository root; the files a command promises (``-o``,
+  ``--preview``) must exist afterwards. Commands that need a vehicle (``upload``, ``download``,
+  ``plan --upload``) go to MAVSDK's ``mission_raw_server`` (``tests/mavsdk_harness.py``) on a
+  loopback port instead of the URL written; a ``download`` must give back the mission uploaded
+  before it. Other lines (``pip``, ``arducopter``, ``cd`` …) are not run.
+* Synopsis blocks (plain ```): every ``--option`` written after ``mavplan SUBCOMMAND`` exists.
+* ``Expected …: 13 sweeps, 57 items, ~3.0 km, ~265 photos, coverage 1.000`` in a mission's README
+  is compared with ``mavplan info --json`` of the file its command plans (``~``: within 2 %); a
+  parenthesis naming other options (``(`--planner grid`: 12 sweeps, …)``) is planned and checked
+  too. ``km`` is the planned path length, the figure ``mavplan plan`` prints.
+* ``docs/cli.md``'s reference section is generated from the argparse parser
+  (``python tests/test_docs.py`` rewrites it) and must match it.
+* Every ``--help`` fits one screen (≤ 40 lines of ≤ 100 columns) and shows an example.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import json
+import re
+import shlex
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+from mavplan.cli import build_parser, main, option_synopsis
+from mavplan.formats import read_mission
+
+ROOT = Path(__file__).resolve().parents[1]
+DOC_FILES = sorted(
+    [ROOT / "README.md", *(ROOT / "docs").glob("*.md"), *(ROOT / "missions").glob("*/README.md")]
+)
+SHELL_LANGS = {"sh", "bash", "shell", "console"}
+FENCE = re.compile(r"^```([\w-]*)[^\n]*\n(.*?)^```", re.S | re.M)
+OUTPUT_OPTIONS = ("-o", "--output", "--preview")
+URL_OPTIONS = {"upload": "--connect", "download": "--connect", "plan": "--upload"}
+CLI_BEGIN = "<!-- begin: generated from mavplan/cli.py by `python tests/test_docs.py` -->"
+CLI_END = "<!-- end: generated -->"
+
+
+@dataclass(frozen=True)
+class Command:
+    doc: Path
+    line: int
+    text: str
+    argv: tuple[str, ...]  # after "mavplan"
+
+    def __str__(self) -> str:
+        return f"{self.doc.relative_to(ROOT)}:{self.line}: {self.text}"
+
+
+def blocks(text: str) -> list[tuple[str, int, str]]:
+    """(language, line number of the block's first line, body) of each fenced block."""
+    return [(m.group(1).lower(), text.count("\n", 0, m.start(2)) + 1, m.group(2))
+            for m in FENCE.finditer(text)]  # fmt: skip
+
+
+def logical_lines(body: str, first: int) -> list[tuple[int, str]]:
+    """Lines with ``\\`` continuations joined, each with the number of its first line."""
+    out: list[tuple[int, str]] = []
+    pending, start = "", first
+    for k, raw in enumerate(body.splitlines()):
+        if not pending:
+            start = first + k
+        if raw.rstrip().endswith("\\"):
+            pending += raw.rstrip()[:-1] + " "
+            continue
+        out.append((start, pending + raw))
+        pending = ""
+    if pending:
+        out.append((start, pending))
+    return out
+
+
+def mavplan_commands(doc: Path) -> list[Command]:
+    """The ``mavplan`` command lines of ``doc``'s shell blocks, in order."""
+    commands = []
+    for lang, first, body in blocks(doc.read_text()):
+        if lang not in SHELL_LANGS:
+            continue
+        for line, text in logical_lines(body, first):
+            text = text.strip().removeprefix("$ ")
+            tokens = shlex.split(text, comments=True)
+            segment: list[str] = []
+            for token in [*tokens, "&&"]:  # a && b ; c: each command on its own
+                if token not in ("&&", "||", ";", "|"):
+                    segment.append(token)
+                    continue
+                if segment and Path(segment[0]).name == "mavplan":
+                    commands.append(Command(doc, line, text, tuple(segment[1:])))
+                segment = []
+    return commands
+
+
+def needs_vehicle(argv: tuple[str, ...]) -> bool:
+    return bool(argv) and (argv[0] in ("upload", "download") or "--upload" in argv)
+
+
+def localised(argv: tuple[str, ...], url: str | None) -> list[str]:
+    """Repository files resolved from the root; the vehicle URL replaced by the test vehicle's."""
+    out: list[str] = []
+    for k, arg in enumerate(argv):
+        before = argv[k - 1] if k else ""
+        if url and before == URL_OPTIONS.get(argv[0]):
+            arg = url
+        elif before not in OUTPUT_OPTIONS and "/" in arg and (ROOT / arg).exists():
+            arg = str(ROOT / arg)
+        out.append(arg)
+    return out
+
+
+def promised_files(argv: tuple[str, ...]) -> list[str]:
+    return [argv[k + 1] for k, a in enumerate(argv[:-1])
+            if a in OUTPUT_OPTIONS and "--help" not in argv]  # fmt: skip
+
+
+def output_of(argv: tuple[str, ...]) -> str:
+    """The value of ``-o`` / ``--output``."""
+    return next(argv[k + 1] for k, a in enumerate(argv[:-1]) if a in ("-o", "--output"))
+
+
+def run_cli(argv: list[str]) -> tuple[int, str, str]:
+    """``mavplan ARGV`` in this process: exit status, stdout, stderr."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(argv)
+        except SystemExit as exc:  # argparse: --help, --version, usage errors
+            code = exc.code if isinstance(exc.code, int) else 0 if exc.code is None else 2
+    return code, out.getvalue(), err.getvalue()
+
+
+def test_the_docs_show_commands_to_run() -> None:
+    """The extraction finds the commands the tutorial and the examples are made of (a change in
+    how the docs write them must not quietly leave them untested)."""
+    found = {doc.relative_to(ROOT).as_posix(): mavplan_commands(doc) for doc in DOC_FILES}
+    tutorial = [c.argv[0] for c in found["docs/tutorial.md"]]
+    assert {"plan", "preview", "info", "upload", "download"} <= set(tutorial)
+    for mission in (ROOT / "missions").glob("*/README.md"):
+        assert any(c.argv[0] == "plan" for c in found[mission.relative_to(ROOT).as_posix()])
+    assert any(c.argv[:1] == ("plan",) for c in found["README.md"])  # after `pip install … &&`
+
+
+@pytest.mark.parametrize("doc", [d for d in DOC_FILES if mavplan_commands(d)],
+                         ids=lambda d: d.relative_to(ROOT).as_posix())  # fmt: skip
+def test_every_command_in_the_docs_runs(doc: Path, tmp_path: Path, monkeypatch) -> None:
+    from mavsdk_harness import free_udp_port, mission_server
+
+    monkeypatch.chdir(tmp_path)
+    with contextlib.ExitStack() as vehicle:
+        url: str | None = None
+        uploaded: Path | None = None
+        for command in mavplan_commands(doc):
+            if needs_vehicle(command.argv) and url is None:
+                port = free_udp_port()
+                vehicle.enter_context(mission_server(port))
+                url = f"udpin://127.0.0.1:{port}"
+            argv = localised(command.argv, url)
+            code, out, err = run_cli(argv)
+            assert code == 0, f"{command}\n  exit {code}: {err.strip() or out.strip()}"
+            for name in promised_files(command.argv):
+                assert (tmp_path / name).is_file(), f"{command}\n  did not write {name}"
+            if command.argv[0] == "upload":
+                uploaded = tmp_path / command.argv[1]
+            elif "--upload" in command.argv:
+                uploaded = tmp_path / output_of(command.argv)
+            elif command.argv[0] == "download":
+                assert uploaded is not None, f"{command}\n  downloads before any upload"
+                _assert_holds(tmp_path / output_of(command.argv), uploaded, command)
+
+
+def _assert_holds(downloaded: Path, uploaded: Path, command: Command) -> None:
+    """The download is the mission uploaded before it. (The test vehicle is a GENERIC
+    autopilot: it keeps the home item the ArduPilot dialect sends as seq 0.)"""
+    sent, got = read_mission(uploaded).items, read_mission(downloaded).items
+    if sent and len(got) == len(sent) + 1 and read_mission(uploaded).firmware == "ardupilot":
+        got = got[1:]
+    assert len(got) == len(sent), f"{command}\n  {len(got)} items back, {len(sent)} sent"
+    assert all(a.same_as(b) for a, b in zip(sent, got)), f"{command}\n  items differ"
+
+
+def subparsers() -> dict[str, argparse.ArgumentParser]:
+    parser = build_parser()
+    action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return dict(action.choices)
+
+
+def test_every_option_a_synopsis_shows_exists() -> None:
+    parsers = subparsers()
+    checked = 0
+    for doc in DOC_FILES:
+        for lang, first, body in blocks(doc.read_text()):
+            if lang:
+                continue
+            current: str | None = None
+            for k, raw in enumerate(body.splitlines()):
+                words = raw.split()
+                if len(words) > 1 and words[0] == "mavplan":
+                    current = words[1]
+                    assert current in parsers, f"{doc.name}:{first + k}: no command {current}"
+                elif not raw.startswith(" "):
+                    current = None  # not a synopsis (or its continuation) line
+                if current is None:
+                    continue
+                known = set(parsers[current]._option_string_actions)
+                for option in re.findall(r"(?<![\w-])--?[a-zA-Z][\w-]*", raw):
+                    assert option in known, f"{doc.name}:{first + k}: mavplan {current} {option}"
+                    checked += 1
+    assert checked > 20  # README's and docs/upload.md's synopses were read
+
+
+# Expected figures in missions/*/README.md.
+
+FIGURE = re.compile(
+    r"(~?)(\d[\d,]*(?:\.\d+)?)\s*(sweeps|items|km|photos)\b|coverage\s+(~?)(\d\.\d+)"
+)
+
+
+def figures(text: str) -> dict[str, tuple[float, bool, int]]:
+    """``{"sweeps": (13, approximate?, decimals), …}`` of a figure list."""
+    found = {}
+    for m in FIGURE.finditer(text):
+        tilde, number, unit = (m.group(1), m.group(2), m.group(3)) if m.group(3) else (
+            m.group(4), m.group(5), "coverage")  # fmt: skip
+        decimals = len(number.partition(".")[2])
+        found[unit] = (float(number.replace(",", "")), tilde == "~", decimals)
+    return found
+
+
+def expectations(readme: Path) -> list[tuple[Command, list[str], dict]]:
+    """(plan command, extra options, figures) for each ``Expected …`` of a mission's README."""
+    text = readme.read_text()
+    plans = [c for c in mavplan_commands(readme) if c.argv[0] == "plan"]
+    out = []
+    for m in re.finditer(r"^Expected[^:\n]*:(.*?)(?:\n\n|\Z)", text, re.S | re.M):
+        line = text.count("\n", 0, m.start()) + 1
+        command = [c for c in plans if c.line < line][-1]
+        paragraph = " ".join(m.group(1).split())
+        main_part, _, rest = paragraph.partition("(")
+        out.append((command, [], figures(main_part)))
+        for extra in re.findall(r"\(([^()]*)\)", "(" + rest if rest else ""):
+            options = [w for code in re.findall(r"`([^`]*)`", extra) for w in shlex.split(code)]
+            if not options:
+                continue
+            numbers = figures(extra.partition(":")[2]) if ":" in extra else {}
+            if not numbers and "same as" in extra:
+                numbers = figures(main_part)
+            out.append((command, options, numbers))
+    return out
+
+
+def _actual(info: dict, unit: str) -> float:
+    if unit == "km":
+        return info["survey"].get("planned_path_length_m", info["path_length_m"]) / 1000
+    if unit == "coverage":
+        return info["survey"]["coverage_ratio"]
+    return info[unit]
+
+
+MISSION_READMES = sorted((ROOT / "missions").glob("*/README.md"))
+
+
+@pytest.mark.parametrize("readme", MISSION_READMES, ids=lambda p: p.parent.name)
+def test_expected_figures_in_mission_readmes_hold(readme: Path, tmp_path: Path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    cases = expectations(readme)
+    assert cases and all(numbers for _, _, numbers in cases), "no Expected figures found"
+    for command, extra, numbers in cases:
+        argv = localised(command.argv, None)
+        out = output_of(tuple(argv))
+        code, _, err = run_cli([*argv, *extra, "--quiet"])
+        assert code == 0, f"{command} {' '.join(extra)}: {err}"
+        code, text, err = run_cli(["info", out, "--json"])
+        assert code == 0, err
+        info = json.loads(text)
+        for unit, (want, approximate, decimals) in numbers.items():
+            got = _actual(info, unit)
+            if approximate:
+                ok = abs(got - want) <= max(0.02 * abs(want), 0.5 * 10**-decimals)
+            else:
+                ok = round(got, decimals) == want if decimals else got == want
+            assert ok, f"{readme.relative_to(ROOT)} {' '.join(extra)}: {unit} {got} != {want}"
+
+
+# CLI reference and help.
+
+
+def cli_reference() -> str:
+    """Markdown reference of every subcommand and option, from the parser itself (usage lines
+    wrapped at 100 columns whatever the terminal)."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("COLUMNS", "100")
+        return _cli_reference()
+
+
+def _cli_reference() -> str:
+    parser = build_parser()
+    lines = ["## `mavplan`", "", "```", parser.format_usage().strip(), "```", "",
+             "| subcommand | what |", "|---|---|"]  # fmt: skip
+    action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    lines += [f"| [`{c.dest}`](#mavplan-{c.dest}) | {c.help} |" for c in action._choices_actions]
+    lines.append("")
+    lines += _examples(parser)
+    for name, sub in subparsers().items():
+        lines += [f"## `mavplan {name}`", "", (sub.description or "").replace("\n", " "), "",
+                  "```", sub.format_usage().strip(), "```", ""]  # fmt: skip
+        for group in sub._action_groups:
+            actions = [a for a in group._group_actions if not isinstance(a, argparse._HelpAction)]
+            if not actions:
+                continue
+            lines += [f"**{group.title}**", "", "| option | default | what |", "|---|---|---|"]
+            for a in actions:
+                usage = option_synopsis(a) if a.option_strings else a.metavar or a.dest
+                if len(a.option_strings) > 1:
+                    usage = f"{a.option_strings[0]}, {usage}"
+                quiet = a.default is None or a.default is False or a.required
+                default = "" if quiet else f"`{a.default}`"
+                what = a.help or ""
+                if default and re.search(r"\[[^]]*\]$", what):
+                    what = what[: what.rindex("[")].strip()  # the default has its column
+                what = ("required; " if a.required else "") + what
+                cells = [f"`{usage}`", default, what]
+                lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+            lines.append("")
+        lines += _examples(sub)
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def _examples(parser: argparse.ArgumentParser) -> list[str]:
+    epilog = (parser.epilog or "").splitlines()
+    body = [line[2:] for line in epilog[1:]]
+    return [epilog[0].capitalize(), "", "```sh", *body, "```", ""]
+
+
+def test_cli_reference_is_generated_from_the_parser() -> None:
+    text = (ROOT / "docs/cli.md").read_text()
+    assert CLI_BEGIN in text and CLI_END in text
+    generated = text.split(CLI_BEGIN)[1].split(CLI_END)[0].strip() + "\n"
+    assert generated == cli_reference(), "docs/cli.md is stale: run python tests/test_docs.py"
+    parsers = subparsers()
+    for name, sub in parsers.items():  # belt and braces: every option is named there
+        for option, action in sub._option_string_actions.items():
+            if isinstance(action, argparse._HelpAction):
+                continue
+            assert f"{option}" in generated, f"mavplan {name} {option} missing from docs/cli.md"
+
+
+@pytest.mark.parametrize("command", [[], *[[name] for name in subparsers()]],
+                         ids=lambda c: " ".join(["mavplan", *c]))  # fmt: skip
+def test_help_fits_one_screen_and_shows_an_example(command, monkeypatch) -> None:
+    monkeypatch.setenv("COLUMNS", "100")
+    monkeypatch.setenv("LINES", "40")
+    code, out, _ = run_cli([*command, "--help"])
+    lines = out.rstrip("\n").splitlines()
+    assert code == 0
+    assert len(lines) <= 40, f"{len(lines)} lines"
+    assert max(len(line) for line in lines) <= 100
+    start = next(k for k, line in enumerate(lines) if line in ("example:", "examples:"))
+    assert lines[start + 1].startswith("  mavplan ")
+
+
+def write_cli_reference() -> None:
+    path = ROOT / "docs/cli.md"
+    text = path.read_text()
+    head, _, tail = text.partition(CLI_BEGIN)
+    tail = tail.partition(CLI_END)[2]
+    path.write_text(f"{head}{CLI_BEGIN}\n\n{cli_reference()}\n{CLI_END}{tail}")
+
+
+if __name__ == "__main__":
+    write_cli_reference()
+    print(f"wrote {ROOT / 'docs/cli.md'}", file=sys.stderr)
