@@ -244,8 +244,8 @@ def _weights(tau: np.ndarray, eta_b: np.ndarray, alpha: float) -> np.ndarray:
 def _fallback(trail, row: int, allowed: np.ndarray, u: float) -> int:
     """Eq. 3 over every allowed entry (``allowed`` (M,) is 1 or 0), for an ant whose candidate
     list is used up."""
-    tau, eta_b, alpha = trail
-    p = _weights(tau[row], eta_b[row], alpha)
+    tau, eta_b_row, alpha = trail
+    p = _weights(tau[row], eta_b_row(row), alpha)
     p *= allowed
     cs = _acc(p)
     return int(cs.searchsorted(u * cs[-1], side="right"))
@@ -272,7 +272,8 @@ class _Tables:
     slot_off: np.ndarray  # (ants,) ant k's offset in a flattened (ants, c + 1) gather
 
 
-def _tables(col: _Colony, cand: np.ndarray, eta_b: np.ndarray, ants: int) -> _Tables:
+def _tables(col: _Colony, cand: np.ndarray, visibility, ants: int, key: np.ndarray) -> _Tables:
+    """``visibility(values)`` is η^β of cost values (see :func:`_run_colony`)."""
     r_rows, width = cand.shape
     m_entries = col.cost.shape[1]
     block = m_entries + 2 if col.paired else m_entries + 1  # ≥ rows; even when paired
@@ -284,7 +285,7 @@ def _tables(col: _Colony, cand: np.ndarray, eta_b: np.ndarray, ants: int) -> _Ta
     return _Tables(
         cand=cand,
         flat=flat,
-        eta_b=eta_b.reshape(-1).take(flat),
+        eta_b=visibility(key.reshape(-1).take(flat)),
         block=block,
         cells=(cells[None] + offset[:, None, None]).reshape(-1, width + 1),
         offset=offset,
@@ -310,7 +311,7 @@ def _construct(
     cumulative sum; an ant whose candidates are all used up samples Eq. 3 over all its allowed
     entries instead. Returns the chosen entries, (steps, ants).
     """
-    tau, eta_b, alpha = trail
+    tau, _, alpha = trail
     ants = cur.size
     m_entries = tau.shape[1]
     width = tab.cand.shape[1]
@@ -367,15 +368,23 @@ def _run_colony(col: _Colony, params: AcoParams) -> tuple[np.ndarray, int]:
     width = m_entries if params.candidates == 0 else min(m_entries, width)
     cand = np.ascontiguousarray(_smallest(key, width))
     typical = _typical(col.cost)
-    with np.errstate(divide="ignore", over="ignore"):
-        eta = typical / np.maximum(key, _REL_EPS * typical)  # Eq. 3: η = 1/d (scale free)
-        eta_b = np.minimum(eta**params.beta, _MAX_VISIBILITY)
+
+    def visibility(values: np.ndarray) -> np.ndarray:
+        # Eq. 3: η = 1/d (scale free), raised to β; only where an ant looks (its candidate list,
+        # or one row when the list is used up), not over all (2N)² pairs.
+        with np.errstate(divide="ignore", over="ignore"):
+            eta = typical / np.maximum(values, _REL_EPS * typical)
+            return np.minimum(eta**params.beta, _MAX_VISIBILITY)
+
+    def eta_b_row(row: int) -> np.ndarray:
+        return visibility(key[row])
+
     # The trail is stored as τ / scale: evaporation (Eq. 4) only shrinks ``scale``, and a factor
     # common to all τ cancels in Eq. 3, so the weights use the stored values directly.
     tau = np.full((r_rows, m_entries), float(ants) * params.deposit)
     scale = 1.0
 
-    tab = _tables(col, cand, eta_b, ants)
+    tab = _tables(col, cand, visibility, ants, key)
     elite = params.elitist_for(ants)
     best_len = math.inf
     best_rows = best_picks = np.empty(0, np.intp)
@@ -389,7 +398,7 @@ def _run_colony(col: _Colony, params: AcoParams) -> tuple[np.ndarray, int]:
             first = np.full(ants, -1)
             cur = np.full(ants, col.start_row, np.intp)
         draws = rng.random((steps, ants, 1)) * _BELOW_ONE
-        trail = (tau, eta_b, params.alpha)
+        trail = (tau, eta_b_row, params.alpha)
         picks = _construct(tab, trail, col, cur, first if col.closed else None, steps, draws).T
         if col.closed:
             picks = np.column_stack([picks, first])  # the closing edge back to the start
@@ -476,6 +485,7 @@ def _polish_route(
     two: bool = True,
     oropt: bool = True,
     nbrs: tuple[np.ndarray, np.ndarray] | None = None,
+    symmetric: bool | None = None,
 ) -> tuple[np.ndarray, np.ndarray, int]:
     """2-opt / or-opt on the open route ``start → item 1 → … → item N → end``.
 
@@ -493,7 +503,9 @@ def _polish_route(
     tol = _REL_TOL * _typical(c)
     # Connections inside a route never touch the start or end node: only the rest must be.
     m = c.shape[0]
-    if {start, end} == {m - 2, m - 1}:  # sweeps: a view, no copies of a large matrix
+    if symmetric is not None:  # known to the caller
+        pass
+    elif {start, end} == {m - 2, m - 1}:  # sweeps: a view, no copies of a large matrix
         block = c[: m - 2, : m - 2]
         symmetric = bool(np.array_equal(block, block.T))
     else:
@@ -512,8 +524,7 @@ def _polish_route(
         found = 0
         if two:
             if sparse:
-                while f := _sparse_two_opt_pass(y, x, start, end, c, tol, nbrs, symmetric):
-                    found += f
+                found += _sparse_two_opt(y, x, start, end, c, tol, nbrs, symmetric)
             else:
                 while f := _two_opt_pass(y, x, start, end, c, tol, lower, symmetric):
                     found += f
@@ -588,12 +599,34 @@ def _two_opt_pass(y, x, start, end, c, tol, lower, symmetric) -> int:
     return applied
 
 
-def _sparse_two_opt_pass(y, x, start, end, c, tol, nbrs, symmetric) -> int:
+def _sparse_two_opt(y, x, start, end, c, tol, nbrs, symmetric) -> int:
+    """:func:`_sparse_two_opt_pass` to convergence. With symmetric costs a move's gain depends
+    only on the two connections it replaces, so after the first pass only the connections the
+    last pass created are looked at ("don't-look bits"); a full pass confirms the end, so the
+    result is as locally optimal as full passes would leave it, for much less work."""
+    found = 0
+    active = None
+    while True:
+        f, touched = _sparse_two_opt_pass(y, x, start, end, c, tol, nbrs, symmetric, active)
+        found += f
+        if f == 0:
+            if active is None:
+                return found
+            active = None
+        else:
+            active = touched if symmetric else None
+
+
+def _sparse_two_opt_pass(
+    y, x, start, end, c, tol, nbrs, symmetric, active=None
+) -> tuple[int, np.ndarray]:
     """:func:`_two_opt_pass` for long routes: only the moves (a, b) one of whose new connections
     (X_a → X_b or Y_{a+1} → Y_{b+1}) joins a node to one of its ``_TWO_OPT_NEIGHBOURS``
     nearest, plus every single-item flip (b = a + 1), are evaluated: O(N k) instead of O(N²) per
     pass. With symmetric costs every improving move is tried (each is re-evaluated on the
-    current route first, so the stale ones cost one check)."""
+    current route first, so the stale ones cost one check). ``active`` (a node mask) limits the
+    moves to those from connections touching an active node. Returns the moves applied and the
+    mask of the nodes of the connections they created."""
     n = y.size
     xv, yv, conn, prefix = _route_views(y, x, start, end, c)
     into, out_of = nbrs
@@ -602,13 +635,20 @@ def _sparse_two_opt_pass(y, x, start, end, c, tol, nbrs, symmetric) -> int:
     posy = np.full(c.shape[0], -1)
     posy[yv] = np.arange(n + 1)
     conn_ix = np.arange(n + 1)
+    if active is None:
+        flips = conn_ix[:-1]
+        look = conn_ix
+    else:
+        hot = active[xv] | active[yv]
+        flips = np.flatnonzero(hot[:-1] | hot[1:])
+        look = np.flatnonzero(hot)
     k = out_of.shape[1]
-    a_parts = [conn_ix[:-1]]
-    b_parts = [conn_ix[1:]]
+    a_parts = [flips]
+    b_parts = [flips + 1]
     for pos, nodes in ((posx, xv), (posy, yv)):
         for table in (out_of,) if into is out_of else (out_of, into):
-            other = pos[table[nodes]]  # (n + 1, k): the connection of each neighbour, or -1
-            a_parts.append(np.repeat(conn_ix, k))
+            other = pos[table[nodes[look]]]  # (m, k): the connection of each neighbour, or -1
+            a_parts.append(np.repeat(look, k))
             b_parts.append(other.ravel())
     a_all = np.concatenate(a_parts)
     b_all = np.concatenate(b_parts)
@@ -618,21 +658,23 @@ def _sparse_two_opt_pass(y, x, start, end, c, tol, nbrs, symmetric) -> int:
     delta = c[xv[a], xv[b]] + c[yv[a], yv[b]] - conn[a] - conn[b] + prefix[b] - prefix[a + 1]
     spans: list[tuple[int, int]] = []
     applied = 0
+    touched = np.zeros(c.shape[0], bool)
     most = n if symmetric else _MOVES_PER_PASS
     for m in _select(delta, tol, most):
         a_, b_ = int(a[m]), int(b[m])
+        xa = start if a_ == 0 else x[a_ - 1]
+        ya, xb = y[a_], x[b_ - 1]
+        yb = end if b_ == n else y[b_]
         if symmetric:
-            xa = start if a_ == 0 else x[a_ - 1]
-            ya, xb = y[a_], x[b_ - 1]
-            yb = end if b_ == n else y[b_]
             if c[xa, xb] + c[ya, yb] - c[xa, ya] - c[xb, yb] >= -tol:
                 continue
         elif not _disjoint(spans, a_, b_ + 1):
             continue
         spans.append((a_, b_ + 1))
         y[a_:b_], x[a_:b_] = x[a_:b_][::-1].copy(), y[a_:b_][::-1].copy()
+        touched[[xa, ya, xb, yb]] = True
         applied += 1
-    return applied
+    return applied, touched
 
 
 def _neighbours(
@@ -866,7 +908,7 @@ def sweep_connection_length(
     return float(c[xv, yv].sum())
 
 
-def _sweep_colony(c: np.ndarray) -> _Colony:
+def _sweep_colony(c: np.ndarray, symmetric: bool | None = None) -> _Colony:
     n_ends = c.shape[0] - 2
     ends_ix = np.arange(n_ends, dtype=np.intp)
     block = c[:n_ends, :n_ends]
@@ -879,13 +921,15 @@ def _sweep_colony(c: np.ndarray) -> _Colony:
         closed=False,
         start_row=n_ends,
         to_end=c[: n_ends + 1, n_ends + 1],
-        mirror=bool(np.array_equal(block, block.T)),
+        mirror=bool(np.array_equal(block, block.T)) if symmetric is None else symmetric,
     )
 
 
-def _polish_entries(entries: np.ndarray, c: np.ndarray) -> np.ndarray:
+def _polish_entries(
+    entries: np.ndarray, c: np.ndarray, symmetric: bool | None = None
+) -> np.ndarray:
     n_ends = c.shape[0] - 2
-    y, _, _ = _polish_route(entries, entries ^ 1, n_ends, n_ends + 1, c)
+    y, _, _ = _polish_route(entries, entries ^ 1, n_ends, n_ends + 1, c, symmetric=symmetric)
     return y
 
 
@@ -959,9 +1003,12 @@ def order_sweeps(
     n = c.shape[0] // 2 - 1
     if n == 0:
         return []
-    entries, _ = _run_colony(_sweep_colony(c), params)
+    # Euclidean lengths are symmetric bit for bit ((a − b)² = (b − a)²): no need to compare the
+    # (2N)² matrix with its transpose, twice.
+    symmetric = True if cost is None else None
+    entries, _ = _run_colony(_sweep_colony(c, symmetric), params)
     if polish:
-        entries = _polish_entries(entries, c)
+        entries = _polish_entries(entries, c, symmetric)
     return _order_from_entries(entries)
 
 
