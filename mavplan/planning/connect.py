@@ -115,10 +115,17 @@ def is_free(space: FreeSpace, a: XY, b: XY) -> bool:
     return bool(segments_free(space, np.asarray([geom], dtype=object))[0])
 
 
-def connect(space: FreeSpace, a: XY, b: XY, window: bool = True) -> list[XY]:
+def connect(
+    space: FreeSpace,
+    a: XY,
+    b: XY,
+    window: bool = True,
+    bound: float = math.inf,
+) -> list[XY]:
     """Shortest polyline from ``a`` to ``b`` inside the free region, endpoints included.
 
-    ``window=False`` searches the whole region at once: the choice for a small region.
+    ``window=False`` searches the whole region at once: the choice for a small region. ``bound``
+    (the length of some path known to be free) lets that search skip corners farther than it.
 
     The search runs first in an elliptical window around a and b: every path from a to b no
     longer than L lies in the ellipse with foci a, b and major axis L, so a shortest path found in
@@ -138,6 +145,11 @@ def connect(space: FreeSpace, a: XY, b: XY, window: bool = True) -> list[XY]:
                 "D_safe zone or outside the flight area; move home or reduce --dsafe"
             )
     if not window:
+        if math.isfinite(bound):
+            try:
+                return _search(space, a, b, lazy=True, bound=bound + _BOUND_SLACK_M)
+            except PlanningError:
+                pass  # the bound was not a free path's length after all: search unbounded
         return _search(space, a, b, lazy=True)
     reach = WINDOW_STRETCH * math.dist(a, b) + WINDOW_SLACK_M
     for _ in range(WINDOW_TRIES):

@@ -373,8 +373,14 @@ def _around_cluster(ctx: GraphContext, k: int, a: Point3, b: Point3) -> tuple[Po
         shell = shapely.box(x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0)
         space = free_space(shell.difference(Polygon(ctx.clusters[k].exterior)))
         ctx.cluster_spaces[k] = space
+    # Walking the cluster's ring from a's nearest point to b's, the shorter way round, is a free
+    # path of the region: no shortest path is longer, so the search need not look farther.
+    ring = ctx.clusters[k].exterior
+    pa, pb = shapely.Point(a[:2]), shapely.Point(b[:2])
+    along = abs(ring.project(pa) - ring.project(pb))
+    walk = min(along, ring.length - along) + ring.distance(pa) + ring.distance(pb)
     try:
-        route = connect(space, a[:2], b[:2], window=False)
+        route = connect(space, a[:2], b[:2], window=False, bound=walk + 1e-3)
     except PlanningError:
         return None
     points = _lift(route, a[2], b[2])
