@@ -173,10 +173,11 @@ def build_parser() -> argparse.ArgumentParser:
         metavar=("ACROSS", "ALONG"),
         help="ground footprint in metres (as in the paper: 20 30)",
     )
-    cam.add_argument(
+    height = cam.add_mutually_exclusive_group(required=True)
+    height.add_argument(
         "--altitude", type=_number("positive"), metavar="M", help="survey altitude above home"
     )
-    cam.add_argument(
+    height.add_argument(
         "--gsd", type=_number("positive"), metavar="CM", help="target GSD in cm/px (sets altitude)"
     )
     cam.add_argument("--side-overlap", type=_number("nonnegative"), metavar="PCT",

@@ -375,3 +375,16 @@ def test_only_stages_longer_than_the_threshold_are_drawn() -> None:
     with stages("slow"):
         time.sleep(0.6)
     assert calls == [("slow", 1, 2), ("slow", 2, 2)]
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--footprint", "40", "30"], "one of the arguments --altitude --gsd is required"),
+    (["--footprint", "40", "30", "--altitude", "60", "--gsd", "2"],
+     "argument --gsd: not allowed with argument --altitude"),
+])  # fmt: skip
+def test_altitude_or_gsd_exactly_one_is_a_usage_error(tmp_path, capsys, args, fragment) -> None:
+    out = tmp_path / "x.plan"
+    assert exit_code([CONCAVE[0], *args, "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("mavplan: error: ") and err.count("\n") == 1 and fragment in err
+    assert not out.exists()
