@@ -78,7 +78,9 @@ def free_space(region: BaseGeometry) -> FreeSpace:
 def segments_free(space: FreeSpace, lines: np.ndarray) -> np.ndarray:
     """For each line, True if it lies in the free region (vectorised)."""
     ok = np.asarray(shapely.covers(space.outer, lines), bool)
-    if len(space.holes) and ok.any():
+    if len(space.holes) == 1 and ok.any():  # one obstacle (connect around one cluster): no tree
+        ok &= ~np.asarray(shapely.intersects(space.holes[0], lines), bool)
+    elif len(space.holes) and ok.any():
         candidates = np.flatnonzero(ok)
         # Bounding boxes from the tree, then the exact test with the holes prepared (an STRtree
         # predicate would prepare the lines instead, which costs ~100x more here).

@@ -65,6 +65,8 @@ _MEETS_M = 1e-6
 _ON_RING_M = 1e-6
 # Fractions of the distance from a to the D_safe zone at which the climb may end, tried in turn.
 _CLIMB_STARTS = (1.0, 0.5, 0.25, 0.0)
+# Rounds of adding the clusters a route around some clusters runs into (see _around_cluster).
+_AROUND_TRIES = 6
 
 
 @dataclass(frozen=True, eq=False)
@@ -359,32 +361,49 @@ def _visibility_route(ctx: GraphContext, a: Point3, b: Point3) -> tuple[Point3, 
 
 def _around_cluster(ctx: GraphContext, k: int, a: Point3, b: Point3) -> tuple[Point3, ...] | None:
     """The visibility shortest path when cluster ``k`` is the only one in the way, found around
-    that cluster alone; None when it is not valid in the whole free space (then the full search
-    decides).
+    that cluster alone and, while that path runs into other clusters, around those too (up to
+    :data:`_AROUND_TRIES` rounds); None when that does not settle (then the full search decides).
 
-    The region "boundary box minus cluster k" contains the whole free space, so its shortest
+    The region "boundary box minus some clusters" contains the whole free space, so its shortest
     path, when it lies in the free space, is the free space's shortest path too: the same length
-    as :func:`_visibility_route` finds, from a region of one cluster's corners instead of a
-    window of the city's (built once per cluster and kept: clusters are met again and again).
+    as :func:`_visibility_route` finds, from the corners of a few clusters instead of a window
+    of the city's. The one-cluster regions are kept: clusters are met again and again.
     """
-    space = ctx.cluster_spaces.get(k)
-    if space is None:
-        x0, y0, x1, y1 = ctx.boundary.bounds
-        shell = shapely.box(x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0)
-        space = free_space(shell.difference(Polygon(ctx.clusters[k].exterior)))
-        ctx.cluster_spaces[k] = space
-    # Walking the cluster's ring from a's nearest point to b's, the shorter way round, is a free
-    # path of the region: no shortest path is longer, so the search need not look farther.
-    ring = ctx.clusters[k].exterior
-    pa, pb = shapely.Point(a[:2]), shapely.Point(b[:2])
-    along = abs(ring.project(pa) - ring.project(pb))
-    walk = min(along, ring.length - along) + ring.distance(pa) + ring.distance(pb)
-    try:
-        route = connect(space, a[:2], b[:2], window=False, bound=walk + 1e-3)
-    except PlanningError:
-        return None
-    points = _lift(route, a[2], b[2])
-    return points if _flat_route_ok(ctx, route, points) else None
+    x0, y0, x1, y1 = ctx.boundary.bounds
+    shell = shapely.box(x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0)
+    around = [k]
+    for _ in range(_AROUND_TRIES):
+        space = ctx.cluster_spaces.get(k) if len(around) == 1 else None
+        if space is None:
+            blocked = shapely.union_all([Polygon(ctx.clusters[j].exterior) for j in around])
+            space = free_space(shell.difference(blocked))
+            if len(around) == 1:
+                ctx.cluster_spaces[k] = space
+        bound = math.inf
+        if len(around) == 1:
+            # Walking the cluster's ring from a's nearest point to b's, the shorter way round,
+            # is a free path of the region: no shortest path is longer, so the search need not
+            # look farther.
+            ring = ctx.clusters[k].exterior
+            pa, pb = shapely.Point(a[:2]), shapely.Point(b[:2])
+            along = abs(ring.project(pa) - ring.project(pb))
+            bound = min(along, ring.length - along) + ring.distance(pa) + ring.distance(pb) + 1e-3
+        try:
+            route = connect(space, a[:2], b[:2], window=False, bound=bound)
+        except PlanningError:
+            return None
+        points = _lift(route, a[2], b[2])
+        if _flat_route_ok(ctx, route, points):
+            return points
+        line = LineString(route)
+        hit = ctx.tree.query(line, predicate="intersects")
+        hit = [int(j) for j in hit if j not in around]
+        inside = shapely.length(shapely.intersection(ctx.clusters[hit], line)) > _MEETS_M
+        new = [j for j, yes in zip(hit, inside) if yes]
+        if not new:  # blocked by something else (the boundary, the 3D rule): no more to add
+            return None
+        around += new
+    return None
 
 
 def _top_route(
