@@ -8,7 +8,8 @@
   ``--preview``) must exist afterwards. Commands that need a vehicle (``upload``, ``download``,
   ``plan --upload``) go to MAVSDK's ``mission_raw_server`` (``tests/mavsdk_harness.py``) on a
   loopback port instead of the URL written; a ``download`` must give back the mission uploaded
-  before it. Other lines (``pip``, ``arducopter``, ``cd`` …) are not run.
+  before it. Other lines (``pip``, ``arducopter``, ``cd`` …) are not run. A plain block right
+  after a shell block is the output its last command prints: each line must appear, in order.
 * Synopsis blocks (plain ```): every ``--option`` written after ``mavplan SUBCOMMAND`` exists.
 * ``Expected …: 13 sweeps, 57 items, ~3.0 km, ~265 photos, coverage 1.000`` in a mission's README
   is compared with ``mavplan info --json`` of the file its command plans (``~``: within 2 %); a
@@ -54,6 +55,7 @@ class Command:
     line: int
     text: str
     argv: tuple[str, ...]  # after "mavplan"
+    shown_output: tuple[str, ...] = ()  # a plain block right after the command's block
 
     def __str__(self) -> str:
         return f"{self.doc.relative_to(ROOT)}:{self.line}: {self.text}"
@@ -63,6 +65,16 @@ def blocks(text: str) -> list[tuple[str, int, str]]:
     """(language, line number of the block's first line, body) of each fenced block."""
     return [(m.group(1).lower(), text.count("\n", 0, m.start(2)) + 1, m.group(2))
             for m in FENCE.finditer(text)]  # fmt: skip
+
+
+def shown_outputs(text: str) -> dict[int, tuple[str, ...]]:
+    """{first line of a shell block: lines of the plain block right after it (nothing but blank
+    lines between)}: the output the docs show for the block's last command."""
+    matches = list(FENCE.finditer(text))
+    return {text.count("\n", 0, m.start(2)) + 1: tuple(after.group(2).splitlines())
+            for m, after in zip(matches, matches[1:])
+            if m.group(1).lower() in SHELL_LANGS and not after.group(1)
+            and not text[m.end():after.start()].strip()}  # fmt: skip
 
 
 def logical_lines(body: str, first: int) -> list[tuple[int, str]]:
@@ -84,10 +96,13 @@ def logical_lines(body: str, first: int) -> list[tuple[int, str]]:
 
 def mavplan_commands(doc: Path) -> list[Command]:
     """The ``mavplan`` command lines of ``doc``'s shell blocks, in order."""
-    commands = []
-    for lang, first, body in blocks(doc.read_text()):
+    commands: list[Command] = []
+    source = doc.read_text()
+    outputs = shown_outputs(source)
+    for lang, first, body in blocks(source):
         if lang not in SHELL_LANGS:
             continue
+        in_block = len(commands)
         for line, text in logical_lines(body, first):
             text = text.strip().removeprefix("$ ")
             tokens = shlex.split(text, comments=True)
@@ -99,7 +114,26 @@ def mavplan_commands(doc: Path) -> list[Command]:
                 if segment and Path(segment[0]).name == "mavplan":
                     commands.append(Command(doc, line, text, tuple(segment[1:])))
                 segment = []
+        if first in outputs and len(commands) > in_block:
+            last = commands[-1]
+            commands[-1] = Command(last.doc, last.line, last.text, last.argv, outputs[first])
     return commands
+
+
+def assert_output_shown(command: Command, out: str) -> None:
+    """Each line the docs show appears in the command's output, in order; ``…`` stands for
+    anything (a whole line of it: lines left out), and planning times are not compared."""
+    def norm(line: str) -> str:
+        return re.sub(r"planned in \d+(\.\d+)? s", "planned in … s", line.rstrip())
+
+    actual = [norm(line) for line in out.splitlines()]
+    at = 0
+    for shown in command.shown_output:
+        if shown.strip() in ("…", "..."):
+            continue
+        pattern = re.compile(".*".join(re.escape(part) for part in norm(shown).split("…")))
+        at = next((k + 1 for k in range(at, len(actual)) if pattern.fullmatch(actual[k])), -1)
+        assert at > 0, f"{command}\n  the docs show {shown!r}; it printed:\n{out}"
 
 
 def needs_vehicle(argv: tuple[str, ...]) -> bool:
@@ -146,6 +180,8 @@ def test_the_docs_show_commands_to_run() -> None:
     found = {doc.relative_to(ROOT).as_posix(): mavplan_commands(doc) for doc in DOC_FILES}
     tutorial = [c.argv[0] for c in found["docs/tutorial.md"]]
     assert {"plan", "preview", "info", "upload", "download"} <= set(tutorial)
+    shown = {c.argv[0] for c in found["docs/tutorial.md"] if c.shown_output}
+    assert {"plan", "info"} <= shown  # the outputs the tutorial shows are compared
     for mission in (ROOT / "missions").glob("*/README.md"):
         assert any(c.argv[0] == "plan" for c in found[mission.relative_to(ROOT).as_posix()])
     assert any(c.argv[:1] == ("plan",) for c in found["README.md"])  # after `pip install … &&`
@@ -170,6 +206,7 @@ def test_every_command_in_the_docs_runs(doc: Path, tmp_path: Path, monkeypatch) 
             assert code == 0, f"{command}\n  exit {code}: {err.strip() or out.strip()}"
             for name in promised_files(command.argv):
                 assert (tmp_path / name).is_file(), f"{command}\n  did not write {name}"
+            assert_output_shown(command, out)
             if command.argv[0] == "upload":
                 uploaded = tmp_path / command.argv[1]
             elif "--upload" in command.argv:
