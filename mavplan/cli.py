@@ -430,11 +430,15 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if args.upload and not args.quiet:
         print(f"{args.upload}: uploaded and verified")
     if not args.quiet:
-        m = survey.metrics
+        from .mission.summary import summarize
+
+        # The figures of the mission as flown (takeoff, camera on through fixed-wing
+        # overshoots), the same that `mavplan info` prints for the file.
+        m, flown = survey.metrics, summarize(survey.mission)
         print(
-            f"{args.output}: {len(survey.mission.items)} items, {m.sweeps} sweeps, "
-            f"{m.path_length_m / 1000:.2f} km, {m.photos} photos, "
-            f"~{m.flight_time_s / 60:.1f} min, coverage {m.coverage_ratio:.3f}, "
+            f"{args.output}: {flown.items} items, {flown.sweeps} sweeps, "
+            f"{flown.path_length_m / 1000:.2f} km, {flown.photos} photos, "
+            f"~{flown.flight_time_s / 60:.1f} min, coverage {m.coverage_ratio:.3f}, "
             f"planned in {sum(survey.plan.timings.values()):.2f} s"
         )
     return 0

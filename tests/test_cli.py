@@ -388,3 +388,22 @@ def test_altitude_or_gsd_exactly_one_is_a_usage_error(tmp_path, capsys, args, fr
     err = capsys.readouterr().err
     assert err.startswith("mavplan: error: ") and err.count("\n") == 1 and fragment in err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("vehicle", ["multirotor", "fixedwing"])
+def test_plan_prints_the_figures_info_reads_from_the_file(tmp_path: Path, capsys, vehicle) -> None:
+    """What `plan` reports is what the file holds: photos include a fixed-wing's camera-on
+    overshoots, the length includes the takeoff climb (as `mavplan info` counts them)."""
+    import re
+
+    out = tmp_path / "u.plan"
+    assert main(["plan", *CONCAVE, "--vehicle", vehicle, "-o", str(out)]) == 0
+    said = capsys.readouterr().out
+    items, sweeps, km, photos, minutes = re.search(
+        r"(\d+) items, (\d+) sweeps, ([\d.]+) km, (\d+) photos, ~([\d.]+) min", said
+    ).groups()
+    assert main(["info", str(out), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert (int(items), int(sweeps), int(photos)) == (info["items"], info["sweeps"], info["photos"])
+    assert float(km) == pytest.approx(info["path_length_m"] / 1000, abs=0.005)
+    assert float(minutes) == pytest.approx(info["flight_time_s"] / 60, abs=0.05)
