@@ -32,6 +32,7 @@ import argparse
 import datetime as dt
 import os
 import platform
+import shlex
 import statistics
 import subprocess
 import sys
@@ -97,9 +98,10 @@ class Cell:
     runs: list[dict] = field(default_factory=list)
     errors: list[str] = field(default_factory=list)
 
-    def value(self, key: str) -> float | None:
+    def value(self, key: str, seeds: set[int] | None = None) -> float | None:
+        """The seeds' runs combined as METRICS says (only ``seeds`` if given)."""
         how = {m[0]: m[2] for m in METRICS}[key]
-        xs = [r[key] for r in self.runs]
+        xs = [r[key] for r in self.runs if seeds is None or r["seed"] in seeds]
         if not xs:
             return None
         return {"median": statistics.median, "mean": statistics.fmean, "min": min, "max": max}[
@@ -215,7 +217,7 @@ def run_case(case: MapCase, planners: tuple[str, ...], paper_seeds: int) -> None
                     f"({Path(where.filename).name}:{where.lineno})"
                 )
                 continue
-            cell.runs.append(result)
+            cell.runs.append(result | {"seed": seed})
             if seed == 0:
                 case.example[planner] = plan
         done = ", ".join(
@@ -261,7 +263,11 @@ def fmt(v: float | None, spec: str) -> str:
 
 
 def ratio(case: MapCase, key: str, base: str) -> float | None:
-    a, b = case.cells["mavplan"].value(key), case.cells.get(base, Cell()).value(key)
+    """mavplan's figure over the baseline's, on the seeds both planned (the paper variant may
+    have run on fewer)."""
+    mine, theirs = case.cells.get("mavplan", Cell()), case.cells.get(base, Cell())
+    common = {r["seed"] for r in mine.runs} & {r["seed"] for r in theirs.runs}
+    a, b = mine.value(key, common), theirs.value(key, common)
     # Below a metre of overlap (or a millisecond) the baseline's figure is ~0: no ratio.
     if a is None or b is None or b <= (1.0 if key == "overlap" else 1e-3 if key == "time" else 0):
         return None
@@ -485,7 +491,7 @@ def main() -> None:
     paper_seeds = args.seeds if args.paper_seeds is None else args.paper_seeds
     planners = tuple(p for p in PLANNERS if p in args.planners)
     bases = tuple(b for b in BASELINES if b in planners)
-    command = "python benchmarks/paper_tables.py " + " ".join(sys.argv[1:])
+    command = "python benchmarks/paper_tables.py " + shlex.join(sys.argv[1:])
     started = dt.datetime.now(dt.timezone.utc)
     load_before = uptime()
     t_all = time.perf_counter()
@@ -523,9 +529,9 @@ def main() -> None:
         for key in ("length", "turns"):
             r = mean_ratio(t1, key, "bcd")
             if r is not None:
-                verdict = "at most bcd's" if r <= 1.0 else "MORE than bcd's"
-                summary.append(f"Table 1 maps: mavplan {key} / bcd {key}, mean over maps = "
-                               f"{r:.3f} → mavplan's {key} is {verdict} on average")  # fmt: skip
+                verdict = "≤ 1: at most bcd's" if r <= 1.0 else "> 1: MORE than bcd's"
+                summary.append(f"Table 1 maps: mavplan / bcd {key}, mean over the maps = "
+                               f"{r:.3f} ({verdict} on average)")  # fmt: skip
     if t1 or t3:
         covs = [r["coverage"] for c in t1 + t3 for r in c.cells["mavplan"].runs]
         if covs:
