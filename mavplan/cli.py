@@ -30,14 +30,15 @@ DEFAULT_SPEED = {"multirotor": 5.0, "fixedwing": 15.0}
 DEFAULT_TURN_RADIUS = {"multirotor": 0.0, "fixedwing": 50.0}
 
 PLAN_EXAMPLE = """example:
-  mavplan plan missions/helsinki_centre/aoi.geojson --camera sony-a6000-16mm --altitude 60 \\
-      --obstacles missions/helsinki_centre/buildings.geojson -o helsinki.plan --preview h.png
+  mavplan plan missions/helsinki_centre/aoi.geojson \\
+      --obstacles missions/helsinki_centre/buildings.geojson \\
+      --camera sony-a6000-16mm --altitude 60 -o helsinki.plan --preview h.png
 """
 
 PREVIEW_EXAMPLE = """examples:
-  mavplan preview helsinki.plan --obstacles missions/helsinki_centre/buildings.geojson \\
-      -o helsinki.png
-  mavplan preview helsinki.plan -o helsinki.html   # map: SVG offline, OSM tiles online
+  mavplan preview helsinki.plan \\
+      --obstacles missions/helsinki_centre/buildings.geojson -o helsinki.png
+  mavplan preview helsinki.plan -o helsinki.html   # SVG offline, OSM online
 """
 
 
@@ -142,7 +143,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog="mavplan",
         description="Camera survey missions for drones over cities.",
         epilog="example:\n"
-        "  mavplan plan missions/concave/aoi.geojson --footprint 40 30 --altitude 60 -o out.plan\n"
+        "  mavplan plan missions/concave/aoi.geojson --footprint 40 30 \\\n"
+        "      --altitude 60 -o out.plan\n"
         "  mavplan info out.plan\n  mavplan preview out.plan -o out.png",
         formatter_class=_HelpFormatter,
     )
