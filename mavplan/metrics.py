@@ -129,7 +129,12 @@ def photo_footprints(
 
 
 def coverage_ratio(plan: Plan, target: BaseGeometry, resolution: float | None = None) -> float:
-    """C_ratio: share of raster cells of ``target`` whose centre is under a photo footprint."""
+    """C_ratio: share of raster cells of ``target`` whose centre is under a photo footprint.
+
+    Each sweep tests only the raster cells in its footprint strip's bounding box (the same test
+    as :func:`covered_mask`, so the same figure), not every cell of the map: a 2000 m city of
+    ~1800 sweeps on a 2 m raster takes a fraction of a second instead of seconds.
+    """
     if target.is_empty:
         return 1.0
     if resolution is None:
@@ -138,39 +143,56 @@ def coverage_ratio(plan: Plan, target: BaseGeometry, resolution: float | None = 
     xs = np.arange(minx + resolution / 2, maxx, resolution)
     ys = np.arange(miny + resolution / 2, maxy, resolution)
     gx, gy = np.meshgrid(xs, ys)
-    gx, gy = gx.ravel(), gy.ravel()
-    inside = shapely.contains_xy(target, gx, gy)
+    inside = shapely.contains_xy(target, gx.ravel(), gy.ravel()).reshape(gx.shape)
     if not inside.any():
         return 1.0
-    return float(covered_mask(plan, gx[inside], gy[inside]).mean())
+    covered = np.zeros(gx.shape, bool)
+    across, along = plan.footprint
+    reach = math.hypot(across / 2, along / 2)  # farthest a photo images from its centre
+    for s in plan.sweeps:
+        a, b = np.asarray(s.a[:2], float), np.asarray(s.b[:2], float)
+        lo, hi = np.minimum(a, b) - reach, np.maximum(a, b) + reach
+        i0, i1 = np.searchsorted(xs, lo[0]), np.searchsorted(xs, hi[0], side="right")
+        j0, j1 = np.searchsorted(ys, lo[1]), np.searchsorted(ys, hi[1], side="right")
+        if i0 >= i1 or j0 >= j1:
+            continue
+        sub_x, sub_y = gx[j0:j1, i0:i1].ravel(), gy[j0:j1, i0:i1].ravel()
+        covered[j0:j1, i0:i1] |= _imaged_by(s, sub_x, sub_y, across, along,
+                                            plan.trigger_distance).reshape(j1 - j0, i1 - i0)
+    return float(covered[inside].mean())
 
 
 def covered_mask(plan: Plan, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Which ground points (x, y) lie under at least one photo footprint.
-
-    Vectorised per sweep in its own frame (u along, v across): a point is imaged when
-    |v| ≤ across/2 and the nearest photo along the sweep is within along/2 of it.
-    """
+    """Which ground points (x, y) lie under at least one photo footprint."""
     across, along = plan.footprint
-    t = plan.trigger_distance
     covered = np.zeros(len(x), bool)
     for s in plan.sweeps:
-        a = np.asarray(s.a[:2])
-        d = np.asarray(s.b[:2]) - a
-        length = float(np.hypot(*d))
-        ux, uy = (d / length) if length > 0 else (1.0, 0.0)
-        px, py = x - a[0], y - a[1]
-        v = -px * uy + py * ux
-        near = np.abs(v) <= across / 2
-        u = px[near] * ux + py[near] * uy
-        offsets = photo_offsets(length, t)
-        j = np.clip(np.searchsorted(offsets, u), 1, max(1, len(offsets) - 1))
-        nearest = np.minimum(
-            np.abs(u - offsets[j - 1]), np.abs(u - offsets[np.minimum(j, len(offsets) - 1)])
-        )
-        idx = np.flatnonzero(near)
-        covered[idx[nearest <= along / 2]] = True
+        covered |= _imaged_by(s, x, y, across, along, plan.trigger_distance)
     return covered
+
+
+def _imaged_by(
+    s: Sweep, x: np.ndarray, y: np.ndarray, across: float, along: float, trigger: float
+) -> np.ndarray:
+    """Points under a photo of sweep ``s``, in the sweep's own frame (u along, v across): a
+    point is imaged when |v| ≤ across/2 and the nearest photo along the sweep is within along/2
+    of it."""
+    a = np.asarray(s.a[:2])
+    d = np.asarray(s.b[:2]) - a
+    length = float(np.hypot(*d))
+    ux, uy = (d / length) if length > 0 else (1.0, 0.0)
+    px, py = x - a[0], y - a[1]
+    v = -px * uy + py * ux
+    near = np.abs(v) <= across / 2
+    u = px[near] * ux + py[near] * uy
+    offsets = photo_offsets(length, trigger)
+    j = np.clip(np.searchsorted(offsets, u), 1, max(1, len(offsets) - 1))
+    nearest = np.minimum(
+        np.abs(u - offsets[j - 1]), np.abs(u - offsets[np.minimum(j, len(offsets) - 1)])
+    )
+    out = np.zeros(len(x), bool)
+    out[np.flatnonzero(near)[nearest <= along / 2]] = True
+    return out
 
 
 def path_overlap(plan: Plan) -> float:
