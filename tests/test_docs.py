@@ -14,8 +14,8 @@
 * ``Expected …: 13 sweeps, 57 items, ~3.0 km, ~265 photos, coverage 1.000`` in a mission's README
   is compared with ``mavplan info --json`` of the file its command plans (``~``: within 2 %); a
   parenthesis naming other options (``(`--planner grid`: 12 sweeps, …)``) is planned and checked
-  too. ``km`` is the planned path length (``planned_path_length_m``: takeoff climb and return
-  excluded, as docs/metrics.md defines path length).
+  too. ``km`` is the length of the mission as flown (``path_length_m``, takeoff climb
+  included), the figure ``mavplan plan`` prints.
 * ``docs/cli.md``'s reference section is generated from the argparse parser
   (``python tests/test_docs.py`` rewrites it) and must match it.
 * Every ``--help`` fits one screen (≤ 40 lines of ≤ 100 columns) and shows an example.
@@ -299,7 +299,7 @@ def expectations(readme: Path) -> list[tuple[Command, list[str], dict]]:
 
 def _actual(info: dict, unit: str) -> float:
     if unit == "km":
-        return info["survey"].get("planned_path_length_m", info["path_length_m"]) / 1000
+        return info["path_length_m"] / 1000
     if unit == "coverage":
         return info["survey"]["coverage_ratio"]
     return info[unit]
