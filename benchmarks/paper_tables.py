@@ -15,10 +15,9 @@ the map's seed and the planner's (ACO) seed.
 
 Per (map, planner), over the seeds: median planning time (wall clock of ``plan()``), mean path
 length, turns, path overlapping, sweeps, photos (docs/metrics.md), worst coverage ratio of the
-reachable free space (the raster and ``covered_mask`` of ``mavplan.metrics.coverage_ratio`` at
-2 m cells, as route_quality.py, evaluated tile by tile: :func:`coverage_ratio_tiled`), and the
-worst clearance breach (metres of path inside a D_safe zone, ``path_violations`` with
-``obstacle_set(problem_obstacles(problem), d_safe)``; must be 0).
+reachable free space (``plan_metrics(..., target=reachable, resolution=2.0)`` as
+route_quality.py), and the worst clearance breach (metres of path inside a D_safe zone,
+``path_violations`` with ``obstacle_set(problem_obstacles(problem), d_safe)``; must be 0).
 Ratios mavplan / baseline are per map, then averaged over maps. A planner that raises on a map is
 reported as failed with its error.
 
@@ -38,7 +37,7 @@ import subprocess
 import sys
 import time
 import traceback
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -58,7 +57,7 @@ from maps import (  # noqa: E402
 )
 
 from mavplan.camera import camera_imaging, camera_preset, footprint_imaging  # noqa: E402
-from mavplan.metrics import covered_mask, plan_metrics, polyline  # noqa: E402
+from mavplan.metrics import plan_metrics, polyline  # noqa: E402
 from mavplan.model import Plan, Vehicle  # noqa: E402
 from mavplan.planners import get_planner  # noqa: E402
 from mavplan.planning.clearance import (  # noqa: E402
@@ -140,51 +139,12 @@ def helsinki_problem() -> Problem:
     return problem
 
 
-def coverage_ratio_tiled(plan: Plan, target, resolution: float, tile: float = 200.0) -> float:
-    """:func:`mavplan.metrics.coverage_ratio` (same raster, same :func:`covered_mask`), evaluated
-    tile by tile with only the sweeps that can reach each tile: the same figure, ~10× faster on
-    the 2000 m maps (the metric tests every raster point against every sweep)."""
-    if target.is_empty:
-        return 1.0
-    minx, miny, maxx, maxy = target.bounds
-    xs = np.arange(minx + resolution / 2, maxx, resolution)
-    ys = np.arange(miny + resolution / 2, maxy, resolution)
-    gx, gy = np.meshgrid(xs, ys)
-    gx, gy = gx.ravel(), gy.ravel()
-    inside = shapely.contains_xy(target, gx, gy)
-    if not inside.any():
-        return 1.0
-    x, y = gx[inside], gy[inside]
-    legs = [leg for leg in plan.legs if leg.kind == "sweep"]
-    if not legs:
-        return 0.0
-    ends = np.array([(*leg.start[:2], *leg.end[:2]) for leg in legs])
-    margin = max(plan.footprint) + 1.0  # farther from a sweep's box, no photo reaches a point
-    lo_x = np.minimum(ends[:, 0], ends[:, 2]) - margin
-    hi_x = np.maximum(ends[:, 0], ends[:, 2]) + margin
-    lo_y = np.minimum(ends[:, 1], ends[:, 3]) - margin
-    hi_y = np.maximum(ends[:, 1], ends[:, 3]) + margin
-    tx = ((x - minx) // tile).astype(np.int64)
-    ty = ((y - miny) // tile).astype(np.int64)
-    key = tx * (int(ty.max()) + 1) + ty
-    order = np.argsort(key, kind="stable")
-    bounds = np.flatnonzero(np.diff(key[order])) + 1
-    covered = np.zeros(len(x), bool)
-    for idx in np.split(order, bounds):
-        x0, x1, y0, y1 = x[idx].min(), x[idx].max(), y[idx].min(), y[idx].max()
-        near = np.flatnonzero((lo_x <= x1) & (hi_x >= x0) & (lo_y <= y1) & (hi_y >= y0))
-        if len(near):
-            sub = replace(plan, legs=tuple(legs[i] for i in near))
-            covered[idx] = covered_mask(sub, x[idx], y[idx])
-    return float(covered.mean())
-
-
 def run_one(planner: str, problem: Problem, target) -> tuple[dict, Plan]:
     t0 = time.perf_counter()
     plan = get_planner(planner).plan(problem)
     elapsed = time.perf_counter() - t0
-    m = plan_metrics(plan, speed=problem.vehicle.cruise_speed)
-    coverage = coverage_ratio_tiled(plan, target, COVERAGE_RESOLUTION_M)
+    m = plan_metrics(plan, speed=problem.vehicle.cruise_speed, target=target,
+                     resolution=COVERAGE_RESOLUTION_M)  # fmt: skip
     rule = obstacle_set(problem_obstacles(problem), problem.vehicle.d_safe)
     bad = path_violations(rule, polyline(plan))
     return {
@@ -194,7 +154,7 @@ def run_one(planner: str, problem: Problem, target) -> tuple[dict, Plan]:
         "overlap": m.path_overlap_m,
         "sweeps": m.sweeps,
         "photos": m.photos,
-        "coverage": coverage,
+        "coverage": m.coverage_ratio,
         "through": sum(v.length_m for v in bad),
         "timings": dict(plan.timings),
     }, plan
