@@ -26,12 +26,12 @@ from shapely.geometry import LineString, Point
 
 from mavplan.cli import main
 from mavplan.formats import read_mission, write_mission
+from mavplan.formats.atomic import write_bytes_atomic
 from mavplan.mission.items import NAV_TAKEOFF
 from mavplan.preview.html import LEAFLET_JS, LEAFLET_VERSION
 from mavplan.preview.layers import read_layers
 from mavplan.preview.png import write_png
 from mavplan.preview.style import COLORS
-from mavplan.preview.write import write_bytes_atomic
 
 ROOT = Path(__file__).resolve().parents[1]
 BUILDINGS = ROOT / "missions/helsinki_centre/buildings.geojson"

@@ -19,18 +19,24 @@ os.umask(_UMASK)
 
 
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` (UTF-8, newlines untranslated) to ``path`` atomically.
+    """Write ``text`` (UTF-8, newlines untranslated) to ``path`` atomically (see
+    :func:`write_bytes_atomic`)."""
+    write_bytes_atomic(path, text.encode("utf-8"))
 
-    The text goes to a temporary file in the target's directory (same file system, so the final
-    rename is atomic), is flushed and fsynced, then renamed over the target with
+
+def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically.
+
+    The bytes go to a temporary file in the target's directory (same file system, so the final
+    rename is atomic), are flushed and fsynced, then renamed over the target with
     :func:`os.replace`. On any exception the temporary file is removed and the exception
     re-raised; an existing target is then left untouched.
     """
     target = Path(path)
     fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
             f.flush()
             os.fsync(f.fileno())
         os.chmod(tmp_name, 0o666 & ~_UMASK)

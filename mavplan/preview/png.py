@@ -20,9 +20,9 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
+from ..formats.atomic import write_bytes_atomic
 from .layers import PreviewLayers
 from .style import COLORS, nice_length
-from .write import write_bytes_atomic
 
 BUILDING_CMAP = LinearSegmentedColormap.from_list(
     "buildings", [COLORS["building_low"], COLORS["building_high"]]
