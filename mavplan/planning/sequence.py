@@ -857,13 +857,20 @@ def _sweep_costs(ends, start, end, cost: CostFn | None) -> np.ndarray:
     dst = np.r_[0:n_ends, n_ends + 1]
     c = np.zeros((m, m))
     if cost is None:
-        # Plain distances, one coordinate at a time: no (M², dim) arrays.
-        exits, entries = nodes[src], nodes[dst]
-        block = np.zeros((src.size, dst.size))
+        # Plain distances written straight into their block of c, one coordinate at a time: no
+        # (M², dim) arrays and no block copies (for 1800 sweeps c is 100 MB: each pass counts).
+        exits = nodes[src]
+        view = c[: n_ends + 1, :n_ends]
+        step = np.empty_like(view)
         for k in range(nodes.shape[1]):
-            step = np.subtract.outer(exits[:, k], entries[:, k])
-            block += np.multiply(step, step, out=step)
-        block = np.sqrt(block, out=block)
+            target = view if k == 0 else step
+            np.subtract.outer(exits[:, k], nodes[:n_ends, k], out=target)
+            np.multiply(target, target, out=target)
+            if k:
+                view += step
+        np.sqrt(view, out=view)
+        c[: n_ends + 1, n_ends + 1] = np.sqrt(((exits - nodes[n_ends + 1]) ** 2).sum(axis=1))
+        return c
     else:
         exits, entries = nodes[src], nodes[dst]
         pairs = src.size * dst.size
