@@ -700,25 +700,23 @@ def _neighbours(
 def _smallest(key: np.ndarray, k: int) -> np.ndarray:
     """Column indices of the k smallest entries of each row, in ascending order (ties by index).
 
-    Same result as ``argsort(kind="stable")[:, :k]``, in O(n) per row instead of O(n log n):
-    a partition finds the k-th value, every entry below it and the lowest-index entries equal to
-    it are kept (exactly k per row), and only those are sorted.
+    Same result as ``argsort(kind="stable")[:, :k]``, in O(n) per row instead of O(n log n): a
+    partition finds each row's k + 1 smallest, which are sorted by (value, index); where the k-th
+    and (k+1)-th values tie, the partition may have kept the wrong one of the tied entries, so
+    those (rare) rows are sorted in full.
     """
     n = key.shape[1]
     if k >= n:
         return np.argsort(key, axis=1, kind="stable")
-    kth = np.partition(key, k - 1, axis=1)[:, k - 1 : k]
-    keep = key <= kth
-    over = np.flatnonzero(keep.sum(axis=1) > k)  # rows with ties at the k-th value
-    if over.size:
-        sub = key[over]
-        less = sub < kth[over]
-        ties = sub == kth[over]
-        need = k - less.sum(axis=1, keepdims=True)
-        keep[over] = less | (ties & (np.cumsum(ties, axis=1) <= need))
-    cols = np.nonzero(keep)[1].reshape(key.shape[0], k)  # ascending index in each row
-    order = np.argsort(np.take_along_axis(key, cols, axis=1), axis=1, kind="stable")
-    return np.take_along_axis(cols, order, axis=1)
+    part = np.argpartition(key, k, axis=1)[:, : k + 1]
+    vals = np.take_along_axis(key, part, axis=1)
+    order = np.lexsort((part, vals), axis=-1)
+    part = np.take_along_axis(part, order, axis=1)
+    vals = np.take_along_axis(vals, order, axis=1)
+    tied = np.flatnonzero(vals[:, k - 1] == vals[:, k])
+    if tied.size:
+        part[tied, :k] = np.argsort(key[tied], axis=1, kind="stable")[:, :k]
+    return np.ascontiguousarray(part[:, :k])
 
 
 def _or_opt_pass(y, x, start, end, c, tol, nbrs) -> int:
