@@ -272,7 +272,7 @@ class _Tables:
     slot_off: np.ndarray  # (ants,) ant k's offset in a flattened (ants, c + 1) gather
 
 
-def _tables(col: _Colony, cand: np.ndarray, visibility, ants: int, key: np.ndarray) -> _Tables:
+def _tables(col: _Colony, cand: np.ndarray, visibility, ants: int) -> _Tables:
     """``visibility(values)`` is η^β of cost values (see :func:`_run_colony`)."""
     r_rows, width = cand.shape
     m_entries = col.cost.shape[1]
@@ -285,7 +285,9 @@ def _tables(col: _Colony, cand: np.ndarray, visibility, ants: int, key: np.ndarr
     return _Tables(
         cand=cand,
         flat=flat,
-        eta_b=visibility(key.reshape(-1).take(flat)),
+        eta_b=visibility(
+            np.where(col.invalid.reshape(-1).take(flat), np.inf, col.cost.reshape(-1).take(flat))
+        ),
         block=block,
         cells=(cells[None] + offset[:, None, None]).reshape(-1, width + 1),
         offset=offset,
@@ -362,11 +364,14 @@ def _run_colony(col: _Colony, params: AcoParams) -> tuple[np.ndarray, int]:
     ants = params.ants_for(n_items)
     steps = n_items - 1 if col.closed else n_items
 
-    key = np.where(col.invalid, np.inf, col.cost)
+    def key_rows(rows: slice | int) -> np.ndarray:
+        # Connection costs with the entries never allowed from each row set to +inf (a copy).
+        return np.where(col.invalid[rows], np.inf, col.cost[rows])
+
     n_invalid = int(col.invalid.sum(axis=1).max())
     width = (2 if col.paired else 1) * params.candidates + n_invalid  # a sweep has two entries
     width = m_entries if params.candidates == 0 else min(m_entries, width)
-    cand = np.ascontiguousarray(_smallest(key, width))
+    cand = np.ascontiguousarray(_smallest_rows(key_rows, r_rows, width))
     typical = _typical(col.cost)
 
     def visibility(values: np.ndarray) -> np.ndarray:
@@ -377,14 +382,14 @@ def _run_colony(col: _Colony, params: AcoParams) -> tuple[np.ndarray, int]:
             return np.minimum(eta**params.beta, _MAX_VISIBILITY)
 
     def eta_b_row(row: int) -> np.ndarray:
-        return visibility(key[row])
+        return visibility(key_rows(row))
 
     # The trail is stored as τ / scale: evaporation (Eq. 4) only shrinks ``scale``, and a factor
     # common to all τ cancels in Eq. 3, so the weights use the stored values directly.
     tau = np.full((r_rows, m_entries), float(ants) * params.deposit)
     scale = 1.0
 
-    tab = _tables(col, cand, visibility, ants, key)
+    tab = _tables(col, cand, visibility, ants)
     elite = params.elitist_for(ants)
     best_len = math.inf
     best_rows = best_picks = np.empty(0, np.intp)
@@ -684,17 +689,41 @@ def _neighbours(
     with the cheapest c[v, w] (``out_of``): or-opt only inserts next to these (the first
     ``_NEIGHBOURS``), the long-route 2-opt only reconnects to them. ``symmetric``: the costs
     between route nodes are symmetric and ``into`` is ``out_of``."""
-    key = np.array(c, dtype=float)
-    np.fill_diagonal(key, np.inf)
-    if start != end:  # nothing leaves the end point or enters the start point
-        key[end, :] = np.inf
-        key[:, start] = np.inf
-    k = min(count, key.shape[0] - 1)
-    out_of = _smallest(key, k)
+    m = c.shape[0]
+
+    def masked(rows: slice, transpose: bool) -> np.ndarray:
+        # Rows of c (or of c.T) with no self-connection, nothing leaving the end point and
+        # nothing entering the start point (a copy).
+        block = np.array(c[:, rows].T if transpose else c[rows], dtype=float)
+        r = np.arange(m)[rows]
+        block[np.arange(len(r)), r] = np.inf
+        if start != end:
+            if transpose:
+                block[:, end] = np.inf
+                block[r == start, :] = np.inf
+            else:
+                block[r == end, :] = np.inf
+                block[:, start] = np.inf
+        return block
+
+    k = min(count, m - 1)
+    out_of = _smallest_rows(lambda rows: masked(rows, False), m, k)
     if symmetric:  # costs between route nodes are symmetric: one list serves both (long routes)
         return out_of, out_of
-    into = _smallest(np.ascontiguousarray(key.T), k)
+    into = _smallest_rows(lambda rows: masked(rows, True), m, k)
     return into, out_of
+
+
+# Rows per block when lists are taken from a large matrix: blocks of a few MB stay in cache and
+# no matrix-sized temporary is made.
+_ROW_BLOCK = 256
+
+
+def _smallest_rows(rows_of, n_rows: int, k: int) -> np.ndarray:
+    """:func:`_smallest` of the matrix whose rows ``rows_of(slice)`` returns, block by block."""
+    parts = [_smallest(rows_of(slice(r, min(r + _ROW_BLOCK, n_rows))), k)
+             for r in range(0, n_rows, _ROW_BLOCK)]  # fmt: skip
+    return np.concatenate(parts) if parts else np.empty((0, k), np.intp)
 
 
 def _smallest(key: np.ndarray, k: int) -> np.ndarray:
