@@ -886,16 +886,19 @@ def _sweep_costs(ends, start, end, cost: CostFn | None) -> np.ndarray:
     if cost is None:
         # Plain distances written straight into their block of c, one coordinate at a time: no
         # (M², dim) arrays and no block copies (for 1800 sweeps c is 100 MB: each pass counts).
+        # Block by block of rows, so that the temporaries stay in cache and c is written once.
         exits = nodes[src]
-        view = c[: n_ends + 1, :n_ends]
-        step = np.empty_like(view)
-        for k in range(nodes.shape[1]):
-            target = view if k == 0 else step
-            np.subtract.outer(exits[:, k], nodes[:n_ends, k], out=target)
-            np.multiply(target, target, out=target)
-            if k:
-                view += step
-        np.sqrt(view, out=view)
+        step = np.empty((min(_ROW_BLOCK, exits.shape[0]), n_ends))
+        for r0 in range(0, exits.shape[0], _ROW_BLOCK):
+            r1 = min(r0 + _ROW_BLOCK, exits.shape[0])
+            view, tmp = c[r0:r1, :n_ends], step[: r1 - r0]
+            for k in range(nodes.shape[1]):
+                target = view if k == 0 else tmp
+                np.subtract.outer(exits[r0:r1, k], nodes[:n_ends, k], out=target)
+                np.multiply(target, target, out=target)
+                if k:
+                    view += tmp
+            np.sqrt(view, out=view)
         c[: n_ends + 1, n_ends + 1] = np.sqrt(((exits - nodes[n_ends + 1]) ** 2).sum(axis=1))
         return c
     else:
