@@ -28,7 +28,6 @@ boustrophedon order from the end nearest the vehicle, between cells the walk dec
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -42,7 +41,7 @@ from ..model import Plan
 from ..planning.connect import free_space
 from ..planning.direction import heading_deg, minimum_width_direction
 from ..planning.free_space import extract_free_space
-from ..planning.path_search import assemble_plan, build_path, edge_reach
+from ..planning.path_search import assemble_plan, build_path, edge_reach, stage_clock
 from ..planning.problem import Problem, polygons_of
 from ..planning.sweep_fitting import MIN_SWEEP_M, LineCutter, complete_coverage
 
@@ -439,14 +438,7 @@ class BcdPlanner:
 
 def plan_bcd(problem: Problem, complete: bool = False) -> Plan:
     """The BCD baseline's plan for ``problem`` (see the module docstring)."""
-    timings: dict[str, float] = {}
-    clock = time.perf_counter()
-
-    def lap(stage: str) -> None:
-        nonlocal clock
-        now = time.perf_counter()
-        timings[stage] = now - clock
-        clock = now
+    timings, lap = stage_clock()
 
     fs = extract_free_space(problem)
     target, flight = fs.free_target, fs.flight

@@ -22,7 +22,6 @@ region, coverage completion, 2-opt/or-opt polish); see ``benchmarks/ablation.py`
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
@@ -39,7 +38,7 @@ from .connect import free_space
 from .direction import candidate_directions, heading_deg, span_direction
 from .environment import ObstacleModel, environment_model
 from .free_space import FreeSpaceModel, extract_free_space
-from .path_search import assemble_plan, build_path, edge_reach
+from .path_search import assemble_plan, build_path, edge_reach, stage_clock
 from .problem import Problem, polygons_of
 from .sequence import AcoParams, order_sweeps, serpentine, zamboni_order
 from .sweep_fitting import (
@@ -107,14 +106,7 @@ class FootprintSweepPlanner:
 def plan_footprint_sweeps(
     problem: Problem, config: SweepPlannerConfig = DEFAULT, name: str = "mavplan"
 ) -> Plan:
-    timings: dict[str, float] = {}
-    clock = time.perf_counter()
-
-    def lap(stage: str) -> None:
-        nonlocal clock
-        now = time.perf_counter()
-        timings[stage] = now - clock
-        clock = now
+    timings, lap = stage_clock()
 
     modelled = environment_model(problem, config.obstacle_model)
     lap("environment")

@@ -8,6 +8,7 @@ before the camera starts (and keeps flying straight until it stops).
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -27,6 +28,20 @@ XY = tuple[float, float]
 MULTIROTOR_END_MARGIN_M = 3.0
 # Fixed-wing lead-in / overshoot never shorter than this, even for a tiny turn radius.
 MIN_FIXED_WING_RUN_M = 10.0
+
+
+def stage_clock() -> tuple[dict[str, float], Callable[[str], None]]:
+    """Per-stage wall-clock times for :attr:`Plan.timings`: ``timings, lap = stage_clock()``, then
+    ``lap(name)`` after each stage records the time since the previous lap (or the call)."""
+    timings: dict[str, float] = {}
+    clock = [time.perf_counter()]
+
+    def lap(stage: str) -> None:
+        now = time.perf_counter()
+        timings[stage] = now - clock[0]
+        clock[0] = now
+
+    return timings, lap
 
 
 def edge_reach(problem: Problem) -> float:
