@@ -229,15 +229,19 @@ def test_html_map_loads_offline_in_chromium_without_js_errors(helsinki, tmp_path
     assert group is not None and group.group(1).count('<polyline class="sweep"') == 30
 
 
+# A local copy of the pinned Leaflet's dist/ (.ci/run fetches it with `npm pack leaflet@1.9.4`).
+LEAFLET_DIST = os.environ.get("MAVPLAN_LEAFLET_DIST", "")
+
+
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (apt-get install chromium)")
+@pytest.mark.skipif(
+    not (Path(LEAFLET_DIST) / "leaflet.js").is_file() if LEAFLET_DIST else True,
+    reason=f"set MAVPLAN_LEAFLET_DIST to a leaflet {LEAFLET_VERSION} dist/ directory "
+    "(npm pack leaflet@1.9.4) to test the online map",
+)
 def test_html_map_builds_the_leaflet_map_when_leaflet_loads(helsinki, tmp_path) -> None:
     """The online branch, with Leaflet served from a local copy of the npm package's dist/."""
-    dist = os.environ.get("MAVPLAN_LEAFLET_DIST")
-    if not dist or not (Path(dist) / "leaflet.js").is_file():
-        pytest.skip(
-            f"set MAVPLAN_LEAFLET_DIST to a leaflet {LEAFLET_VERSION} dist/ directory "
-            "(npm pack leaflet@1.9.4) to test the online map"
-        )
+    dist = LEAFLET_DIST
     site = tmp_path / "site"
     shutil.copytree(dist, site / "dist")
     page = helsinki["html"].read_text(encoding="utf-8")
