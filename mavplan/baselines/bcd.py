@@ -40,7 +40,7 @@ from ..errors import PlanningError
 from ..model import Plan
 from ..planning.connect import free_space
 from ..planning.direction import heading_deg, minimum_width_direction
-from ..planning.free_space import extract_free_space
+from ..planning.free_space import extract_free_space, require_survey
 from ..planning.path_search import assemble_plan, build_path, edge_reach, stage_clock
 from ..planning.problem import Problem, polygons_of
 from ..planning.sweep_fitting import MIN_SWEEP_M, LineCutter, complete_coverage
@@ -441,11 +441,8 @@ def plan_bcd(problem: Problem, complete: bool = False) -> Plan:
     timings, lap = stage_clock()
 
     fs = extract_free_space(problem)
+    require_survey(fs)
     target, flight = fs.free_target, fs.flight
-    if target.is_empty or target.area < 1.0:
-        raise PlanningError(
-            "nothing left to survey: obstacles and no-fly zones cover the whole AOI"
-        )
     lap("free_space")
 
     angle = minimum_width_direction(Polygon(problem.area.exterior))
@@ -475,11 +472,5 @@ def plan_bcd(problem: Problem, complete: bool = False) -> Plan:
     lap("connections")
 
     return assemble_plan(
-        problem,
-        legs,
-        planner="bcd",
-        direction_deg=heading_deg(angle),
-        boundary=fs.boundary,
-        keep_out=fs.keep_out,
-        timings=timings,
+        problem, legs, fs, planner="bcd", direction_deg=heading_deg(angle), timings=timings
     )

@@ -11,16 +11,14 @@ go around holes and no-fly zones.
 
 from __future__ import annotations
 
-import time
-
 from shapely.geometry import Polygon
 
 from ..errors import PlanningError
 from ..model import Plan
 from ..planning.connect import free_space
 from ..planning.direction import heading_deg, minimum_width_direction
-from ..planning.free_space import extract_free_space
-from ..planning.path_search import assemble_plan, build_path, edge_reach
+from ..planning.free_space import extract_free_space, require_survey
+from ..planning.path_search import assemble_plan, build_path, edge_reach, stage_clock
 from ..planning.problem import Problem
 from ..planning.sequence import serpentine
 from ..planning.sweep_fitting import fit_band_sweeps
@@ -38,42 +36,26 @@ class GridPlanner:
 
 
 def plan_grid(problem: Problem) -> Plan:
-    timings: dict[str, float] = {}
-    t0 = time.perf_counter()
+    timings, lap = stage_clock()
     fs = extract_free_space(problem)
-    target, free = fs.free_target, fs.flight
-    if target.is_empty or target.area < 1.0:
-        raise PlanningError(
-            "nothing left to survey: obstacles and no-fly zones cover the whole AOI"
-        )
-    timings["free_space"] = time.perf_counter() - t0
+    require_survey(fs)
+    lap("free_space")
 
-    t0 = time.perf_counter()
     angle = minimum_width_direction(Polygon(problem.area.exterior))
-    timings["direction"] = time.perf_counter() - t0
+    lap("direction")
 
-    t0 = time.perf_counter()
     img = problem.imaging
-    bands = fit_band_sweeps(target, free, angle, img.spacing, edge_reach(problem))
-    timings["sweep_fitting"] = time.perf_counter() - t0
+    bands = fit_band_sweeps(fs.free_target, fs.flight, angle, img.spacing, edge_reach(problem))
     if not any(bands):
         raise PlanningError("no sweep fits in the free space; lower the altitude or --dsafe")
+    lap("sweep_fitting")
 
-    t0 = time.perf_counter()
     ordered = serpentine(bands)
-    timings["ordering"] = time.perf_counter() - t0
+    lap("ordering")
 
-    t0 = time.perf_counter()
-    space = free_space(free)
-    legs = build_path(problem, ordered, space)
-    timings["path_search"] = time.perf_counter() - t0
+    legs = build_path(problem, ordered, free_space(fs.flight))
+    lap("path_search")
 
     return assemble_plan(
-        problem,
-        legs,
-        planner="grid",
-        direction_deg=heading_deg(angle),
-        boundary=fs.boundary,
-        keep_out=fs.keep_out,
-        timings=timings,
+        problem, legs, fs, planner="grid", direction_deg=heading_deg(angle), timings=timings
     )

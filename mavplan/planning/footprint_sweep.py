@@ -37,7 +37,7 @@ from .clearance import obstacle_set, problem_obstacles
 from .connect import free_space
 from .direction import candidate_directions, heading_deg, span_direction
 from .environment import ObstacleModel, environment_model
-from .free_space import FreeSpaceModel, extract_free_space
+from .free_space import FreeSpaceModel, extract_free_space, require_survey
 from .path_search import assemble_plan, build_path, edge_reach, stage_clock
 from .problem import Problem, polygons_of
 from .sequence import AcoParams, order_sweeps, serpentine, zamboni_order
@@ -111,10 +111,7 @@ def plan_footprint_sweeps(
     modelled = environment_model(problem, config.obstacle_model)
     lap("environment")
     fs = extract_free_space(modelled)
-    if fs.target.is_empty or fs.reachable.area < 1.0:
-        raise PlanningError(
-            "nothing left to survey: obstacles and no-fly zones cover the whole AOI"
-        )
+    require_survey(fs)
     lap("free_space")
 
     img = problem.imaging
@@ -152,12 +149,7 @@ def plan_footprint_sweeps(
 
     main_direction = fitted[0][0] if fitted else 0.0
     return assemble_plan(
-        problem,
-        legs,
-        planner=name,
-        direction_deg=heading_deg(main_direction),
-        boundary=fs.boundary,
-        keep_out=fs.keep_out,
+        problem, legs, fs, planner=name, direction_deg=heading_deg(main_direction),
         timings=timings,
     )
 

@@ -19,6 +19,7 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
+from ..errors import PlanningError
 from .path_search import flight_boundary
 from .problem import Problem, inflate, polygons_of
 
@@ -92,3 +93,12 @@ def _home_component(region: BaseGeometry, home: tuple[float, float]) -> BaseGeom
         return region
     here = shapely.Point(home)
     return min(parts, key=lambda p: p.distance(here))
+
+
+def require_survey(model: FreeSpaceModel) -> None:
+    """Raise the planners' one error for an AOI with nothing left to image (every planner checks
+    the same thing: the reachable ground to image, not the raw AOI)."""
+    if model.reachable.is_empty or model.reachable.area < 1.0:
+        raise PlanningError(
+            "nothing left to survey: obstacles and no-fly zones cover the whole AOI"
+        )

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
@@ -19,6 +20,9 @@ from shapely.ops import nearest_points
 from ..model import Leg, Plan, Point3
 from .connect import FreeSpace, connect, is_free
 from .problem import Problem
+
+if TYPE_CHECKING:  # free_space imports this module
+    from .free_space import FreeSpaceModel
 
 XY = tuple[float, float]
 
@@ -169,15 +173,15 @@ def _lift(points: list[XY], z: float) -> tuple[Point3, ...]:
 def assemble_plan(
     problem: Problem,
     legs: tuple[Leg, ...],
+    model: FreeSpaceModel,
     *,
     planner: str,
     direction_deg: float,
-    boundary: Polygon,
-    keep_out: tuple[Polygon, ...],
     timings: dict[str, float],
 ) -> Plan:
     """The :class:`~mavplan.model.Plan` every planner returns: its legs plus the problem's
-    imaging figures, from p back to p."""
+    imaging figures, from p back to p, with the flight boundary and keep-out footprints of the
+    free-space ``model`` it planned in (the geofence is built from them)."""
     img = problem.imaging
     return Plan(
         legs=legs,
@@ -189,7 +193,7 @@ def assemble_plan(
         footprint=(img.footprint_across, img.footprint_along),
         planner=planner,
         direction_deg=direction_deg,
-        boundary=boundary,
-        keep_out=keep_out,
+        boundary=model.boundary,
+        keep_out=model.keep_out,
         timings=timings,
     )
