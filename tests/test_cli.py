@@ -132,6 +132,11 @@ def _polygon(coords) -> str:
 
 
 SQUARE = [[24.94, 60.17], [24.95, 60.17], [24.95, 60.175], [24.94, 60.175], [24.94, 60.17]]
+
+
+def _square(tmp_path: Path, *options: str, footprint: tuple[str, str] = ("40", "30")) -> list[str]:
+    """Arguments planning the SQUARE area with a footprint and ``options``."""
+    return [_write(tmp_path, "a.geojson", _polygon(SQUARE)), "--footprint", *footprint, *options]
 BAD_INPUTS = {
     "latitude out of range": (
         lambda t: [_write(t, "a.geojson", _polygon([[-120, 95.0], [-119, 95], [-119, 96],
@@ -181,33 +186,27 @@ BAD_INPUTS = {
         "the camera footprint (400 x 300 m) is larger than the AOI",
     ),
     "altitude above H_max": (
-        lambda t: [_write(t, "a.geojson", _polygon(SQUARE)), "--footprint", "40", "30",
-                   "--altitude", "200"],
+        lambda t: _square(t, "--altitude", "200"),
         "altitude 200 m is above H_max 150 m; fly lower or raise --hmax",
     ),
     "altitude below H_min": (
-        lambda t: [_write(t, "a.geojson", _polygon(SQUARE)), "--footprint", "40", "30",
-                   "--altitude", "10"],
+        lambda t: _square(t, "--altitude", "10"),
         "altitude 10 m is below H_min 25 m",
     ),
     "negative altitude": (
-        lambda t: [_write(t, "a.geojson", _polygon(SQUARE)), "--footprint", "40", "30",
-                   "--altitude", "-60"],
+        lambda t: _square(t, "--altitude", "-60"),
         "argument --altitude: must be a positive number, got -60",
     ),
     "NaN speed": (
-        lambda t: [_write(t, "a.geojson", _polygon(SQUARE)), "--footprint", "40", "30",
-                   "--altitude", "60", "--speed", "nan"],
+        lambda t: _square(t, "--altitude", "60", "--speed", "nan"),
         "argument --speed: 'nan' is not a finite number",
     ),
     "negative footprint": (
-        lambda t: [_write(t, "a.geojson", _polygon(SQUARE)), "--footprint", "-40", "30",
-                   "--altitude", "60"],
+        lambda t: _square(t, "--altitude", "60", footprint=("-40", "30")),
         "argument --footprint: must be a positive number, got -40",
     ),
     "overlap of 100 %": (
-        lambda t: [_write(t, "a.geojson", _polygon(SQUARE)), "--footprint", "40", "30",
-                   "--altitude", "60", "--side-overlap", "100"],
+        lambda t: _square(t, "--altitude", "60", "--side-overlap", "100"),
         "side overlap must be a percentage in [0, 100)",
     ),
     "missing file": (
@@ -228,13 +227,11 @@ BAD_INPUTS = {
         "has no 'height' property",
     ),
     "home swapped": (
-        lambda t: [_write(t, "a.geojson", _polygon(SQUARE)), "--footprint", "40", "30",
-                   "--altitude", "60", "--home", "124.94,60.17"],
+        lambda t: _square(t, "--altitude", "60", "--home", "124.94,60.17"),
         "latitude 124.94 is outside [-90, 90]",
     ),
     "home far away": (
-        lambda t: [_write(t, "a.geojson", _polygon(SQUARE)), "--footprint", "40", "30",
-                   "--altitude", "60", "--home", "24.94,60.17"],
+        lambda t: _square(t, "--altitude", "60", "--home", "24.94,60.17"),
         "home is more than 20 km from the AOI",
     ),
     "no camera": (
