@@ -20,8 +20,7 @@ from typing import Literal
 
 from ..errors import InputError
 from ..mission.items import Mission
-from ..mission.summary import summarize
-from ..preview.layers import KeyFigures, flight_pieces
+from ..preview.layers import flight_pieces, key_figures
 from .atomic import write_text_atomic
 
 AltitudeMode = Literal["absolute", "relativeToGround"]
@@ -110,16 +109,7 @@ def write_kml(
 
 
 def _description(mission: Mission, altitude_mode: str) -> str:
-    s = summarize(mission)
-    meta = mission.metadata or {}
-    coverage = meta.get("coverage_ratio")
-    figures = KeyFigures(
-        path_length_m=s.path_length_m,
-        photos=s.photos,
-        flight_time_s=s.flight_time_s,
-        sweeps=s.sweeps,
-        coverage_ratio=float(coverage) if isinstance(coverage, (int, float)) else None,
-    )
+    figures = key_figures(mission)
     if altitude_mode == "absolute":
         ref = f"absolute: home at {mission.home[2]:g} m AMSL + height above home"
     else:

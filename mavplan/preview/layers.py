@@ -101,6 +101,26 @@ class KeyFigures:
         return " · ".join(parts)
 
 
+def key_figures(mission: Mission, altitude_m: float | None = None) -> KeyFigures:
+    """The mission's :class:`KeyFigures`: the flown figures of :func:`summarize`, the coverage,
+    GSD, camera and planner of its ``mavplan`` block when it has one."""
+    summary = summarize(mission)
+    meta = mission.metadata or {}
+    coverage = meta.get("coverage_ratio")
+    return KeyFigures(
+        path_length_m=summary.path_length_m,
+        photos=summary.photos,
+        flight_time_s=summary.flight_time_s,
+        sweeps=summary.sweeps,
+        coverage_ratio=float(coverage) if isinstance(coverage, (int, float)) else None,
+        altitude_m=float(altitude_m) if altitude_m is not None else None,
+        gsd_cm=meta.get("gsd_cm"),
+        camera=meta.get("camera"),
+        planner=meta.get("planner"),
+        max_altitude_m=summary.max_altitude_m,
+    )
+
+
 @dataclass(frozen=True)
 class PreviewLayers:
     """The drawable layers, ENU metres at home; polygons are shapely, paths (n, 3) arrays.
@@ -292,20 +312,7 @@ def mission_layers(
             start = tuple(enu_points([airborne[0]])[0, :2])
             end = tuple(enu_points([airborne[-1]])[0, :2])
 
-    summary = summarize(mission)
-    coverage = meta.get("coverage_ratio")
-    figures = KeyFigures(
-        path_length_m=summary.path_length_m,
-        photos=summary.photos,
-        flight_time_s=summary.flight_time_s,
-        sweeps=summary.sweeps,
-        coverage_ratio=float(coverage) if isinstance(coverage, (int, float)) else None,
-        altitude_m=float(survey_alt) if survey_alt is not None else None,
-        gsd_cm=meta.get("gsd_cm"),
-        camera=meta.get("camera"),
-        planner=meta.get("planner"),
-        max_altitude_m=summary.max_altitude_m,
-    )
+    figures = key_figures(mission, survey_alt)
     layers = PreviewLayers(
         frame=frame,
         title=title,
@@ -423,6 +430,7 @@ def read_layers(
 
 __all__ = [
     "KeyFigures",
+    "key_figures",
     "PathPiece",
     "PreviewLayers",
     "flight_pieces",
