@@ -282,9 +282,10 @@ def _result(points: tuple[Point3, ...], option: Option, costed) -> Connection:
     return Connection(points, option, _length(points), climb, costed)
 
 
-def _met_clusters(ctx: GraphContext, a2: XY, b2: XY) -> np.ndarray:
-    """Indices of the clusters the open segment a–b runs through (not merely touches)."""
-    line = LineString([a2, b2])
+def _met_clusters(ctx: GraphContext, *route: XY) -> np.ndarray:
+    """Indices of the clusters the open polyline through ``route`` runs through (not merely
+    touches)."""
+    line = LineString(route)
     hit = ctx.tree.query(line, predicate="intersects")
     if len(hit) == 0:
         return hit
@@ -395,11 +396,7 @@ def _around_cluster(ctx: GraphContext, k: int, a: Point3, b: Point3) -> tuple[Po
         points = _lift(route, a[2], b[2])
         if _flat_route_ok(ctx, route, points):
             return points
-        line = LineString(route)
-        hit = ctx.tree.query(line, predicate="intersects")
-        hit = [int(j) for j in hit if j not in around]
-        inside = shapely.length(shapely.intersection(ctx.clusters[hit], line)) > _MEETS_M
-        new = [j for j, yes in zip(hit, inside) if yes]
+        new = [int(j) for j in _met_clusters(ctx, *route) if j not in around]
         if not new:  # blocked by something else (the boundary, the 3D rule): no more to add
             return None
         around += new
