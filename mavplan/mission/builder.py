@@ -146,15 +146,14 @@ def _fence(plan: Plan, frame: LocalFrame, vehicle: Vehicle) -> tuple[FencePolygo
     planned flight itself. Those buildings are kept clear by the planned altitudes alone."""
     inclusion = plan.boundary.buffer(vehicle.d_safe, quad_segs=2)
     polygons = [FencePolygon(_ring_latlon(frame, _outer(inclusion)), True)]
+    exclusions = [_outer(f) for f in plan.keep_out if f.intersects(plan.boundary)]
     lines = [[(x, y) for x, y, _ in leg.points] for leg in plan.legs if len(leg.points) >= 2]
-    path = shapely.MultiLineString(lines) if lines else None
-    for footprint in plan.keep_out:
-        if not footprint.intersects(plan.boundary):
-            continue
-        exclusion = _outer(footprint)
-        if path is not None and path.intersects(exclusion):
-            continue
-        polygons.append(FencePolygon(_ring_latlon(frame, exclusion), False))
+    if lines and exclusions:
+        path = shapely.MultiLineString(lines)
+        shapely.prepare(path)  # one index of the path for all the exclusions
+        crossed = shapely.intersects(path, np.asarray(exclusions, dtype=object))
+        exclusions = [e for e, hit in zip(exclusions, crossed) if not hit]
+    polygons += [FencePolygon(_ring_latlon(frame, e), False) for e in exclusions]
     return tuple(polygons)
 
 
