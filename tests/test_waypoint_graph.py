@@ -24,7 +24,7 @@ from mavplan.planning.clearance import (
     problem_obstacles,
     segment_violations,
 )
-from mavplan.planning.connect import connect, free_space
+from mavplan.planning.connect import CORNER_MERGE_FRACTION, connect, free_space, merge_corners
 from mavplan.planning.free_space import extract_free_space
 from mavplan.planning.problem import LocalObstacle, Problem
 from mavplan.planning.waypoint_graph import (
@@ -48,6 +48,13 @@ def context(obstacles, area=AREA, vehicle=MULTIROTOR):
     model = extract_free_space(problem)
     rule = obstacle_set(problem_obstacles(problem), vehicle.d_safe)
     return graph_context(problem, free_space(model.flight), rule, model)
+
+
+def assert_merge_allowance(found):
+    """Flown no shorter than the cheapest Eq. 8 length, and longer only by the merges."""
+    cheapest = min(cost for _, cost in found.candidates)
+    assert cheapest - 1e-6 <= found.length
+    assert found.length <= cheapest + found.merged * CORNER_MERGE_FRACTION * D + 1e-6
 
 
 def assert_safe(ctx, found):
@@ -328,15 +335,47 @@ def test_endpoint_inside_the_hull_uses_the_visibility_path_for_the_sides():
     found = plan_connection(ctx, (300, 250, ALT), (300, 20, ALT))  # from inside the U
     assert found.option == "visibility"
     assert_safe(ctx, found)
-    # Found around the U alone, it is still the shortest path in the whole free space.
+    # Found around the U alone, it is still the shortest path in the whole free space (before
+    # its rounded bends are merged into corners).
     whole = connect(ctx.space, (300, 250), (300, 20), window=False)
-    assert found.length == pytest.approx(LineString(whole).length)
+    assert dict(found.candidates)["visibility"] == pytest.approx(LineString(whole).length)
+    assert found.merged == len(whole) - len(found.points) > 0
+    assert_merge_allowance(found)
     assert max(p[1] for p in found.points) >= 300 + D  # out through the U's mouth
     ctx = context([LocalObstacle(u_shape, 80.0)])
     found = plan_connection(ctx, (300, 250, ALT), (300, 20, ALT))
     assert found.option == "top"
     assert {o for o, _ in found.candidates} == {"top", "visibility"}
     assert_safe(ctx, found)
+
+
+def test_a_detour_turns_once_at_each_corner_it_passes():
+    # Around the long side of a tower: two building corners, so two turns (the D_safe zone's
+    # rounded corners alone would give three bends each), still clear by D_safe.
+    ctx = context([LocalObstacle(box(250, 170, 350, 230), 140.0)])
+    found = plan_connection(ctx, (150, 200, ALT), (450, 200, ALT))
+    assert found.option in ("left", "right") and len(found.points) == 4
+    assert_safe(ctx, found)
+    assert_merge_allowance(found)
+    # Rotated by 30°, the taut path passes one corner only.
+    ctx = context([LocalObstacle(affinity.rotate(box(250, 170, 350, 230), 30), 140.0)])
+    found = plan_connection(ctx, (150, 200, ALT), (450, 200, ALT))
+    assert len(found.points) == 3
+    assert_safe(ctx, found)
+
+
+def test_merge_corners_takes_the_mitre_point_only_where_it_is_free_and_cheap():
+    bend = [(0.0, 0.0), (10.0, 0.0), (14.0, 4.0), (14.0, 14.0)]  # two 45° bends
+    open_space = free_space(box(-1, -1, 20, 20))
+    assert merge_corners(open_space, bend, 3.0) == [(0.0, 0.0), (14.0, 0.0), (14.0, 14.0)]
+    # The corner would add 4 + 4 − 5.66 = 2.34 m: over a 2 m allowance it stays rounded.
+    assert merge_corners(open_space, bend, 2.0) == bend
+    # Something in the way of the mitre point: rounded too.
+    blocked = free_space(box(-1, -1, 20, 20).difference(box(13.5, -0.5, 14.5, 0.5)))
+    assert merge_corners(blocked, bend, 3.0) == bend
+    # An S-bend has no mitre point.
+    s_bend = [(0.0, 0.0), (10.0, 0.0), (14.0, 4.0), (24.0, 4.0)]
+    assert merge_corners(open_space, s_bend, 3.0) == s_bend
 
 
 def test_side_blocked_by_a_neighbour_is_not_taken():
@@ -420,8 +459,8 @@ def test_every_connection_keeps_the_clearance_rule(boxes, ends, h_max):
         return  # free space split and no way over: reported, not flown
     assert found.points[0] == (a.x, a.y, ALT) and found.points[-1] == (b.x, b.y, ALT)
     assert_safe(ctx, found)
-    if found.candidates:  # Eq. 7: the cheapest valid option
-        assert found.length == pytest.approx(min(cost for _, cost in found.candidates))
+    if found.candidates:  # Eq. 7: the cheapest valid option, its bends merged
+        assert_merge_allowance(found)
     # The planner's lazy evaluation (shortest first, hopeless options skipped) flies the same.
     lazy = plan_connection(ctx, (a.x, a.y, ALT), (b.x, b.y, ALT), exhaustive=False)
     assert (lazy.option, lazy.points) == (found.option, found.points)

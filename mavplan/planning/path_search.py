@@ -18,7 +18,7 @@ from shapely.geometry import LineString, Polygon
 from shapely.ops import nearest_points
 
 from ..model import Leg, Plan, Point3
-from .connect import FreeSpace, connect, is_free
+from .connect import CORNER_MERGE_FRACTION, FreeSpace, connect, is_free, merge_corners
 from .problem import Problem
 
 if TYPE_CHECKING:  # free_space imports this module
@@ -92,11 +92,15 @@ def flight_boundary(problem: Problem) -> Polygon:
 Connector = Callable[[Point3, Point3], Sequence[Point3]]
 
 
-def planar_connector(space: FreeSpace, z: float) -> Connector:
-    """Connections at survey altitude around every keep-out zone (no climbing)."""
+def planar_connector(space: FreeSpace, z: float, merge_m: float = 0.0) -> Connector:
+    """Connections at survey altitude around every keep-out zone (no climbing); bends merged
+    into single corners where that adds at most ``merge_m`` (:func:`.connect.merge_corners`)."""
 
     def connector(a: Point3, b: Point3) -> Sequence[Point3]:
-        return _lift(connect(space, a[:2], b[:2]), z)
+        route = connect(space, a[:2], b[:2])
+        if merge_m > 0 and len(route) > 3:
+            route = merge_corners(space, route, merge_m)
+        return _lift(route, z)
 
     return connector
 
@@ -113,7 +117,8 @@ def build_path(
     :func:`planar_connector`; the paper's waypoint graph may climb over obstacles).
     """
     z = problem.altitude
-    connector = connector or planar_connector(space, z)
+    merge_m = CORNER_MERGE_FRACTION * problem.vehicle.d_safe
+    connector = connector or planar_connector(space, z, merge_m)
     fixed_wing = problem.vehicle.is_fixed_wing
     run = fixed_wing_run(problem) if fixed_wing else 0.0
     legs: list[Leg] = []
