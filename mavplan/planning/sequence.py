@@ -264,7 +264,6 @@ class _Tables:
     """
 
     cand: np.ndarray  # (R, c) candidate entries of each row, nearest first
-    flat: np.ndarray  # (R, c) their positions in a flattened (R, M) array
     eta_b: np.ndarray  # (R, c) their η^β
     block: int
     cells: np.ndarray  # (ants · block, c + 1)
@@ -272,22 +271,20 @@ class _Tables:
     slot_off: np.ndarray  # (ants,) ant k's offset in a flattened (ants, c + 1) gather
 
 
-def _tables(col: _Colony, cand: np.ndarray, visibility, ants: int) -> _Tables:
-    """``visibility(values)`` is η^β of cost values (see :func:`_run_colony`)."""
+def _tables(
+    cand: np.ndarray, eta_b: np.ndarray, m_entries: int, paired: bool, ants: int
+) -> _Tables:
+    """Tables for the candidate lists ``cand`` (R, c) with Eq. 3 visibilities ``eta_b`` (R, c)
+    over ``m_entries`` entries (the dense and the sparse colony alike)."""
     r_rows, width = cand.shape
-    m_entries = col.cost.shape[1]
-    block = m_entries + 2 if col.paired else m_entries + 1  # ≥ rows; even when paired
+    block = m_entries + 2 if paired else m_entries + 1  # ≥ rows; even when paired
     sentinel = block - 1
     offset = np.arange(ants) * block
     cells = np.full((block, width + 1), sentinel)  # rows past R only ever hold the sentinel
     cells[:r_rows, 1:] = cand
-    flat = cand + np.arange(r_rows)[:, None] * m_entries
     return _Tables(
         cand=cand,
-        flat=flat,
-        eta_b=visibility(
-            np.where(col.invalid.reshape(-1).take(flat), np.inf, col.cost.reshape(-1).take(flat))
-        ),
+        eta_b=eta_b,
         block=block,
         cells=(cells[None] + offset[:, None, None]).reshape(-1, width + 1),
         offset=offset,
@@ -297,8 +294,11 @@ def _tables(col: _Colony, cand: np.ndarray, visibility, ants: int) -> _Tables:
 
 def _construct(
     tab: _Tables,
-    trail: tuple[np.ndarray, np.ndarray, float],
-    col: _Colony,
+    tau_cand: np.ndarray,
+    alpha: float,
+    fallback: Callable[[int, np.ndarray, float], int],
+    paired: bool,
+    m_entries: int,
     cur: np.ndarray,
     first: np.ndarray | None,
     steps: int,
@@ -306,25 +306,23 @@ def _construct(
 ) -> np.ndarray:
     """All ants build their tours at once, one Eq. 3 choice per step.
 
-    ``trail`` = (τ, η^β, α), each (R, M), gives the Eq. 3 numerators; the ants start on rows
-    ``cur``, having used up the entries ``first`` (a TSP: the start point); ``draws``
-    (steps, ants, 1) are the uniforms, one per ant and step. Each step gathers the (ants, c)
-    weights of the ants' candidate lists, masks them with the allowed cells and samples by
-    cumulative sum; an ant whose candidates are all used up samples Eq. 3 over all its allowed
-    entries instead. Returns the chosen entries, (steps, ants).
+    ``tau_cand`` (R, c) is the trail τ on the candidate edges (with ``tab.eta_b`` the Eq. 3
+    numerators); the ants start on rows ``cur``, having used up the entries ``first`` (a TSP:
+    the start point); ``draws`` (steps, ants, 1) are the uniforms, one per ant and step. Each
+    step gathers the (ants, c) weights of the ants' candidate lists, masks them with the allowed
+    cells and samples by cumulative sum; an ant whose candidates are all used up calls
+    ``fallback(row, allowed (M,), u)``, Eq. 3 over all its allowed entries. Returns the chosen
+    entries, (steps, ants).
     """
-    tau, _, alpha = trail
     ants = cur.size
-    m_entries = tau.shape[1]
     width = tab.cand.shape[1]
     wtab = np.zeros((tab.block, width + 1))
     wtab[:, 0] = _SENTINEL_WEIGHT
-    wtab[: tab.cand.shape[0], 1:] = _weights(tau.reshape(-1).take(tab.flat), tab.eta_b, alpha)
+    wtab[: tab.cand.shape[0], 1:] = _weights(tau_cand, tab.eta_b, alpha)
     allowed = np.ones(ants * tab.block)
     cells, offset, slot_off = tab.cells, tab.offset, tab.slot_off
     if first is not None:
         allowed[offset + first] = 0.0
-    paired = col.paired
     moves = np.empty((steps, ants), np.intp)  # the table rows the ants move to
     at = cur + offset
     for s in range(steps):
@@ -344,7 +342,7 @@ def _construct(
             for k in (slot == slot_off).nonzero()[0].tolist():
                 base = int(offset[k])
                 ok = allowed[base : base + m_entries]
-                e = _fallback(trail, int(cur[k]), ok, float(draws[s, k, 0]))
+                e = fallback(int(cur[k]), ok, float(draws[s, k, 0]))
                 used[k] = base + e
                 nxt[k] = base + (e ^ 1 if paired else e)
         allowed.put(used, 0.0)
@@ -352,7 +350,8 @@ def _construct(
             allowed.put(nxt, 0.0)
         at = nxt
         cur = nxt - offset
-    return col.exit_row(moves - offset)
+    moves -= offset
+    return moves ^ 1 if paired else moves
 
 
 def _run_colony(col: _Colony, params: AcoParams) -> tuple[np.ndarray, int]:
@@ -389,7 +388,11 @@ def _run_colony(col: _Colony, params: AcoParams) -> tuple[np.ndarray, int]:
     tau = np.full((r_rows, m_entries), float(ants) * params.deposit)
     scale = 1.0
 
-    tab = _tables(col, cand, visibility, ants)
+    flat = cand + np.arange(r_rows)[:, None] * m_entries  # candidate cells of the (R, M) arrays
+    eta_b = visibility(
+        np.where(col.invalid.reshape(-1).take(flat), np.inf, col.cost.reshape(-1).take(flat))
+    )
+    tab = _tables(cand, eta_b, m_entries, col.paired, ants)
     elite = params.elitist_for(ants)
     best_len = math.inf
     best_rows = best_picks = np.empty(0, np.intp)
@@ -404,7 +407,22 @@ def _run_colony(col: _Colony, params: AcoParams) -> tuple[np.ndarray, int]:
             cur = np.full(ants, col.start_row, np.intp)
         draws = rng.random((steps, ants, 1)) * _BELOW_ONE
         trail = (tau, eta_b_row, params.alpha)
-        picks = _construct(tab, trail, col, cur, first if col.closed else None, steps, draws).T
+
+        def fallback(row: int, ok: np.ndarray, u: float, trail=trail) -> int:
+            return _fallback(trail, row, ok, u)
+
+        picks = _construct(
+            tab,
+            tau.reshape(-1).take(flat),
+            params.alpha,
+            fallback,
+            col.paired,
+            m_entries,
+            cur,
+            first if col.closed else None,
+            steps,
+            draws,
+        ).T
         if col.closed:
             picks = np.column_stack([picks, first])  # the closing edge back to the start
             rows = col.exit_row(np.column_stack([first, picks[:, :-1]]))
@@ -505,20 +523,26 @@ def _polish_route(
     n = y.size
     if n == 0:
         return y, x, 0
-    tol = _REL_TOL * _typical(c)
+    lazy = isinstance(c, _LazyCosts)
+    tol = _REL_TOL * (c.typical if lazy else _typical(c))
     # Connections inside a route never touch the start or end node: only the rest must be.
     m = c.shape[0]
     if symmetric is not None:  # known to the caller
         pass
+    elif lazy:
+        symmetric = c.symmetric
     elif {start, end} == {m - 2, m - 1}:  # sweeps: a view, no copies of a large matrix
         block = c[: m - 2, : m - 2]
         symmetric = bool(np.array_equal(block, block.T))
     else:
         inner = np.setdiff1d(np.arange(m), [start, end])
         symmetric = bool(np.array_equal(c[np.ix_(inner, inner)], c[np.ix_(inner, inner)].T))
-    sparse = two and n > _DENSE_TWO_OPT
+    # Costs on demand have no rows to gather all O(N²) moves from: neighbour-list 2-opt only.
+    sparse = two and (n > _DENSE_TWO_OPT or lazy)
     if (oropt or sparse) and nbrs is None:
-        if sparse:
+        if lazy:
+            nbrs = c.neighbours()
+        elif sparse:
             nbrs = _neighbours(c, start, end, _TWO_OPT_NEIGHBOURS, symmetric)
         else:
             nbrs = _neighbours(c, start, end)
@@ -665,13 +689,15 @@ def _sparse_two_opt_pass(
     applied = 0
     touched = np.zeros(c.shape[0], bool)
     most = n if symmetric else _MOVES_PER_PASS
+    # One pair at a time: plain floats (costs on demand: no numpy call per pair).
+    pair = c.one if isinstance(c, _LazyCosts) else c.item
     for m in _select(delta, tol, most):
         a_, b_ = int(a[m]), int(b[m])
         xa = start if a_ == 0 else x[a_ - 1]
         ya, xb = y[a_], x[b_ - 1]
         yb = end if b_ == n else y[b_]
         if symmetric:
-            if c[xa, xb] + c[ya, yb] - c[xa, ya] - c[xb, yb] >= -tol:
+            if pair(xa, xb) + pair(ya, yb) - pair(xa, ya) - pair(xb, yb) >= -tol:
                 continue
         elif not _disjoint(spans, a_, b_ + 1):
             continue
@@ -916,6 +942,295 @@ def _sweep_costs(ends, start, end, cost: CostFn | None) -> np.ndarray:
     return c
 
 
+# --------------------------------------------------------------------------------------------
+# Large sweep problems: costs on demand, candidate-list pheromone (no (2N)² arrays)
+
+# Sweep problems of more than this many sweeps (and candidate lists on) are solved without any
+# (2N+2)² matrix: on the densest 2 km map (1776 sweeps) each dense matrix is 100 MB and the stage
+# was memory-bandwidth bound; at 25 km² (6400 sweeps) the process peaked at 6.7 GB. Below it the
+# dense path is kept (bit-identical results for the small instances of the tests and tables).
+_SPARSE_SWEEPS = 300
+# Cells sampled for the typical cost of a sparse problem (a scale, see _typical).
+_TYPICAL_SAMPLE = 64
+
+
+class _LazyCosts:
+    """Connection costs between the nodes of a sweep problem, computed only where asked.
+
+    Nodes as in :func:`_sweep_costs`: 0..2N−1 the sweep ends (end b of sweep i is 2i+b), 2N the
+    start and 2N+1 the end point. ``c[a, b]`` (index arrays, broadcast, or two ints) evaluates the
+    Euclidean length or the user's ``cost`` on those pairs only, so the local searches, which
+    index a cost matrix, run unchanged on it; a pair entering the start or leaving the end is 0,
+    as in the dense matrix (such pairs only appear in sums that cancel). ``inf`` from ``cost``
+    becomes a fixed penalty larger than any route of finite costs (from the bounding box and a
+    sample of costs, not the global maximum, which would need all pairs). Candidate and neighbour
+    lists come from a k-d tree over the coordinates: O(N k log N) instead of a partition of every
+    dense row; with a user ``cost`` the geometric nearest are re-ranked by that cost (the
+    candidates are the geometric nearest, which for detour-style costs ≥ the distance, like the
+    obstacle-aware one, contain the cheapest).
+    """
+
+    def __init__(self, nodes: np.ndarray, cost: CostFn | None) -> None:
+        self.nodes = nodes
+        m = nodes.shape[0]
+        self.shape = (m, m)
+        self.n_ends = m - 2
+        self.start, self.end = m - 2, m - 1
+        self.cost_fn = cost
+        self._xs, self._ys = nodes[:, 0].tolist(), nodes[:, 1].tolist()
+        self._points = nodes.tolist() if nodes.shape[1] != 2 else None
+        # One contiguous array per coordinate: a gather, subtract and multiply per coordinate is
+        # 3× faster than reducing (K, dim) rows (numpy reduces a short inner axis slowly).
+        self._coords = [np.ascontiguousarray(nodes[:, k]) for k in range(nodes.shape[1])]
+        self.penalty = math.inf
+        self._nbrs: tuple[np.ndarray, np.ndarray] | None = None
+        self._symmetric: bool | None = True if cost is None else None
+        grid = np.arange(0, m, max(1, math.ceil(m / _TYPICAL_SAMPLE)))
+        a, b = (g.ravel() for g in np.meshgrid(grid, grid, indexing="ij"))
+        keep = (a != b) & (b != self.start) & (a != self.end)
+        sample = self._raw(a[keep], b[keep])
+        finite = sample[np.isfinite(sample)]
+        span = nodes.max(axis=0) - nodes.min(axis=0)
+        top = max(float(finite.max()) if finite.size else 0.0, float(np.sqrt((span**2).sum())))
+        self.penalty = (top + 1.0) * (m + 2) * 10.0
+        sample = np.where(np.isinf(sample), self.penalty, sample)
+        positive = sample[sample > 0]
+        self.typical = float(np.median(positive)) if positive.size else 1.0
+
+    def _raw(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Costs of the pairs (a[k], b[k]) (flat index arrays); ``inf`` → the penalty."""
+        if self.cost_fn is None:
+            # Σ (a_k − b_k)², summed in coordinate order like ((p − q)²).sum(axis=-1).
+            total = None
+            for x in self._coords:
+                d = x.take(a)
+                d -= x.take(b)
+                d *= d
+                total = d if total is None else np.add(total, d, out=total)
+            return np.sqrt(total, out=total)
+        v = np.array(self.cost_fn(self.nodes[a], self.nodes[b]), dtype=float)
+        if v.shape != (a.size,):
+            raise ValueError(f"cost must return one length per pair, shape ({a.size},)")
+        if np.isnan(v).any():
+            raise ValueError("connection cost contains NaN")
+        if (v < 0).any():
+            raise ValueError("connection cost contains negative costs")
+        v[np.isinf(v)] = self.penalty
+        return v
+
+    def pairs(self, a, b) -> np.ndarray:
+        """Costs c[a, b] of broadcast index arrays, in their shape."""
+        a, b = np.broadcast_arrays(np.asarray(a, np.intp), np.asarray(b, np.intp))
+        shape = a.shape
+        a, b = a.ravel(), b.ravel()
+        v = self._raw(a, b)
+        v[(b == self.start) | (a == self.end)] = 0.0
+        return v.reshape(shape)
+
+    def one(self, a: int, b: int) -> float:
+        """c[a, b] of one pair; the Euclidean case in plain floats, bit-identical to
+        :meth:`pairs` (same squares, same summation order, correctly rounded sqrt) and without
+        numpy's per-call overhead: the local searches re-check single moves in Python loops."""
+        if b == self.start or a == self.end:
+            return 0.0
+        if self.cost_fn is not None:
+            return float(self.pairs(a, b))
+        if self._points is None:
+            dx = self._xs[a] - self._xs[b]
+            dy = self._ys[a] - self._ys[b]
+            return math.sqrt(dx * dx + dy * dy)
+        s = 0.0
+        for u, v in zip(self._points[a], self._points[b]):
+            s += (u - v) * (u - v)
+        return math.sqrt(s)
+
+    def __getitem__(self, ix):
+        a, b = ix
+        if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+            return self.pairs(a, b)
+        return self.one(int(a), int(b))
+
+    def _query(self, points: np.ndarray, queries: np.ndarray, k: int) -> np.ndarray:
+        from scipy.spatial import cKDTree
+
+        k = min(k, points.shape[0])
+        _, idx = cKDTree(points).query(queries, k=k)
+        return np.asarray(idx, np.intp).reshape(queries.shape[0], k)
+
+    def colony_candidates(self, width: int) -> tuple[np.ndarray, np.ndarray]:
+        """Candidate entries (sweep ends) of every colony row (ends, then the start), ``width``
+        (or fewer ends exist) cheapest first (ties: lowest index), and their costs; the row's
+        own sweep's ends (never allowed) cost ``inf``."""
+        n_ends = self.n_ends
+        extra = width // 2 if self.cost_fn is not None else 0
+        idx = self._query(self.nodes[:n_ends], self.nodes[: n_ends + 1], width + extra)
+        rows = np.arange(n_ends + 1)[:, None]
+        c = np.where((idx >> 1) == (rows >> 1), np.inf, self.pairs(rows, idx))
+        order = np.lexsort((idx, c), axis=-1)[:, : min(width, idx.shape[1])]
+        return (
+            np.ascontiguousarray(np.take_along_axis(idx, order, axis=1)),
+            np.take_along_axis(c, order, axis=1),
+        )
+
+    def neighbours(self) -> tuple[np.ndarray, np.ndarray]:
+        """(into, out_of) lists of the polish, like :func:`_neighbours` with
+        ``_TWO_OPT_NEIGHBOURS``: out_of[v] the nodes w ≠ v, start, cheapest c[v, w] first; into[v]
+        the nodes u ≠ v, end, cheapest c[u, v]; one list (into is out_of) when the costs are
+        symmetric. With a user cost, whether they are is decided on these pairs (both ways)."""
+        if self._nbrs is not None:
+            return self._nbrs
+        m = self.shape[0]
+        k = min(_TWO_OPT_NEIGHBOURS, m - 1)
+        extra = 3 + (k if self.cost_fn is not None else 0)  # self, start, end; re-ranking
+        idx = self._query(self.nodes, self.nodes, k + extra)
+        rows = np.broadcast_to(np.arange(m)[:, None], idx.shape)
+        ahead = self._raw(rows.ravel(), idx.ravel()).reshape(idx.shape)  # c[v, w]
+
+        def ranked(cost: np.ndarray, bad: np.ndarray) -> np.ndarray:
+            order = np.lexsort((idx, np.where(bad, np.inf, cost)), axis=-1)[:, :k]
+            return np.ascontiguousarray(np.take_along_axis(idx, order, axis=1))
+
+        out_of = ranked(ahead, (idx == rows) | (idx == self.start))
+        if self.cost_fn is None:
+            self._nbrs = (out_of, out_of)
+            return self._nbrs
+        back = self._raw(idx.ravel(), rows.ravel()).reshape(idx.shape)  # c[w, v]
+        inner = (rows < self.n_ends) & (idx < self.n_ends)  # start and end are never swapped
+        self._symmetric = bool(np.array_equal(ahead[inner], back[inner]))
+        if self._symmetric:
+            self._nbrs = (out_of, out_of)
+        else:
+            self._nbrs = (ranked(back, (idx == rows) | (idx == self.end)), out_of)
+        return self._nbrs
+
+    @property
+    def symmetric(self) -> bool:
+        """Euclidean: always; a user cost: symmetric on every neighbour pair."""
+        if self._symmetric is None:
+            self.neighbours()
+        return bool(self._symmetric)
+
+
+def _run_sparse_colony(lc: _LazyCosts, params: AcoParams) -> np.ndarray:
+    """The sweep colony of :func:`_run_colony` (Eq. 3–6) with memory O(N·c) instead of O(N²).
+
+    The Ant System of Dorigo & Stützle with candidate lists: pheromone is stored only on the
+    candidate edges (row → one of its ``c`` candidate entries); every other edge keeps the
+    initial trail τ₀ and evaporates with the rest (the stored trail is τ / scale, so a never
+    deposited value stays τ₀). An ant's rare deposit on such an edge (after a fallback) is
+    dropped: with β = 5 those edges carry a negligible share of Eq. 3 anyway. The fallback, when
+    all of an ant's candidates are visited, applies Eq. 3 to the unvisited ends with their costs
+    computed then, from the coordinates: O(N) once in a while instead of (2N)² costs up front.
+    Returns the best-so-far entry sequence.
+    """
+    rng = np.random.default_rng(params.seed)
+    n_ends = lc.n_ends
+    n_items = n_ends // 2
+    ants = params.ants_for(n_items)
+    width = min(n_ends, 2 * params.candidates + 2)  # a sweep has two ends; its own two
+    cand, cand_cost = lc.colony_candidates(width)
+    r_rows, width = cand.shape
+    typical = lc.typical
+    mirror = lc.symmetric
+
+    def visibility(values: np.ndarray) -> np.ndarray:
+        with np.errstate(divide="ignore", over="ignore"):
+            eta = typical / np.maximum(values, _REL_EPS * typical)
+            return np.minimum(eta**params.beta, _MAX_VISIBILITY)
+
+    tau = np.full((r_rows, width), float(ants) * params.deposit)
+    flat_tau = tau.reshape(-1)
+    tau_off = float(ants) * params.deposit  # the stored trail of every non-candidate edge
+    scale = 1.0
+    # (row, entry) → its cell of tau: one sorted key per candidate edge.
+    keys = (np.arange(r_rows)[:, None] * n_ends + cand).ravel()
+    sorter = np.argsort(keys, kind="stable")
+    sorted_keys = keys[sorter]
+
+    def cells(rows: np.ndarray, entries: np.ndarray) -> np.ndarray:
+        key = rows * n_ends + entries
+        i = np.minimum(np.searchsorted(sorted_keys, key), sorted_keys.size - 1)
+        return np.where(sorted_keys[i] == key, sorter[i], -1)
+
+    def fallback(row: int, ok: np.ndarray, u: float) -> int:
+        free = np.flatnonzero(ok)
+        t = np.full(free.size, tau_off)
+        live = np.flatnonzero(ok.take(cand[row]))
+        if live.size:  # a candidate is still free (the sentinel won its 1e-5 chance): its trail
+            t[np.searchsorted(free, cand[row, live])] = tau[row, live]
+        p = _weights(t, visibility(lc.pairs(row, free)), params.alpha)
+        cs = _acc(p)
+        return int(free[cs.searchsorted(u * cs[-1], side="right")])
+
+    def deposit(rows: np.ndarray, picks: np.ndarray, amount) -> None:
+        rows, picks, amount = (a.ravel() for a in np.broadcast_arrays(rows, picks, amount))
+        at = cells(rows, picks)
+        hit = at >= 0
+        np.add.at(flat_tau, at[hit], amount[hit])
+        if mirror:  # (exit r, entry e) and (exit e, entry r) are the same connection
+            ok = rows < n_ends
+            at = cells(picks[ok], rows[ok])
+            hit = at >= 0
+            np.add.at(flat_tau, at[hit], amount[ok][hit])
+
+    tab = _tables(cand, visibility(cand_cost), n_ends, True, ants)
+    elite = params.elitist_for(ants)
+    best_len = math.inf
+    best_rows = best_picks = np.empty(0, np.intp)
+    ref = 1.0
+    for it in range(params.iterations):
+        cur = np.full(ants, lc.start, np.intp)
+        draws = rng.random((n_items, ants, 1)) * _BELOW_ONE
+        picks = _construct(
+            tab, tau, params.alpha, fallback, True, n_ends, cur, None, n_items, draws
+        ).T
+        rows = np.column_stack([cur, picks[:, :-1] ^ 1])
+        lengths = lc.pairs(rows, picks).sum(axis=1) + lc.pairs(picks[:, -1] ^ 1, lc.end)
+        k = int(np.argmin(lengths))
+        if it == 0:
+            ref = float(lengths[k]) if lengths[k] > 0 else 1.0
+        if lengths[k] < best_len:
+            best_len = float(lengths[k])
+            best_rows, best_picks = rows[k].copy(), picks[k].copy()
+        scale *= 1.0 - params.rho
+        if scale < 1e-100:
+            tau *= scale
+            tau_off *= scale
+            scale = 1.0
+        amount = params.deposit * ref / np.maximum(lengths, 1e-12 * ref) / scale
+        deposit(rows, picks, amount[:, None])
+        if elite > 0:
+            bonus = elite * params.deposit * ref / max(best_len, 1e-12 * ref) / scale
+            deposit(best_rows, best_picks, np.asarray(bonus))
+    return best_picks
+
+
+def _greedy_lazy(lc: _LazyCosts) -> np.ndarray:
+    """Nearest-neighbour entries over candidate lists; a full scan of the unflown ends (from the
+    coordinates) only when all the candidates are flown."""
+    cand, _ = lc.colony_candidates(2 * _TWO_OPT_NEIGHBOURS + 2)
+    n_ends = lc.n_ends
+    free = np.ones(n_ends, bool)
+    cur = lc.start
+    out = np.empty(n_ends // 2, np.intp)
+    for s in range(out.size):
+        row = cand[cur]
+        ok = free[row]
+        if ok.any():
+            e = int(row[ok.argmax()])
+        else:
+            left = np.flatnonzero(free)
+            e = int(left[np.argmin(lc.pairs(cur, left))])
+        out[s] = e
+        free[e] = free[e ^ 1] = False
+        cur = e ^ 1
+    return out
+
+
+def _lazy_for(n: int) -> bool:
+    return n > _SPARSE_SWEEPS
+
+
 def _order_from_entries(entries: np.ndarray) -> list[tuple[int, bool]]:
     return [(int(e) // 2, bool(e % 2)) for e in entries]
 
@@ -936,9 +1251,11 @@ def sweep_connection_length(
     cost: CostFn | None = None,
 ) -> float:
     """Total connection length of flying the sweeps in ``order`` from ``start`` to ``end``
-    (start → first sweep, between sweeps, last sweep → end; the sweeps themselves excluded)."""
-    c = _sweep_costs(ends, start, end, cost)
-    n = c.shape[0] // 2 - 1
+    (start → first sweep, between sweeps, last sweep → end; the sweeps themselves excluded).
+    Past ``_SPARSE_SWEEPS`` sweeps only the N + 1 connections flown are evaluated."""
+    nodes = _sweep_nodes(ends, start, end)
+    n = nodes.shape[0] // 2 - 1
+    c = _LazyCosts(nodes, cost) if _lazy_for(n) else _sweep_costs(ends, start, end, cost)
     entries = _entries_from_order(order, n)
     xv = np.concatenate([[2 * n], entries ^ 1])
     yv = np.concatenate([entries, [2 * n + 1]])
@@ -974,7 +1291,12 @@ def greedy_sweeps(
     ends: np.ndarray, start: np.ndarray, end: np.ndarray, *, cost: CostFn | None = None
 ) -> list[tuple[int, bool]]:
     """Nearest-neighbour sweep order: from ``start``, always to the nearest end of an unflown
-    sweep (ties: lowest sweep, then end 0)."""
+    sweep (ties: lowest sweep, then end 0). Past ``_SPARSE_SWEEPS`` sweeps the nearest is looked
+    up in a k-nearest list (ties: lowest index in it), with a scan of all the unflown ends only
+    when the whole list is flown: no (2N)² matrix."""
+    nodes = _sweep_nodes(ends, start, end)
+    if _lazy_for(nodes.shape[0] // 2 - 1):
+        return _order_from_entries(_greedy_lazy(_LazyCosts(nodes, cost)))
     c = _sweep_costs(ends, start, end, cost)
     n_ends = c.shape[0] - 2
     free = np.ones(n_ends, bool)
@@ -1002,10 +1324,13 @@ def polish_sweeps(
     one sweep is a single flip (past 300 sweeps only runs whose new connections join an end to
     one of its nearest ends, plus all single flips, are tried). Or-opt moves a run of 1–3
     sweeps elsewhere, as it is or reversed. Start and end stay fixed. Gains are exact for
-    asymmetric ``cost`` too.
+    asymmetric ``cost`` too. Past ``_SPARSE_SWEEPS`` sweeps the costs are computed on demand
+    (only those of the moves tried) and the neighbour lists come from a k-d tree.
     """
-    c = _sweep_costs(ends, start, end, cost)
-    entries = _entries_from_order(order, c.shape[0] // 2 - 1)
+    nodes = _sweep_nodes(ends, start, end)
+    n = nodes.shape[0] // 2 - 1
+    c = _LazyCosts(nodes, cost) if _lazy_for(n) else _sweep_costs(ends, start, end, cost)
+    entries = _entries_from_order(order, n)
     return _order_from_entries(_polish_entries(entries, c))
 
 
@@ -1036,10 +1361,17 @@ def order_sweeps(
     sweeps and 7–20 % on 400 in ``benchmarks/aco_tsp.py``. Deterministic for a given seed.
     """
     params = params or AcoParams()
-    c = _sweep_costs(ends, start, end, cost)
-    n = c.shape[0] // 2 - 1
+    nodes = _sweep_nodes(ends, start, end)
+    n = nodes.shape[0] // 2 - 1
     if n == 0:
         return []
+    if _lazy_for(n) and params.candidates > 0:  # candidates=0 (exact Eq. 3) needs every cost
+        lc = _LazyCosts(nodes, cost)
+        entries = _run_sparse_colony(lc, params)
+        if polish:
+            entries = _polish_entries(entries, lc, lc.symmetric)
+        return _order_from_entries(entries)
+    c = _sweep_costs(ends, start, end, cost)
     # Euclidean lengths are symmetric bit for bit ((a − b)² = (b − a)²): no need to compare the
     # (2N)² matrix with its transpose, twice.
     symmetric = True if cost is None else None
