@@ -411,6 +411,22 @@ def machine() -> dict:
     }
 
 
+def host_speed() -> str:
+    """This host's speed right now, to read absolute times against: a virtual machine's host
+    varies (on ours by 2-3x over an hour), and planning is partly memory-bandwidth bound."""
+    block = np.ones(25_000_000)  # 200 MB
+    block.copy()  # first touch: page faults, not bandwidth
+    t0 = time.perf_counter()
+    block.copy()
+    copy_gbs = block.nbytes / (time.perf_counter() - t0) / 1e9
+    t0 = time.perf_counter()
+    total = 0
+    for i in range(3_000_000):
+        total += i
+    loop = time.perf_counter() - t0
+    return f"memory copy {copy_gbs:.1f} GB/s, a 3M-step Python loop {loop:.2f} s"
+
+
 def uptime() -> str:
     try:
         return subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
@@ -454,13 +470,15 @@ def main() -> None:
     command = "python benchmarks/paper_tables.py " + shlex.join(sys.argv[1:])
     started = dt.datetime.now(dt.timezone.utc)
     load_before = uptime()
+    speed_before = host_speed()
     t_all = time.perf_counter()
 
     cases = build_cases(args)
     for case in cases:
         run_case(case, planners, paper_seeds if case.table != "real" else 1)
-    load_after = uptime()
     wall = time.perf_counter() - t_all
+    load_after = uptime()
+    speed_after = host_speed()
 
     t1 = [c for c in cases if c.table == "1"]
     t3 = [c for c in cases if c.table == "3"]
@@ -531,6 +549,7 @@ def main() -> None:
     for name, p, e in failures:
         print(f"FAILED {name} / {p}: {e}")
     print(f"\nwall time {wall:.0f} s; load before: {load_before}; after: {load_after}")
+    print(f"host speed before: {speed_before}; after: {speed_after}")
 
     if args.no_docs:
         return
@@ -570,6 +589,7 @@ def main() -> None:
         f"* machine: {m['nproc']} cores ({m['cpu']}), Python {m['python']}, shapely "
         f"{m['shapely']}, numpy {m['numpy']}",
         f"* load (`uptime`) before: `{load_before}`; after: `{load_after}`",
+        f"* host speed before: {speed_before}; after: {speed_after}",
         f"* seeds: {args.seeds} per synthetic map (paper variant: {min(paper_seeds, args.seeds)}); "
         f"Helsinki: 1 run",
         "* aggregation over seeds: time median, coverage worst, clearance worst, the rest mean",
