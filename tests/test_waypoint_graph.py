@@ -14,7 +14,7 @@ from shapely.ops import nearest_points
 
 from mavplan.camera import footprint_imaging
 from mavplan.errors import PlanningError
-from mavplan.model import Sweep, Vehicle
+from mavplan.model import Leg, Sweep, Vehicle
 from mavplan.planning.clearance import (
     Violation,
     altitude_clear,
@@ -26,6 +26,7 @@ from mavplan.planning.clearance import (
 )
 from mavplan.planning.connect import CORNER_MERGE_FRACTION, connect, free_space, merge_corners
 from mavplan.planning.free_space import extract_free_space
+from mavplan.planning.path_search import merged_corners
 from mavplan.planning.problem import LocalObstacle, Problem
 from mavplan.planning.waypoint_graph import (
     CLIMB_MARGIN_M,
@@ -33,6 +34,7 @@ from mavplan.planning.waypoint_graph import (
     graph_context,
     option_counts,
     plan_connection,
+    stretches_clear,
     waypoint_graph,
 )
 
@@ -48,13 +50,6 @@ def context(obstacles, area=AREA, vehicle=MULTIROTOR):
     model = extract_free_space(problem)
     rule = obstacle_set(problem_obstacles(problem), vehicle.d_safe)
     return graph_context(problem, free_space(model.flight), rule, model)
-
-
-def assert_merge_allowance(found):
-    """Flown no shorter than the cheapest Eq. 8 length, and longer only by the merges."""
-    cheapest = min(cost for _, cost in found.candidates)
-    assert cheapest - 1e-6 <= found.length
-    assert found.length <= cheapest + found.merged * CORNER_MERGE_FRACTION * D + 1e-6
 
 
 def assert_safe(ctx, found):
@@ -335,12 +330,9 @@ def test_endpoint_inside_the_hull_uses_the_visibility_path_for_the_sides():
     found = plan_connection(ctx, (300, 250, ALT), (300, 20, ALT))  # from inside the U
     assert found.option == "visibility"
     assert_safe(ctx, found)
-    # Found around the U alone, it is still the shortest path in the whole free space (before
-    # its rounded bends are merged into corners).
+    # Found around the U alone, it is still the shortest path in the whole free space.
     whole = connect(ctx.space, (300, 250), (300, 20), window=False)
-    assert dict(found.candidates)["visibility"] == pytest.approx(LineString(whole).length)
-    assert found.merged == len(whole) - len(found.points) > 0
-    assert_merge_allowance(found)
+    assert found.length == pytest.approx(LineString(whole).length)
     assert max(p[1] for p in found.points) >= 300 + D  # out through the U's mouth
     ctx = context([LocalObstacle(u_shape, 80.0)])
     found = plan_connection(ctx, (300, 250, ALT), (300, 20, ALT))
@@ -349,33 +341,43 @@ def test_endpoint_inside_the_hull_uses_the_visibility_path_for_the_sides():
     assert_safe(ctx, found)
 
 
+def merged(ctx, found):
+    """The connection as the planner flies it: its bends merged into corners."""
+    legs = merged_corners(ctx.problem, (Leg(found.points, "connection"),), ctx.space,
+                          stretches_clear(ctx))  # fmt: skip
+    return legs[0].points
+
+
 def test_a_detour_turns_once_at_each_corner_it_passes():
     # Around the long side of a tower: two building corners, so two turns (the D_safe zone's
-    # rounded corners alone would give three bends each), still clear by D_safe.
-    ctx = context([LocalObstacle(box(250, 170, 350, 230), 140.0)])
-    found = plan_connection(ctx, (150, 200, ALT), (450, 200, ALT))
-    assert found.option in ("left", "right") and len(found.points) == 4
-    assert_safe(ctx, found)
-    assert_merge_allowance(found)
-    # Rotated by 30°, the taut path passes one corner only.
-    ctx = context([LocalObstacle(affinity.rotate(box(250, 170, 350, 230), 30), 140.0)])
-    found = plan_connection(ctx, (150, 200, ALT), (450, 200, ALT))
-    assert len(found.points) == 3
-    assert_safe(ctx, found)
+    # rounded corners alone give three bends each), still clear, and at most the allowance longer.
+    for angle, corners in ((0, 2), (30, 1)):  # rotated by 30° the taut path passes one corner
+        ctx = context([LocalObstacle(affinity.rotate(box(250, 170, 350, 230), angle), 140.0)])
+        found = plan_connection(ctx, (150, 200, ALT), (450, 200, ALT))
+        assert found.option in ("left", "right") and len(found.points) > 2 + corners
+        flown = merged(ctx, found)
+        assert len(flown) == 2 + corners
+        assert (flown[0], flown[-1]) == (found.points[0], found.points[-1])
+        assert path_violations(ctx.obstacles, flown) == []
+        assert ctx.space.tolerant.covers(LineString([p[:2] for p in flown]))
+        allowance = (len(found.points) - len(flown)) * CORNER_MERGE_FRACTION * D
+        assert found.length < LineString(flown).length <= found.length + allowance
 
 
 def test_merge_corners_takes_the_mitre_point_only_where_it_is_free_and_cheap():
     bend = [(0.0, 0.0), (10.0, 0.0), (14.0, 4.0), (14.0, 14.0)]  # two 45° bends
+    s_bend = [(0.0, 0.0), (10.0, 0.0), (14.0, 4.0), (24.0, 4.0)]  # no mitre point
     open_space = free_space(box(-1, -1, 20, 20))
-    assert merge_corners(open_space, bend, 3.0) == [(0.0, 0.0), (14.0, 0.0), (14.0, 14.0)]
+    assert merge_corners(open_space, [bend, s_bend], 3.0) == [
+        [(0.0, 0.0), (14.0, 0.0), (14.0, 14.0)], s_bend
+    ]
     # The corner would add 4 + 4 − 5.66 = 2.34 m: over a 2 m allowance it stays rounded.
-    assert merge_corners(open_space, bend, 2.0) == bend
-    # Something in the way of the mitre point: rounded too.
+    assert merge_corners(open_space, [bend], 2.0) == [bend]
+    # Something in the way of the mitre point, or a clearance veto: rounded too.
     blocked = free_space(box(-1, -1, 20, 20).difference(box(13.5, -0.5, 14.5, 0.5)))
-    assert merge_corners(blocked, bend, 3.0) == bend
-    # An S-bend has no mitre point.
-    s_bend = [(0.0, 0.0), (10.0, 0.0), (14.0, 4.0), (24.0, 4.0)]
-    assert merge_corners(open_space, s_bend, 3.0) == s_bend
+    assert merge_corners(blocked, [bend], 3.0) == [bend]
+    veto = lambda stretches: np.zeros(len(stretches), bool)  # noqa: E731
+    assert merge_corners(open_space, [bend], 3.0, veto) == [bend]
 
 
 def test_side_blocked_by_a_neighbour_is_not_taken():
@@ -459,8 +461,8 @@ def test_every_connection_keeps_the_clearance_rule(boxes, ends, h_max):
         return  # free space split and no way over: reported, not flown
     assert found.points[0] == (a.x, a.y, ALT) and found.points[-1] == (b.x, b.y, ALT)
     assert_safe(ctx, found)
-    if found.candidates:  # Eq. 7: the cheapest valid option, its bends merged
-        assert_merge_allowance(found)
+    if found.candidates:  # Eq. 7: the cheapest valid option
+        assert found.length == pytest.approx(min(cost for _, cost in found.candidates))
     # The planner's lazy evaluation (shortest first, hopeless options skipped) flies the same.
     lazy = plan_connection(ctx, (a.x, a.y, ALT), (b.x, b.y, ALT), exhaustive=False)
     assert (lazy.option, lazy.points) == (found.option, found.points)

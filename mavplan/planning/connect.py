@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -177,33 +177,60 @@ def connect(
     return _search(space, a, b)
 
 
-def merge_corners(space: FreeSpace, route: Sequence[XY], max_added: float) -> list[XY]:
-    """``route`` with consecutive bends turning the same way replaced by one corner where the
-    two straight legs around them meet (their mitre point), while the new legs stay in the free
-    region and each merge adds at most ``max_added`` metres; the endpoints stay.
+def merge_corners(
+    space: FreeSpace,
+    routes: Sequence[Sequence[XY]],
+    max_added: float,
+    stretches_ok: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> list[list[XY]]:
+    """Each route with consecutive bends turning the same way replaced by one corner where the
+    two straight legs around them meet (their mitre point), while the route stays in the free
+    region (and passes ``stretches_ok``: (m, 2, 2) segment ends -> (m,) bool) and each merge
+    adds at most ``max_added`` metres; endpoints stay.
 
     Shortest paths wrap an enlarged obstacle's rounded corner (D_safe inflation, chords of 45°)
     in two or three bends of 22.5–45° each, which makes three turns, and three mission items, of
     one corner. The mitre point lies outside the rounded zone, so the merged corner keeps at
     least D_safe from the obstacle, and a vehicle that cuts the corner (waypoint acceptance,
     trajectory smoothing) cuts back towards the zone's boundary instead of into the zone.
+
+    Per route, bends are merged left to right, a new corner trying the next bend too. A merge
+    only adds the two stretches from the old bends to the mitre point (the rest of the new legs
+    is the old legs), so only those are tested, every route's pending stretches in one
+    vectorised call per step.
     """
-    pts = [(float(p[0]), float(p[1])) for p in route]
-    merged = True
-    while merged:
-        merged = False
-        i = 1
-        while i + 2 < len(pts):
-            corner = _mitre(pts[i - 1], pts[i], pts[i + 1], pts[i + 2])
-            if corner is not None:
-                added = (math.dist(pts[i], corner) + math.dist(corner, pts[i + 1])
-                         - math.dist(pts[i], pts[i + 1]))  # fmt: skip
-                legs = shapely.linestrings([[pts[i - 1], corner], [corner, pts[i + 2]]])
-                if added <= max_added and segments_free(space, legs).all():
-                    pts[i : i + 2] = [corner]
-                    merged = True
-                    continue
-            i += 1
+    pts = [[(float(p[0]), float(p[1])) for p in route] for route in routes]
+    at = [1] * len(pts)
+    active = [r for r in range(len(pts)) if len(pts[r]) >= 4]
+    while active:
+        pending: list[tuple[int, XY]] = []
+        for r in active:
+            route, i = pts[r], at[r]
+            while i + 2 < len(route):
+                corner = _mitre(route[i - 1], route[i], route[i + 1], route[i + 2])
+                if corner is not None and (
+                    math.dist(route[i], corner) + math.dist(corner, route[i + 1])
+                    - math.dist(route[i], route[i + 1]) <= max_added
+                ):  # fmt: skip
+                    pending.append((r, corner))
+                    break
+                i += 1
+            at[r] = i
+        if not pending:
+            break
+        stretches = np.asarray([[[pts[r][at[r]], c], [c, pts[r][at[r] + 1]]] for r, c in pending])
+        flat = stretches.reshape(-1, 2, 2)
+        ok = segments_free(space, shapely.linestrings(flat))
+        if stretches_ok is not None and ok.any():
+            rows = np.flatnonzero(ok)
+            ok[rows] = stretches_ok(flat[rows])
+        ok = ok.reshape(-1, 2).all(axis=1)
+        for (r, corner), merged in zip(pending, ok.tolist()):
+            if merged:  # the new corner may merge with the next bend too: stay at it
+                pts[r][at[r] : at[r] + 2] = [corner]
+            else:
+                at[r] += 1
+        active = [r for r, _ in pending if at[r] + 2 < len(pts[r])]
     return pts
 
 
@@ -218,8 +245,8 @@ def _mitre(p0: XY, p1: XY, p2: XY, p3: XY) -> XY | None:
     turn2 = e[0] * d2[1] - e[1] * d2[0]
     if abs(den) < 1e-12 or turn1 * turn2 <= 0:
         return None
-    t = (e[0] * d2[1] - e[1] * d2[0]) / den  # p1 + t·d1 = p2 − s·d2
-    s = (d1[0] * e[1] - d1[1] * e[0]) / den
+    t = turn2 / den  # p1 + t·d1 = p2 − s·d2
+    s = turn1 / den
     if t <= 0 or s <= 0:
         return None
     return (p1[0] + t * d1[0], p1[1] + t * d1[1])

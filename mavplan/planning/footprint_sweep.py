@@ -48,7 +48,7 @@ from .sweep_fitting import (
     rotated_edges,
     scan_intervals,
 )
-from .waypoint_graph import connection, graph_context, prime_straight
+from .waypoint_graph import connection, graph_context, prime_straight, stretches_clear
 
 XY = tuple[float, float]
 Segment = tuple[XY, XY]
@@ -144,7 +144,8 @@ def plan_footprint_sweeps(
         z = problem.altitude
         stops = [problem.home, *(p for sweep in ordered for p in sweep), problem.home]
         prime_straight(ctx, [((*a, z), (*b, z)) for a, b in zip(stops[::2], stops[1::2])])
-    legs = build_path(problem, ordered, space, lambda a, b: connection(ctx, a, b))
+    legs = build_path(problem, ordered, space, lambda a, b: connection(ctx, a, b),
+                      stretches_clear(ctx))  # fmt: skip
     lap("path_search")
 
     main_direction = fitted[0][0] if fitted else 0.0

@@ -92,15 +92,11 @@ def flight_boundary(problem: Problem) -> Polygon:
 Connector = Callable[[Point3, Point3], Sequence[Point3]]
 
 
-def planar_connector(space: FreeSpace, z: float, merge_m: float = 0.0) -> Connector:
-    """Connections at survey altitude around every keep-out zone (no climbing); bends merged
-    into single corners where that adds at most ``merge_m`` (:func:`.connect.merge_corners`)."""
+def planar_connector(space: FreeSpace, z: float) -> Connector:
+    """Connections at survey altitude around every keep-out zone (no climbing)."""
 
     def connector(a: Point3, b: Point3) -> Sequence[Point3]:
-        route = connect(space, a[:2], b[:2])
-        if merge_m > 0 and len(route) > 3:
-            route = merge_corners(space, route, merge_m)
-        return _lift(route, z)
+        return _lift(connect(space, a[:2], b[:2]), z)
 
     return connector
 
@@ -110,15 +106,16 @@ def build_path(
     sweeps: list[tuple[XY, XY]],
     space: FreeSpace,
     connector: Connector | None = None,
+    stretches_ok: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> tuple[Leg, ...]:
     """Legs from home through ``sweeps`` (each flown first point → second point) back home.
 
     ``connector`` joins two points at survey altitude by a collision-free polyline (default:
-    :func:`planar_connector`; the paper's waypoint graph may climb over obstacles).
+    :func:`planar_connector`; the paper's waypoint graph may climb over obstacles). Connection
+    bends are then merged into corners (:func:`merged_corners`, vetted by ``stretches_ok``).
     """
     z = problem.altitude
-    merge_m = CORNER_MERGE_FRACTION * problem.vehicle.d_safe
-    connector = connector or planar_connector(space, z, merge_m)
+    connector = connector or planar_connector(space, z)
     fixed_wing = problem.vehicle.is_fixed_wing
     run = fixed_wing_run(problem) if fixed_wing else 0.0
     legs: list[Leg] = []
@@ -148,7 +145,33 @@ def build_path(
                 legs.append(Leg(_lift([b, over], z), "overshoot"))
             here = over
     go_to(problem.home)
-    return tuple(legs)
+    return merged_corners(problem, tuple(legs), space, stretches_ok)
+
+
+def merged_corners(
+    problem: Problem,
+    legs: tuple[Leg, ...],
+    space: FreeSpace,
+    stretches_ok: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> tuple[Leg, ...]:
+    """The connection legs flown at survey altitude with their rounded bends merged into single
+    corners (:func:`.connect.merge_corners`, each merge adding at most
+    :data:`.connect.CORNER_MERGE_FRACTION` × D_safe), all legs of the path in one batch.
+    ``stretches_ok`` vets the new stretches beyond the 2D free space (the clearance rule)."""
+    z = problem.altitude
+    bent = [k for k, leg in enumerate(legs)
+            if leg.kind == "connection" and len(leg.points) >= 4
+            and all(p[2] == z for p in leg.points)]  # fmt: skip
+    if not bent:
+        return legs
+    flat = [[p[:2] for p in legs[k].points] for k in bent]
+    allowance = CORNER_MERGE_FRACTION * problem.vehicle.d_safe
+    routes = merge_corners(space, flat, allowance, stretches_ok)
+    out = list(legs)
+    for k, route in zip(bent, routes):
+        if len(route) < len(legs[k].points):
+            out[k] = Leg(_lift(route, z), "connection")
+    return tuple(out)
 
 
 def _unit(towards: XY, origin: XY) -> np.ndarray:

@@ -35,8 +35,8 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field, replace
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
@@ -49,15 +49,7 @@ from shapely.geometry.polygon import orient
 from ..errors import PlanningError
 from ..model import Leg, Point3, Sweep
 from .clearance import ObstacleSet, altitude_clear, is_clear, segments_clear
-from .connect import (
-    CORNER_MERGE_FRACTION,
-    FreeSpace,
-    connect,
-    free_space,
-    is_free,
-    merge_corners,
-    segments_free,
-)
+from .connect import FreeSpace, connect, free_space, is_free, segments_free
 from .free_space import FreeSpaceModel, extract_free_space
 from .problem import Problem
 
@@ -108,11 +100,9 @@ class GraphContext:
 class Connection:
     """One sweep-to-sweep connection: the 3D polyline flown and the option of Eq. 7 it is.
 
-    ``length`` is its 3D length as flown, ``climb`` how far its highest point is above the
-    higher endpoint (0 unless ``option == "top"``), and ``candidates`` every valid option that
-    was costed, with its Eq. 8 length, in evaluation order. ``merged`` counts the bends of the
-    chosen route flown as single corners (:func:`.connect.merge_corners`), each adding at most
-    :data:`.connect.CORNER_MERGE_FRACTION` × D_safe to its Eq. 8 length.
+    ``length`` is its 3D length (Eq. 8 for left/right/top), ``climb`` how far its highest point
+    is above the higher endpoint (0 unless ``option == "top"``), and ``candidates`` every valid
+    option that was costed, with its length, in evaluation order.
     """
 
     points: tuple[Point3, ...]
@@ -120,7 +110,6 @@ class Connection:
     length: float
     climb: float
     candidates: tuple[tuple[Option, float], ...] = ()
-    merged: int = 0
 
     def leg(self) -> Leg:
         """As a path leg (kind ``"connection"`` whatever the option; z varies when climbing)."""
@@ -183,6 +172,17 @@ def connection(ctx: GraphContext, a: Point3, b: Point3) -> tuple[Point3, ...]:
     found = plan_connection(ctx, a, b, exhaustive=False)
     ctx.counts[found.option] += 1
     return found.points
+
+
+def stretches_clear(ctx: GraphContext) -> Callable[[np.ndarray], np.ndarray]:
+    """For :func:`.path_search.build_path`: whether straight stretches at survey altitude, given
+    as (m, 2, 2) ends, keep the clearance rule (vectorised)."""
+
+    def clear(stretches: np.ndarray) -> np.ndarray:
+        ends = np.concatenate([stretches, np.full((*stretches.shape[:2], 1), ctx.altitude)], 2)
+        return segments_clear(ctx.obstacles, ends[:, 0], ends[:, 1])
+
+    return clear
 
 
 def prime_straight(ctx: GraphContext, pairs: Sequence[tuple[Point3, Point3]]) -> None:
@@ -277,24 +277,7 @@ def plan_connection(
         )
     costed = tuple((option, _length(points)) for option, points in found)
     best = min(range(len(found)), key=lambda i: costed[i][1])
-    option, points = found[best]
-    merged = 0
-    if option != "top":
-        flown = _merged_corners(ctx, points)
-        merged, points = len(points) - len(flown), flown
-    return replace(_result(points, option, costed), merged=merged)
-
-
-def _merged_corners(ctx: GraphContext, points: tuple[Point3, ...]) -> tuple[Point3, ...]:
-    """A survey-altitude route with its rounded bends flown as single corners
-    (:func:`.connect.merge_corners`), if the result is clear by the rule too."""
-    if len(points) < 4:
-        return points
-    route = merge_corners(ctx.space, [p[:2] for p in points], CORNER_MERGE_FRACTION * ctx.d_safe)
-    if len(route) == len(points):
-        return points
-    merged = _lift(route, points[0][2], points[-1][2])
-    return merged if is_clear(ctx.obstacles, merged) else points
+    return _result(found[best][1], found[best][0], costed)
 
 
 def _top_bound(a: Point3, b: Point3, level: float) -> float:
