@@ -130,7 +130,8 @@ def sweep_row(kind: str, n: int, seed: int, params: AcoParams) -> str:
 
 def large_rows(n: int, seed: int) -> None:
     """Polish of a long route (past ``_DENSE_TWO_OPT`` items): the neighbour-list 2-opt the
-    planner uses against the all-moves 2-opt, from the same 5-iteration ACO route."""
+    planner uses (past ``_SPARSE_SWEEPS`` sweeps on costs computed on demand, no dense matrix)
+    against the all-moves 2-opt over the dense matrix, from the same 5-iteration ACO route."""
     from mavplan.planning import sequence
 
     print(f"\n{'problem':<8}{'n':>6}{'aco':>10}{'nbr s':>8}{'nbr':>10}{'all s':>8}{'all':>10}")
@@ -139,13 +140,14 @@ def large_rows(n: int, seed: int) -> None:
         home = np.array([500.0, -50.0]) if kind == "random" else np.array([-30.0, -30.0])
         order = order_sweeps(ends, home, home, AcoParams(iterations=5), polish=False)
         cells = []
-        dense = sequence._DENSE_TWO_OPT
-        for limit in (dense, 10**9):
-            sequence._DENSE_TWO_OPT = limit
+        dense, lazy = sequence._DENSE_TWO_OPT, sequence._SPARSE_SWEEPS
+        for limit in (None, 10**9):
+            if limit is not None:  # all moves need the rows of the dense matrix
+                sequence._DENSE_TWO_OPT = sequence._SPARSE_SWEEPS = limit
             try:
                 polished, t = timed(polish_sweeps, order, ends, home, home)
             finally:
-                sequence._DENSE_TWO_OPT = dense
+                sequence._DENSE_TWO_OPT, sequence._SPARSE_SWEEPS = dense, lazy
             cells.append(f"{t:>8.3f}{sweep_connection_length(polished, ends, home, home):>10.0f}")
         aco = sweep_connection_length(order, ends, home, home)
         print(f"{kind:<8}{n:>6}{aco:>10.0f}" + "".join(cells), flush=True)

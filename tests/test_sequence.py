@@ -280,6 +280,7 @@ def test_long_routes_use_neighbour_list_two_opt(monkeypatch):
     sparse_len = sweep_connection_length(sparse, ends, home, home)
     assert sparse_len < sweep_connection_length(start, ends, home, home)
     monkeypatch.setattr(sequence, "_DENSE_TWO_OPT", 10**9)
+    monkeypatch.setattr(sequence, "_SPARSE_SWEEPS", 10**9)  # all-moves 2-opt needs the matrix
     dense_len = sweep_connection_length(polish_sweeps(start, ends, home, home), ends, home, home)
     assert sparse_len <= 1.015 * dense_len
     monkeypatch.undo()
@@ -292,6 +293,101 @@ def test_long_routes_use_neighbour_list_two_opt(monkeypatch):
     check_order(asym, n)
     before = sweep_connection_length(start, ends, home, home, cost=uphill)
     assert sweep_connection_length(asym, ends, home, home, cost=uphill) < before
+
+
+# ---- large sweep problems: no (2N)² matrices ---------------------------------------------------
+
+
+@pytest.fixture
+def no_dense_matrix(monkeypatch):
+    """Fail if anything builds the dense (2N+2)² cost matrix."""
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("dense cost matrix built on the sparse path")
+
+    monkeypatch.setattr(sequence, "_sweep_costs", refuse)
+
+
+def test_large_instances_take_the_sparse_path(no_dense_matrix):
+    n = 400
+    assert n > sequence._SPARSE_SWEEPS
+    ends = random_sweeps(n, seed=12)
+    home = np.array([500.0, -50.0])
+    params = AcoParams(iterations=5)
+    order = order_sweeps(ends, home, home, params)
+    check_order(order, n)  # every sweep exactly once
+    assert order_sweeps(ends, home, home, params) == order  # deterministic
+    greedy = greedy_sweeps(ends, home, home)
+    check_order(greedy, n)
+    length = sweep_connection_length(order, ends, home, home)
+    assert length <= sweep_connection_length(greedy, ends, home, home)
+    assert polish_sweeps(order, ends, home, home) == order  # already polished to convergence
+
+
+def test_sparse_path_is_as_good_as_the_dense_one(monkeypatch):
+    """Same instance, same seeds: the two paths make different random choices (their fallbacks
+    sample differently), so single runs differ by a few per cent either way; the mean over seeds
+    and the deterministic polish of the same route agree."""
+    n = 400
+    ends = random_sweeps(n, seed=3)
+    home = np.array([500.0, -50.0])
+
+    def lengths() -> tuple[float, float]:
+        runs = [order_sweeps(ends, home, home, AcoParams(iterations=5, seed=s)) for s in range(4)]
+        aco = np.mean([sweep_connection_length(o, ends, home, home) for o in runs])
+        polished = polish_sweeps(greedy_sweeps(ends, home, home), ends, home, home)
+        return float(aco), sweep_connection_length(polished, ends, home, home)
+
+    sparse_aco, sparse_polish = lengths()
+    monkeypatch.setattr(sequence, "_SPARSE_SWEEPS", 10**9)
+    dense_aco, dense_polish = lengths()
+    assert sparse_aco <= 1.01 * dense_aco
+    assert sparse_polish <= 1.01 * dense_polish
+
+
+def test_sparse_path_calls_the_cost_only_on_the_pairs_it_needs():
+    n = 1000
+    assert n > sequence._SPARSE_SWEEPS
+    ends = lawnmower(n)
+    start, end = np.array([0.0, -10.0]), np.array([10.0 * (n - 1), -10.0])
+    forbid = forbid_between(150, 151)
+    calls: list[int] = []
+
+    def cost(exits: np.ndarray, entries: np.ndarray) -> np.ndarray:
+        calls.append(len(exits))
+        return forbid(exits, entries)
+
+    order = order_sweeps(ends, start, end, AcoParams(iterations=3), cost=cost)
+    check_order(order, n)
+    sequence_ = [i for i, _ in order]
+    assert all({a, b} != {150, 151} for a, b in zip(sequence_, sequence_[1:]))
+    assert sweep_connection_length(order, ends, start, end, cost=cost) < 1e6
+    assert max(calls) < (2 * n + 1) ** 2 / 10  # never all pairs at once
+    assert sum(calls) < (2 * n + 1) ** 2  # nor in pieces
+
+
+def test_sparse_path_with_asymmetric_costs_and_forced_threshold(monkeypatch):
+    # A small instance forced onto the sparse path: asymmetric costs, 3-D ends.
+    monkeypatch.setattr(sequence, "_SPARSE_SWEEPS", 0)
+    ends2 = lawnmower(12)
+    ends = np.concatenate([ends2, np.full((12, 2, 1), 60.0)], axis=2)
+    start, end = np.array([0.0, 0.0, 0.0]), np.array([110.0, 0.0, 0.0])
+    order = order_sweeps(ends, start, end)
+    check_order(order, 12)
+    assert sweep_connection_length(order, ends, start, end) == pytest.approx(60 + 11 * 10 + 60)
+
+    def uphill(a, b):
+        d = np.sqrt(((b - a) ** 2).sum(axis=1))
+        return d + np.maximum(b[:, 1] - a[:, 1], 0.0)
+
+    ends = random_sweeps(40, seed=6)
+    home = np.array([500.0, -50.0])
+    greedy = greedy_sweeps(ends, home, home, cost=uphill)
+    check_order(greedy, 40)
+    order = order_sweeps(ends, home, home, AcoParams(iterations=5), cost=uphill)
+    check_order(order, 40)
+    before = sweep_connection_length(greedy, ends, home, home, cost=uphill)
+    assert sweep_connection_length(order, ends, home, home, cost=uphill) < before
 
 
 def test_smallest_matches_a_stable_argsort():

@@ -25,6 +25,15 @@ after every iteration the pheromone evaporates and each ant deposits ``K/L_k`` o
   that join a node to one of its 24 nearest, O(N k) per pass instead of O(N²)): on 1000–1200
   sweeps of the 2 km random city that polish is 5–8× faster and its routes are as short as the
   all-moves 2-opt's (within ±2 % of the connections, < 0.2 % of the flight path).
+* Sweep problems of more than ``_SPARSE_SWEEPS`` (300) sweeps are solved without any
+  (2N+2)² array (:class:`_LazyCosts`, :func:`_run_sparse_colony`): a dense matrix of the densest
+  2 km map (1776 sweeps) is 100 MB, and with the invalid mask, the pheromone and the partitions
+  of full rows the stage was bound by memory bandwidth; at 25 km² (6400 sweeps) the process
+  peaked at 6.7 GB. Instead the costs are computed on demand from the node coordinates (or the
+  user's cost on the pairs needed), candidate and neighbour lists come from a k-d tree, and the
+  pheromone lives on the candidate edges only: memory O(N k). On that map the stage is 1.4×
+  faster with 3.5× less peak memory and as short a route; 6000 random sweeps take 8 s in
+  200 MB instead of 25 s in 3.5 GB.
 * :func:`zamboni_order` is the fixed-wing back-and-forth/Zamboni pattern: consecutive sweeps at
   least ``g`` spacings apart so that every turn is wide enough for the turn radius.
 
@@ -303,6 +312,7 @@ def _construct(
     first: np.ndarray | None,
     steps: int,
     draws: np.ndarray,
+    picked: np.ndarray | None = None,
 ) -> np.ndarray:
     """All ants build their tours at once, one Eq. 3 choice per step.
 
@@ -312,7 +322,9 @@ def _construct(
     step gathers the (ants, c) weights of the ants' candidate lists, masks them with the allowed
     cells and samples by cumulative sum; an ant whose candidates are all used up calls
     ``fallback(row, allowed (M,), u)``, Eq. 3 over all its allowed entries. Returns the chosen
-    entries, (steps, ants).
+    entries, (steps, ants); ``picked`` (steps, ants), if given, receives the slot of each choice
+    (1 + its index in the candidate list, 0 for a fallback): the sparse colony deposits there
+    without looking the edges up.
     """
     ants = cur.size
     width = tab.cand.shape[1]
@@ -330,9 +342,14 @@ def _construct(
         pc = wtab.take(cur, axis=0)
         pc *= allowed.take(cg)
         cs = _acc(pc, axis=1)
-        slot = np.greater(cs, draws[s] * cs[:, -1:]).argmax(axis=1)
-        stuck = _min(slot) == 0
-        slot += slot_off
+        if picked is None:
+            slot = np.greater(cs, draws[s] * cs[:, -1:]).argmax(axis=1)
+            stuck = _min(slot) == 0
+            slot += slot_off
+        else:  # the same, the slots kept
+            chosen = np.greater(cs, draws[s] * cs[:, -1:]).argmax(axis=1, out=picked[s])
+            stuck = _min(chosen) == 0
+            slot = np.add(chosen, slot_off)
         if paired:
             used = cg.take(slot)  # the cell of the chosen entry
             nxt = np.bitwise_xor(used, 1, out=moves[s])  # the sweep's other end
@@ -984,6 +1001,8 @@ class _LazyCosts:
         self._coords = [np.ascontiguousarray(nodes[:, k]) for k in range(nodes.shape[1])]
         self.penalty = math.inf
         self._nbrs: tuple[np.ndarray, np.ndarray] | None = None
+        self._table: tuple[np.ndarray, np.ndarray, np.ndarray | None] | None = None
+        self._cache: tuple[np.ndarray, np.ndarray] | None = None  # user cost: sorted keys, values
         self._symmetric: bool | None = True if cost is None else None
         grid = np.arange(0, m, max(1, math.ceil(m / _TYPICAL_SAMPLE)))
         a, b = (g.ravel() for g in np.meshgrid(grid, grid, indexing="ij"))
@@ -1020,12 +1039,36 @@ class _LazyCosts:
 
     def pairs(self, a, b) -> np.ndarray:
         """Costs c[a, b] of broadcast index arrays, in their shape."""
-        a, b = np.broadcast_arrays(np.asarray(a, np.intp), np.asarray(b, np.intp))
+        a, b = np.asarray(a, np.intp), np.asarray(b, np.intp)
+        if a.shape != b.shape:
+            a, b = np.broadcast_arrays(a, b)
         shape = a.shape
         a, b = a.ravel(), b.ravel()
-        v = self._raw(a, b)
+        if self._cache is None:
+            v = self._raw(a, b)
+        else:
+            keys, values = self._cache
+            key = a * self.shape[0] + b
+            at = np.minimum(np.searchsorted(keys, key), keys.size - 1)
+            hit = keys[at] == key
+            v = np.where(hit, values[at], 0.0)
+            miss = np.flatnonzero(~hit)
+            if miss.size:
+                v[miss] = self._raw(a[miss], b[miss])
         v[(b == self.start) | (a == self.end)] = 0.0
         return v.reshape(shape)
+
+    def from_node(self, a: int) -> np.ndarray:
+        """c[a, e] for all sweep ends e from node ``a`` (an end or the start): the colony's
+        fallback row, without the index broadcasting of :meth:`pairs`."""
+        if self.cost_fn is not None:
+            return self.pairs(a, np.arange(self.n_ends))
+        total = None
+        for x, x0 in zip(self._coords, self.nodes[a].tolist()):
+            d = x[: self.n_ends] - x0  # −(x0 − x): the same square as in pairs
+            d *= d
+            total = d if total is None else np.add(total, d, out=total)
+        return np.sqrt(total, out=total)
 
     def one(self, a: int, b: int) -> float:
         """c[a, b] of one pair; the Euclidean case in plain floats, bit-identical to
@@ -1050,23 +1093,48 @@ class _LazyCosts:
             return self.pairs(a, b)
         return self.one(int(a), int(b))
 
-    def _query(self, points: np.ndarray, queries: np.ndarray, k: int) -> np.ndarray:
-        from scipy.spatial import cKDTree
+    def _knn(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """The ``k`` geometric nearest nodes of every node (k-d tree; itself included), with the
+        costs c[v, w] and, for a user cost, c[w, v]. Kept for the largest ``k`` asked (its first
+        columns answer a smaller one). A user cost is evaluated here once for all these pairs,
+        both ways, and :meth:`pairs` answers from this table: the local searches ask the same
+        neighbour pairs pass after pass, and a user cost (an obstacle query) costs far more than
+        the look-up."""
+        m = self.shape[0]
+        k = min(k, m)
+        if self._table is None or self._table[0].shape[1] < k:
+            from scipy.spatial import cKDTree
 
-        k = min(k, points.shape[0])
-        _, idx = cKDTree(points).query(queries, k=k)
-        return np.asarray(idx, np.intp).reshape(queries.shape[0], k)
+            _, idx = cKDTree(self.nodes).query(self.nodes, k=k)
+            idx = np.asarray(idx, np.intp).reshape(m, k)
+            rows = np.repeat(np.arange(m), k)
+            self._cache = None
+            ahead = self._raw(rows, idx.ravel())
+            back = None
+            if self.cost_fn is not None:
+                back = self._raw(idx.ravel(), rows)
+                keys = np.concatenate([rows * m + idx.ravel(), idx.ravel() * m + rows])
+                sorter = np.argsort(keys, kind="stable")
+                self._cache = (keys[sorter], np.concatenate([ahead, back])[sorter])
+                back = back.reshape(m, k)
+            self._table = (idx, ahead.reshape(m, k), back)
+        idx, ahead, back = self._table
+        return idx[:, :k], ahead[:, :k], None if back is None else back[:, :k]
 
     def colony_candidates(self, width: int) -> tuple[np.ndarray, np.ndarray]:
         """Candidate entries (sweep ends) of every colony row (ends, then the start), ``width``
         (or fewer ends exist) cheapest first (ties: lowest index), and their costs; the row's
-        own sweep's ends (never allowed) cost ``inf``."""
+        own sweep's ends (never allowed, as in the dense colony) cost ``inf``."""
         n_ends = self.n_ends
-        extra = width // 2 if self.cost_fn is not None else 0
-        idx = self._query(self.nodes[:n_ends], self.nodes[: n_ends + 1], width + extra)
+        width = min(width, n_ends)
+        extra = 2 + (width // 2 if self.cost_fn is not None else 0)  # start, end; re-ranking
+        idx, ahead, _ = self._knn(width + extra)
+        idx, ahead = idx[: n_ends + 1], ahead[: n_ends + 1]
         rows = np.arange(n_ends + 1)[:, None]
-        c = np.where((idx >> 1) == (rows >> 1), np.inf, self.pairs(rows, idx))
-        order = np.lexsort((idx, c), axis=-1)[:, : min(width, idx.shape[1])]
+        c = np.where((idx >> 1) == (rows >> 1), np.inf, ahead)
+        # Start and end are no entries: behind everything (also the own ends, by the index).
+        c = np.where(idx >= n_ends, np.inf, c)
+        order = np.lexsort((idx, c), axis=-1)[:, :width]
         return (
             np.ascontiguousarray(np.take_along_axis(idx, order, axis=1)),
             np.take_along_axis(c, order, axis=1),
@@ -1082,19 +1150,17 @@ class _LazyCosts:
         m = self.shape[0]
         k = min(_TWO_OPT_NEIGHBOURS, m - 1)
         extra = 3 + (k if self.cost_fn is not None else 0)  # self, start, end; re-ranking
-        idx = self._query(self.nodes, self.nodes, k + extra)
+        idx, ahead, back = self._knn(k + extra)
         rows = np.broadcast_to(np.arange(m)[:, None], idx.shape)
-        ahead = self._raw(rows.ravel(), idx.ravel()).reshape(idx.shape)  # c[v, w]
 
         def ranked(cost: np.ndarray, bad: np.ndarray) -> np.ndarray:
             order = np.lexsort((idx, np.where(bad, np.inf, cost)), axis=-1)[:, :k]
             return np.ascontiguousarray(np.take_along_axis(idx, order, axis=1))
 
         out_of = ranked(ahead, (idx == rows) | (idx == self.start))
-        if self.cost_fn is None:
+        if back is None:
             self._nbrs = (out_of, out_of)
             return self._nbrs
-        back = self._raw(idx.ravel(), rows.ravel()).reshape(idx.shape)  # c[w, v]
         inner = (rows < self.n_ends) & (idx < self.n_ends)  # start and end are never swapped
         self._symmetric = bool(np.array_equal(ahead[inner], back[inner]))
         if self._symmetric:
@@ -1135,8 +1201,9 @@ def _run_sparse_colony(lc: _LazyCosts, params: AcoParams) -> np.ndarray:
 
     def visibility(values: np.ndarray) -> np.ndarray:
         with np.errstate(divide="ignore", over="ignore"):
-            eta = typical / np.maximum(values, _REL_EPS * typical)
-            return np.minimum(eta**params.beta, _MAX_VISIBILITY)
+            eta = np.maximum(values, _REL_EPS * typical)
+            np.divide(typical, eta, out=eta)
+            return np.minimum(_power(eta, params.beta), _MAX_VISIBILITY)
 
     tau = np.full((r_rows, width), float(ants) * params.deposit)
     flat_tau = tau.reshape(-1)
@@ -1153,56 +1220,96 @@ def _run_sparse_colony(lc: _LazyCosts, params: AcoParams) -> np.ndarray:
         return np.where(sorted_keys[i] == key, sorter[i], -1)
 
     def fallback(row: int, ok: np.ndarray, u: float) -> int:
-        free = np.flatnonzero(ok)
-        t = np.full(free.size, tau_off)
-        live = np.flatnonzero(ok.take(cand[row]))
-        if live.size:  # a candidate is still free (the sentinel won its 1e-5 chance): its trail
-            t[np.searchsorted(free, cand[row, live])] = tau[row, live]
-        p = _weights(t, visibility(lc.pairs(row, free)), params.alpha)
+        # Every end at the trail τ₀ (stored tau_off) except the row's candidates (all visited
+        # unless the sentinel won its 1e-5 chance), which keep their own trail.
+        p = _weights(visibility(lc.from_node(row)), tau_off**params.alpha, 1.0)
+        p *= ok
+        row_cand = cand[row]
+        p[row_cand] = _weights(tau[row], tab.eta_b[row], params.alpha) * ok.take(row_cand)
         cs = _acc(p)
-        return int(free[cs.searchsorted(u * cs[-1], side="right")])
+        return int(cs.searchsorted(u * cs[-1], side="right"))
 
-    def deposit(rows: np.ndarray, picks: np.ndarray, amount) -> None:
-        rows, picks, amount = (a.ravel() for a in np.broadcast_arrays(rows, picks, amount))
-        at = cells(rows, picks)
+    # (exit r, entry e) and (exit e, entry r) are the same connection when the costs are
+    # symmetric: the cell of each candidate edge's mirror, −1 if that is no candidate edge.
+    rows_of = np.broadcast_to(np.arange(r_rows)[:, None], cand.shape)
+    twin = np.full(cand.size, -1, np.intp)
+    inner = (rows_of < n_ends).ravel()
+    twin[inner] = cells(cand.ravel()[inner], rows_of.ravel()[inner])
+    flat_cost = cand_cost.reshape(-1)
+
+    def deposit(at: np.ndarray, amount: np.ndarray, picks: np.ndarray) -> None:
+        at, amount, picks = (a.ravel() for a in np.broadcast_arrays(at, amount, picks))
+        back = twin[np.maximum(at, 0)]
+        miss = np.flatnonzero(at < 0)
+        if miss.size:  # fallback edges: looked up, the forward one a candidate only by chance
+            # (ants, steps) flattened: the previous pick is one to the left, bar each first step.
+            rows = np.where(miss % n_items == 0, lc.start, picks[np.maximum(miss - 1, 0)] ^ 1)
+            at = at.copy()
+            at[miss] = cells(rows, picks[miss])
+            inner = rows < n_ends  # the start is no entry: no mirror
+            back[miss] = -1
+            back[miss[inner]] = cells(picks[miss[inner]], rows[inner])
         hit = at >= 0
         np.add.at(flat_tau, at[hit], amount[hit])
-        if mirror:  # (exit r, entry e) and (exit e, entry r) are the same connection
-            ok = rows < n_ends
-            at = cells(picks[ok], rows[ok])
-            hit = at >= 0
-            np.add.at(flat_tau, at[hit], amount[ok][hit])
+        if mirror:
+            ok = back >= 0
+            np.add.at(flat_tau, back[ok], amount[ok])
 
     tab = _tables(cand, visibility(cand_cost), n_ends, True, ants)
     elite = params.elitist_for(ants)
     best_len = math.inf
-    best_rows = best_picks = np.empty(0, np.intp)
+    best_cells = best_picks = np.empty(0, np.intp)
     ref = 1.0
+    picked = np.empty((n_items, ants), np.intp)
     for it in range(params.iterations):
         cur = np.full(ants, lc.start, np.intp)
         draws = rng.random((n_items, ants, 1)) * _BELOW_ONE
         picks = _construct(
-            tab, tau, params.alpha, fallback, True, n_ends, cur, None, n_items, draws
+            tab, tau, params.alpha, fallback, True, n_ends, cur, None, n_items, draws, picked
         ).T
         rows = np.column_stack([cur, picks[:, :-1] ^ 1])
-        lengths = lc.pairs(rows, picks).sum(axis=1) + lc.pairs(picks[:, -1] ^ 1, lc.end)
+        slots = picked.T
+        at = np.where(slots > 0, rows * width + slots - 1, -1)  # cells of tau, −1: fallback
+        # Candidate edges' costs are in the table; only the fallback edges are computed.
+        conn = flat_cost.take(np.maximum(at, 0))
+        miss = np.nonzero(at < 0)
+        if miss[0].size:
+            prev = np.where(miss[1] > 0, picks[miss[0], miss[1] - 1] ^ 1, lc.start)
+            conn[miss] = lc.pairs(prev, picks[miss])
+        lengths = conn.sum(axis=1) + lc.pairs(picks[:, -1] ^ 1, lc.end)
         k = int(np.argmin(lengths))
         if it == 0:
             ref = float(lengths[k]) if lengths[k] > 0 else 1.0
         if lengths[k] < best_len:
             best_len = float(lengths[k])
-            best_rows, best_picks = rows[k].copy(), picks[k].copy()
+            best_cells, best_picks = at[k].copy(), picks[k].copy()
         scale *= 1.0 - params.rho
         if scale < 1e-100:
             tau *= scale
             tau_off *= scale
             scale = 1.0
         amount = params.deposit * ref / np.maximum(lengths, 1e-12 * ref) / scale
-        deposit(rows, picks, amount[:, None])
+        deposit(at, amount[:, None], picks)
         if elite > 0:
             bonus = elite * params.deposit * ref / max(best_len, 1e-12 * ref) / scale
-            deposit(best_rows, best_picks, np.asarray(bonus))
+            deposit(best_cells, np.asarray(bonus), best_picks)
     return best_picks
+
+
+def _power(x: np.ndarray, beta: float) -> np.ndarray:
+    """x**beta (x is overwritten); a small whole β (the default 5) by repeated squaring, several
+    times cheaper than ``pow`` on the fallback rows of a large colony (equal to within rounding)."""
+    if beta != int(beta) or not 1 <= beta <= 16:
+        return np.power(x, beta, out=x)
+    e = int(beta)
+    out = None
+    while e:
+        if e & 1:
+            out = x.copy() if out is None else np.multiply(out, x, out=out)
+        e >>= 1
+        if e:
+            x *= x
+    return out
 
 
 def _greedy_lazy(lc: _LazyCosts) -> np.ndarray:
@@ -1355,9 +1462,12 @@ def order_sweeps(
     cost, and then leaves from that sweep's other end; pheromone is laid on (exit end, entry end)
     pairs. All ants start at p; the route length L_k of Eq. 6 counts the connections only, p → …
     → q. ``cost(exits (M, dim), entries (M, dim)) -> (M,)`` replaces the Euclidean connection
-    length (e.g. obstacle-aware lengths; ``inf`` or a huge value forbids a connection); it is
-    called once, with all M = (2N+1)² (exit, entry) pairs. With ``polish`` the ants' best route
-    is finished with :func:`polish_sweeps`, which shortened the connections by 1–3 % on 50
+    length (e.g. obstacle-aware lengths; ``inf`` or a huge value forbids a connection). Up to
+    ``_SPARSE_SWEEPS`` sweeps it is called once, with all M = (2N+1)² (exit, entry) pairs; past
+    that (with candidate lists on) only on the pairs needed: each end's geometric nearest ends
+    (both ways, re-ranked by ``cost``), the ants' routes and the polish's moves, so that neither
+    memory nor the calls grow as N² (:func:`_run_sparse_colony`). With ``polish`` the ants' best
+    route is finished with :func:`polish_sweeps`, which shortened the connections by 1–3 % on 50
     sweeps and 7–20 % on 400 in ``benchmarks/aco_tsp.py``. Deterministic for a given seed.
     """
     params = params or AcoParams()
