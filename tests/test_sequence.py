@@ -308,9 +308,9 @@ def no_dense_matrix(monkeypatch):
     monkeypatch.setattr(sequence, "_sweep_costs", refuse)
 
 
-def test_large_instances_take_the_sparse_path(no_dense_matrix):
+def test_large_instances_take_the_sparse_path(no_dense_matrix, monkeypatch):
     n = 400
-    assert n > sequence._SPARSE_SWEEPS
+    monkeypatch.setattr(sequence, "_SPARSE_SWEEPS", 300)
     ends = random_sweeps(n, seed=12)
     home = np.array([500.0, -50.0])
     params = AcoParams(iterations=5)
@@ -338,6 +338,7 @@ def test_sparse_path_is_as_good_as_the_dense_one(monkeypatch):
         polished = polish_sweeps(greedy_sweeps(ends, home, home), ends, home, home)
         return float(aco), sweep_connection_length(polished, ends, home, home)
 
+    monkeypatch.setattr(sequence, "_SPARSE_SWEEPS", 300)
     sparse_aco, sparse_polish = lengths()
     monkeypatch.setattr(sequence, "_SPARSE_SWEEPS", 10**9)
     dense_aco, dense_polish = lengths()

@@ -25,7 +25,7 @@ after every iteration the pheromone evaporates and each ant deposits ``K/L_k`` o
   that join a node to one of its 24 nearest, O(N k) per pass instead of O(N²)): on 1000–1200
   sweeps of the 2 km random city that polish is 5–8× faster and its routes are as short as the
   all-moves 2-opt's (within ±2 % of the connections, < 0.2 % of the flight path).
-* Sweep problems of more than ``_SPARSE_SWEEPS`` (300) sweeps are solved without any
+* Sweep problems of more than ``_SPARSE_SWEEPS`` (500) sweeps are solved without any
   (2N+2)² array (:class:`_LazyCosts`, :func:`_run_sparse_colony`): a dense matrix of the densest
   2 km map (1776 sweeps) is 100 MB, and with the invalid mask, the pheromone and the partitions
   of full rows the stage was bound by memory bandwidth; at 25 km² (6400 sweeps) the process
@@ -965,8 +965,10 @@ def _sweep_costs(ends, start, end, cost: CostFn | None) -> np.ndarray:
 # Sweep problems of more than this many sweeps (and candidate lists on) are solved without any
 # (2N+2)² matrix: on the densest 2 km map (1776 sweeps) each dense matrix is 100 MB and the stage
 # was memory-bandwidth bound; at 25 km² (6400 sweeps) the process peaked at 6.7 GB. Below it the
-# dense path is kept (bit-identical results for the small instances of the tests and tables).
-_SPARSE_SWEEPS = 300
+# dense matrices are under 10 MB and stay in cache, and the sparse path was no faster there
+# (400 sweeps, 60 iterations: 1.04–1.09× the dense time; parity at 500–800), so the dense path
+# is kept: bit-identical results for the small instances of the tests and benchmark tables.
+_SPARSE_SWEEPS = 500
 # Cells sampled for the typical cost of a sparse problem (a scale, see _typical).
 _TYPICAL_SAMPLE = 64
 
