@@ -1180,16 +1180,21 @@ class _LazyCosts:
 
 
 def _run_sparse_colony(lc: _LazyCosts, params: AcoParams) -> np.ndarray:
-    """The sweep colony of :func:`_run_colony` (Eq. 3–6) with memory O(N·c) instead of O(N²).
+    """The sweep colony of :func:`_run_colony` (paper §3.5, Eq. 3–6) with memory O(N·c)
+    instead of O(N²): the dense colony's cost, mask and pheromone matrices are (2N+1) × 2N each
+    (100 MB apiece for 1776 sweeps), and every step of the ants streamed rows of them.
 
-    The Ant System of Dorigo & Stützle with candidate lists: pheromone is stored only on the
-    candidate edges (row → one of its ``c`` candidate entries); every other edge keeps the
-    initial trail τ₀ and evaporates with the rest (the stored trail is τ / scale, so a never
-    deposited value stays τ₀). An ant's rare deposit on such an edge (after a fallback) is
-    dropped: with β = 5 those edges carry a negligible share of Eq. 3 anyway. The fallback, when
-    all of an ant's candidates are visited, applies Eq. 3 to the unvisited ends with their costs
-    computed then, from the coordinates: O(N) once in a while instead of (2N)² costs up front.
-    Returns the best-so-far entry sequence.
+    The Ant System of Dorigo & Stützle with candidate lists: the pheromone is an (R, c) array on
+    the candidate edges (row → one of its ``c`` candidate entries), which is all that Eq. 3 looks
+    at while an ant has unvisited candidates. Every other edge has the initial trail τ₀ and
+    evaporates with the rest (Eq. 4: the stored trail is τ / scale, so a never deposited value
+    stays τ₀), except the few that the ants' deposits reach (Eq. 5–6: fallback choices, and the
+    mirror (e, r) of a used (r, e) not on e's list), kept in a small sorted table: without it the
+    colony cannot learn its good long jumps, and its unpolished routes were 1–4 % longer after
+    60 iterations on 600–1000 sweeps. The fallback, when all of an ant's candidates are visited,
+    applies Eq. 3 to all the unvisited ends with their costs computed then, from the
+    coordinates: O(N) once in a while instead of (2N)² costs up front. Returns the best-so-far
+    entry sequence.
     """
     rng = np.random.default_rng(params.seed)
     n_ends = lc.n_ends
@@ -1201,10 +1206,16 @@ def _run_sparse_colony(lc: _LazyCosts, params: AcoParams) -> np.ndarray:
     typical = lc.typical
     mirror = lc.symmetric
 
+    # η ≤ 1/_REL_EPS = 1e9, so for β ≤ 22 η^β ≤ 1e198 needs neither the cap nor an errstate
+    # (a sizeable share of a fallback row's cost).
+    capped = params.beta > 22
+
     def visibility(values: np.ndarray) -> np.ndarray:
-        with np.errstate(divide="ignore", over="ignore"):
-            eta = np.maximum(values, _REL_EPS * typical)
-            np.divide(typical, eta, out=eta)
+        eta = np.maximum(values, _REL_EPS * typical)
+        np.divide(typical, eta, out=eta)
+        if not capped:
+            return _power(eta, params.beta)
+        with np.errstate(over="ignore"):
             return np.minimum(_power(eta, params.beta), _MAX_VISIBILITY)
 
     tau = np.full((r_rows, width), float(ants) * params.deposit)
@@ -1221,10 +1232,34 @@ def _run_sparse_colony(lc: _LazyCosts, params: AcoParams) -> np.ndarray:
         i = np.minimum(np.searchsorted(sorted_keys, key), sorted_keys.size - 1)
         return np.where(sorted_keys[i] == key, sorter[i], -1)
 
+    # Trail deposited on edges off the candidate lists (fallback choices and the mirrors of
+    # candidate edges): sorted keys row · M + entry, and the stored trail above tau_off. It grows
+    # by the few such edges the ants use, not as N².
+    extra_keys = np.empty(0, np.intp)
+    extra_tau = np.empty(0)
+
+    def add_extra(keys: np.ndarray, amount: np.ndarray) -> None:
+        nonlocal extra_keys, extra_tau
+        if keys.size == 0:
+            return
+        new_keys, inv = np.unique(keys, return_inverse=True)
+        new_tau = np.bincount(inv.ravel(), weights=amount, minlength=new_keys.size)
+        at = np.searchsorted(extra_keys, new_keys)
+        old = at < extra_keys.size
+        old[old] = extra_keys[at[old]] == new_keys[old]
+        extra_tau[at[old]] += new_tau[old]
+        extra_keys = np.insert(extra_keys, at[~old], new_keys[~old])
+        extra_tau = np.insert(extra_tau, at[~old], new_tau[~old])
+
     def fallback(row: int, ok: np.ndarray, u: float) -> int:
         # Every end at the trail τ₀ (stored tau_off) except the row's candidates (all visited
-        # unless the sentinel won its 1e-5 chance), which keep their own trail.
-        p = _weights(visibility(lc.from_node(row)), tau_off**params.alpha, 1.0)
+        # unless the sentinel won its 1e-5 chance) and the off-list edges that got a deposit.
+        vis = visibility(lc.from_node(row))
+        p = _weights(vis, tau_off**params.alpha, 1.0)
+        lo, hi = np.searchsorted(extra_keys, (row * n_ends, (row + 1) * n_ends))
+        if hi > lo:
+            ends = extra_keys[lo:hi] - row * n_ends
+            p[ends] = _weights(tau_off + extra_tau[lo:hi], vis[ends], params.alpha)
         p *= ok
         row_cand = cand[row]
         p[row_cand] = _weights(tau[row], tab.eta_b[row], params.alpha) * ok.take(row_cand)
@@ -1239,28 +1274,34 @@ def _run_sparse_colony(lc: _LazyCosts, params: AcoParams) -> np.ndarray:
     twin[inner] = cells(cand.ravel()[inner], rows_of.ravel()[inner])
     flat_cost = cand_cost.reshape(-1)
 
-    def deposit(at: np.ndarray, amount: np.ndarray, picks: np.ndarray) -> None:
-        at, amount, picks = (a.ravel() for a in np.broadcast_arrays(at, amount, picks))
+    def deposit(at: np.ndarray, amount: np.ndarray, rows: np.ndarray, picks: np.ndarray) -> None:
+        at, amount, rows, picks = (
+            a.ravel() for a in np.broadcast_arrays(at, amount, rows, picks)
+        )
         back = twin[np.maximum(at, 0)]
         miss = np.flatnonzero(at < 0)
         if miss.size:  # fallback edges: looked up, the forward one a candidate only by chance
-            # (ants, steps) flattened: the previous pick is one to the left, bar each first step.
-            rows = np.where(miss % n_items == 0, lc.start, picks[np.maximum(miss - 1, 0)] ^ 1)
             at = at.copy()
-            at[miss] = cells(rows, picks[miss])
-            inner = rows < n_ends  # the start is no entry: no mirror
-            back[miss] = -1
-            back[miss[inner]] = cells(picks[miss[inner]], rows[inner])
+            at[miss] = cells(rows[miss], picks[miss])
+            back[miss] = cells(picks[miss], np.minimum(rows[miss], n_ends - 1))
         hit = at >= 0
         np.add.at(flat_tau, at[hit], amount[hit])
-        if mirror:
-            ok = back >= 0
+        off = ~hit
+        keys = [rows[off] * n_ends + picks[off]]
+        amounts = [amount[off]]
+        if mirror:  # the start is no entry: no mirror
+            inner = rows < n_ends
+            ok = (back >= 0) & inner
             np.add.at(flat_tau, back[ok], amount[ok])
+            off = (back < 0) & inner
+            keys.append(picks[off] * n_ends + rows[off])
+            amounts.append(amount[off])
+        add_extra(np.concatenate(keys), np.concatenate(amounts))
 
     tab = _tables(cand, visibility(cand_cost), n_ends, True, ants)
     elite = params.elitist_for(ants)
     best_len = math.inf
-    best_cells = best_picks = np.empty(0, np.intp)
+    best_cells = best_rows = best_picks = np.empty(0, np.intp)
     ref = 1.0
     picked = np.empty((n_items, ants), np.intp)
     for it in range(params.iterations):
@@ -1284,17 +1325,18 @@ def _run_sparse_colony(lc: _LazyCosts, params: AcoParams) -> np.ndarray:
             ref = float(lengths[k]) if lengths[k] > 0 else 1.0
         if lengths[k] < best_len:
             best_len = float(lengths[k])
-            best_cells, best_picks = at[k].copy(), picks[k].copy()
+            best_cells, best_rows, best_picks = at[k].copy(), rows[k].copy(), picks[k].copy()
         scale *= 1.0 - params.rho
         if scale < 1e-100:
             tau *= scale
             tau_off *= scale
+            extra_tau *= scale
             scale = 1.0
         amount = params.deposit * ref / np.maximum(lengths, 1e-12 * ref) / scale
-        deposit(at, amount[:, None], picks)
+        deposit(at, amount[:, None], rows, picks)
         if elite > 0:
             bonus = elite * params.deposit * ref / max(best_len, 1e-12 * ref) / scale
-            deposit(best_cells, np.asarray(bonus), best_picks)
+            deposit(best_cells, np.asarray(bonus), best_rows, picks=best_picks)
     return best_picks
 
 
