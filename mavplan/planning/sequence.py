@@ -30,7 +30,7 @@ after every iteration the pheromone evaporates and each ant deposits ``K/L_k`` o
   2 km map (1776 sweeps) is 100 MB, and with the invalid mask, the pheromone and the partitions
   of full rows the stage was bound by memory bandwidth; at 25 km² (6400 sweeps) the process
   peaked at 6.7 GB. Instead the costs are computed on demand from the node coordinates (or the
-  user's cost on the pairs needed), candidate and neighbour lists come from a k-d tree, and the
+  user's cost on the pairs needed), candidate and neighbour lists from a bucket grid, and the
   pheromone lives on the candidate edges only: memory O(N k). On that map the stage is 1.4×
   faster with 3.5× less peak memory and as short a route; 6000 random sweeps take 8 s in
   200 MB instead of 25 s in 3.5 GB.
@@ -973,6 +973,75 @@ _SPARSE_SWEEPS = 500
 _TYPICAL_SAMPLE = 64
 
 
+def _nearest(points: np.ndarray, k: int) -> np.ndarray:
+    """The ``k`` nearest points (Euclidean; itself included) of every point, nearest first,
+    ties by index: (M, k) indices.
+
+    A bucket grid over x, y instead of a k-d tree library: scipy's import alone (0.4 s) cost as
+    much as the whole query's savings on the largest maps. Cells hold about k/4 points; each
+    occupied cell compares its points with those of the (2r+1)² cells around it (r = 2 first)
+    and widens r until the k-th distance of every point is shorter than its distance to the
+    outside of the searched block, so the result is exact (z, if any, only adds distance)."""
+    m, dim = points.shape
+    k = min(k, m)
+    xy = points[:, :2]
+    lo = xy.min(axis=0)
+    span = xy.max(axis=0) - lo
+    occupancy = max(2.0, k / 4)
+    h = max(
+        math.sqrt(float(span[0] * span[1]) * occupancy / m),
+        float(span.max()) * occupancy / m,  # points along a line
+        1e-9 * (1.0 + float(np.abs(lo).max())),
+    )
+    nx, ny = int(span[0] // h) + 1, int(span[1] // h) + 1
+    cx = np.minimum(((xy[:, 0] - lo[0]) // h).astype(np.intp), nx - 1)
+    cy = np.minimum(((xy[:, 1] - lo[1]) // h).astype(np.intp), ny - 1)
+    key = cx * ny + cy
+    order = np.argsort(key, kind="stable")
+    starts = np.searchsorted(key[order], np.arange(nx * ny + 1))
+    cols = [np.ascontiguousarray(points[:, j]) for j in range(dim)]
+    slack = 1e-9 * h  # cell membership and block edges may round differently
+    out = np.empty((m, k), np.intp)
+    for cell in np.unique(key).tolist():
+        q = order[starts[cell] : starts[cell + 1]]
+        gx, gy = divmod(cell, ny)
+        r = 2
+        while True:
+            x0, x1 = max(gx - r, 0), min(gx + r, nx - 1)
+            y0, y1 = max(gy - r, 0), min(gy + r, ny - 1)
+            # Ascending, so that ties by column are ties by index in _smallest.
+            cand = np.sort(
+                np.concatenate([order[starts[i * ny + y0] : starts[i * ny + y1 + 1]]
+                                for i in range(x0, x1 + 1)])
+            )  # fmt: skip
+            whole = x0 == 0 and y0 == 0 and x1 == nx - 1 and y1 == ny - 1
+            if cand.size >= k or whole:
+                d = None
+                for c in cols:
+                    diff = c[q][:, None] - c[cand][None, :]
+                    diff *= diff
+                    d = diff if d is None else np.add(d, diff, out=d)
+                sel = _smallest(d, k)
+                if whole:
+                    break
+                kth = np.sqrt(d[np.arange(q.size), sel[:, -1]])
+                margin = np.full(q.size, np.inf)
+                qx, qy = cols[0][q], cols[1][q]
+                if x0 > 0:
+                    margin = np.minimum(margin, qx - (lo[0] + x0 * h))
+                if x1 < nx - 1:
+                    margin = np.minimum(margin, lo[0] + (x1 + 1) * h - qx)
+                if y0 > 0:
+                    margin = np.minimum(margin, qy - (lo[1] + y0 * h))
+                if y1 < ny - 1:
+                    margin = np.minimum(margin, lo[1] + (y1 + 1) * h - qy)
+                if (kth < margin - slack).all():
+                    break
+            r += 1
+        out[q] = cand[sel]
+    return out
+
+
 class _LazyCosts:
     """Connection costs between the nodes of a sweep problem, computed only where asked.
 
@@ -983,10 +1052,10 @@ class _LazyCosts:
     as in the dense matrix (such pairs only appear in sums that cancel). ``inf`` from ``cost``
     becomes a fixed penalty larger than any route of finite costs (from the bounding box and a
     sample of costs, not the global maximum, which would need all pairs). Candidate and neighbour
-    lists come from a k-d tree over the coordinates: O(N k log N) instead of a partition of every
-    dense row; with a user ``cost`` the geometric nearest are re-ranked by that cost (the
-    candidates are the geometric nearest, which for detour-style costs ≥ the distance, like the
-    obstacle-aware one, contain the cheapest).
+    lists come from a bucket grid over the coordinates (:func:`_nearest`): O(N k) instead of a
+    partition of every dense row; with a user ``cost`` the geometric nearest are re-ranked by
+    that cost (the candidates are the geometric nearest, which for detour-style costs ≥ the
+    distance, like the obstacle-aware one, contain the cheapest).
     """
 
     def __init__(self, nodes: np.ndarray, cost: CostFn | None) -> None:
@@ -1096,7 +1165,7 @@ class _LazyCosts:
         return self.one(int(a), int(b))
 
     def _knn(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-        """The ``k`` geometric nearest nodes of every node (k-d tree; itself included), with the
+        """The ``k`` geometric nearest nodes of every node (:func:`_nearest`), with the
         costs c[v, w] and, for a user cost, c[w, v]. Kept for the largest ``k`` asked (its first
         columns answer a smaller one). A user cost is evaluated here once for all these pairs,
         both ways, and :meth:`pairs` answers from this table: the local searches ask the same
@@ -1105,10 +1174,7 @@ class _LazyCosts:
         m = self.shape[0]
         k = min(k, m)
         if self._table is None or self._table[0].shape[1] < k:
-            from scipy.spatial import cKDTree
-
-            _, idx = cKDTree(self.nodes).query(self.nodes, k=k)
-            idx = np.asarray(idx, np.intp).reshape(m, k)
+            idx = _nearest(self.nodes, k)
             rows = np.repeat(np.arange(m), k)
             self._cache = None
             ahead = self._raw(rows, idx.ravel())
@@ -1476,7 +1542,7 @@ def polish_sweeps(
     one of its nearest ends, plus all single flips, are tried). Or-opt moves a run of 1–3
     sweeps elsewhere, as it is or reversed. Start and end stay fixed. Gains are exact for
     asymmetric ``cost`` too. Past ``_SPARSE_SWEEPS`` sweeps the costs are computed on demand
-    (only those of the moves tried) and the neighbour lists come from a k-d tree.
+    (only those of the moves tried) and the neighbour lists come from a bucket grid.
     """
     nodes = _sweep_nodes(ends, start, end)
     n = nodes.shape[0] // 2 - 1
