@@ -127,3 +127,45 @@ def test_fixed_wing_flies_zamboni_so_no_turn_is_tighter_than_its_radius():
     dirs = [math.copysign(1, s.b[0] - s.a[0]) for s in sweeps]
     assert all(d1 != d2 for d1, d2 in zip(dirs, dirs[1:]))
     assert violations(problem, plan) == []
+
+
+def dense_city(seed: int, n: int = 40, side: float = 500.0):
+    """Rotated box buildings, most too tall to overfly, packed into a square AOI."""
+    rng = np.random.default_rng(seed)
+    found: list[LocalObstacle] = []
+    while len(found) < n:
+        w, h = rng.uniform(20, 60, 2)
+        cx, cy = rng.uniform(40, side - 40, 2)
+        b = affinity.rotate(box(cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2), rng.uniform(0, 90))
+        if all(b.distance(o.footprint) > 5 for o in found):
+            found.append(LocalObstacle(b, float(rng.uniform(10, 300))))
+    return box(0, 0, side, side), tuple(found)
+
+
+def test_spot_sweeps_point_along_their_approach_and_still_image_their_ground():
+    # Sweeps 20 m apart with a 20 m footprint (no side overlap) leave slivers by slanted walls
+    # that coverage completion images with 1 m spot sweeps; those imaging their ground from any
+    # heading are flown straight on from their approach.
+    area, buildings = dense_city(3)
+    problem = Problem(area, buildings, (-20.0, -20.0), footprint_imaging(20, 30, 60, 0, 0),
+                      MULTIROTOR, 0)  # fmt: skip
+    plan = FootprintSweepPlanner().plan(problem)
+    legs = plan.legs
+    spots = [
+        k for k, leg in enumerate(legs)
+        if leg.kind == "sweep" and math.dist(leg.start[:2], leg.end[:2]) < 1.0 + 1e-6
+    ]  # fmt: skip
+    assert spots
+
+    def heading(p, q):
+        return math.atan2(q[1] - p[1], q[0] - p[0])
+
+    straight_on = 0
+    for k in spots:
+        before = legs[k - 1].points
+        turn = heading(before[-2], before[-1]) - heading(legs[k].start, legs[k].end)
+        straight_on += abs((turn + math.pi) % (2 * math.pi) - math.pi) < math.radians(1)
+    assert straight_on >= len(spots) // 3
+    fs = extract_free_space(problem)
+    assert coverage_of(plan, fs.reachable, step=1.0) >= 0.9995
+    assert violations(problem, plan) == []

@@ -41,9 +41,15 @@ from ..model import Plan
 from ..planning.connect import free_space
 from ..planning.direction import heading_deg, minimum_width_direction
 from ..planning.free_space import extract_free_space, require_survey
-from ..planning.path_search import assemble_plan, build_path, edge_reach, stage_clock
+from ..planning.path_search import (
+    assemble_plan,
+    build_path,
+    edge_reach,
+    point_turnable,
+    stage_clock,
+)
 from ..planning.problem import Problem, polygons_of
-from ..planning.sweep_fitting import MIN_SWEEP_M, LineCutter, complete_coverage
+from ..planning.sweep_fitting import MIN_SWEEP_M, LineCutter, complete_coverage, sweep_key
 
 XY = tuple[float, float]
 Segment = tuple[XY, XY]
@@ -455,20 +461,24 @@ def plan_bcd(problem: Problem, complete: bool = False) -> Plan:
     minx, _, maxx, _ = flight_r.bounds
     cutter = LineCutter(flight_r, minx - 1.0, maxx + 1.0)
     lanes = [cell_lanes(c, cutter, img.spacing, reach, angle) for c in decomposition.cells]
+    turnable: set[tuple] = set()
     if complete:
         sweeps = [s for cell in lanes for lane in cell for s in lane]
-        extra = complete_coverage(
+        extra, turns = complete_coverage(
             fs.reachable, flight, sweeps, img.spacing, img.footprint_across, reach
         )
+        turnable = {sweep_key(s) for s, free in zip(extra, turns) if free}
         _assign_extra(decomposition, lanes, extra)
     if not any(lanes):
         raise PlanningError("no sweep fits in the free space; lower the altitude or --dsafe")
     lap("sweep_fitting")
 
     ordered = order_cells(decomposition, lanes, problem.home)
+    space = free_space(flight)
+    ordered = point_turnable(problem, ordered, [sweep_key(s) in turnable for s in ordered], space)
     lap("ordering")
 
-    legs = build_path(problem, ordered, free_space(flight))
+    legs = build_path(problem, ordered, space)
     lap("connections")
 
     return assemble_plan(

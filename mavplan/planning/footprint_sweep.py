@@ -38,7 +38,7 @@ from .connect import free_space
 from .direction import candidate_directions, heading_deg, span_direction
 from .environment import ObstacleModel, environment_model
 from .free_space import FreeSpaceModel, extract_free_space, require_survey
-from .path_search import assemble_plan, build_path, edge_reach, stage_clock
+from .path_search import assemble_plan, build_path, edge_reach, point_turnable, stage_clock
 from .problem import Problem, polygons_of
 from .sequence import AcoParams, order_sweeps, serpentine, zamboni_order
 from .sweep_fitting import (
@@ -47,6 +47,7 @@ from .sweep_fitting import (
     ring_segments,
     rotated_edges,
     scan_intervals,
+    sweep_key,
 )
 from .waypoint_graph import connection, graph_context, prime_straight, stretches_clear
 
@@ -124,10 +125,13 @@ def plan_footprint_sweeps(
 
     bands = [band for _, region_bands in fitted for band in region_bands]
     sweeps = [s for band in bands for s in band]
+    turnable: set[tuple] = set()
     if config.complete_coverage:
-        sweeps += complete_coverage(
+        extra, turns = complete_coverage(
             fs.reachable, fs.flight, sweeps, img.spacing, img.footprint_across, reach
         )
+        sweeps += extra
+        turnable = {sweep_key(s) for s, free in zip(extra, turns) if free}
     if not sweeps:
         raise PlanningError("no sweep fits in the free space; lower the altitude or --dsafe")
     lap("sweep_fitting")
@@ -138,6 +142,7 @@ def plan_footprint_sweeps(
     lap("waypoint_graph_setup")
 
     ordered = _visiting_sequence(problem, config, bands, sweeps, fs)
+    ordered = point_turnable(problem, ordered, [sweep_key(s) in turnable for s in ordered], space)
     lap("sequence")
 
     if not problem.vehicle.is_fixed_wing:  # fixed-wing connections start at overshoot ends

@@ -8,6 +8,7 @@ before the camera starts (and keeps flying straight until it stops).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
@@ -172,6 +173,38 @@ def merged_corners(
         if len(route) < len(legs[k].points):
             out[k] = Leg(_lift(route, z), "connection")
     return tuple(out)
+
+
+def point_turnable(
+    problem: Problem, sweeps: list[tuple[XY, XY]], turnable: Sequence[bool], space: FreeSpace
+) -> list[tuple[XY, XY]]:
+    """Sweeps in flight order with each ``turnable`` one (a spot sweep that images its ground
+    from any heading, :func:`.sweep_fitting.complete_coverage`) turned to point away from the
+    previous sweep's end (multirotor): a straight approach then runs on into it, one turn less.
+    """
+    if problem.vehicle.is_fixed_wing:
+        return list(sweeps)
+    out: list[tuple[XY, XY]] = []
+    here: XY = problem.home
+    for (a, b), free in zip(sweeps, turnable):
+        if free:
+            a, b = _pointed_from(space, here, a, b)
+        out.append((a, b))
+        here = b
+    return out
+
+
+def _pointed_from(space: FreeSpace, here: XY, a: XY, b: XY) -> tuple[XY, XY]:
+    """Sweep a–b turned about its middle to point away from ``here``, if still in free space."""
+    mx, my = (a[0] + b[0]) / 2, (a[1] + b[1]) / 2
+    dx, dy = mx - here[0], my - here[1]
+    far = math.hypot(dx, dy)
+    if far < 1e-6:
+        return a, b
+    half = math.dist(a, b) / 2 / far
+    a2 = (mx - dx * half, my - dy * half)
+    b2 = (mx + dx * half, my + dy * half)
+    return (a2, b2) if is_free(space, a2, b2) else (a, b)
 
 
 def _unit(towards: XY, origin: XY) -> np.ndarray:

@@ -12,6 +12,7 @@ sweep is clipped to the flight space, so no sweep enters an obstacle's D_safe zo
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 import shapely
@@ -291,7 +292,7 @@ def complete_coverage(
     across: float,
     edge_reach: float,
     rounds: int = 3,
-) -> list[tuple[XY, XY]]:
+) -> Completion:
     """Extra sweeps until every reachable point of ``target`` lies under a photo (§3.4's claim of
     a coverage ratio of 1.0, made true by construction rather than assumed).
 
@@ -299,9 +300,14 @@ def complete_coverage(
     while the band's outer part is still ground to image (slivers along walls). Each uncovered
     piece gets sweeps along its own long axis: band fitting of the piece when a band line is
     free, else the free line nearest to the piece's middle within half a footprint width.
+
+    A shortest (spot) sweep whose strip images nothing still dark beyond the largest disk the
+    strip holds at any heading is marked turnable: the path may fly it in any direction
+    (:func:`.path_search.build_path` points it along the approach, which saves a turn).
     """
     extra: list[tuple[XY, XY]] = []
-    seen = {_key(s) for s in sweeps}
+    turnable: dict[tuple, bool] = {}
+    seen = {sweep_key(s) for s in sweeps}
     flight_inner: BaseGeometry | None = None
     # What is still uncovered only shrinks: each round subtracts just the new sweeps' strips
     # from the previous remainder instead of re-uniting every strip of the plan.
@@ -331,19 +337,48 @@ def complete_coverage(
         # round: keep each sweep once.
         unique = []
         for s in added:
-            if _key(s) not in seen:
-                seen.add(_key(s))
+            if sweep_key(s) not in seen:
+                seen.add(sweep_key(s))
                 unique.append(s)
         added = unique
         if not added:
             break
         extra.extend(added)
+        for s in added:
+            turnable[sweep_key(s)] = _images_any_heading(s, rest, across, edge_reach)
         rest = _uncovered(shapely.union_all(pieces), sweep_strips(added, across, edge_reach))
-    return extra
+    return Completion(extra, tuple(turnable[sweep_key(s)] for s in extra))
 
 
-def _key(sweep: tuple[XY, XY]) -> tuple:
-    """A sweep regardless of its direction, to the millimetre."""
+class Completion(NamedTuple):
+    """What :func:`complete_coverage` adds: ``sweeps``, and for each whether it is ``turnable``
+    (a spot sweep that images what it is for from any heading)."""
+
+    sweeps: list[tuple[XY, XY]]
+    turnable: tuple[bool, ...]
+
+
+def _images_any_heading(
+    sweep: tuple[XY, XY], dark: BaseGeometry, across: float, edge_reach: float
+) -> bool:
+    """True for a shortest sweep when the still-dark ground its strip images lies within the
+    disk round its middle that the strip contains at every heading."""
+    (ax, ay), (bx, by) = sweep
+    length = math.hypot(bx - ax, by - ay)
+    if length > MIN_SWEEP_M + 1e-6:
+        return False
+    strip = sweep_strips([sweep], across, edge_reach)[0]
+    imaged = shapely.intersection(shapely.clip_by_rect(dark, *strip.bounds), strip)
+    coords = shapely.get_coordinates(imaged)
+    if len(coords) == 0:
+        return False
+    radius = min(length / 2 + edge_reach, across / 2)
+    far = np.hypot(coords[:, 0] - (ax + bx) / 2, coords[:, 1] - (ay + by) / 2).max()
+    return bool(far <= radius - 1e-6)
+
+
+def sweep_key(sweep: tuple[XY, XY]) -> tuple:
+    """A sweep regardless of its direction, to the millimetre (to find it again once ordered)."""
     a, b = (tuple(round(c, 3) for c in p) for p in sweep)
     return (a, b) if a <= b else (b, a)
 
