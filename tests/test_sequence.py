@@ -391,6 +391,23 @@ def test_sparse_path_with_asymmetric_costs_and_forced_threshold(monkeypatch):
     assert sweep_connection_length(order, ends, home, home, cost=uphill) < before
 
 
+def test_nearest_matches_a_brute_force_sort():
+    rng = np.random.default_rng(7)
+    clouds = [
+        rng.random((300, 2)) * 1000,
+        rng.random((200, 3)) * 100,
+        np.repeat(rng.random((40, 2)), 5, axis=0),  # coincident points: ties by index
+        np.column_stack([np.arange(150.0), np.zeros(150)]),  # on a line
+        np.vstack([rng.random((200, 2)) * 10, rng.random((10, 2)) * 1e5]),  # a dense cluster
+        np.zeros((6, 2)),
+    ]
+    for points in clouds:
+        d = distances(points)
+        for k in (1, 4, 27, 52):
+            expected = np.lexsort((np.broadcast_to(np.arange(len(points)), d.shape), d), axis=-1)
+            assert np.array_equal(sequence._nearest(points, k), expected[:, :k])
+
+
 def test_smallest_matches_a_stable_argsort():
     rng = np.random.default_rng(5)
     for _ in range(100):

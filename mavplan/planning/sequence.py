@@ -31,9 +31,11 @@ after every iteration the pheromone evaporates and each ant deposits ``K/L_k`` o
   of full rows the stage was bound by memory bandwidth; at 25 km² (6400 sweeps) the process
   peaked at 6.7 GB. Instead the costs are computed on demand from the node coordinates (or the
   user's cost on the pairs needed), candidate and neighbour lists from a bucket grid, and the
-  pheromone lives on the candidate edges only: memory O(N k). On that map the stage is 1.4×
-  faster with 3.5× less peak memory and as short a route; 6000 random sweeps take 8 s in
-  200 MB instead of 25 s in 3.5 GB.
+  pheromone lives on the candidate edges (plus the few others the ants deposit on): memory
+  O(N k). On that map the stage took
+  0.72–0.85× the time (same process, best of 3), its call raised the peak RSS by 53 MB instead
+  of 320 MB, and the route's connections were 0.35 % shorter; 6000 random sweeps in a 5 km
+  square take 9 s with a 200 MB peak instead of 25 s and 3.5 GB.
 * :func:`zamboni_order` is the fixed-wing back-and-forth/Zamboni pattern: consecutive sweeps at
   least ``g`` spacings apart so that every turn is wide enough for the turn radius.
 
