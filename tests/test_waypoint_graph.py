@@ -502,3 +502,41 @@ def test_windowed_visibility_search_matches_the_unbounded_one():
     with pytest.raises(PlanningError):
         C._search(C.free_space(region), a, b, lazy=True, bound=length - 1.0)
     assert C.connect(C.free_space(region), a, b) == exact
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    n=st.integers(1, 8),
+)
+def test_tangent_filter_keeps_the_shortest_path(seed, n):
+    """Relaxing only segments that touch the boundary at both ends (the tangent visibility graph)
+    finds paths exactly as short as relaxing every visible segment, round concave blocks too."""
+    from dataclasses import replace
+
+    from mavplan.planning import connect as C
+
+    rng = np.random.default_rng(seed)
+    blocks = []
+    for _ in range(n):
+        x, y = rng.uniform(60, 520), rng.uniform(60, 320)
+        w, h = rng.uniform(20, 90, 2)
+        shape = box(x, y, x + w, y + h)
+        if rng.random() < 0.5:  # a U: the block with a notch
+            shape = shape.difference(box(x + w / 3, y + h / 3, x + 2 * w / 3, y + h + 1))
+        blocks.append(affinity.rotate(shape, rng.uniform(0, 90)))
+    region = box(0, 0, 600, 400).difference(shapely.union_all(blocks).buffer(3, quad_segs=2))
+    space = C.free_space(region)
+    unfiltered = replace(space, neighbours=np.full_like(space.neighbours, np.nan), _visibility={})
+    for _ in range(4):
+        a, b = (tuple(rng.uniform((0, 0), (600, 400))) for _ in range(2))
+        if not (C.is_free(space, a, a) and C.is_free(space, b, b)):
+            continue
+        try:
+            every = C._length(C._search(unfiltered, a, b, lazy=True))
+        except PlanningError:
+            with pytest.raises(PlanningError):
+                C._search(space, a, b, lazy=True)
+            continue
+        assert C._length(C._search(space, a, b, lazy=True)) == pytest.approx(every, abs=1e-6)
+        assert C._length(C._search(space, a, b)) == pytest.approx(every, abs=1e-6)

@@ -59,6 +59,10 @@ class FreeSpace:
     holes: np.ndarray
     hole_tree: shapely.STRtree
     vertices: np.ndarray
+    # Each vertex's neighbours on its ring, (n, 2, 2): a shortest path bends at a vertex only
+    # along a line that touches the boundary there (see _tangent); NaN where a point is a vertex
+    # of several rings (no filter).
+    neighbours: np.ndarray = field(default_factory=lambda: np.empty((0, 2, 2)))
     _visibility: dict = field(default_factory=dict, compare=False, repr=False)
 
     @cached_property
@@ -79,7 +83,8 @@ def free_space(region: BaseGeometry) -> FreeSpace:
     holes = shapely.buffer(np.asarray(rings, dtype=object), -_TOLERANCE_M, quad_segs=1)
     holes = holes[~shapely.is_empty(holes)] if len(rings) else np.empty(0, dtype=object)
     shapely.prepare(holes)
-    return FreeSpace(region, outer, holes, shapely.STRtree(holes), _reflex_vertices(region))
+    vertices, neighbours = _reflex_vertices(region)
+    return FreeSpace(region, outer, holes, shapely.STRtree(holes), vertices, neighbours)
 
 
 def segments_free(space: FreeSpace, lines: np.ndarray) -> np.ndarray:
@@ -98,9 +103,10 @@ def segments_free(space: FreeSpace, lines: np.ndarray) -> np.ndarray:
     return ok
 
 
-def _reflex_vertices(region: BaseGeometry) -> np.ndarray:
-    """Vertices where the free region's boundary turns away from the free side."""
-    found = []
+def _reflex_vertices(region: BaseGeometry) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices where the free region's boundary turns away from the free side, and their two
+    neighbours on the ring ((n, 2, 2); NaN for a point that is a vertex of several rings)."""
+    found, around = [], []
     for poly in polygons_of(region):
         poly = shapely.geometry.polygon.orient(poly, sign=1.0)  # free side on the left of rings
         for ring in [poly.exterior, *poly.interiors]:
@@ -112,10 +118,45 @@ def _reflex_vertices(region: BaseGeometry) -> np.ndarray:
             d1 = pts - prev
             d2 = nxt - pts
             cross = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
-            found.append(pts[cross < 0])
+            reflex = cross < 0
+            found.append(pts[reflex])
+            around.append(np.stack([prev[reflex], nxt[reflex]], axis=1))
     if not found:
-        return np.empty((0, 2))
-    return np.unique(np.concatenate(found), axis=0)
+        return np.empty((0, 2)), np.empty((0, 2, 2))
+    points, first, counts = np.unique(np.concatenate(found), axis=0, return_index=True,
+                                      return_counts=True)  # fmt: skip
+    neighbours = np.concatenate(around)[first]
+    neighbours[counts > 1] = np.nan
+    return points, neighbours
+
+
+def _taut(
+    u: np.ndarray, u_around: np.ndarray, targets: np.ndarray, around: np.ndarray
+) -> np.ndarray:
+    """For each target v, True when the line u–v cuts into the boundary neither at v (ring
+    neighbours ``around``, (m, 2, 2)) nor at u (``u_around``, (2, 2)): at each end both
+    neighbours lie on one side of the line (or on it).
+
+    A shortest path around polygonal obstacles bends only where it wraps a reflex vertex, so
+    each of its segments touches the boundary at both ends (the tangent visibility graph): a
+    segment that crosses the boundary's corner at v would have to turn back into the obstacle
+    to bend there. Skipping the other segments leaves every shortest path in the graph and
+    spares their visibility tests (a 7900-corner cluster: from hours of tests to seconds).
+    NaN neighbours (no ring known) pass.
+    """
+    d = targets - u
+    ok = ~_cuts(d, around - u)
+    if not np.isnan(u_around).any():
+        ok &= ~_cuts(d, np.broadcast_to(u_around - u, (len(d), 2, 2)))
+    return ok
+
+
+def _cuts(d: np.ndarray, rel: np.ndarray) -> np.ndarray:
+    """Whether the two points ``rel`` (m, 2, 2) lie strictly on opposite sides of direction d."""
+    sides = d[:, None, 0] * rel[:, :, 1] - d[:, None, 1] * rel[:, :, 0]
+    scale = np.hypot(d[:, 0], d[:, 1])[:, None] * np.hypot(rel[:, :, 0], rel[:, :, 1])
+    sides = np.where(np.abs(sides) <= 1e-9 * scale, 0.0, sides)
+    return sides[:, 0] * sides[:, 1] < 0
 
 
 def is_free(space: FreeSpace, a: XY, b: XY) -> bool:
@@ -285,6 +326,9 @@ def _search(
     and when it is longer the search raises :class:`PlanningError` (no path within the bound).
     """
     nodes = np.vstack([np.asarray([a, b], float), space.vertices])
+    around = np.concatenate([np.full((2, 2, 2), np.nan), space.neighbours])
+    if len(around) != len(nodes):  # a FreeSpace built without neighbours: no filter
+        around = np.full((len(nodes), 2, 2), np.nan)
     goal = nodes[1]
     dist_to_goal = np.hypot(nodes[:, 0] - goal[0], nodes[:, 1] - goal[1])
     best = np.full(len(nodes), math.inf)
@@ -306,10 +350,14 @@ def _search(
                 ~closed & (candidate < best - 1e-9) & (candidate + dist_to_goal <= bound)
             )
             if len(improve):
+                improve = improve[_taut(nodes[u], around[u], nodes[improve], around[improve])]
+            if len(improve):
                 improve = improve[_visible_mask(space, nodes[u], nodes[improve])]
         else:
             visible = _visible_from(space, nodes, u)
             improve = np.flatnonzero(visible & ~closed & (candidate < best - 1e-9))
+            if len(improve):
+                improve = improve[_taut(nodes[u], around[u], nodes[improve], around[improve])]
         for v in improve:
             best[v] = candidate[v]
             parent[v] = u
