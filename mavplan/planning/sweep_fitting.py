@@ -344,8 +344,8 @@ def complete_coverage(
         if not added:
             break
         extra.extend(added)
-        for s in added:
-            turnable[sweep_key(s)] = _images_any_heading(s, rest, across, edge_reach)
+        for s, free in zip(added, _images_any_heading(added, pieces, across, edge_reach)):
+            turnable[sweep_key(s)] = free
         rest = _uncovered(shapely.union_all(pieces), sweep_strips(added, across, edge_reach))
     return Completion(extra, tuple(turnable[sweep_key(s)] for s in extra))
 
@@ -359,22 +359,29 @@ class Completion(NamedTuple):
 
 
 def _images_any_heading(
-    sweep: tuple[XY, XY], dark: BaseGeometry, across: float, edge_reach: float
-) -> bool:
-    """True for a shortest sweep when the still-dark ground its strip images lies within the
-    disk round its middle that the strip contains at every heading."""
-    (ax, ay), (bx, by) = sweep
-    length = math.hypot(bx - ax, by - ay)
-    if length > MIN_SWEEP_M + 1e-6:
-        return False
-    strip = sweep_strips([sweep], across, edge_reach)[0]
-    imaged = shapely.intersection(shapely.clip_by_rect(dark, *strip.bounds), strip)
-    coords = shapely.get_coordinates(imaged)
-    if len(coords) == 0:
-        return False
-    radius = min(length / 2 + edge_reach, across / 2)
-    far = np.hypot(coords[:, 0] - (ax + bx) / 2, coords[:, 1] - (ay + by) / 2).max()
-    return bool(far <= radius - 1e-6)
+    sweeps: list[tuple[XY, XY]], dark: list[Polygon], across: float, edge_reach: float
+) -> np.ndarray:
+    """For each sweep, True when it is a shortest sweep and the still-dark ground (``dark``
+    pieces) its strip images lies within the disk round its middle that the strip contains at
+    every heading (vectorised: one tree query and one intersection for all)."""
+    ends = np.asarray(sweeps, float).reshape(-1, 2, 2)
+    length = np.hypot(*(ends[:, 1] - ends[:, 0]).T)
+    free = np.zeros(len(ends), bool)
+    spot = np.flatnonzero(length <= MIN_SWEEP_M + 1e-6)
+    if len(spot) == 0 or not dark:
+        return free
+    pieces = np.asarray(dark, dtype=object)
+    strips = sweep_strips([sweeps[k] for k in spot], across, edge_reach)
+    strip_idx, piece_idx = shapely.STRtree(pieces).query(strips)
+    imaged = shapely.intersection(pieces[piece_idx], strips[strip_idx])
+    coords, which = shapely.get_coordinates(imaged, return_index=True)
+    owner = strip_idx[which]
+    centre = ends[spot].mean(axis=1)
+    far = np.full(len(spot), -np.inf)
+    np.maximum.at(far, owner, np.hypot(*(coords - centre[owner]).T))
+    radius = np.minimum(length[spot] / 2 + edge_reach, across / 2)
+    free[spot] = (far > -np.inf) & (far <= radius - 1e-6)
+    return free
 
 
 def sweep_key(sweep: tuple[XY, XY]) -> tuple:
