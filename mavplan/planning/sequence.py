@@ -798,6 +798,7 @@ def _or_opt_pass(y, x, start, end, c, tol, nbrs) -> int:
     (block order reversed and every item flown the other way). Only connections g one of whose
     new neighbours is in the ``_NEIGHBOURS`` nearest of the block's end are tried."""
     n = y.size
+    lazy = isinstance(c, _LazyCosts)
     xv, yv, conn, prefix = _route_views(y, x, start, end, c)
     into, out_of = nbrs[0][:, :_NEIGHBOURS], nbrs[1][:, :_NEIGHBOURS]
     posx = np.full(c.shape[0], -1)
@@ -819,6 +820,14 @@ def _or_opt_pass(y, x, start, end, c, tol, nbrs) -> int:
         )
         for rev, g, first, last, extra in options:
             ok = (g >= 0) & ((g < (i - 1)[:, None]) | (g > j[:, None]))
+            if lazy:  # costs on demand: only the valid moves (about half: posx of an entry is −1)
+                r, k = np.nonzero(ok)
+                gv = g[r, k]
+                dv = c[xv[gv], first[r]] + c[last[r], yv[gv]] - conn[gv] - gain[r]
+                d = np.full(g.shape, np.inf)
+                d[r, k] = dv + (extra[r, 0] if isinstance(extra, np.ndarray) else extra)
+                parts.append((d.ravel(), np.repeat(i, g.shape[1]), g.ravel(), length, rev))
+                continue
             g = np.where(ok, g, 0)
             d = c[xv[g], first[:, None]] + c[last[:, None], yv[g]] - conn[g] - gain[:, None]
             d = np.where(ok, d + extra, np.inf)
@@ -971,6 +980,8 @@ def _sweep_costs(ends, start, end, cost: CostFn | None) -> np.ndarray:
 # (400 sweeps, 60 iterations: 1.04–1.09× the dense time; parity at 500–800), so the dense path
 # is kept: bit-identical results for the small instances of the tests and benchmark tables.
 _SPARSE_SWEEPS = 500
+# A colony fallback evaluates a user cost on at most this many of the nearest free ends.
+_FALLBACK_USER_COST = 48
 # Cells sampled for the typical cost of a sparse problem (a scale, see _typical).
 _TYPICAL_SAMPLE = 64
 
@@ -1076,6 +1087,7 @@ class _LazyCosts:
         self._nbrs: tuple[np.ndarray, np.ndarray] | None = None
         self._table: tuple[np.ndarray, np.ndarray, np.ndarray | None] | None = None
         self._cache: tuple[np.ndarray, np.ndarray] | None = None  # user cost: sorted keys, values
+        self._memo: dict[int, float] = {}  # user cost: single pairs asked by one()
         self._symmetric: bool | None = True if cost is None else None
         grid = np.arange(0, m, max(1, math.ceil(m / _TYPICAL_SAMPLE)))
         a, b = (g.ravel() for g in np.meshgrid(grid, grid, indexing="ij"))
@@ -1131,17 +1143,40 @@ class _LazyCosts:
         v[(b == self.start) | (a == self.end)] = 0.0
         return v.reshape(shape)
 
-    def from_node(self, a: int) -> np.ndarray:
+    def from_node(
+        self, a: int, free: np.ndarray | None = None, reach: float = math.inf
+    ) -> np.ndarray:
         """c[a, e] for all sweep ends e from node ``a`` (an end or the start): the colony's
-        fallback row, without the index broadcasting of :meth:`pairs`."""
-        if self.cost_fn is not None:
-            return self.pairs(a, np.arange(self.n_ends))
+        fallback row, without the index broadcasting of :meth:`pairs`.
+
+        With a user cost, the ``_FALLBACK_USER_COST`` nearest of the ends in ``free`` (a 0/1
+        mask) within ``reach`` × the nearest free end's distance get that cost where the k-NN
+        table knows it, all others their straight distance (a lower bound of detour-style
+        costs): a fallback is taken thousands of times, and the user's cost on whole rows of 2N
+        ends cost more pairs than the dense matrix (18.7 M against 12.6 M on 1776 sweeps with
+        the obstacle-aware cost), and a call per fallback still 2–3 s. Farther ends have a
+        negligible weight in Eq. 3 anyway (β = 5: the 48th nearest of uniformly spread ends
+        about 1/16000 of the nearest's), and the route lengths L_k use the true costs."""
         total = None
         for x, x0 in zip(self._coords, self.nodes[a].tolist()):
             d = x[: self.n_ends] - x0  # −(x0 − x): the same square as in pairs
             d *= d
             total = d if total is None else np.add(total, d, out=total)
-        return np.sqrt(total, out=total)
+        d = np.sqrt(total, out=total)
+        if self.cost_fn is not None:
+            live = np.arange(self.n_ends) if free is None else np.flatnonzero(free)
+            if live.size:
+                live = live[d[live] <= reach * d[live].min()]
+                if live.size > _FALLBACK_USER_COST:
+                    live = live[np.argpartition(d[live], _FALLBACK_USER_COST - 1)]
+                    live = live[:_FALLBACK_USER_COST]
+                if self._cache is not None:  # known pairs only: no call of the user's cost
+                    keys, values = self._cache
+                    key = a * self.shape[0] + live
+                    at = np.minimum(np.searchsorted(keys, key), keys.size - 1)
+                    hit = keys[at] == key
+                    d[live[hit]] = values[at[hit]]
+        return d
 
     def one(self, a: int, b: int) -> float:
         """c[a, b] of one pair; the Euclidean case in plain floats, bit-identical to
@@ -1150,7 +1185,14 @@ class _LazyCosts:
         if b == self.start or a == self.end:
             return 0.0
         if self.cost_fn is not None:
-            return float(self.pairs(a, b))
+            # The 2-opt re-checks single pairs in a Python loop, the same ones pass after pass:
+            # memoised, as a call of the user's cost (or even the table look-up) per pair cost
+            # 6 s of 16 on 1776 sweeps with the obstacle-aware cost.
+            key = a * self.shape[0] + b
+            v = self._memo.get(key)
+            if v is None:
+                v = self._memo[key] = float(self.pairs(a, b))
+            return v
         if self._points is None:
             dx = self._xs[a] - self._xs[b]
             dy = self._ys[a] - self._ys[b]
@@ -1182,7 +1224,15 @@ class _LazyCosts:
             ahead = self._raw(rows, idx.ravel())
             back = None
             if self.cost_fn is not None:
-                back = self._raw(idx.ravel(), rows)
+                # Symmetric on every 8th node's pairs (ends only: start and end never swap)?
+                # Then c[w, v] = c[v, w] is not asked again: half the calls (1.8 s of the
+                # obstacle-aware cost on 1776 sweeps).
+                inner = (rows < self.n_ends) & (idx.ravel() < self.n_ends)
+                probe = np.flatnonzero(inner & (rows % 8 == 0))
+                self._symmetric = bool(
+                    np.array_equal(self._raw(idx.ravel()[probe], rows[probe]), ahead[probe])
+                )
+                back = ahead if self._symmetric else self._raw(idx.ravel(), rows)
                 keys = np.concatenate([rows * m + idx.ravel(), idx.ravel() * m + rows])
                 sorter = np.argsort(keys, kind="stable")
                 self._cache = (keys[sorter], np.concatenate([ahead, back])[sorter])
@@ -1214,7 +1264,8 @@ class _LazyCosts:
         """(into, out_of) lists of the polish, like :func:`_neighbours` with
         ``_TWO_OPT_NEIGHBOURS``: out_of[v] the nodes w ≠ v, start, cheapest c[v, w] first; into[v]
         the nodes u ≠ v, end, cheapest c[u, v]; one list (into is out_of) when the costs are
-        symmetric. With a user cost, whether they are is decided on these pairs (both ways)."""
+        symmetric. With a user cost, whether they are is decided on the pairs of every 8th node
+        both ways (:meth:`_knn`)."""
         if self._nbrs is not None:
             return self._nbrs
         m = self.shape[0]
@@ -1231,8 +1282,6 @@ class _LazyCosts:
         if back is None:
             self._nbrs = (out_of, out_of)
             return self._nbrs
-        inner = (rows < self.n_ends) & (idx < self.n_ends)  # start and end are never swapped
-        self._symmetric = bool(np.array_equal(ahead[inner], back[inner]))
         if self._symmetric:
             self._nbrs = (out_of, out_of)
         else:
@@ -1274,6 +1323,9 @@ def _run_sparse_colony(lc: _LazyCosts, params: AcoParams) -> np.ndarray:
     typical = lc.typical
     mirror = lc.symmetric
 
+    # A user cost is evaluated in a fallback only within this factor of the nearest free end's
+    # distance: farther, η^β is below 1e-6 of the nearest one's (for costs ≥ the distance).
+    reach = 1e6 ** (1.0 / params.beta) if params.beta > 0 else math.inf
     # η ≤ 1/_REL_EPS = 1e9, so for β ≤ 22 η^β ≤ 1e198 needs neither the cap nor an errstate
     # (a sizeable share of a fallback row's cost).
     capped = params.beta > 22
@@ -1322,7 +1374,7 @@ def _run_sparse_colony(lc: _LazyCosts, params: AcoParams) -> np.ndarray:
     def fallback(row: int, ok: np.ndarray, u: float) -> int:
         # Every end at the trail τ₀ (stored tau_off) except the row's candidates (all visited
         # unless the sentinel won its 1e-5 chance) and the off-list edges that got a deposit.
-        vis = visibility(lc.from_node(row))
+        vis = visibility(lc.from_node(row, ok, reach))
         p = _weights(vis, tau_off**params.alpha, 1.0)
         lo, hi = np.searchsorted(extra_keys, (row * n_ends, (row + 1) * n_ends))
         if hi > lo:
