@@ -1551,7 +1551,7 @@ def _sweep_colony(c: np.ndarray, symmetric: bool | None = None) -> _Colony:
 
 
 def _polish_entries(
-    entries: np.ndarray, c: np.ndarray, symmetric: bool | None = None
+    entries: np.ndarray, c: np.ndarray | _LazyCosts, symmetric: bool | None = None
 ) -> np.ndarray:
     n_ends = c.shape[0] - 2
     y, _, _ = _polish_route(entries, entries ^ 1, n_ends, n_ends + 1, c, symmetric=symmetric)
