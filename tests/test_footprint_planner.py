@@ -145,7 +145,7 @@ def dense_city(seed: int, n: int = 40, side: float = 500.0):
 def test_spot_sweeps_point_along_their_approach_and_still_image_their_ground():
     # Sweeps 20 m apart with a 20 m footprint (no side overlap) leave slivers by slanted walls
     # that coverage completion images with 1 m spot sweeps; those imaging their ground from any
-    # heading are flown straight on from their approach.
+    # heading are flown straight on from their approach (a straight hop or a detour's last leg).
     area, buildings = dense_city(3)
     problem = Problem(area, buildings, (-20.0, -20.0), footprint_imaging(20, 30, 60, 0, 0),
                       MULTIROTOR, 0)  # fmt: skip
@@ -165,7 +165,7 @@ def test_spot_sweeps_point_along_their_approach_and_still_image_their_ground():
         before = legs[k - 1].points
         turn = heading(before[-2], before[-1]) - heading(legs[k].start, legs[k].end)
         straight_on += abs((turn + math.pi) % (2 * math.pi) - math.pi) < math.radians(1)
-    assert straight_on >= len(spots) // 3
+    assert straight_on >= 2 * len(spots) // 3
     fs = extract_free_space(problem)
     assert coverage_of(plan, fs.reachable, step=1.0) >= 0.9995
     assert violations(problem, plan) == []

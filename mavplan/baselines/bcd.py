@@ -475,10 +475,11 @@ def plan_bcd(problem: Problem, complete: bool = False) -> Plan:
 
     ordered = order_cells(decomposition, lanes, problem.home)
     space = free_space(flight)
-    ordered = point_turnable(problem, ordered, [sweep_key(s) in turnable for s in ordered], space)
+    turnable_in_order = [sweep_key(s) in turnable for s in ordered]
+    ordered = point_turnable(problem, ordered, turnable_in_order, space)
     lap("ordering")
 
-    legs = build_path(problem, ordered, space)
+    legs = build_path(problem, ordered, space, turnable=turnable_in_order)
     lap("connections")
 
     return assemble_plan(

@@ -142,7 +142,8 @@ def plan_footprint_sweeps(
     lap("waypoint_graph_setup")
 
     ordered = _visiting_sequence(problem, config, bands, sweeps, fs)
-    ordered = point_turnable(problem, ordered, [sweep_key(s) in turnable for s in ordered], space)
+    turnable_in_order = [sweep_key(s) in turnable for s in ordered]
+    ordered = point_turnable(problem, ordered, turnable_in_order, space)
     lap("sequence")
 
     if not problem.vehicle.is_fixed_wing:  # fixed-wing connections start at overshoot ends
@@ -150,7 +151,7 @@ def plan_footprint_sweeps(
         stops = [problem.home, *(p for sweep in ordered for p in sweep), problem.home]
         prime_straight(ctx, [((*a, z), (*b, z)) for a, b in zip(stops[::2], stops[1::2])])
     legs = build_path(problem, ordered, space, lambda a, b: connection(ctx, a, b),
-                      stretches_clear(ctx))  # fmt: skip
+                      stretches_clear(ctx), turnable_in_order)  # fmt: skip
     lap("path_search")
 
     main_direction = fitted[0][0] if fitted else 0.0

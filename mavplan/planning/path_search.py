@@ -108,12 +108,15 @@ def build_path(
     space: FreeSpace,
     connector: Connector | None = None,
     stretches_ok: Callable[[np.ndarray], np.ndarray] | None = None,
+    turnable: Sequence[bool] = (),
 ) -> tuple[Leg, ...]:
     """Legs from home through ``sweeps`` (each flown first point → second point) back home.
 
     ``connector`` joins two points at survey altitude by a collision-free polyline (default:
     :func:`planar_connector`; the paper's waypoint graph may climb over obstacles). Connection
     bends are then merged into corners (:func:`merged_corners`, vetted by ``stretches_ok``).
+    A ``turnable`` sweep reached by a detour is turned to run straight on from the detour's
+    last corner (:func:`_straight_on`).
     """
     z = problem.altitude
     connector = connector or planar_connector(space, z)
@@ -146,7 +149,46 @@ def build_path(
                 legs.append(Leg(_lift([b, over], z), "overshoot"))
             here = over
     go_to(problem.home)
-    return merged_corners(problem, tuple(legs), space, stretches_ok)
+    flown = merged_corners(problem, tuple(legs), space, stretches_ok)
+    if fixed_wing or not any(turnable):
+        return flown
+    flown, changed = _straight_on(problem, flown, turnable, space, connector)
+    return merged_corners(problem, flown, space, stretches_ok, only=changed)
+
+
+def _straight_on(
+    problem: Problem,
+    legs: tuple[Leg, ...],
+    turnable: Sequence[bool],
+    space: FreeSpace,
+    connector: Connector,
+) -> tuple[tuple[Leg, ...], set[int]]:
+    """Each turnable sweep whose approach is a detour at survey altitude turned about its middle
+    to point away from the detour's last corner, so that the approach runs straight on into it
+    (:func:`point_turnable` could only aim from the previous sweep's end); its outgoing
+    connection is planned again. Returns the legs and the indices of the replanned ones."""
+    out = list(legs)
+    changed: set[int] = set()
+    z = problem.altitude
+    sweep_legs = [k for k, leg in enumerate(out) if leg.kind == "sweep"]
+    for k, free in zip(sweep_legs, turnable):
+        if not free or k == 0 or k + 1 >= len(out):
+            continue
+        before, sweep, after = out[k - 1], out[k], out[k + 1]
+        if before.kind != "connection" or after.kind != "connection" or len(before.points) < 3:
+            continue
+        corner = before.points[-2]
+        if corner[2] != z:
+            continue  # a descent from a climb: not a flat approach
+        a, b = _pointed_from(space, corner[:2], sweep.start[:2], sweep.end[:2])
+        if a == sweep.start[:2] or not is_free(space, corner[:2], a):
+            continue
+        onward = tuple(connector((*b, z), after.end))
+        out[k - 1] = Leg((*before.points[:-1], (*a, z)), "connection")
+        out[k] = Leg(_lift([a, b], z), "sweep")
+        out[k + 1] = Leg(onward, "connection")
+        changed |= {k - 1, k + 1}
+    return tuple(out), changed
 
 
 def merged_corners(
@@ -154,15 +196,17 @@ def merged_corners(
     legs: tuple[Leg, ...],
     space: FreeSpace,
     stretches_ok: Callable[[np.ndarray], np.ndarray] | None = None,
+    only: set[int] | None = None,
 ) -> tuple[Leg, ...]:
     """The connection legs flown at survey altitude with their rounded bends merged into single
     corners (:func:`.connect.merge_corners`, each merge adding at most
-    :data:`.connect.CORNER_MERGE_FRACTION` × D_safe), all legs of the path in one batch.
-    ``stretches_ok`` vets the new stretches beyond the 2D free space (the clearance rule)."""
+    :data:`.connect.CORNER_MERGE_FRACTION` × D_safe), all legs of the path (or those of index in
+    ``only``) in one batch. ``stretches_ok`` vets the new stretches beyond the 2D free space
+    (the clearance rule)."""
     z = problem.altitude
     bent = [k for k, leg in enumerate(legs)
             if leg.kind == "connection" and len(leg.points) >= 4
-            and all(p[2] == z for p in leg.points)]  # fmt: skip
+            and all(p[2] == z for p in leg.points) and (only is None or k in only)]  # fmt: skip
     if not bent:
         return legs
     flat = [[p[:2] for p in legs[k].points] for k in bent]
