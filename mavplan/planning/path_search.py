@@ -115,8 +115,9 @@ def build_path(
     ``connector`` joins two points at survey altitude by a collision-free polyline (default:
     :func:`planar_connector`; the paper's waypoint graph may climb over obstacles). Connection
     bends are then merged into corners (:func:`merged_corners`, vetted by ``stretches_ok``).
-    A ``turnable`` sweep reached by a detour is turned to run straight on from the detour's
-    last corner (:func:`_straight_on`).
+    A ``turnable`` sweep (multirotor) reached by a detour is turned about its middle to point
+    away from the detour's last corner, so that the approach runs straight on into it
+    (:func:`point_turnable` could only aim it from the previous sweep's end).
     """
     z = problem.altitude
     connector = connector or planar_connector(space, z)
@@ -125,20 +126,33 @@ def build_path(
     legs: list[Leg] = []
     here: XY = problem.home
 
-    def go_to(target: XY) -> None:
+    def go_to(target: XY, turn: XY | None = None) -> XY:
+        """Connect to ``target``; with ``turn`` (the other end of a turnable sweep), first turn
+        that sweep to run straight on from the connection's last corner. Returns where the
+        connection ends (the sweep's new start then)."""
         nonlocal here
         route = tuple(connector((here[0], here[1], z), (target[0], target[1], z)))
+        if turn is not None and len(route) >= 3 and route[-2][2] == z:
+            corner = route[-2][:2]
+            start, _ = _pointed_from(space, corner, target, turn)
+            if start != target and is_free(space, corner, start):
+                route, target = (*route[:-1], (*start, z)), start
         if len(route) >= 2 and route[0] != route[-1]:
             legs.append(Leg(tuple((float(x), float(y), float(h)) for x, y, h in route),
                             "connection"))  # fmt: skip
         here = target
+        return target
 
-    for a, b in sweeps:
+    for k, (a, b) in enumerate(sweeps):
         if fixed_wing:
             lead = _straight_run(space, a, _unit(b, a), run)
             go_to(lead)
             if lead != a:
                 legs.append(Leg(_lift([lead, a], z), "lead_in"))
+        elif k < len(turnable) and turnable[k]:
+            start = go_to(a, turn=b)
+            if start != a:  # turned about the middle: the far end mirrors the near one
+                a, b = start, (a[0] + b[0] - start[0], a[1] + b[1] - start[1])
         else:
             go_to(a)
         legs.append(Leg(_lift([a, b], z), "sweep"))
@@ -149,46 +163,7 @@ def build_path(
                 legs.append(Leg(_lift([b, over], z), "overshoot"))
             here = over
     go_to(problem.home)
-    flown = merged_corners(problem, tuple(legs), space, stretches_ok)
-    if fixed_wing or not any(turnable):
-        return flown
-    flown, changed = _straight_on(problem, flown, turnable, space, connector)
-    return merged_corners(problem, flown, space, stretches_ok, only=changed)
-
-
-def _straight_on(
-    problem: Problem,
-    legs: tuple[Leg, ...],
-    turnable: Sequence[bool],
-    space: FreeSpace,
-    connector: Connector,
-) -> tuple[tuple[Leg, ...], set[int]]:
-    """Each turnable sweep whose approach is a detour at survey altitude turned about its middle
-    to point away from the detour's last corner, so that the approach runs straight on into it
-    (:func:`point_turnable` could only aim from the previous sweep's end); its outgoing
-    connection is planned again. Returns the legs and the indices of the replanned ones."""
-    out = list(legs)
-    changed: set[int] = set()
-    z = problem.altitude
-    sweep_legs = [k for k, leg in enumerate(out) if leg.kind == "sweep"]
-    for k, free in zip(sweep_legs, turnable):
-        if not free or k == 0 or k + 1 >= len(out):
-            continue
-        before, sweep, after = out[k - 1], out[k], out[k + 1]
-        if before.kind != "connection" or after.kind != "connection" or len(before.points) < 3:
-            continue
-        corner = before.points[-2]
-        if corner[2] != z:
-            continue  # a descent from a climb: not a flat approach
-        a, b = _pointed_from(space, corner[:2], sweep.start[:2], sweep.end[:2])
-        if a == sweep.start[:2] or not is_free(space, corner[:2], a):
-            continue
-        onward = tuple(connector((*b, z), after.end))
-        out[k - 1] = Leg((*before.points[:-1], (*a, z)), "connection")
-        out[k] = Leg(_lift([a, b], z), "sweep")
-        out[k + 1] = Leg(onward, "connection")
-        changed |= {k - 1, k + 1}
-    return tuple(out), changed
+    return merged_corners(problem, tuple(legs), space, stretches_ok)
 
 
 def merged_corners(
@@ -196,17 +171,15 @@ def merged_corners(
     legs: tuple[Leg, ...],
     space: FreeSpace,
     stretches_ok: Callable[[np.ndarray], np.ndarray] | None = None,
-    only: set[int] | None = None,
 ) -> tuple[Leg, ...]:
     """The connection legs flown at survey altitude with their rounded bends merged into single
     corners (:func:`.connect.merge_corners`, each merge adding at most
-    :data:`.connect.CORNER_MERGE_FRACTION` × D_safe), all legs of the path (or those of index in
-    ``only``) in one batch. ``stretches_ok`` vets the new stretches beyond the 2D free space
-    (the clearance rule)."""
+    :data:`.connect.CORNER_MERGE_FRACTION` × D_safe), all legs of the path in one batch.
+    ``stretches_ok`` vets the new stretches beyond the 2D free space (the clearance rule)."""
     z = problem.altitude
     bent = [k for k, leg in enumerate(legs)
             if leg.kind == "connection" and len(leg.points) >= 4
-            and all(p[2] == z for p in leg.points) and (only is None or k in only)]  # fmt: skip
+            and all(p[2] == z for p in leg.points)]  # fmt: skip
     if not bent:
         return legs
     flat = [[p[:2] for p in legs[k].points] for k in bent]
