@@ -131,32 +131,35 @@ def _reflex_vertices(region: BaseGeometry) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _taut(
-    u: np.ndarray, u_around: np.ndarray, targets: np.ndarray, around: np.ndarray
+    d: np.ndarray, dist: np.ndarray, edges: np.ndarray, lengths: np.ndarray, u_edges: np.ndarray,
+    u_lengths: np.ndarray,
 ) -> np.ndarray:
-    """For each target v, True when the line u–v cuts into the boundary neither at v (ring
-    neighbours ``around``, (m, 2, 2)) nor at u (``u_around``, (2, 2)): at each end both
-    neighbours lie on one side of the line (or on it).
+    """For segments u → v (``d`` = v − u, (m, 2), of length ``dist``), True when the line cuts
+    into the boundary neither at v (v's ring edges ``edges`` (m, 2, 2), as vectors from v, of
+    ``lengths``) nor at u (``u_edges`` (2, 2), ``u_lengths``): at each end both ring neighbours
+    lie on one side of the line (or on it).
 
     A shortest path around polygonal obstacles bends only where it wraps a reflex vertex, so
     each of its segments touches the boundary at both ends (the tangent visibility graph): a
     segment that crosses the boundary's corner at v would have to turn back into the obstacle
     to bend there. Skipping the other segments leaves every shortest path in the graph and
     spares their visibility tests (a 7900-corner cluster: from hours of tests to seconds).
-    NaN neighbours (no ring known) pass.
+    The side of a neighbour w of v is the sign of d × (w − u) = d × (w − v). NaN edges (no
+    ring known) pass.
     """
-    d = targets - u
-    ok = ~_cuts(d, around - u)
-    if not np.isnan(u_around).any():
-        ok &= ~_cuts(d, np.broadcast_to(u_around - u, (len(d), 2, 2)))
+    ok = ~_cuts(d[:, None, 0] * edges[:, :, 1] - d[:, None, 1] * edges[:, :, 0],
+                1e-9 * dist[:, None] * lengths)  # fmt: skip
+    if not np.isnan(u_lengths).any():
+        ok &= ~_cuts(d[:, None, 0] * u_edges[None, :, 1] - d[:, None, 1] * u_edges[None, :, 0],
+                     1e-9 * dist[:, None] * u_lengths[None, :])  # fmt: skip
     return ok
 
 
-def _cuts(d: np.ndarray, rel: np.ndarray) -> np.ndarray:
-    """Whether the two points ``rel`` (m, 2, 2) lie strictly on opposite sides of direction d."""
-    sides = d[:, None, 0] * rel[:, :, 1] - d[:, None, 1] * rel[:, :, 0]
-    scale = np.hypot(d[:, 0], d[:, 1])[:, None] * np.hypot(rel[:, :, 0], rel[:, :, 1])
-    sides = np.where(np.abs(sides) <= 1e-9 * scale, 0.0, sides)
-    return sides[:, 0] * sides[:, 1] < 0
+def _cuts(sides: np.ndarray, tol: np.ndarray) -> np.ndarray:
+    """Rows whose two sides (m, 2) are strictly of opposite sign (beyond ``tol``)."""
+    return ((sides[:, 0] > tol[:, 0]) & (sides[:, 1] < -tol[:, 1])) | (
+        (sides[:, 0] < -tol[:, 0]) & (sides[:, 1] > tol[:, 1])
+    )
 
 
 def is_free(space: FreeSpace, a: XY, b: XY) -> bool:
@@ -329,6 +332,8 @@ def _search(
     around = np.concatenate([np.full((2, 2, 2), np.nan), space.neighbours])
     if len(around) != len(nodes):  # a FreeSpace built without neighbours: no filter
         around = np.full((len(nodes), 2, 2), np.nan)
+    edges = around - nodes[:, None, :]  # ring edges as vectors from each vertex
+    lengths = np.hypot(edges[:, :, 0], edges[:, :, 1])
     goal = nodes[1]
     dist_to_goal = np.hypot(nodes[:, 0] - goal[0], nodes[:, 1] - goal[1])
     best = np.full(len(nodes), math.inf)
@@ -350,14 +355,16 @@ def _search(
                 ~closed & (candidate < best - 1e-9) & (candidate + dist_to_goal <= bound)
             )
             if len(improve):
-                improve = improve[_taut(nodes[u], around[u], nodes[improve], around[improve])]
+                improve = improve[_taut(nodes[improve] - nodes[u], steps[improve],
+                                        edges[improve], lengths[improve], edges[u], lengths[u])]
             if len(improve):
                 improve = improve[_visible_mask(space, nodes[u], nodes[improve])]
         else:
             visible = _visible_from(space, nodes, u)
             improve = np.flatnonzero(visible & ~closed & (candidate < best - 1e-9))
             if len(improve):
-                improve = improve[_taut(nodes[u], around[u], nodes[improve], around[improve])]
+                improve = improve[_taut(nodes[improve] - nodes[u], steps[improve],
+                                        edges[improve], lengths[improve], edges[u], lengths[u])]
         for v in improve:
             best[v] = candidate[v]
             parent[v] = u
