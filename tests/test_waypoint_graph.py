@@ -540,3 +540,19 @@ def test_tangent_filter_keeps_the_shortest_path(seed, n):
             continue
         assert C._length(C._search(space, a, b, lazy=True)) == pytest.approx(every, abs=1e-6)
         assert C._length(C._search(space, a, b)) == pytest.approx(every, abs=1e-6)
+
+
+def test_a_path_through_a_building_never_becomes_a_plan():
+    """Whatever a planner hands over, assemble_plan refuses a path that breaks the rule."""
+    from mavplan.planning.path_search import assemble_plan
+
+    tower = LocalObstacle(box(250, 170, 350, 230), 140.0, "tower")
+    ctx = context([tower])
+    model = extract_free_space(ctx.problem)
+    through = (Leg(((150.0, 200.0, ALT), (450.0, 200.0, ALT)), "sweep"),)
+    with pytest.raises(PlanningError, match="inside the D_safe zone of tower"):
+        assemble_plan(ctx.problem, through, model, planner="x", direction_deg=0.0, timings={})
+    around = plan_connection(ctx, (150, 200, ALT), (450, 200, ALT))
+    plan = assemble_plan(ctx.problem, (Leg(around.points, "connection"),), model, planner="x",
+                         direction_deg=0.0, timings={})  # fmt: skip
+    assert plan.legs[0].points == around.points

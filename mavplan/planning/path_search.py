@@ -18,7 +18,9 @@ import shapely
 from shapely.geometry import LineString, Polygon
 from shapely.ops import nearest_points
 
+from ..errors import PlanningError
 from ..model import Leg, Plan, Point3
+from .clearance import obstacle_set, path_violations, problem_obstacles
 from .connect import CORNER_MERGE_FRACTION, FreeSpace, connect, is_free, merge_corners
 from .problem import Problem
 
@@ -259,7 +261,15 @@ def assemble_plan(
 ) -> Plan:
     """The :class:`~mavplan.model.Plan` every planner returns: its legs plus the problem's
     imaging figures, from p back to p, with the flight boundary and keep-out footprints of the
-    free-space ``model`` it planned in (the geofence is built from them)."""
+    free-space ``model`` it planned in (the geofence is built from them).
+
+    Every plan is checked against the clearance rule here, whichever planner made it: the
+    stages keep the rule by construction (survey-altitude legs stay in the flight space, which
+    excludes every D_safe zone the rule protects; climbs are checked as they are planned), and
+    this one vectorised pass over the whole path (0.03 s for a 190 km path) makes sure no
+    mission that breaks it is ever written or uploaded.
+    """
+    _verify_clearance(problem, legs)
     img = problem.imaging
     return Plan(
         legs=legs,
@@ -275,3 +285,20 @@ def assemble_plan(
         keep_out=model.keep_out,
         timings=timings,
     )
+
+
+def _verify_clearance(problem: Problem, legs: tuple[Leg, ...]) -> None:
+    """Raise :class:`PlanningError` if the path through ``legs`` breaks the clearance rule."""
+    obstacles = problem_obstacles(problem)
+    points = [problem.start, *(p for leg in legs for p in leg.points)]
+    if not obstacles or len(points) < 2:
+        return
+    bad = path_violations(obstacle_set(obstacles, problem.vehicle.d_safe), points)
+    if bad:
+        worst = max(bad, key=lambda v: v.length_m)
+        name = obstacles[worst.obstacle].name or f"obstacle {worst.obstacle}"
+        raise PlanningError(
+            f"internal check failed: the planned path runs {worst.length_m:.1f} m inside the "
+            f"D_safe zone of {name}; nothing was written. This is a mavplan bug: please report "
+            "it with the input files"
+        )

@@ -232,7 +232,7 @@ def plan_connection(
         return _result((a, b), "straight", ())
     known = ctx.straight.get((a, b))
     if known is None:
-        known = is_free(ctx.space, a2, b2) and is_clear(ctx.obstacles, (a, b))
+        known = is_free(ctx.space, a2, b2) and _flat_clear(ctx, ((a, b),))
     if known:
         return _result((a, b), "straight", ())
 
@@ -353,12 +353,23 @@ def _insert_on_ring(ring: list[XY], p: XY) -> int | None:
 
 
 def _flat_route_ok(ctx: GraphContext, route: list[XY], points: tuple[Point3, ...]) -> bool:
-    """A survey-altitude route: in the 2D free space and clear by the rule."""
+    """A survey-altitude route: in the 2D free space (hence clear by the rule, see
+    :func:`_flat_clear`)."""
     if len(route) < 2:
         return False
     if not bool(shapely.covers(ctx.space.tolerant, LineString(route))):
         return False
-    return is_clear(ctx.obstacles, points)
+    return _flat_clear(ctx, (points,))
+
+
+def _flat_clear(ctx: GraphContext, routes: Iterable[Sequence[Point3]]) -> bool:
+    """Clearance of routes at survey altitude that lie in the 2D flight space: true by
+    construction, so not tested again. The flight space excludes the D_safe zone (enlarged for
+    chord error) of every obstacle whose top + D_safe is above the survey altitude, and the rule
+    protects no other (a lower roof is D_safe below the vehicle); routes that climb are tested
+    as they are planned, and :func:`.path_search.assemble_plan` checks every finished path."""
+    return all(all(p[2] == ctx.altitude for p in route) or is_clear(ctx.obstacles, route)
+               for route in routes)  # fmt: skip
 
 
 def _visibility_route(ctx: GraphContext, a: Point3, b: Point3) -> tuple[Point3, ...] | None:
@@ -368,7 +379,7 @@ def _visibility_route(ctx: GraphContext, a: Point3, b: Point3) -> tuple[Point3, 
     except PlanningError:
         return None
     points = _lift(route, a[2], b[2])
-    return points if is_clear(ctx.obstacles, points) else None
+    return points if _flat_clear(ctx, (points,)) else None
 
 
 def _around_cluster(ctx: GraphContext, k: int, a: Point3, b: Point3) -> tuple[Point3, ...] | None:
