@@ -209,7 +209,9 @@ def test_start_and_end_are_honoured():
     assert sweep_connection_length(order, ends, start, end) == pytest.approx(220.0)
 
 
-def test_three_dimensional_sweep_ends():
+@pytest.mark.parametrize("sparse_from", [sequence._SPARSE_SWEEPS, 0])  # dense, forced sparse
+def test_three_dimensional_sweep_ends(monkeypatch, sparse_from):
+    monkeypatch.setattr(sequence, "_SPARSE_SWEEPS", sparse_from)
     ends2 = lawnmower(12)
     ends = np.concatenate([ends2, np.full((12, 2, 1), 60.0)], axis=2)
     start, end = np.array([0.0, 0.0, 0.0]), np.array([110.0, 0.0, 0.0])
@@ -368,14 +370,8 @@ def test_sparse_path_calls_the_cost_only_on_the_pairs_it_needs():
 
 
 def test_sparse_path_with_asymmetric_costs_and_forced_threshold(monkeypatch):
-    # A small instance forced onto the sparse path: asymmetric costs, 3-D ends.
+    # A small instance forced onto the sparse path (3-D ends: test_three_dimensional_sweep_ends).
     monkeypatch.setattr(sequence, "_SPARSE_SWEEPS", 0)
-    ends2 = lawnmower(12)
-    ends = np.concatenate([ends2, np.full((12, 2, 1), 60.0)], axis=2)
-    start, end = np.array([0.0, 0.0, 0.0]), np.array([110.0, 0.0, 0.0])
-    order = order_sweeps(ends, start, end)
-    check_order(order, 12)
-    assert sweep_connection_length(order, ends, start, end) == pytest.approx(60 + 11 * 10 + 60)
 
     def uphill(a, b):
         d = np.sqrt(((b - a) ** 2).sum(axis=1))
