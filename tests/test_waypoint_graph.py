@@ -556,3 +556,21 @@ def test_a_path_through_a_building_never_becomes_a_plan():
     plan = assemble_plan(ctx.problem, (Leg(around.points, "connection"),), model, planner="x",
                          direction_deg=0.0, timings={})  # fmt: skip
     assert plan.legs[0].points == around.points
+
+
+def test_corners_are_merged_for_multirotors_only():
+    # A fixed wing rounds each corner on its turn radius (cutting inside it): it keeps the
+    # zone's chord bends, which stay closer to the planned line than one sharp corner.
+    from mavplan.planning.path_search import build_path
+
+    tower = LocalObstacle(box(250, 170, 350, 230), 140.0)
+    sweeps = [((100.0, 200.0), (150.0, 200.0)), ((450.0, 200.0), (500.0, 200.0))]
+    bends = {}
+    for vehicle in (MULTIROTOR, Vehicle(kind="fixedwing", turn_radius=20.0)):
+        ctx = context([tower], vehicle=vehicle)
+        legs = build_path(ctx.problem, sweeps, ctx.space)
+        connections = [leg for leg in legs if leg.kind == "connection"]
+        detour = next(leg for leg in connections if leg.start[0] < 250 < 350 < leg.end[0])
+        bends[vehicle.kind] = len(detour.points) - 2
+        assert path_violations(ctx.obstacles, detour.points) == []
+    assert bends["multirotor"] == 2 < bends["fixedwing"]

@@ -116,7 +116,8 @@ def build_path(
 
     ``connector`` joins two points at survey altitude by a collision-free polyline (default:
     :func:`planar_connector`; the paper's waypoint graph may climb over obstacles). Connection
-    bends are then merged into corners (:func:`merged_corners`, vetted by ``stretches_ok``).
+    bends are then merged into corners (:func:`merged_corners`, vetted by ``stretches_ok``;
+    multirotor only).
     A ``turnable`` sweep (multirotor) reached by a detour is turned about its middle to point
     away from the detour's last corner, so that the approach runs straight on into it
     (:func:`point_turnable` could only aim it from the previous sweep's end).
@@ -165,6 +166,10 @@ def build_path(
                 legs.append(Leg(_lift([b, over], z), "overshoot"))
             here = over
     go_to(problem.home)
+    if fixed_wing:
+        # A fixed wing rounds each corner on its turn radius, cutting inside it: several small
+        # bends keep it closer to the planned line than one sharp merged corner would.
+        return tuple(legs)
     return merged_corners(problem, tuple(legs), space, stretches_ok)
 
 
