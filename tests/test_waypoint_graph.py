@@ -100,6 +100,22 @@ def test_corner_clearance_is_a_true_circle(bearing_deg):
             assert found[0].length_m == pytest.approx(2 * math.sqrt(D**2 - r**2), rel=1e-6)
 
 
+def test_d_safe_inflation_keeps_d_safe_at_every_corner_angle():
+    """The enlarged obstacle's boundary is nowhere closer than D_safe to the footprint, whatever
+    the corner's turn: GEOS draws an arc of up to 1.5 quanta as one chord (a 67.5° turn at
+    quad_segs = 2 put the boundary at 0.83 D_safe before the factor accounted for it)."""
+    from mavplan.planning.problem import inflate
+
+    for turn in np.arange(1.0, 180.0, 0.5):
+        half = math.radians(180.0 - turn) / 2
+        wedge = Polygon([(0, 0), (100 * math.cos(half), 100 * math.sin(half)),
+                         (100 * math.cos(half), -100 * math.sin(half))])  # fmt: skip
+        ring = np.asarray(inflate(wedge, D).exterior.coords)
+        t = np.linspace(0.0, 1.0, 21)[:, None, None]
+        samples = (ring[:-1] + t * (ring[1:] - ring[:-1])).reshape(-1, 2)
+        assert shapely.distance(wedge, shapely.points(samples)).min() >= D, turn
+
+
 def test_exact_circle_catches_what_a_polygonal_buffer_misses():
     # quad_segs=8 puts buffer vertices every 11.25°; mid-chord the polygon lies 4.8 cm inside the
     # circle, so a point 9.99 m from the corner there is outside the buffer yet unsafe.
@@ -249,8 +265,8 @@ def test_asymmetric_box_is_passed_on_its_nearer_side():
     assert west.option == "right"
     assert west.length == pytest.approx(east.length)
     # Eq. 8: the detour hugs the D_safe zone (≥ D_safe, at most the inflation's chord factor).
-    corner = min(east.points[1:-1], key=lambda p: p[0])
-    assert 230 + D < corner[1] < 230 + 1.1 * D
+    gap = LineString([p[:2] for p in east.points]).distance(box(250, 150, 350, 230))
+    assert D <= gap < 1.1 * D
 
 
 def test_wide_low_obstacle_is_climbed_over_when_that_is_shorter():

@@ -16,12 +16,15 @@ from shapely.geometry.base import BaseGeometry
 from ..camera import Imaging
 from ..model import Plan, Point3, Vehicle
 
-# Buffers approximate circles by chords; a chord of a quad_segs=q arc lies inside the true circle
-# by up to r·(1 − cos(π/4q)). Inflating by r / cos(π/4q) (+ 5 cm for float noise) keeps every
-# point of the inflated boundary at least r from the obstacle. q = 2 (corners cut in two chords)
-# costs 8 % more clearance but keeps detours to a few waypoints per corner.
-_QUAD_SEGS = 2
-_CHORD_FACTOR = 1.0 / math.cos(math.pi / (4 * _QUAD_SEGS))
+# Buffers approximate circles by chords, and GEOS rounds the number of chords of a corner's arc
+# to the nearest multiple of its quantum (π/2 / quad_segs): an arc of up to 1.5 quanta is one
+# chord, whose middle lies r·cos(1.5 · π/(4q)) from the corner — measured over turn angles of
+# 1–179°: 0.8315 r for q = 2 (at 67.5°), 0.9256 r for q = 3 (at 44.5°). Inflating by
+# r / cos(1.5 · π/(4q)) (+ 5 cm for float noise) keeps every point of the inflated boundary at
+# least r from the obstacle. q = 3 keeps the inflation at 1.082 r (q = 2 would need 1.203 r,
+# closing passages) for half again as many vertices a corner, which the path stage merges.
+_QUAD_SEGS = 3
+_CHORD_FACTOR = 1.0 / math.cos(1.5 * math.pi / (4 * _QUAD_SEGS))
 
 
 def inflate(geom: BaseGeometry, distance: float) -> BaseGeometry:
