@@ -232,11 +232,11 @@ def merge_corners(
     region (and passes ``stretches_ok``: (m, 2, 2) segment ends -> (m,) bool) and each merge
     adds at most ``max_added`` metres; endpoints stay.
 
-    Shortest paths wrap an enlarged obstacle's rounded corner (D_safe inflation, chords of 45°)
-    in two or three bends of 22.5–45° each, which makes three turns, and three mission items, of
-    one corner. The mitre point lies outside the rounded zone, so the merged corner keeps at
-    least D_safe from the obstacle, and a vehicle that cuts the corner (waypoint acceptance,
-    trajectory smoothing) cuts back towards the zone's boundary instead of into the zone.
+    Shortest paths wrap an enlarged obstacle's rounded corner (D_safe inflation, chords of at
+    most 45°, see :func:`.problem.inflate`) in several bends, which makes as many turns, and
+    mission items, of one corner. The mitre point lies outside the rounded zone, so the merged
+    corner keeps at least D_safe from the obstacle, and a vehicle that cuts the corner (waypoint
+    acceptance, trajectory smoothing) cuts back towards the zone's boundary instead of into it.
 
     Per route, bends are merged left to right, a new corner trying the next bend too. A merge
     only adds the two stretches from the old bends to the mitre point (the rest of the new legs
