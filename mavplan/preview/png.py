@@ -190,6 +190,25 @@ def _rings(polys) -> list[np.ndarray]:
     return [np.asarray(p.exterior.coords)[:, :2] for p in polys if not p.is_empty]
 
 
+def _lines(ax, handles: list, paths, label: str, *, color: str, width: float, zorder: float,
+           style="solid", **extra) -> None:  # fmt: skip
+    """Polylines and their legend entry, drawn from one style."""
+    ax.add_collection(LineCollection(paths, colors=color, linewidths=width, linestyles=style,
+                                     zorder=zorder, **extra))  # fmt: skip
+    handles.append(Line2D([], [], color=color, linewidth=width, linestyle=style, label=label))
+
+
+def _areas(ax, handles: list, rings, label: str, *, face: str, edge: str, width: float,
+           zorder: float, hatch: str | None = None,
+           legend_face: str | None = None) -> None:  # fmt: skip
+    """Polygons and their legend entry, drawn from one style (``legend_face`` when the fill is
+    drawn elsewhere)."""
+    ax.add_collection(PolyCollection(rings, facecolors=face, edgecolors=edge, linewidths=width,
+                                     hatch=hatch, zorder=zorder))  # fmt: skip
+    handles.append(Patch(facecolor=legend_face or face, edgecolor=edge, linewidth=width,
+                         hatch=hatch, label=label))  # fmt: skip
+
+
 def _draw_layers(ax, layers: PreviewLayers) -> list:
     """Every layer in drawing order; returns the legend handles."""
     handles: list = []
@@ -222,87 +241,23 @@ def _draw_layers(ax, layers: PreviewLayers) -> list:
             )
         )
     if layers.inclusions:
-        ax.add_collection(
-            PolyCollection(
-                _rings(layers.inclusions),
-                facecolors="none",
-                edgecolors=c["inclusion"],
-                linewidths=1.0,
-                linestyles=(0, (1, 2)),
-                zorder=2,
-            )
-        )
-        handles.append(
-            Line2D(
-                [],
-                [],
-                color=c["inclusion"],
-                linewidth=1.0,
-                linestyle=(0, (1, 2)),
-                label="geofence (inclusion)",
-            )
-        )
+        _lines(ax, handles, _rings(layers.inclusions), "geofence (inclusion)",
+               color=c["inclusion"], width=1.0, style=(0, (1, 2)), zorder=2)  # fmt: skip
     if layers.exclusions:
-        ax.add_collection(
-            PolyCollection(
-                _rings(layers.exclusions),
-                facecolors="#c6282833",
-                edgecolors=c["exclusion"],
-                linewidths=1.2,
-                hatch="////",
-                zorder=2.5,
-            )
-        )
-        handles.append(
-            Patch(
-                facecolor="#c6282833",
-                edgecolor=c["exclusion"],
-                hatch="////",
-                label=f"keep-out (fence exclusion, {len(layers.exclusions)})",
-            )
-        )
-    if layers.aoi:
-        ax.add_collection(
-            PolyCollection(
-                _rings(layers.aoi), facecolors="none", edgecolors=c["aoi"], linewidths=2.0, zorder=3
-            )
-        )
-        handles.append(
-            Patch(
-                facecolor=c["aoi_fill"], edgecolor=c["aoi"], linewidth=2.0, label="area of interest"
-            )
-        )
+        _areas(ax, handles, _rings(layers.exclusions),
+               f"keep-out (fence exclusion, {len(layers.exclusions)})", face="#c6282833",
+               edge=c["exclusion"], width=1.2, hatch="////", zorder=2.5)  # fmt: skip
+    if layers.aoi:  # its fill is drawn first, under everything
+        _areas(ax, handles, _rings(layers.aoi), "area of interest", face="none",
+               edge=c["aoi"], width=2.0, zorder=3, legend_face=c["aoi_fill"])  # fmt: skip
     if layers.connections:
-        ax.add_collection(
-            LineCollection(
-                [p[:, :2] for p in layers.connections],
-                colors=c["connection"],
-                linewidths=1.3,
-                linestyles=(0, (4, 2.5)),
-                zorder=4,
-            )
-        )
-        handles.append(
-            Line2D(
-                [],
-                [],
-                color=c["connection"],
-                linewidth=1.3,
-                linestyle=(0, (4, 2.5)),
-                label="connection (camera off)",
-            )
-        )
+        _lines(ax, handles, [p[:, :2] for p in layers.connections], "connection (camera off)",
+               color=c["connection"], width=1.3, style=(0, (4, 2.5)), zorder=4)  # fmt: skip
     if layers.climbs:
-        ax.add_collection(
-            LineCollection(
-                [p[:, :2] for p in layers.climbs],
-                colors=c["climb"],
-                linewidths=3.2,
-                zorder=4.2,
-                capstyle="round",
-            )
-        )
         top = max(float(p[:, 2].max()) for p in layers.climbs)
+        _lines(ax, handles, [p[:, :2] for p in layers.climbs],
+               f"climb over buildings (up to {top:.1f} m)", color=c["climb"], width=3.2,
+               zorder=4.2, capstyle="round")  # fmt: skip
         for p in layers.climbs[:MAX_CLIMB_LABELS]:
             k = int(np.argmax(p[:, 2]))
             ax.annotate(
@@ -317,30 +272,10 @@ def _draw_layers(ax, layers: PreviewLayers) -> list:
                 zorder=9,
                 bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8},
             )
-        handles.append(
-            Line2D(
-                [],
-                [],
-                color=c["climb"],
-                linewidth=3.2,
-                label=f"climb over buildings (up to {top:.1f} m)",
-            )
-        )
     if layers.sweeps:
-        ax.add_collection(
-            LineCollection(
-                [p[:, :2] for p in layers.sweeps], colors=c["sweep"], linewidths=1.8, zorder=4.5
-            )
-        )
-        handles.append(
-            Line2D(
-                [],
-                [],
-                color=c["sweep"],
-                linewidth=1.8,
-                label=f"sweep, camera on ({len(layers.sweeps)})",
-            )
-        )
+        _lines(ax, handles, [p[:, :2] for p in layers.sweeps],
+               f"sweep, camera on ({len(layers.sweeps)})", color=c["sweep"], width=1.8,
+               zorder=4.5)  # fmt: skip
         _sweep_arrows(ax, layers)
     if len(layers.photos):
         ax.plot(
