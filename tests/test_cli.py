@@ -10,25 +10,16 @@ import sys
 import time
 from pathlib import Path
 
+import examples
 import pytest
 from mavsdk_harness import FENCE, assert_received_equals_file, vehicle_link
 
 from mavplan.cli import main
 from mavplan.formats import read_mission
 
-ROOT = Path(__file__).resolve().parents[1]
-MISSIONS = ROOT / "missions"
-HELSINKI = [
-    str(MISSIONS / "helsinki_centre/aoi.geojson"),
-    "--obstacles",
-    str(MISSIONS / "helsinki_centre/buildings.geojson"),
-    "--camera",
-    "sony-a6000-16mm",
-    "--altitude",
-    "60",
-    "--home",
-    "60.1655,24.9385",
-]
+ROOT = examples.ROOT
+MISSIONS = examples.MISSIONS
+HELSINKI = examples.HELSINKI
 CONCAVE = [str(MISSIONS / "concave/aoi.geojson"), "--footprint", "40", "30", "--altitude", "60"]
 
 

@@ -8,6 +8,7 @@ import dataclasses
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import examples
 import numpy as np
 import pytest
 
@@ -16,20 +17,8 @@ from mavplan.formats import read_mission, write_mission
 from mavplan.formats.kml_out import mission_kml
 from mavplan.mission.items import DO_SET_CAM_TRIGG_DIST, NAV_TAKEOFF
 
-ROOT = Path(__file__).resolve().parents[1]
-HELSINKI = [
-    str(ROOT / "missions/helsinki_centre/aoi.geojson"),
-    "--obstacles",
-    str(ROOT / "missions/helsinki_centre/buildings.geojson"),
-    "--camera",
-    "sony-a6000-16mm",
-    "--altitude",
-    "60",
-    "--home",
-    "60.1655,24.9385",
-    "--hmax",  # no climbing: Hotelli Torni stays a fence exclusion (a keep-out polygon here)
-    "60",
-]
+# No climbing: Hotelli Torni stays a fence exclusion (a keep-out polygon here).
+HELSINKI = [*examples.HELSINKI, "--hmax", "60"]
 K = "{http://www.opengis.net/kml/2.2}"
 
 

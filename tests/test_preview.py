@@ -20,6 +20,7 @@ import xml.etree.ElementTree as ET
 from html.parser import HTMLParser
 from pathlib import Path
 
+import examples
 import numpy as np
 import pytest
 from shapely.geometry import LineString, Point
@@ -33,19 +34,9 @@ from mavplan.preview.layers import read_layers
 from mavplan.preview.png import write_png
 from mavplan.preview.style import COLORS
 
-ROOT = Path(__file__).resolve().parents[1]
-BUILDINGS = ROOT / "missions/helsinki_centre/buildings.geojson"
-HELSINKI = [
-    str(ROOT / "missions/helsinki_centre/aoi.geojson"),
-    "--obstacles",
-    str(BUILDINGS),
-    "--camera",
-    "sony-a6000-16mm",
-    "--altitude",
-    "60",
-    "--home",
-    "60.1655,24.9385",
-]
+ROOT = examples.ROOT
+BUILDINGS = examples.HELSINKI_BUILDINGS
+HELSINKI = examples.HELSINKI
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 

@@ -1,0 +1,21 @@
+"""The bundled example missions as the tests plan them (one place for the paths and options)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+MISSIONS = ROOT / "missions"
+HELSINKI_BUILDINGS = MISSIONS / "helsinki_centre/buildings.geojson"
+# `mavplan plan` arguments for the README's Helsinki example, without the output.
+HELSINKI = [
+    str(MISSIONS / "helsinki_centre/aoi.geojson"),
+    "--obstacles",
+    str(HELSINKI_BUILDINGS),
+    "--camera",
+    "sony-a6000-16mm",
+    "--altitude",
+    "60",
+    "--home",
+    "60.1655,24.9385",
+]
