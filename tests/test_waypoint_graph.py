@@ -34,7 +34,6 @@ from mavplan.planning.waypoint_graph import (
     graph_context,
     option_counts,
     plan_connection,
-    stretches_clear,
     waypoint_graph,
 )
 
@@ -359,8 +358,7 @@ def test_endpoint_inside_the_hull_uses_the_visibility_path_for_the_sides():
 
 def merged(ctx, found):
     """The connection as the planner flies it: its bends merged into corners."""
-    legs = merged_corners(ctx.problem, (Leg(found.points, "connection"),), ctx.space,
-                          stretches_clear(ctx))  # fmt: skip
+    legs = merged_corners(ctx.problem, (Leg(found.points, "connection"),), ctx.space)
     return legs[0].points
 
 

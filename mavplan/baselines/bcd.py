@@ -45,7 +45,6 @@ from ..planning.path_search import (
     assemble_plan,
     build_path,
     edge_reach,
-    point_turnable,
     stage_clock,
 )
 from ..planning.problem import Problem, polygons_of
@@ -476,7 +475,6 @@ def plan_bcd(problem: Problem, complete: bool = False) -> Plan:
     ordered = order_cells(decomposition, lanes, problem.home)
     space = free_space(flight)
     turnable_in_order = [sweep_key(s) in turnable for s in ordered]
-    ordered = point_turnable(problem, ordered, turnable_in_order, space)
     lap("ordering")
 
     legs = build_path(problem, ordered, space, turnable=turnable_in_order)

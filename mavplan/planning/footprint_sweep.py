@@ -38,7 +38,7 @@ from .connect import free_space
 from .direction import candidate_directions, heading_deg, span_direction
 from .environment import ObstacleModel, environment_model
 from .free_space import FreeSpaceModel, extract_free_space, require_survey
-from .path_search import assemble_plan, build_path, edge_reach, point_turnable, stage_clock
+from .path_search import assemble_plan, build_path, edge_reach, stage_clock
 from .problem import Problem, polygons_of
 from .sequence import AcoParams, order_sweeps, serpentine, zamboni_order
 from .sweep_fitting import (
@@ -49,7 +49,7 @@ from .sweep_fitting import (
     scan_intervals,
     sweep_key,
 )
-from .waypoint_graph import connection, graph_context, prime_straight, stretches_clear
+from .waypoint_graph import connection, graph_context, prime_straight
 
 XY = tuple[float, float]
 Segment = tuple[XY, XY]
@@ -143,7 +143,6 @@ def plan_footprint_sweeps(
 
     ordered = _visiting_sequence(problem, config, bands, sweeps, fs)
     turnable_in_order = [sweep_key(s) in turnable for s in ordered]
-    ordered = point_turnable(problem, ordered, turnable_in_order, space)
     lap("sequence")
 
     if not problem.vehicle.is_fixed_wing:  # fixed-wing connections start at overshoot ends
@@ -151,7 +150,7 @@ def plan_footprint_sweeps(
         stops = [problem.home, *(p for sweep in ordered for p in sweep), problem.home]
         prime_straight(ctx, [((*a, z), (*b, z)) for a, b in zip(stops[::2], stops[1::2])])
     legs = build_path(problem, ordered, space, lambda a, b: connection(ctx, a, b),
-                      stretches_clear(ctx), turnable_in_order)  # fmt: skip
+                      turnable_in_order)  # fmt: skip
     lap("path_search")
 
     main_direction = fitted[0][0] if fitted else 0.0

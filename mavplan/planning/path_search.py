@@ -109,18 +109,17 @@ def build_path(
     sweeps: list[tuple[XY, XY]],
     space: FreeSpace,
     connector: Connector | None = None,
-    stretches_ok: Callable[[np.ndarray], np.ndarray] | None = None,
     turnable: Sequence[bool] = (),
 ) -> tuple[Leg, ...]:
     """Legs from home through ``sweeps`` (each flown first point → second point) back home.
 
     ``connector`` joins two points at survey altitude by a collision-free polyline (default:
     :func:`planar_connector`; the paper's waypoint graph may climb over obstacles). Connection
-    bends are then merged into corners (:func:`merged_corners`, vetted by ``stretches_ok``;
-    multirotor only).
-    A ``turnable`` sweep (multirotor) reached by a detour is turned about its middle to point
-    away from the detour's last corner, so that the approach runs straight on into it
-    (:func:`point_turnable` could only aim it from the previous sweep's end).
+    bends are then merged into corners (:func:`merged_corners`; multirotor only).
+    A ``turnable`` sweep (a spot sweep that images its ground from any heading,
+    :func:`.sweep_fitting.complete_coverage`; multirotor) is turned about its middle to point
+    away from the approach's last corner (or the previous sweep's end, when the approach is
+    straight), so that the approach runs straight on into it: one turn less.
     """
     z = problem.altitude
     connector = connector or planar_connector(space, z)
@@ -135,7 +134,7 @@ def build_path(
         connection ends (the sweep's new start then)."""
         nonlocal here
         route = tuple(connector((here[0], here[1], z), (target[0], target[1], z)))
-        if turn is not None and len(route) >= 3 and route[-2][2] == z:
+        if turn is not None and len(route) >= 2 and route[-2][2] == z:
             corner = route[-2][:2]
             start, _ = _pointed_from(space, corner, target, turn)
             if start != target and is_free(space, corner, start):
@@ -170,19 +169,19 @@ def build_path(
         # A fixed wing rounds each corner on its turn radius, cutting inside it: several small
         # bends keep it closer to the planned line than one sharp merged corner would.
         return tuple(legs)
-    return merged_corners(problem, tuple(legs), space, stretches_ok)
+    return merged_corners(problem, tuple(legs), space)
 
 
 def merged_corners(
     problem: Problem,
     legs: tuple[Leg, ...],
     space: FreeSpace,
-    stretches_ok: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> tuple[Leg, ...]:
     """The connection legs flown at survey altitude with their rounded bends merged into single
     corners (:func:`.connect.merge_corners`, each merge adding at most
     :data:`.connect.CORNER_MERGE_FRACTION` × D_safe), all legs of the path in one batch.
-    ``stretches_ok`` vets the new stretches beyond the 2D free space (the clearance rule)."""
+    The new stretches are tested against the 2D flight space only: at survey altitude that
+    keeps the clearance rule by construction (:func:`assemble_plan` checks the whole path)."""
     z = problem.altitude
     bent = [k for k, leg in enumerate(legs)
             if leg.kind == "connection" and len(leg.points) >= 4
@@ -191,31 +190,12 @@ def merged_corners(
         return legs
     flat = [[p[:2] for p in legs[k].points] for k in bent]
     allowance = CORNER_MERGE_FRACTION * problem.vehicle.d_safe
-    routes = merge_corners(space, flat, allowance, stretches_ok)
+    routes = merge_corners(space, flat, allowance)
     out = list(legs)
     for k, route in zip(bent, routes):
         if len(route) < len(legs[k].points):
             out[k] = Leg(_lift(route, z), "connection")
     return tuple(out)
-
-
-def point_turnable(
-    problem: Problem, sweeps: list[tuple[XY, XY]], turnable: Sequence[bool], space: FreeSpace
-) -> list[tuple[XY, XY]]:
-    """Sweeps in flight order with each ``turnable`` one (a spot sweep that images its ground
-    from any heading, :func:`.sweep_fitting.complete_coverage`) turned to point away from the
-    previous sweep's end (multirotor): a straight approach then runs on into it, one turn less.
-    """
-    if problem.vehicle.is_fixed_wing:
-        return list(sweeps)
-    out: list[tuple[XY, XY]] = []
-    here: XY = problem.home
-    for (a, b), free in zip(sweeps, turnable):
-        if free:
-            a, b = _pointed_from(space, here, a, b)
-        out.append((a, b))
-        here = b
-    return out
 
 
 def _pointed_from(space: FreeSpace, here: XY, a: XY, b: XY) -> tuple[XY, XY]:

@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -172,17 +172,6 @@ def connection(ctx: GraphContext, a: Point3, b: Point3) -> tuple[Point3, ...]:
     found = plan_connection(ctx, a, b, exhaustive=False)
     ctx.counts[found.option] += 1
     return found.points
-
-
-def stretches_clear(ctx: GraphContext) -> Callable[[np.ndarray], np.ndarray]:
-    """For :func:`.path_search.build_path`: whether straight stretches at survey altitude, given
-    as (m, 2, 2) ends, keep the clearance rule (vectorised)."""
-
-    def clear(stretches: np.ndarray) -> np.ndarray:
-        ends = np.concatenate([stretches, np.full((*stretches.shape[:2], 1), ctx.altitude)], 2)
-        return segments_clear(ctx.obstacles, ends[:, 0], ends[:, 1])
-
-    return clear
 
 
 def prime_straight(ctx: GraphContext, pairs: Sequence[tuple[Point3, Point3]]) -> None:
