@@ -516,6 +516,11 @@ def test_windowed_visibility_search_matches_the_unbounded_one():
     with pytest.raises(PlanningError):
         C._search(C.free_space(region), a, b, lazy=True, bound=length - 1.0)
     assert C.connect(C.free_space(region), a, b) == exact
+    # A reused space's precomputed tangent graph: the same path, bounded or not.
+    reused = C.free_space(region)
+    for _ in range(2):
+        assert C.connect(reused, a, b, window=False, reused=True) == exact
+        assert C.connect(reused, a, b, window=False, bound=length, reused=True) == exact
 
 
 @settings(max_examples=25, deadline=None)
@@ -551,9 +556,13 @@ def test_tangent_filter_keeps_the_shortest_path(seed, n):
         except PlanningError:
             with pytest.raises(PlanningError):
                 C._search(space, a, b, lazy=True)
+            with pytest.raises(PlanningError):
+                C._search_graph(space, a, b)
             continue
-        assert C._length(C._search(space, a, b, lazy=True)) == pytest.approx(every, abs=1e-6)
+        lazy = C._search(space, a, b, lazy=True)
+        assert C._length(lazy) == pytest.approx(every, abs=1e-6)
         assert C._length(C._search(space, a, b)) == pytest.approx(every, abs=1e-6)
+        assert C._search_graph(space, a, b) == lazy  # precomputed graph: the very same path
 
 
 def test_a_path_through_a_building_never_becomes_a_plan():

@@ -36,6 +36,9 @@ _TOLERANCE_M = 1e-6
 # A windowed search ignores nodes whose A* estimate exceeds the window's reach by more than this:
 # a route that long would be rejected anyway (floating-point sums differ by far less).
 _BOUND_SLACK_M = 1e-6
+# A space queried again and again (one cluster's, see connect's ``reused``) gets its whole tangent
+# visibility graph precomputed when it has at most this many corners (pairs tested: n²/2).
+GRAPH_MAX_VERTICES = 600
 # A bend of a detour is flown as one corner (see merge_corners) when that adds at most this
 # fraction of D_safe to the route. Measured on Table 1 maps (seed 0; 1000 x 1200 m medium / high,
 # 1500 x 1500 m high): 0.3 D_safe cut mavplan's turns by 37 / 34 / 40 % for +0.6 / +0.9 / +1.3 %
@@ -64,6 +67,32 @@ class FreeSpace:
     # of several rings (no filter).
     neighbours: np.ndarray = field(default_factory=lambda: np.empty((0, 2, 2)))
     _visibility: dict = field(default_factory=dict, compare=False, repr=False)
+
+    @cached_property
+    def tangent_graph(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The tangent visibility graph over :attr:`vertices` as CSR arrays (``indptr``,
+        ``indices`` ascending per row, ``lengths``): every pair that sees the other and whose
+        line touches the boundary at both ends without cutting into it (see :func:`_taut`).
+        Computed on first use, in one vectorised pass over the n²/2 pairs."""
+        n = len(self.vertices)
+        i, j = np.triu_indices(n, 1)
+        d = self.vertices[j] - self.vertices[i]
+        dist = np.hypot(d[:, 0], d[:, 1])
+        edges = self.neighbours - self.vertices[:, None, :]
+        lengths = np.hypot(edges[:, :, 0], edges[:, :, 1])
+        keep = _taut_pairs(d, dist, edges[i], lengths[i], edges[j], lengths[j])
+        i, j, dist = i[keep], j[keep], dist[keep]
+        if len(i):
+            ends = np.stack([self.vertices[i], self.vertices[j]], axis=1)
+            seen = segments_free(self, shapely.linestrings(ends))
+            i, j, dist = i[seen], j[seen], dist[seen]
+        rows = np.concatenate([i, j])
+        cols = np.concatenate([j, i])
+        lens = np.concatenate([dist, dist])
+        order = np.lexsort((cols, rows))
+        indptr = np.zeros(n + 1, int)
+        np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
+        return indptr, cols[order], lens[order]
 
     @cached_property
     def tolerant(self) -> BaseGeometry:
@@ -155,6 +184,18 @@ def _taut(
     return ok
 
 
+def _taut_pairs(
+    d: np.ndarray, dist: np.ndarray, u_edges: np.ndarray, u_lengths: np.ndarray,
+    v_edges: np.ndarray, v_lengths: np.ndarray,
+) -> np.ndarray:
+    """:func:`_taut` for m segments u → v with their own ring edges at both ends ((m, 2, 2))."""
+    ok = ~_cuts(d[:, None, 0] * v_edges[:, :, 1] - d[:, None, 1] * v_edges[:, :, 0],
+                1e-9 * dist[:, None] * v_lengths)  # fmt: skip
+    ok &= ~_cuts(d[:, None, 0] * u_edges[:, :, 1] - d[:, None, 1] * u_edges[:, :, 0],
+                 1e-9 * dist[:, None] * u_lengths)  # fmt: skip
+    return ok
+
+
 def _cuts(sides: np.ndarray, tol: np.ndarray) -> np.ndarray:
     """Rows whose two sides (m, 2) are strictly of opposite sign (beyond ``tol``)."""
     return ((sides[:, 0] > tol[:, 0]) & (sides[:, 1] < -tol[:, 1])) | (
@@ -174,11 +215,15 @@ def connect(
     b: XY,
     window: bool = True,
     bound: float = math.inf,
+    reused: bool = False,
 ) -> list[XY]:
     """Shortest polyline from ``a`` to ``b`` inside the free region, endpoints included.
 
     ``window=False`` searches the whole region at once: the choice for a small region. ``bound``
     (the length of some path known to be free) lets that search skip corners farther than it.
+    ``reused`` (with ``window=False``: a space kept and queried again, such as one cluster's)
+    searches the space's precomputed :attr:`FreeSpace.tangent_graph` when it has at most
+    :data:`GRAPH_MAX_VERTICES` corners: a query then tests visibility from a and b only.
 
     The search runs first in an elliptical window around a and b: every path from a to b no
     longer than L lies in the ellipse with foci a, b and major axis L, so a shortest path found in
@@ -198,12 +243,13 @@ def connect(
                 "D_safe zone or outside the flight area; move home or reduce --dsafe"
             )
     if not window:
+        search = _search_graph if reused and len(space.vertices) <= GRAPH_MAX_VERTICES else _search
         if math.isfinite(bound):
             try:
-                return _search(space, a, b, lazy=True, bound=bound + _BOUND_SLACK_M)
+                return search(space, a, b, lazy=True, bound=bound + _BOUND_SLACK_M)
             except PlanningError:
                 pass  # the bound was not a free path's length after all: search unbounded
-        return _search(space, a, b, lazy=True)
+        return search(space, a, b, lazy=True)
     reach = WINDOW_STRETCH * math.dist(a, b) + WINDOW_SLACK_M
     for _ in range(WINDOW_TRIES):
         window = ellipse_cover(a, b, reach)
@@ -369,6 +415,72 @@ def _search(
             best[v] = candidate[v]
             parent[v] = u
             heapq.heappush(heap, (candidate[v] + dist_to_goal[v], int(v)))
+    raise PlanningError(
+        f"no collision-free connection from ({a[0]:.1f}, {a[1]:.1f}) to ({b[0]:.1f}, {b[1]:.1f}) m:"
+        " the free space is split by obstacles; enlarge the area or reduce --dsafe"
+    )
+
+
+def _search_graph(
+    space: FreeSpace, a: XY, b: XY, lazy: bool = True, bound: float = math.inf
+) -> list[XY]:
+    """:func:`_search` (lazy) over the space's precomputed tangent visibility graph: the same
+    nodes relaxed in the same order, so the same path, with visibility tested from a and b only
+    (``lazy`` is accepted for the same signature)."""
+    indptr, indices, lengths = space.tangent_graph
+    nodes = np.vstack([np.asarray([a, b], float), space.vertices])
+    edges = space.neighbours - space.vertices[:, None, :]
+    ring_lengths = np.hypot(edges[:, :, 0], edges[:, :, 1])
+    n = len(space.vertices)
+    # Segments from a to each vertex and from each vertex to b: visible, and taut at the vertex
+    # (a and b are not on a ring, so nothing to test at their end).
+    ends = {}
+    for end in (0, 1):
+        d = space.vertices - nodes[end] if end == 0 else nodes[1] - space.vertices
+        dist = np.hypot(d[:, 0], d[:, 1])
+        ok = ~_cuts(d[:, None, 0] * edges[:, :, 1] - d[:, None, 1] * edges[:, :, 0],
+                    1e-9 * dist[:, None] * ring_lengths)  # fmt: skip
+        rows = np.flatnonzero(ok)
+        ok[rows] = _visible_mask(space, nodes[end], space.vertices[rows])
+        ends[end] = (ok, dist)
+    from_a = np.flatnonzero(ends[0][0])
+    sees_b, to_b = ends[1]
+    a_sees_b = is_free(space, a, b)
+    goal = nodes[1]
+    dist_to_goal = np.hypot(nodes[:, 0] - goal[0], nodes[:, 1] - goal[1])
+    best = np.full(n + 2, math.inf)
+    parent = np.full(n + 2, -1)
+    best[0] = 0.0
+    heap = [(dist_to_goal[0], 0)]
+    closed = np.zeros(n + 2, bool)
+    while heap:
+        _, u = heapq.heappop(heap)
+        if closed[u]:
+            continue
+        if u == 1:
+            return _unwind(nodes, parent)
+        closed[u] = True
+        if u == 0:
+            targets = from_a + 2
+            steps = ends[0][1][from_a]
+            reach_b = a_sees_b
+            step_b = math.dist(a, b)
+        else:
+            row = slice(indptr[u - 2], indptr[u - 1])
+            targets = indices[row] + 2
+            steps = lengths[row]
+            reach_b = bool(sees_b[u - 2])
+            step_b = float(to_b[u - 2])
+        if reach_b:  # b first, as the all-nodes search takes them in index order
+            targets = np.concatenate([[1], targets])
+            steps = np.concatenate([[step_b], steps])
+        candidate = best[u] + steps
+        keep = (~closed[targets] & (candidate < best[targets] - 1e-9)
+                & (candidate + dist_to_goal[targets] <= bound))  # fmt: skip
+        for v, c in zip(targets[keep].tolist(), candidate[keep].tolist()):
+            best[v] = c
+            parent[v] = u
+            heapq.heappush(heap, (c + dist_to_goal[v], v))
     raise PlanningError(
         f"no collision-free connection from ({a[0]:.1f}, {a[1]:.1f}) to ({b[0]:.1f}, {b[1]:.1f}) m:"
         " the free space is split by obstacles; enlarge the area or reduce --dsafe"

@@ -379,7 +379,10 @@ def _around_cluster(ctx: GraphContext, k: int, a: Point3, b: Point3) -> tuple[Po
     The region "boundary box minus some clusters" contains the whole free space, so its shortest
     path, when it lies in the free space, is the free space's shortest path too: the same length
     as :func:`_visibility_route` finds, from the corners of a few clusters instead of a window
-    of the city's. The one-cluster regions are kept: clusters are met again and again.
+    of the city's. The one-cluster regions are kept, with their tangent visibility graph
+    (:attr:`.connect.FreeSpace.tangent_graph`): clusters are met again and again (densest 2 km
+    map: 390 such connections around 70 clusters), and a query then tests visibility from its
+    two ends only (path search 1.19 -> 0.82 s there, the same paths).
     """
     x0, y0, x1, y1 = ctx.boundary.bounds
     shell = shapely.box(x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0)
@@ -401,7 +404,7 @@ def _around_cluster(ctx: GraphContext, k: int, a: Point3, b: Point3) -> tuple[Po
             along = abs(ring.project(pa) - ring.project(pb))
             bound = min(along, ring.length - along) + ring.distance(pa) + ring.distance(pb) + 1e-3
         try:
-            route = connect(space, a[:2], b[:2], window=False, bound=bound)
+            route = connect(space, a[:2], b[:2], window=False, bound=bound, reused=True)
         except PlanningError:
             return None
         points = _lift(route, a[2], b[2])
