@@ -95,6 +95,14 @@ class FreeSpace:
         return indptr, cols[order], lens[order]
 
     @cached_property
+    def tangent_rows(self) -> list[list[tuple[int, float]]]:
+        """:attr:`tangent_graph` as lists: row v holds (2 + w, |vw|) per neighbour w, the node
+        numbers of a search (a and b are nodes 0 and 1)."""
+        indptr, indices, lengths = self.tangent_graph
+        pairs = list(zip((indices + 2).tolist(), lengths.tolist()))
+        return [pairs[indptr[v] : indptr[v + 1]] for v in range(len(self.vertices))]
+
+    @cached_property
     def tolerant(self) -> BaseGeometry:
         """The region grown by the tolerance, for one-off ``covers`` tests of whole routes."""
         grown = self.region.buffer(_TOLERANCE_M)
@@ -427,7 +435,6 @@ def _search_graph(
     """:func:`_search` (lazy) over the space's precomputed tangent visibility graph: the same
     nodes relaxed in the same order, so the same path, with visibility tested from a and b only
     (``lazy`` is accepted for the same signature)."""
-    indptr, indices, lengths = space.tangent_graph
     nodes = np.vstack([np.asarray([a, b], float), space.vertices])
     edges = space.neighbours - space.vertices[:, None, :]
     ring_lengths = np.hypot(edges[:, :, 0], edges[:, :, 1])
@@ -443,16 +450,21 @@ def _search_graph(
         rows = np.flatnonzero(ok)
         ok[rows] = _visible_mask(space, nodes[end], space.vertices[rows])
         ends[end] = (ok, dist)
-    from_a = np.flatnonzero(ends[0][0])
-    sees_b, to_b = ends[1]
-    a_sees_b = is_free(space, a, b)
-    goal = nodes[1]
-    dist_to_goal = np.hypot(nodes[:, 0] - goal[0], nodes[:, 1] - goal[1])
-    best = np.full(n + 2, math.inf)
+    # The loop in plain Python: rows hold a handful of neighbours, fewer than numpy's per-call
+    # overhead pays for.
+    rows = space.tangent_rows
+    sees_b = ends[1][0].tolist()
+    to_b = ends[1][1].tolist()
+    from_a = [(int(v) + 2, float(ends[0][1][v])) for v in np.flatnonzero(ends[0][0])]
+    if is_free(space, a, b):
+        from_a.insert(0, (1, float(np.hypot(*(nodes[1] - nodes[0])))))
+    # np.hypot as in _search, whose sums and so ties this search repeats bit for bit.
+    h = np.hypot(*(nodes - nodes[1]).T).tolist()
+    best = [math.inf] * (n + 2)
     parent = np.full(n + 2, -1)
     best[0] = 0.0
-    heap = [(dist_to_goal[0], 0)]
-    closed = np.zeros(n + 2, bool)
+    heap = [(h[0], 0)]
+    closed = [False] * (n + 2)
     while heap:
         _, u = heapq.heappop(heap)
         if closed[u]:
@@ -461,26 +473,18 @@ def _search_graph(
             return _unwind(nodes, parent)
         closed[u] = True
         if u == 0:
-            targets = from_a + 2
-            steps = ends[0][1][from_a]
-            reach_b = a_sees_b
-            step_b = math.dist(a, b)
-        else:
-            row = slice(indptr[u - 2], indptr[u - 1])
-            targets = indices[row] + 2
-            steps = lengths[row]
-            reach_b = bool(sees_b[u - 2])
-            step_b = float(to_b[u - 2])
-        if reach_b:  # b first, as the all-nodes search takes them in index order
-            targets = np.concatenate([[1], targets])
-            steps = np.concatenate([[step_b], steps])
-        candidate = best[u] + steps
-        keep = (~closed[targets] & (candidate < best[targets] - 1e-9)
-                & (candidate + dist_to_goal[targets] <= bound))  # fmt: skip
-        for v, c in zip(targets[keep].tolist(), candidate[keep].tolist()):
-            best[v] = c
-            parent[v] = u
-            heapq.heappush(heap, (c + dist_to_goal[v], v))
+            out = from_a
+        else:  # b first, as the all-nodes search takes them in index order
+            out = rows[u - 2]
+            if sees_b[u - 2]:
+                out = [(1, to_b[u - 2]), *out]
+        here = best[u]
+        for v, step in out:
+            c = here + step
+            if not closed[v] and c < best[v] - 1e-9 and c + h[v] <= bound:
+                best[v] = c
+                parent[v] = u
+                heapq.heappush(heap, (c + h[v], v))
     raise PlanningError(
         f"no collision-free connection from ({a[0]:.1f}, {a[1]:.1f}) to ({b[0]:.1f}, {b[1]:.1f}) m:"
         " the free space is split by obstacles; enlarge the area or reduce --dsafe"

@@ -331,9 +331,12 @@ def _insert_on_ring(ring: list[XY], p: XY) -> int | None:
     if d[i] <= _ON_RING_M:
         ring[i] = p
         return i
-    nxt = np.roll(pts, -1, axis=0)
-    edges = shapely.linestrings(np.stack([pts, nxt], axis=1))
-    dist = shapely.distance(edges, shapely.Point(p))
+    # Distance from p to each edge pts[k] -> pts[k+1] (closing edge included), in numpy: the
+    # ring is small and this runs for every side route.
+    d = np.roll(pts, -1, axis=0) - pts
+    w = np.asarray(p) - pts
+    t = np.clip((w * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-300), 0.0, 1.0)
+    dist = np.hypot(w[:, 0] - t * d[:, 0], w[:, 1] - t * d[:, 1])
     j = int(np.argmin(dist))
     if dist[j] > _ON_RING_M:
         return None
@@ -461,12 +464,15 @@ def _first_clear(obstacles: ObstacleSet, legs: Iterable[tuple[Point3, Point3]]):
 
 def _lift(route: Sequence[XY], za: float, zb: float) -> tuple[Point3, ...]:
     """A 2D route as 3D points, z going linearly from za to zb with distance flown."""
-    xy = np.asarray(route, float).reshape(-1, 2)
-    steps = np.hypot(*np.diff(xy, axis=0).T) if len(xy) > 1 else np.zeros(0)
-    run = np.concatenate([[0.0], np.cumsum(steps)])
-    frac = run / run[-1] if run[-1] > 0 else np.zeros(len(xy))
-    z = za + frac * (zb - za)
-    return tuple(zip(xy[:, 0].tolist(), xy[:, 1].tolist(), np.asarray(z, float).tolist()))
+    xy = [(float(p[0]), float(p[1])) for p in route]
+    if za == zb:  # the usual case: a connection at survey altitude
+        return tuple((x, y, float(za)) for x, y in xy)
+    run = [0.0]
+    for p, q in zip(xy, xy[1:]):
+        run.append(run[-1] + math.hypot(q[0] - p[0], q[1] - p[1]))
+    total = run[-1]
+    return tuple((x, y, float(za + (r / total if total > 0 else 0.0) * (zb - za)))
+                 for (x, y), r in zip(xy, run))  # fmt: skip
 
 
 def _dedupe(points: Sequence[Point3]) -> tuple[Point3, ...]:
