@@ -406,11 +406,12 @@ def test_side_blocked_by_a_neighbour_is_not_taken():
     assert_safe(ctx, found)
 
 
-def test_connection_counts_options_and_waypoint_graph_joins_sweeps():
+def test_connection_and_waypoint_graph_join_sweeps():
     ctx = context([LocalObstacle(box(250, 150, 350, 230), 120.0)])
-    connection(ctx, (150, 200, ALT), (450, 200, ALT))
-    connection(ctx, (100, 50, ALT), (500, 60, ALT))
-    assert ctx.counts == {"left": 1, "straight": 1}
+    around = connection(ctx, (150, 200, ALT), (450, 200, ALT))
+    assert around == plan_connection(ctx, (150, 200, ALT), (450, 200, ALT)).points
+    assert len(around) > 2
+    assert connection(ctx, (100, 50, ALT), (500, 60, ALT)) == ((100, 50, ALT), (500, 60, ALT))
     sweeps = [
         Sweep((20, 200, ALT), (150, 200, ALT)),
         Sweep((450, 200, ALT), (580, 200, ALT)),

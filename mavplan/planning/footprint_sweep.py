@@ -50,6 +50,7 @@ from .sweep_fitting import (
     sweep_key,
 )
 from .waypoint_graph import connection, graph_context, prime_straight
+from .workers import parallel_map
 
 XY = tuple[float, float]
 Segment = tuple[XY, XY]
@@ -59,6 +60,9 @@ MIN_REGION_M2 = 100.0
 # Directions fitted in full and compared by :func:`direction_cost` besides the span axes and the
 # minimum-width direction, picked by the quick estimate.
 SHORTLIST = 2
+# Regions at least this large fit their shortlisted directions in two processes (a fork costs
+# ~10 ms; a fit of a 1 km² region with 200 buildings about 30 ms).
+PARALLEL_FIT_M2 = 1_000_000.0
 # Fewest ACO iterations however many sweeps (see SweepPlannerConfig.aco_budget).
 MIN_ACO_ITERATIONS = 3
 
@@ -208,8 +212,15 @@ def _best_direction(
     # centre-line estimate undervalues slanted band ends, which favours diagonals.
     shortlist = sorted(set(range(min(3, len(candidates)))) | set(np.argsort(estimates)[:SHORTLIST]))
     best: tuple[float, float, list[list[Segment]]] | None = None
-    for k in shortlist:
-        bands = fit_band_sweeps(region, fs.flight, candidates[k], spacing, reach)
+
+    def fit(k: int) -> list[list[Segment]]:
+        return fit_band_sweeps(region, fs.flight, candidates[k], spacing, reach)
+
+    # Each shortlisted direction is fitted in full, independently: the larger regions share
+    # them between two processes (the same bands; the densest 2 km map: 3 fits of ~0.1 s).
+    parallel = region.area >= PARALLEL_FIT_M2
+    fits = parallel_map(fit, shortlist, chunk=1) if parallel else [fit(k) for k in shortlist]
+    for k, bands in zip(shortlist, fits):
         cost = direction_cost(bands, turn_m)
         if best is None or cost < best[0] - 1e-6:
             best = (cost, candidates[k], bands)

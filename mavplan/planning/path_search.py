@@ -23,6 +23,7 @@ from ..model import Leg, Plan, Point3
 from .clearance import obstacle_set, path_violations, problem_obstacles
 from .connect import CORNER_MERGE_FRACTION, FreeSpace, connect, is_free, merge_corners
 from .problem import Problem
+from .workers import parallel_map
 
 if TYPE_CHECKING:  # free_space imports this module
     from .free_space import FreeSpaceModel
@@ -35,6 +36,8 @@ XY = tuple[float, float]
 MULTIROTOR_END_MARGIN_M = 3.0
 # Fixed-wing lead-in / overshoot never shorter than this, even for a tiny turn radius.
 MIN_FIXED_WING_RUN_M = 10.0
+# Paths with at least this many connections plan them in two processes (see planned_ahead).
+PARALLEL_CONNECTIONS = 200
 
 
 def stage_clock() -> tuple[dict[str, float], Callable[[str], None]]:
@@ -127,13 +130,16 @@ def build_path(
     run = fixed_wing_run(problem) if fixed_wing else 0.0
     legs: list[Leg] = []
     here: XY = problem.home
+    known = {} if fixed_wing else planned_ahead(problem.home, sweeps, connector, z)
 
     def go_to(target: XY, turn: XY | None = None) -> XY:
         """Connect to ``target``; with ``turn`` (the other end of a turnable sweep), first turn
         that sweep to run straight on from the connection's last corner. Returns where the
         connection ends (the sweep's new start then)."""
         nonlocal here
-        route = tuple(connector((here[0], here[1], z), (target[0], target[1], z)))
+        route = known.pop((here, target), None)
+        if route is None:
+            route = tuple(connector((here[0], here[1], z), (target[0], target[1], z)))
         if turn is not None and len(route) >= 2 and route[-2][2] == z:
             corner = route[-2][:2]
             start, _ = _pointed_from(space, corner, target, turn)
@@ -170,6 +176,31 @@ def build_path(
         # bends keep it closer to the planned line than one sharp merged corner would.
         return tuple(legs)
     return merged_corners(problem, tuple(legs), space)
+
+
+def planned_ahead(
+    home: XY, sweeps: Sequence[tuple[XY, XY]], connector: Connector, z: float
+) -> dict[tuple[XY, XY], tuple[Point3, ...]]:
+    """The connections home → first sweep → … → last sweep → home, planned before the path is
+    assembled, in two processes when there are :data:`PARALLEL_CONNECTIONS` or more
+    (:func:`.workers.parallel_map`: the same routes as one process plans). A connection that
+    fails here is left out: the path's own call raises (or, for a sweep turned on the way, is
+    never made)."""
+    stops = [home, *(p for sweep in sweeps for p in sweep), home]
+    pairs = [((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
+             for a, b in zip(stops[::2], stops[1::2])]  # fmt: skip
+
+    def plan(pair: tuple[XY, XY]) -> tuple[Point3, ...] | None:
+        (ax, ay), (bx, by) = pair
+        try:
+            return tuple(connector((ax, ay, z), (bx, by, z)))
+        except PlanningError:
+            return None
+
+    if len(pairs) < PARALLEL_CONNECTIONS:
+        return {}
+    routes = parallel_map(plan, pairs)
+    return {pair: route for pair, route in zip(pairs, routes) if route is not None}
 
 
 def merged_corners(

@@ -74,8 +74,7 @@ class GraphContext:
     """What every connection of one plan needs, built once by :func:`graph_context`.
 
     ``clusters[k]`` is an enlarged keep-out cluster, ``hulls[k]`` its convex hull and ``tops[k]``
-    the height of its tallest member (inf when it holds a no-fly zone or an AOI hole). ``counts``
-    tallies the options :func:`connection` has taken.
+    the height of its tallest member (inf when it holds a no-fly zone or an AOI hole).
     """
 
     problem: Problem
@@ -89,7 +88,6 @@ class GraphContext:
     altitude: float
     d_safe: float
     h_max: float
-    counts: Counter = field(default_factory=Counter)
     # Straight connections already tested in one batch (:func:`prime_straight`): pair -> clear.
     straight: dict = field(default_factory=dict)
     # Cluster k alone as a hole in the flight boundary's box (:func:`_around_cluster`).
@@ -167,11 +165,9 @@ def graph_context(
 
 
 def connection(ctx: GraphContext, a: Point3, b: Point3) -> tuple[Point3, ...]:
-    """The 3D polyline from sweep end ``a`` to sweep start ``b`` (both at survey altitude), and
-    the option taken tallied in ``ctx.counts``. See :func:`plan_connection`."""
-    found = plan_connection(ctx, a, b, exhaustive=False)
-    ctx.counts[found.option] += 1
-    return found.points
+    """The 3D polyline from sweep end ``a`` to sweep start ``b`` (both at survey altitude). See
+    :func:`plan_connection`."""
+    return plan_connection(ctx, a, b, exhaustive=False).points
 
 
 def prime_straight(ctx: GraphContext, pairs: Sequence[tuple[Point3, Point3]]) -> None:

@@ -1,0 +1,105 @@
+"""Independent pieces of planning work spread over two processes, with the same results as one.
+
+The machines mavplan plans on have two cores or more, and two stages are lists of independent,
+deterministic calls: the connections between consecutive sweeps (path search) and the candidate
+coverage directions (each fitted in full). :func:`parallel_map` hands every other chunk of such a
+list to a forked child process and computes the rest itself; the child inherits everything in
+memory (no pickling of geometry or closures), so only its results travel back, through a pipe.
+
+Results are the same, in the same order, as ``[fn(x) for x in items]``: an item that fails in
+the child is computed again in the parent, and the first failing item in list order raises its
+own error. Forking needs Linux; elsewhere, with ``MAVPLAN_WORKERS=1``, or for short lists the
+work runs in this process alone.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import signal
+import sys
+from collections.abc import Callable, Sequence
+from typing import TypeVar
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+WORKERS_ENV = "MAVPLAN_WORKERS"
+# Consecutive items go to the same process in chunks this long: neighbouring connections meet the
+# same clusters, whose prepared free spaces each process builds once and reuses.
+CHUNK = 16
+
+
+def worker_count() -> int:
+    """Processes planning may use: ``MAVPLAN_WORKERS`` if set (1 = this process only), else
+    2 where forking is available and the machine has two cores or more."""
+    if not sys.platform.startswith("linux") or not hasattr(os, "fork"):
+        return 1
+    value = os.environ.get(WORKERS_ENV, "").strip()
+    if value:
+        try:
+            return max(1, int(value))
+        except ValueError:
+            raise ValueError(
+                f"{WORKERS_ENV}={value!r} is not a whole number; set it to 1 or 2"
+            ) from None
+    return 2 if (os.cpu_count() or 1) >= 2 else 1
+
+
+def parallel_map(
+    fn: Callable[[T], R], items: Sequence[T], min_items: int = 2, chunk: int = CHUNK
+) -> list[R]:
+    """``[fn(x) for x in items]``, every other ``chunk`` of items computed in a forked child
+    when :func:`worker_count` allows and there are at least ``min_items`` items."""
+    n = len(items)
+    if n < max(2, min_items) or worker_count() < 2:
+        return [fn(x) for x in items]
+    mine = [i for i in range(n) if (i // chunk) % 2 == 0]
+    theirs = [i for i in range(n) if (i // chunk) % 2 == 1]
+    read_end, write_end = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: compute its chunks, send them, leave without any cleanup
+        try:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            os.close(read_end)
+            out = []
+            for i in theirs:
+                try:
+                    out.append((i, fn(items[i])))
+                except Exception:  # noqa: BLE001 - the parent recomputes it and raises
+                    pass
+            with os.fdopen(write_end, "wb") as pipe:
+                pipe.write(pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL))
+        finally:
+            os._exit(0)
+    os.close(write_end)
+    results: dict[int, R] = {}
+    received = False
+    try:
+        for i in mine:
+            try:
+                results[i] = fn(items[i])
+            except Exception:  # noqa: BLE001 - raised below, in list order
+                pass
+        with os.fdopen(read_end, "rb") as pipe:
+            data = pipe.read()
+        received = True
+    finally:
+        if not received:  # interrupted: the child's results are not wanted
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            try:
+                os.close(read_end)
+            except OSError:
+                pass
+        try:
+            os.waitpid(pid, 0)
+        except ChildProcessError:
+            pass
+    try:
+        results.update(pickle.loads(data))
+    except Exception:  # noqa: BLE001 - a child that died mid-way: its items are redone here
+        pass
+    return [results[i] if i in results else fn(items[i]) for i in range(n)]

@@ -1,0 +1,88 @@
+"""Planning work shared between two processes gives what one process gives."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from mavplan.errors import PlanningError
+from mavplan.planning import workers
+from mavplan.planning.workers import parallel_map, worker_count
+
+forking = pytest.mark.skipif(
+    worker_count() < 2 and not os.environ.get(workers.WORKERS_ENV),
+    reason="forking needs Linux and two cores: parallel_map runs in one process here",
+)
+
+
+@forking
+def test_results_come_back_in_order_and_from_the_child(monkeypatch):
+    monkeypatch.setenv(workers.WORKERS_ENV, "2")
+    parent = os.getpid()
+    out = parallel_map(lambda x: (x * x, os.getpid()), list(range(100)), chunk=8)
+    assert [v for v, _ in out] == [x * x for x in range(100)]
+    ran_in = {pid for _, pid in out}
+    assert parent in ran_in and len(ran_in) == 2  # every other chunk ran in a forked child
+
+
+@forking
+def test_the_first_failing_item_raises_its_own_error(monkeypatch):
+    monkeypatch.setenv(workers.WORKERS_ENV, "2")
+
+    def fn(x: int) -> int:
+        if x in (20, 30):  # 20 is in the child's chunk (16-31), 30 too: recomputed here
+            raise PlanningError(f"item {x} failed")
+        return x
+
+    with pytest.raises(PlanningError, match="item 20 failed"):
+        parallel_map(fn, list(range(40)))
+
+
+def test_one_worker_or_a_short_list_stays_in_this_process(monkeypatch):
+    monkeypatch.setenv(workers.WORKERS_ENV, "1")
+    assert worker_count() == 1
+    assert {pid for pid in parallel_map(lambda _: os.getpid(), range(50))} == {os.getpid()}
+    monkeypatch.setenv(workers.WORKERS_ENV, "2")
+    assert parallel_map(lambda _: os.getpid(), [0], min_items=2) == [os.getpid()]
+
+
+def test_a_bad_worker_setting_names_the_variable(monkeypatch):
+    monkeypatch.setenv(workers.WORKERS_ENV, "two")
+    if not hasattr(os, "fork"):
+        pytest.skip("no fork: the setting is not read")
+    with pytest.raises(ValueError, match="MAVPLAN_WORKERS='two' is not a whole number"):
+        worker_count()
+
+
+@forking
+@pytest.mark.parametrize("planner", ["mavplan", "bcd"])
+def test_a_city_plans_the_same_in_one_process_and_in_two(monkeypatch, planner):
+    """Big enough that connections (200+) and direction fits (region over 1 km²) are shared."""
+    import numpy as np
+    from shapely.geometry import box
+
+    from mavplan.camera import footprint_imaging
+    from mavplan.model import Vehicle
+    from mavplan.planners import get_planner
+    from mavplan.planning.path_search import PARALLEL_CONNECTIONS
+    from mavplan.planning.problem import LocalObstacle, Problem
+
+    rng = np.random.default_rng(7)
+    towers = []
+    for _ in range(220):
+        x, y = rng.uniform(0, 1400, 2)
+        w, h = rng.uniform(10, 45, 2)
+        towers.append(LocalObstacle(box(x, y, x + w, y + h), float(rng.choice([30.0, 150.0]))))
+    problem = Problem(
+        box(0, 0, 1400, 1100), tuple(towers), (-40.0, -40.0),
+        footprint_imaging(40, 30, 60, 20, 70), Vehicle(), 0,
+    )  # fmt: skip
+    plans = {}
+    for count in ("1", "2"):
+        monkeypatch.setenv(workers.WORKERS_ENV, count)
+        plans[count] = get_planner(planner).plan(problem)
+    assert sum(leg.kind == "sweep" for leg in plans["1"].legs) >= PARALLEL_CONNECTIONS
+    assert [(leg.kind, leg.points) for leg in plans["2"].legs] == [
+        (leg.kind, leg.points) for leg in plans["1"].legs
+    ]
