@@ -130,39 +130,33 @@ def build_path(
     run = fixed_wing_run(problem) if fixed_wing else 0.0
     legs: list[Leg] = []
     here: XY = problem.home
-    known = {} if fixed_wing else planned_ahead(problem.home, sweeps, connector, z)
+    turns = [k < len(turnable) and bool(turnable[k]) for k in range(len(sweeps))]
+    known = {} if fixed_wing else planned_ahead(problem.home, sweeps, turns, space, connector, z)
 
-    def go_to(target: XY, turn: XY | None = None) -> XY:
-        """Connect to ``target``; with ``turn`` (the other end of a turnable sweep), first turn
-        that sweep to run straight on from the connection's last corner. Returns where the
-        connection ends (the sweep's new start then)."""
+    def go_to(target: XY) -> tuple[Point3, ...]:
         nonlocal here
         route = known.pop((here, target), None)
         if route is None:
             route = tuple(connector((here[0], here[1], z), (target[0], target[1], z)))
-        if turn is not None and len(route) >= 2 and route[-2][2] == z:
-            corner = route[-2][:2]
-            start, _ = _pointed_from(space, corner, target, turn)
-            if start != target and is_free(space, corner, start):
-                route, target = (*route[:-1], (*start, z)), start
+        here = target
+        return route
+
+    def add_connection(route: tuple[Point3, ...]) -> None:
         if len(route) >= 2 and route[0] != route[-1]:
             legs.append(Leg(tuple((float(x), float(y), float(h)) for x, y, h in route),
                             "connection"))  # fmt: skip
-        here = target
-        return target
 
     for k, (a, b) in enumerate(sweeps):
         if fixed_wing:
             lead = _straight_run(space, a, _unit(b, a), run)
-            go_to(lead)
+            add_connection(go_to(lead))
             if lead != a:
                 legs.append(Leg(_lift([lead, a], z), "lead_in"))
-        elif k < len(turnable) and turnable[k]:
-            start = go_to(a, turn=b)
-            if start != a:  # turned about the middle: the far end mirrors the near one
-                a, b = start, (a[0] + b[0] - start[0], a[1] + b[1] - start[1])
+        elif turns[k]:
+            route, a, b = _turned(space, go_to(a), a, b, z)
+            add_connection(route)
         else:
-            go_to(a)
+            add_connection(go_to(a))
         legs.append(Leg(_lift([a, b], z), "sweep"))
         here = b
         if fixed_wing:
@@ -170,7 +164,7 @@ def build_path(
             if over != b:
                 legs.append(Leg(_lift([b, over], z), "overshoot"))
             here = over
-    go_to(problem.home)
+    add_connection(go_to(problem.home))
     if fixed_wing:
         # A fixed wing rounds each corner on its turn radius, cutting inside it: several small
         # bends keep it closer to the planned line than one sharp merged corner would.
@@ -178,29 +172,61 @@ def build_path(
     return merged_corners(problem, tuple(legs), space)
 
 
+def _turned(
+    space: FreeSpace, route: tuple[Point3, ...], a: XY, b: XY, z: float
+) -> tuple[tuple[Point3, ...], XY, XY]:
+    """A turnable sweep a → b reached by ``route``, turned about its middle to run straight on
+    from the route's last corner when that stays free: (the route ending at the new start, the
+    new start, the new end)."""
+    if len(route) >= 2 and route[-2][2] == z:
+        corner = route[-2][:2]
+        start, _ = _pointed_from(space, corner, a, b)
+        if start != a and is_free(space, corner, start):
+            mirrored = (a[0] + b[0] - start[0], a[1] + b[1] - start[1])  # about the middle
+            return (*route[:-1], (*start, z)), start, mirrored
+    return route, a, b
+
+
 def planned_ahead(
-    home: XY, sweeps: Sequence[tuple[XY, XY]], connector: Connector, z: float
+    home: XY,
+    sweeps: Sequence[tuple[XY, XY]],
+    turns: Sequence[bool],
+    space: FreeSpace,
+    connector: Connector,
+    z: float,
 ) -> dict[tuple[XY, XY], tuple[Point3, ...]]:
-    """The connections home → first sweep → … → last sweep → home, planned before the path is
-    assembled, in two processes when there are :data:`PARALLEL_CONNECTIONS` or more
-    (:func:`.workers.parallel_map`: the same routes as one process plans). A connection that
-    fails here is left out: the path's own call raises (or, for a sweep turned on the way, is
-    never made)."""
+    """The connections home → first sweep → … → last sweep → home (multirotor), planned before
+    the path is assembled, in two processes when there are :data:`PARALLEL_CONNECTIONS` or more
+    (:func:`.workers.parallel_map`: the same routes as one process plans). The connection into a
+    turnable sweep also settles the turn, and the connection on from the turned sweep's new end
+    is planned with it. A connection that fails here is left out: the path's own call raises."""
     stops = [home, *(p for sweep in sweeps for p in sweep), home]
     pairs = [((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
              for a, b in zip(stops[::2], stops[1::2])]  # fmt: skip
+    if len(pairs) < PARALLEL_CONNECTIONS:
+        return {}
 
-    def plan(pair: tuple[XY, XY]) -> tuple[Point3, ...] | None:
-        (ax, ay), (bx, by) = pair
+    def route(here: XY, there: XY) -> tuple[Point3, ...] | None:
         try:
-            return tuple(connector((ax, ay, z), (bx, by, z)))
+            return tuple(connector((here[0], here[1], z), (there[0], there[1], z)))
         except PlanningError:
             return None
 
-    if len(pairs) < PARALLEL_CONNECTIONS:
-        return {}
-    routes = parallel_map(plan, pairs)
-    return {pair: route for pair, route in zip(pairs, routes) if route is not None}
+    def plan(k: int) -> list[tuple[tuple[XY, XY], tuple[Point3, ...]]]:
+        here, there = pairs[k]
+        found = route(here, there)
+        if found is None:
+            return []
+        out = [((here, there), found)]
+        if k < len(sweeps) and turns[k]:
+            _, start, end = _turned(space, found, there, sweeps[k][1], z)
+            if start != there:  # the next connection leaves from the new end
+                after = route(end, pairs[k + 1][1])
+                if after is not None:
+                    out.append(((end, pairs[k + 1][1]), after))
+        return out
+
+    return {key: found for part in parallel_map(plan, range(len(pairs))) for key, found in part}
 
 
 def merged_corners(
