@@ -94,6 +94,30 @@ def test_paper_variant_runs_and_is_safe():
     assert violations(problem, plan) == []
 
 
+def test_a_large_survey_is_ordered_from_the_nearest_neighbour_route():
+    """Past aco_max_sweeps (lowered here to 20 sweeps) the order starts from the
+    nearest-neighbour route: a different route, still complete, safe and repeatable."""
+    from dataclasses import replace
+
+    from mavplan.planning import footprint_sweep as fsw
+
+    area = box(0, 0, 600, 500)
+    towers = tuple(LocalObstacle(box(x, y, x + 40, y + 30), 120.0)
+                   for x, y in [(100, 80), (300, 260), (450, 100), (200, 380)])  # fmt: skip
+    problem = Problem(area, towers, (-20.0, -20.0), footprint_imaging(40, 30, 60, 20, 70),
+                      MULTIROTOR, 0)  # fmt: skip
+    large = replace(fsw.DEFAULT, aco_max_sweeps=20)
+    colony = FootprintSweepPlanner().plan(problem)
+    nearest = FootprintSweepPlanner(large).plan(problem)
+    assert sum(leg.kind == "sweep" for leg in nearest.legs) > 20
+    assert [leg.points for leg in nearest.legs] != [leg.points for leg in colony.legs]
+    assert [leg.points for leg in FootprintSweepPlanner(large).plan(problem).legs] == [
+        leg.points for leg in nearest.legs
+    ]
+    assert violations(problem, nearest) == []
+    assert coverage_of(nearest, extract_free_space(problem).reachable) >= 0.999
+
+
 @pytest.mark.parametrize("city", ["helsinki_centre", "rotterdam_delfshaven"])
 def test_real_city_blocks_at_60m(city):
     data = SHARED / "data" / city

@@ -40,7 +40,14 @@ from .environment import ObstacleModel, environment_model
 from .free_space import FreeSpaceModel, extract_free_space, require_survey
 from .path_search import assemble_plan, build_path, edge_reach, stage_clock
 from .problem import Problem, polygons_of
-from .sequence import AcoParams, order_sweeps, serpentine, zamboni_order
+from .sequence import (
+    AcoParams,
+    greedy_sweeps,
+    order_sweeps,
+    polish_sweeps,
+    serpentine,
+    zamboni_order,
+)
 from .sweep_fitting import (
     complete_coverage,
     fit_band_sweeps,
@@ -83,6 +90,13 @@ class SweepPlannerConfig:
     # Cap on ACO iterations × sweeps (0 = the paper's fixed iteration count), at least
     # MIN_ACO_ITERATIONS.
     aco_budget: int = 3200
+    # Past this many sweeps (0 = never) the order starts from the nearest-neighbour route instead
+    # of the colony's best, then is polished the same way. There the budget leaves the colony 3
+    # iterations, and its polished routes were no shorter: over 8 maps of 1027-1865 sweeps the
+    # nearest-neighbour start gave connections 0.9 % shorter on average (-4.1 % to +1.5 %) in
+    # about half the time (densest 2 km map 1.45 -> 0.79 s); at 530-770 sweeps (4-6
+    # iterations) the colony's were 1-13 % shorter.
+    aco_max_sweeps: int = 1000
 
 
 DEFAULT = SweepPlannerConfig()
@@ -94,6 +108,7 @@ PAPER = SweepPlannerConfig(
     polish=False,
     obstacle_aware_order=False,
     aco_budget=0,
+    aco_max_sweeps=0,
 )
 
 
@@ -264,22 +279,21 @@ def _visiting_sequence(
     ends = np.asarray(sweeps, float)
     near = max(200.0, 10 * problem.imaging.spacing)
     cost = _obstacle_aware_cost(fs, near) if config.obstacle_aware_order else None
-    params = config.aco
-    if config.aco_budget and params.iterations * len(sweeps) > config.aco_budget:
-        # ACO's cost grows with ants × iterations × n; past a few hundred sweeps the polish
-        # recovers what fewer iterations lose. Measured after polish (3 seeds each): 1500 m city
-        # (~600 sweeps) 10 vs 5 iterations +0.06 % length; 2000 m city (~1100 sweeps) 5 vs 3
-        # iterations −0.35 % length for 0.2 s more.
-        iterations = max(MIN_ACO_ITERATIONS, config.aco_budget // len(sweeps))
-        params = replace(params, iterations=iterations)
-    order = order_sweeps(
-        ends,
-        np.asarray(problem.home, float),
-        np.asarray(problem.home, float),
-        params,
-        cost=cost,
-        polish=config.polish,
-    )
+    home = np.asarray(problem.home, float)
+    if config.polish and config.aco_max_sweeps and len(sweeps) > config.aco_max_sweeps:
+        # A large survey: the nearest-neighbour route, polished (see aco_max_sweeps).
+        order = greedy_sweeps(ends, home, home, cost=cost)
+        order = polish_sweeps(order, ends, home, home, cost=cost)
+    else:
+        params = config.aco
+        if config.aco_budget and params.iterations * len(sweeps) > config.aco_budget:
+            # ACO's cost grows with ants × iterations × n; past a few hundred sweeps the polish
+            # recovers what fewer iterations lose. Measured after polish (3 seeds each): 1500 m
+            # city (~600 sweeps) 10 vs 5 iterations +0.06 % length; 2000 m city (~1100 sweeps) 5
+            # vs 3 iterations −0.35 % length for 0.2 s more.
+            iterations = max(MIN_ACO_ITERATIONS, config.aco_budget // len(sweeps))
+            params = replace(params, iterations=iterations)
+        order = order_sweeps(ends, home, home, params, cost=cost, polish=config.polish)
     return [(sweeps[i][1], sweeps[i][0]) if flipped else sweeps[i] for i, flipped in order]
 
 
