@@ -67,6 +67,7 @@ from mavplan.planning.clearance import (  # noqa: E402
 )
 from mavplan.planning.free_space import extract_free_space  # noqa: E402
 from mavplan.planning.problem import Problem  # noqa: E402
+from mavplan.planning.workers import WORKERS_ENV, worker_count  # noqa: E402
 
 PLANNERS = ("mavplan", "bcd", "grid", "paper")
 BASELINES = ("bcd", "grid", "paper")
@@ -389,6 +390,25 @@ def side_by_side(case: MapCase, planners, path: Path) -> None:
 # Machine and docs
 
 
+def one_process_times(case: MapCase) -> list[float]:
+    """mavplan's time on each of the case's maps with planning kept in one process, to set
+    beside the default (two processes where the machine allows, see mavplan.planning.workers)."""
+    before = os.environ.get(WORKERS_ENV)
+    os.environ[WORKERS_ENV] = "1"
+    try:
+        times = []
+        for problem in case.problems:
+            t = time.perf_counter()
+            get_planner("mavplan").plan(problem)
+            times.append(time.perf_counter() - t)
+        return sorted(times)
+    finally:
+        if before is None:
+            del os.environ[WORKERS_ENV]
+        else:
+            os.environ[WORKERS_ENV] = before
+
+
 def machine() -> dict:
     cpu = "unknown"
     try:
@@ -408,6 +428,7 @@ def machine() -> dict:
         "python": platform.python_version(),
         "shapely": shapely.__version__,
         "numpy": np.__version__,
+        "workers": worker_count(),
     }
 
 
@@ -539,6 +560,10 @@ def main() -> None:
             if p != "mavplan" and big[0].cells[p].runs:
                 ts = [r["time"] for r in big[0].cells[p].runs]
                 summary.append(f"  {p}: median {statistics.median(ts):.2f} s")
+        if worker_count() > 1:
+            one = one_process_times(big[0])
+            summary.append(f"  mavplan in one process (MAVPLAN_WORKERS=1, the same plans): median "
+                           f"{statistics.median(one):.2f} s ({', '.join(f'{t:.2f}' for t in one)})")
 
     for title, table in sections:
         print(f"\n## {title}")
@@ -587,7 +612,8 @@ def main() -> None:
         f"* command: `{nice}{command.strip()}`",
         f"* date: {started:%Y-%m-%d %H:%M} UTC, wall time {wall / 60:.1f} min",
         f"* machine: {m['nproc']} cores ({m['cpu']}), Python {m['python']}, shapely "
-        f"{m['shapely']}, numpy {m['numpy']}",
+        f"{m['shapely']}, numpy {m['numpy']}; planning processes: {m['workers']} "
+        "(`MAVPLAN_WORKERS`)",
         f"* load (`uptime`) before: `{load_before}`; after: `{load_after}`",
         f"* host speed before: {speed_before}; after: {speed_after}",
         f"* seeds: {args.seeds} per synthetic map (paper variant: {min(paper_seeds, args.seeds)}); "
