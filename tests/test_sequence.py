@@ -326,6 +326,29 @@ def test_large_instances_take_the_sparse_path(no_dense_matrix, monkeypatch):
     assert polish_sweeps(order, ends, home, home) == order  # already polished to convergence
 
 
+@pytest.mark.parametrize("sparse_from", [300, 10**9])  # costs on demand, or the dense matrix
+def test_a_long_polished_route_has_no_improving_or_opt_move_left(monkeypatch, sparse_from):
+    """Long routes re-find each or-opt move on the current route instead of skipping those whose
+    span overlaps an applied one: the result must still be or-opt optimal."""
+    monkeypatch.setattr(sequence, "_SPARSE_SWEEPS", sparse_from)
+    n = 420
+    assert n > sequence._DENSE_TWO_OPT  # the long-route polish
+    ends = random_sweeps(n, seed=5)
+    home = np.array([500.0, -50.0])
+    order = polish_sweeps(greedy_sweeps(ends, home, home), ends, home, home)
+    check_order(order, n)
+    nodes = sequence._sweep_nodes(ends, home, home)
+    c = (sequence._LazyCosts(nodes, None) if sparse_from == 300
+         else sequence._sweep_costs(ends, home, home, None))  # fmt: skip
+    entries = sequence._entries_from_order(order, n)
+    nbrs = c.neighbours() if sparse_from == 300 else sequence._neighbours(c, 2 * n, 2 * n + 1)
+    typical = c.typical if sparse_from == 300 else sequence._typical(c)
+    delta, *_ = sequence._or_opt_candidates(
+        entries, entries ^ 1, 2 * n, 2 * n + 1, c, sequence._REL_TOL * typical, nbrs
+    )
+    assert delta.size == 0
+
+
 def test_sparse_path_is_as_good_as_the_dense_one(monkeypatch):
     """Same instance, same seeds: the two paths make different random choices (their fallbacks
     sample differently), so single runs differ by a few per cent either way; the mean over seeds

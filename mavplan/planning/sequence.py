@@ -577,7 +577,8 @@ def _polish_route(
                 while f := _two_opt_pass(y, x, start, end, c, tol, lower, symmetric):
                     found += f
         if oropt:
-            while f := _or_opt_pass(y, x, start, end, c, tol, nbrs):
+            live = sparse and symmetric  # see _or_opt_pass
+            while f := _or_opt_pass(y, x, start, end, c, tol, nbrs, live):
                 found += f
         moves += found
         if found == 0 or not (two and oropt):
@@ -793,10 +794,20 @@ def _smallest(key: np.ndarray, k: int) -> np.ndarray:
     return np.ascontiguousarray(part[:, :k])
 
 
-def _or_opt_pass(y, x, start, end, c, tol, nbrs) -> int:
+def _or_opt_pass(y, x, start, end, c, tol, nbrs, live: bool = False) -> int:
     """Move a block of 1–3 consecutive items (items i..j) into connection g, as it is or reversed
     (block order reversed and every item flown the other way). Only connections g one of whose
-    new neighbours is in the ``_NEIGHBOURS`` nearest of the block's end are tried."""
+    new neighbours is in the ``_NEIGHBOURS`` nearest of the block's end are tried.
+
+    The improving moves are applied best first. By default a move is skipped when its span (the
+    items from the block to the gap) overlaps one applied before in the pass. ``live`` (for long
+    routes with symmetric costs) instead finds each move's block and gap again on the current
+    route by their end nodes and re-evaluates it there, as the long-route 2-opt does: with
+    symmetric costs a move's gain depends on those nodes and their current neighbours only. A
+    pass then applies nearly every move it found, where spans far apart in the route but close
+    on the map overlapped: the densest 2 km map took 11-16 full or-opt passes of ~25 ms."""
+    if live:
+        return _or_opt_live(y, x, start, end, c, tol, nbrs)
     n = y.size
     lazy = isinstance(c, _LazyCosts)
     xv, yv, conn, prefix = _route_views(y, x, start, end, c)
@@ -857,6 +868,103 @@ def _or_opt_pass(y, x, start, end, c, tol, nbrs) -> int:
             y[i - 1 : gap - length], x[i - 1 : gap - length] = y[j:gap].copy(), x[j:gap].copy()
             y[gap - length : gap], x[gap - length : gap] = by, bx
     return len(spans)
+
+
+def _or_opt_candidates(y, x, start, end, c, tol, nbrs):
+    """Every or-opt move of :func:`_or_opt_pass` with its gain on the route as it is:
+    (delta, first item i, gap g, block length, reversed) arrays."""
+    n = y.size
+    xv, yv, conn, prefix = _route_views(y, x, start, end, c)
+    into, out_of = nbrs[0][:, :_NEIGHBOURS], nbrs[1][:, :_NEIGHBOURS]
+    posx = np.full(c.shape[0], -1)
+    posx[xv] = np.arange(n + 1)
+    posy = np.full(c.shape[0], -1)
+    posy[yv] = np.arange(n + 1)
+    parts = []
+    for length in range(1, min(_MAX_OR_OPT_BLOCK, n - 1) + 1):
+        i = np.arange(1, n - length + 2)
+        j = i + length - 1
+        head, tail = yv[i - 1], xv[j]
+        gain = conn[i - 1] + conn[j] - c[xv[i - 1], yv[j]]
+        inner = prefix[j] - prefix[i]
+        options = (
+            (0, np.hstack([posx[into[head]], posy[out_of[tail]]]), head, tail, 0.0),
+            (1, np.hstack([posx[into[tail]], posy[out_of[head]]]), tail, head, inner[:, None]),
+        )
+        for rev, g, first, last, extra in options:
+            ok = (g >= 0) & ((g < (i - 1)[:, None]) | (g > j[:, None]))
+            r, k = np.nonzero(ok)
+            gv = g[r, k]
+            dv = c[xv[gv], first[r]] + c[last[r], yv[gv]] - conn[gv] - gain[r]
+            dv = dv + (extra[r, 0] if isinstance(extra, np.ndarray) else extra)
+            keep = dv < -tol
+            parts.append((dv[keep], i[r][keep], gv[keep], length, rev))
+    if not parts:
+        return (np.empty(0),) * 3 + (np.empty(0, np.intp),) * 2
+    return (
+        np.concatenate([p[0] for p in parts]),
+        np.concatenate([p[1] for p in parts]),
+        np.concatenate([p[2] for p in parts]),
+        np.concatenate([np.full(p[0].size, p[3]) for p in parts]),
+        np.concatenate([np.full(p[0].size, p[4]) for p in parts]),
+    )
+
+
+def _or_opt_live(y, x, start, end, c, tol, nbrs) -> int:
+    """:func:`_or_opt_pass` with ``live`` re-evaluation (symmetric costs)."""
+    n = y.size
+    delta, firsts, gaps, lengths, reverse = _or_opt_candidates(y, x, start, end, c, tol, nbrs)
+    if delta.size == 0:
+        return 0
+    # Each move by its nodes on the route of the pass's start: the block's entry and exit end,
+    # and the gap's exit and entry end.
+    heads = y[firsts - 1]
+    tails = x[firsts + lengths - 2]
+    gap_x = np.where(gaps == 0, start, x[np.maximum(gaps - 1, 0)])
+    gap_y = np.where(gaps == n, end, y[np.minimum(gaps, n - 1)])
+    pair = c.one if isinstance(c, _LazyCosts) else c.item
+    m = c.shape[0]
+    item_of_entry = np.full(m, -1)
+    item_of_exit = np.full(m, -1)
+    applied = 0
+    stale = True
+    for k in _select(delta, tol, delta.size):
+        if stale:  # item numbers (1..n) of the entry and exit ends on the current route
+            item_of_entry[y] = np.arange(1, n + 1)
+            item_of_exit[x] = np.arange(1, n + 1)
+            stale = False
+        head, tail, gx, gy = int(heads[k]), int(tails[k]), int(gap_x[k]), int(gap_y[k])
+        length, rv = int(lengths[k]), bool(reverse[k])
+        i = int(item_of_entry[head])
+        j = i + length - 1
+        if i < 1 or j > n or x[j - 1] != tail:
+            continue
+        gap = 0 if gx == start else int(item_of_exit[gx])
+        if gap < 0 or (end if gap == n else y[gap]) != gy or i - 1 <= gap <= j:
+            continue
+        xa = start if i == 1 else int(x[i - 2])
+        yb = end if j == n else int(y[j])
+        into = pair(gx, tail) + pair(head, gy) if rv else pair(gx, head) + pair(tail, gy)
+        if into + pair(xa, yb) - pair(xa, head) - pair(tail, yb) - pair(gx, gy) >= -tol:
+            continue
+        _move_block(y, x, i, j, gap, rv)
+        applied += 1
+        stale = True
+    return applied
+
+
+def _move_block(y, x, i: int, j: int, gap: int, rv: bool) -> None:
+    """Items i..j into connection ``gap`` (outside i-1..j), reversed if ``rv``."""
+    length = j - i + 1
+    by, bx = y[i - 1 : j].copy(), x[i - 1 : j].copy()
+    if rv:
+        by, bx = bx[::-1], by[::-1]
+    if gap < i - 1:  # items gap+1..i-1 shift right behind the block
+        y[gap + length : j], x[gap + length : j] = y[gap : i - 1].copy(), x[gap : i - 1].copy()
+        y[gap : gap + length], x[gap : gap + length] = by, bx
+    else:  # items j+1..gap shift left in front of the block
+        y[i - 1 : gap - length], x[i - 1 : gap - length] = y[j:gap].copy(), x[j:gap].copy()
+        y[gap - length : gap], x[gap - length : gap] = by, bx
 
 
 def _polish_closed(tour: np.ndarray, dist: np.ndarray, *, two: bool, oropt: bool) -> np.ndarray:
