@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import datetime as dt
+import json
 import os
 import platform
 import shlex
@@ -390,23 +391,31 @@ def side_by_side(case: MapCase, planners, path: Path) -> None:
 # Machine and docs
 
 
-def one_process_times(case: MapCase) -> list[float]:
-    """mavplan's time on each of the case's maps with planning kept in one process, to set
-    beside the default (two processes where the machine allows, see mavplan.planning.workers)."""
-    before = os.environ.get(WORKERS_ENV)
-    os.environ[WORKERS_ENV] = "1"
-    try:
-        times = []
-        for problem in case.problems:
-            t = time.perf_counter()
-            get_planner("mavplan").plan(problem)
-            times.append(time.perf_counter() - t)
-        return sorted(times)
-    finally:
-        if before is None:
-            del os.environ[WORKERS_ENV]
-        else:
-            os.environ[WORKERS_ENV] = before
+def fresh_process_times(seeds: int, rounds: int = 2) -> dict[str, list[float]]:
+    """mavplan's time on the 2000 x 2000 m high-density maps as a user gets it: a new process
+    (``mavplan plan`` plans one survey per process, where this run's own process has grown with
+    every plan before), alternating two planning processes (the default where the machine
+    allows, see mavplan.planning.workers) and one (MAVPLAN_WORKERS=1; the same plans). Returns
+    the sorted per-map medians over ``rounds`` for each setting."""
+    out = subprocess.run(
+        [sys.executable, __file__, "--time-largest", str(seeds), str(rounds)],
+        capture_output=True, text=True, check=True,
+    )  # fmt: skip
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _time_largest(seeds: int, rounds: int) -> None:
+    w, h, hmax = TABLE1_SIZES[-1]
+    problems = [synthetic_problem(*table1_map(w, h, hmax, "high", s), s) for s in range(seeds)]
+    times: dict[str, list[list[float]]] = {"2": [[] for _ in problems], "1": [[] for _ in problems]}
+    for r in range(rounds):
+        for k, problem in enumerate(problems):
+            for setting in ("2", "1") if (r + k) % 2 == 0 else ("1", "2"):
+                os.environ[WORKERS_ENV] = setting
+                t = time.perf_counter()
+                get_planner("mavplan").plan(problem)
+                times[setting][k].append(time.perf_counter() - t)
+    print(json.dumps({s: sorted(statistics.median(v) for v in per) for s, per in times.items()}))
 
 
 def machine() -> dict:
@@ -472,6 +481,9 @@ def write_section(path: Path, begin: str, end: str, body: str) -> None:
 
 
 def main() -> None:
+    if len(sys.argv) == 4 and sys.argv[1] == "--time-largest":  # fresh_process_times' child
+        _time_largest(int(sys.argv[2]), int(sys.argv[3]))
+        return
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=5, help="seeds (maps) per synthetic map kind")
     ap.add_argument("--paper-seeds", type=int, default=None,
@@ -560,10 +572,12 @@ def main() -> None:
             if p != "mavplan" and big[0].cells[p].runs:
                 ts = [r["time"] for r in big[0].cells[p].runs]
                 summary.append(f"  {p}: median {statistics.median(ts):.2f} s")
-        if worker_count() > 1:
-            one = one_process_times(big[0])
-            summary.append(f"  mavplan in one process (MAVPLAN_WORKERS=1, the same plans): median "
-                           f"{statistics.median(one):.2f} s ({', '.join(f'{t:.2f}' for t in one)})")
+        fresh = fresh_process_times(len(big[0].problems))
+        for setting, label in (("2", "two planning processes (default)"),
+                               ("1", "one (MAVPLAN_WORKERS=1)")):  # fmt: skip
+            ts = fresh[setting]
+            summary.append(f"  mavplan in a new process, {label}: median "
+                           f"{statistics.median(ts):.2f} s ({', '.join(f'{t:.2f}' for t in ts)})")
 
     for title, table in sections:
         print(f"\n## {title}")
