@@ -193,3 +193,30 @@ def test_spot_sweeps_point_along_their_approach_and_still_image_their_ground():
     fs = extract_free_space(problem)
     assert coverage_of(plan, fs.reachable, step=1.0) >= 0.9995
     assert violations(problem, plan) == []
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_band_pieces_scanned_at_once_give_the_lines_one_at_a_time(seed):
+    """The band fit scans every piece's line in one vectorised pass; it must give exactly the
+    lines of the one-piece-at-a-time scan (notched pieces, pieces the centre line misses)."""
+    from mavplan.planning import sweep_fitting as sf
+
+    rng = np.random.default_rng(seed)
+    shapes = []
+    for _ in range(12):
+        x, y = rng.uniform(0, 400, 2)
+        w, h = rng.uniform(5, 60, 2)
+        shape = box(x, y, x + w, y + h)
+        if rng.random() < 0.5:  # a notch: the line crosses the piece twice
+            shape = shape.difference(box(x + w / 3, y + h / 4, x + 2 * w / 3, y + h + 1))
+        shapes.append(affinity.rotate(shape, rng.uniform(0, 90)))
+    pieces = [p for s in shapes for p in sf.polygons_of(s)]
+    centres = np.asarray([p.bounds[1] + rng.uniform(-0.5, 1.5) * (p.bounds[3] - p.bounds[1])
+                          for p in pieces])  # fmt: skip
+    x_lo, x_hi = -100.0, 600.0
+    at_once = sf._piece_lines(pieces, centres, x_lo, x_hi)
+    edges = sf._scan_edges_of(pieces)
+    one_by_one = [list(sf._sweeps_in_piece(p, e, float(c), x_lo, x_hi))
+                  for p, e, c in zip(pieces, edges, centres)]  # fmt: skip
+    assert at_once == one_by_one

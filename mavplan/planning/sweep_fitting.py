@@ -73,12 +73,13 @@ def fit_band_sweeps(
     bands: list[list[tuple[XY, XY]]] = []
     free_lines = LineCutter(flight_r, x_lo, x_hi)
     band_pieces = [polygons_of(g) for g in pieces_per_band]
-    piece_edges = iter(_scan_edges_of([p for ps in band_pieces for p in ps]))
-    for yc, pieces in zip(centres, band_pieces):
+    all_pieces = [p for ps in band_pieces for p in ps]
+    piece_centres = np.repeat(centres, [len(ps) for ps in band_pieces])
+    lines = iter(_piece_lines(all_pieces, piece_centres, x_lo, x_hi))
+    for pieces in band_pieces:
         sweeps: list[tuple[float, float, float]] = []
-        for piece in pieces:
-            edges = next(piece_edges)
-            for y, (x0, x1) in _sweeps_in_piece(piece, edges, float(yc), x_lo, x_hi):
+        for _ in pieces:
+            for y, (x0, x1) in next(lines):
                 lo, hi = x0 + edge_reach, x1 - edge_reach
                 if hi - lo < MIN_SWEEP_M:
                     mid = (x0 + x1) / 2
@@ -224,6 +225,73 @@ def _scan_edges_of(polygons: list[Polygon]) -> list[np.ndarray]:
     edges = scan_edges(segments)
     splits = np.searchsorted(seg_owner[keep], np.arange(1, len(polygons)))
     return np.split(edges, splits)
+
+
+def _piece_lines(
+    pieces: list[Polygon], centres: np.ndarray, x_lo: float, x_hi: float
+) -> list[list[tuple[float, Interval]]]:
+    """:func:`_sweeps_in_piece` of every piece (band centre line ``centres[k]`` for piece k), with
+    the scanlines of all pieces computed in one vectorised pass (a band fit of a dense 2 km map
+    has ~2000 pieces: one small numpy call chain each cost more than the rest of the fit)."""
+    if not pieces:
+        return []
+    bounds = shapely.bounds(np.asarray(pieces, dtype=object))
+    edge_list = _scan_edges_of(pieces)
+    inside = (bounds[:, 1] <= centres) & (centres <= bounds[:, 3])
+    mid = (bounds[:, 1] + bounds[:, 3]) / 2
+    ys = np.where(inside, centres, mid)
+    crossings = _scan_intervals_many(edge_list, ys, x_lo, x_hi)
+    again = [k for k in range(len(pieces)) if not crossings[k] and inside[k]]
+    if again:  # the centre line misses the piece: its own mid-line
+        redo = _scan_intervals_many([edge_list[k] for k in again], mid[again], x_lo, x_hi)
+        for k, found in zip(again, redo):
+            ys[k] = mid[k]
+            crossings[k] = found
+    out = []
+    for k, found in enumerate(crossings):
+        pminx, _, pmaxx, _ = bounds[k].tolist()
+        if not found:
+            ys[k] = mid[k]
+            found = [(pminx, pmaxx)]
+        out.append(_piece_sweeps(float(ys[k]), found, pminx, pmaxx, x_lo, x_hi))
+    return out
+
+
+def _scan_intervals_many(
+    edge_list: list[np.ndarray], ys: np.ndarray, x_lo: float, x_hi: float
+) -> list[list[Interval]]:
+    """:func:`scan_intervals` of each edge set ``edge_list[k]`` at height ``ys[k]``, at once."""
+    counts = np.fromiter((len(e) for e in edge_list), np.intp, len(edge_list))
+    result: list[list[Interval]] = [[] for _ in edge_list]
+    if counts.sum() == 0:
+        return result
+    edges = np.concatenate(edge_list)
+    owner = np.repeat(np.arange(len(edge_list)), counts)
+    y = np.asarray(ys, float)[owner]
+    hit = (edges[:, 1] <= y) & (y < edges[:, 3])
+    e, owner, y = edges[hit], owner[hit], y[hit]
+    xs = e[:, 0] + (y - e[:, 1]) * (e[:, 2] - e[:, 0]) / (e[:, 3] - e[:, 1])
+    order = np.lexsort((xs, owner))
+    xs, owner = xs[order], owner[order]
+    first = np.searchsorted(owner, owner)  # each crossing's rank within its piece: pair 0-1, 2-3
+    k = np.flatnonzero((np.arange(len(owner)) - first) % 2 == 0)
+    k = k[k + 1 < len(owner)]
+    k = k[owner[k + 1] == owner[k]]
+    lo = np.clip(xs[k], x_lo, x_hi)
+    hi = np.clip(xs[k + 1], x_lo, x_hi)
+    keep = hi - lo > 1e-9
+    for o, a, b in zip(owner[k][keep].tolist(), lo[keep].tolist(), hi[keep].tolist()):
+        result[o].append((a, b))
+    return result
+
+
+def _piece_sweeps(
+    y: float, crossings: list[Interval], pminx: float, pmaxx: float, x_lo: float, x_hi: float
+) -> list[tuple[float, Interval]]:
+    """The lines of one piece from its crossings at height y (see :func:`_sweeps_in_piece`)."""
+    cuts = [x_lo] + [(a[1] + b[0]) / 2 for a, b in zip(crossings, crossings[1:])] + [x_hi]
+    return [(y, (min(s0, max(c0, pminx)), max(s1, min(c1, pmaxx))))
+            for (c0, c1), (s0, s1) in zip(zip(cuts, cuts[1:]), crossings)]  # fmt: skip
 
 
 def _sweeps_in_piece(piece: Polygon, edges: np.ndarray, yc: float, x_lo: float, x_hi: float):
