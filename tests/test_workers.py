@@ -86,3 +86,18 @@ def test_a_city_plans_the_same_in_one_process_and_in_two(monkeypatch, planner):
     assert [(leg.kind, leg.points) for leg in plans["2"].legs] == [
         (leg.kind, leg.points) for leg in plans["1"].legs
     ]
+
+
+def test_a_caller_running_threads_is_not_forked(monkeypatch):
+    import threading
+
+    monkeypatch.setenv(workers.WORKERS_ENV, "2")
+    stop = threading.Event()
+    helper = threading.Thread(target=stop.wait)
+    helper.start()
+    try:
+        pids = parallel_map(lambda _: os.getpid(), list(range(64)), chunk=4)
+    finally:
+        stop.set()
+        helper.join()
+    assert set(pids) == {os.getpid()}

@@ -5,6 +5,8 @@ deterministic calls: the connections between consecutive sweeps (path search) an
 coverage directions (each fitted in full). :func:`parallel_map` hands every other chunk of such a
 list to a forked child process and computes the rest itself; the child inherits everything in
 memory (no pickling of geometry or closures), so only its results travel back, through a pipe.
+A caller running other threads (a ground-station GUI, an asyncio loop's executor) is not forked:
+its plan is computed in its own process.
 
 Results are the same, in the same order, as ``[fn(x) for x in items]``: an item that fails in
 the child is computed again in the parent, and the first failing item in list order raises its
@@ -18,6 +20,7 @@ import os
 import pickle
 import signal
 import sys
+import threading
 from collections.abc import Callable, Sequence
 from typing import TypeVar
 
@@ -52,12 +55,19 @@ def parallel_map(
     """``[fn(x) for x in items]``, every other ``chunk`` of items computed in a forked child
     when :func:`worker_count` allows and there are at least ``min_items`` items."""
     n = len(items)
-    if n < max(2, min_items) or worker_count() < 2:
+    # Forking a process that runs other threads can leave the child holding a lock one of them
+    # held (Python 3.12 warns): a threaded caller plans in this process alone.
+    if n < max(2, min_items) or worker_count() < 2 or threading.active_count() > 1:
         return [fn(x) for x in items]
     mine = [i for i in range(n) if (i // chunk) % 2 == 0]
     theirs = [i for i in range(n) if (i // chunk) % 2 == 1]
     read_end, write_end = os.pipe()
-    pid = os.fork()
+    try:
+        pid = os.fork()
+    except (OSError, DeprecationWarning):  # no process to spare, or warnings raised as errors
+        os.close(read_end)
+        os.close(write_end)
+        return [fn(x) for x in items]
     if pid == 0:  # the child: compute its chunks, send them, leave without any cleanup
         try:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
