@@ -6,13 +6,12 @@ import os
 
 import pytest
 
-from mavplan.errors import PlanningError
+from mavplan.errors import InputError, PlanningError
 from mavplan.planning import workers
 from mavplan.planning.workers import parallel_map, worker_count
 
 forking = pytest.mark.skipif(
-    worker_count() < 2 and not os.environ.get(workers.WORKERS_ENV),
-    reason="forking needs Linux and two cores: parallel_map runs in one process here",
+    not workers.FORKING, reason="forking needs Linux: parallel_map runs in one process here"
 )
 
 
@@ -49,10 +48,10 @@ def test_one_worker_or_a_short_list_stays_in_this_process(monkeypatch):
 
 def test_a_bad_worker_setting_names_the_variable(monkeypatch):
     monkeypatch.setenv(workers.WORKERS_ENV, "two")
-    if not hasattr(os, "fork"):
-        pytest.skip("no fork: the setting is not read")
-    with pytest.raises(ValueError, match="MAVPLAN_WORKERS='two' is not a whole number"):
+    with pytest.raises(InputError, match="MAVPLAN_WORKERS='two' is not a whole number"):
         worker_count()
+    with pytest.raises(InputError, match="MAVPLAN_WORKERS='two'"):  # a short list too
+        parallel_map(lambda x: x, [1])
 
 
 @forking

@@ -69,17 +69,25 @@ class FreeSpace:
     _visibility: dict = field(default_factory=dict, compare=False, repr=False)
 
     @cached_property
-    def tangent_graph(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The tangent visibility graph over :attr:`vertices` as CSR arrays (``indptr``,
-        ``indices`` ascending per row, ``lengths``): every pair that sees the other and whose
-        line touches the boundary at both ends without cutting into it (see :func:`_taut`).
-        Computed on first use, in one vectorised pass over the n²/2 pairs."""
+    def ring_edges(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each vertex's two ring edges as vectors from it, (n, 2, 2), and their lengths (n, 2):
+        what :func:`_taut` looks at (NaN where a point is a vertex of several rings)."""
+        edges = self.neighbours - self.vertices[:, None, :]
+        return edges, np.hypot(edges[:, :, 0], edges[:, :, 1])
+
+    @cached_property
+    def tangent_graph(self) -> list[list[tuple[int, float]]]:
+        """The tangent visibility graph over :attr:`vertices`: every pair that sees the other and
+        whose line touches the boundary at both ends without cutting into it (see
+        :func:`_taut`). Row v lists (2 + w, |vw|) per neighbour w, ascending: the node numbers
+        of a search, where a and b are nodes 0 and 1. Computed on first use, in one vectorised
+        pass over the n²/2 pairs; lists, because a search walks a handful of neighbours per
+        node, fewer than numpy's per-call overhead pays for."""
         n = len(self.vertices)
         i, j = np.triu_indices(n, 1)
         d = self.vertices[j] - self.vertices[i]
         dist = np.hypot(d[:, 0], d[:, 1])
-        edges = self.neighbours - self.vertices[:, None, :]
-        lengths = np.hypot(edges[:, :, 0], edges[:, :, 1])
+        edges, lengths = self.ring_edges
         keep = _taut_pairs(d, dist, edges[i], lengths[i], edges[j], lengths[j])
         i, j, dist = i[keep], j[keep], dist[keep]
         if len(i):
@@ -90,17 +98,9 @@ class FreeSpace:
         cols = np.concatenate([j, i])
         lens = np.concatenate([dist, dist])
         order = np.lexsort((cols, rows))
-        indptr = np.zeros(n + 1, int)
-        np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
-        return indptr, cols[order], lens[order]
-
-    @cached_property
-    def tangent_rows(self) -> list[list[tuple[int, float]]]:
-        """:attr:`tangent_graph` as lists: row v holds (2 + w, |vw|) per neighbour w, the node
-        numbers of a search (a and b are nodes 0 and 1)."""
-        indptr, indices, lengths = self.tangent_graph
-        pairs = list(zip((indices + 2).tolist(), lengths.tolist()))
-        return [pairs[indptr[v] : indptr[v + 1]] for v in range(len(self.vertices))]
+        pairs = list(zip((cols[order] + 2).tolist(), lens[order].tolist()))
+        starts = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n))]).tolist()
+        return [pairs[starts[v] : starts[v + 1]] for v in range(n)]
 
     @cached_property
     def tolerant(self) -> BaseGeometry:
@@ -251,13 +251,19 @@ def connect(
                 "D_safe zone or outside the flight area; move home or reduce --dsafe"
             )
     if not window:
-        search = _search_graph if reused and len(space.vertices) <= GRAPH_MAX_VERTICES else _search
+        graph = reused and len(space.vertices) <= GRAPH_MAX_VERTICES
+
+        def search(limit: float = math.inf) -> list[XY]:
+            if graph:
+                return _search_graph(space, a, b, bound=limit)
+            return _search(space, a, b, lazy=True, bound=limit)
+
         if math.isfinite(bound):
             try:
-                return search(space, a, b, lazy=True, bound=bound + _BOUND_SLACK_M)
+                return search(bound + _BOUND_SLACK_M)
             except PlanningError:
                 pass  # the bound was not a free path's length after all: search unbounded
-        return search(space, a, b, lazy=True)
+        return search()
     reach = WINDOW_STRETCH * math.dist(a, b) + WINDOW_SLACK_M
     for _ in range(WINDOW_TRIES):
         window = ellipse_cover(a, b, reach)
@@ -423,21 +429,15 @@ def _search(
             best[v] = candidate[v]
             parent[v] = u
             heapq.heappush(heap, (candidate[v] + dist_to_goal[v], int(v)))
-    raise PlanningError(
-        f"no collision-free connection from ({a[0]:.1f}, {a[1]:.1f}) to ({b[0]:.1f}, {b[1]:.1f}) m:"
-        " the free space is split by obstacles; enlarge the area or reduce --dsafe"
-    )
+    raise _no_path(a, b)
 
 
-def _search_graph(
-    space: FreeSpace, a: XY, b: XY, lazy: bool = True, bound: float = math.inf
-) -> list[XY]:
-    """:func:`_search` (lazy) over the space's precomputed tangent visibility graph: the same
-    nodes relaxed in the same order, so the same path, with visibility tested from a and b only
-    (``lazy`` is accepted for the same signature)."""
+def _search_graph(space: FreeSpace, a: XY, b: XY, bound: float = math.inf) -> list[XY]:
+    """:func:`_search` (lazy) over the space's precomputed :attr:`FreeSpace.tangent_graph`: the
+    same nodes relaxed in the same order, so the same path, with visibility tested from a and b
+    only."""
     nodes = np.vstack([np.asarray([a, b], float), space.vertices])
-    edges = space.neighbours - space.vertices[:, None, :]
-    ring_lengths = np.hypot(edges[:, :, 0], edges[:, :, 1])
+    edges, ring_lengths = space.ring_edges
     n = len(space.vertices)
     # Segments from a to each vertex and from each vertex to b: visible, and taut at the vertex
     # (a and b are not on a ring, so nothing to test at their end).
@@ -450,9 +450,7 @@ def _search_graph(
         rows = np.flatnonzero(ok)
         ok[rows] = _visible_mask(space, nodes[end], space.vertices[rows])
         ends[end] = (ok, dist)
-    # The loop in plain Python: rows hold a handful of neighbours, fewer than numpy's per-call
-    # overhead pays for.
-    rows = space.tangent_rows
+    rows = space.tangent_graph
     sees_b = ends[1][0].tolist()
     to_b = ends[1][1].tolist()
     from_a = [(int(v) + 2, float(ends[0][1][v])) for v in np.flatnonzero(ends[0][0])]
@@ -485,7 +483,11 @@ def _search_graph(
                 best[v] = c
                 parent[v] = u
                 heapq.heappush(heap, (c + h[v], v))
-    raise PlanningError(
+    raise _no_path(a, b)
+
+
+def _no_path(a: XY, b: XY) -> PlanningError:
+    return PlanningError(
         f"no collision-free connection from ({a[0]:.1f}, {a[1]:.1f}) to ({b[0]:.1f}, {b[1]:.1f}) m:"
         " the free space is split by obstacles; enlarge the area or reduce --dsafe"
     )

@@ -808,48 +808,7 @@ def _or_opt_pass(y, x, start, end, c, tol, nbrs, live: bool = False) -> int:
     on the map overlapped: the densest 2 km map took 11-16 full or-opt passes of ~25 ms."""
     if live:
         return _or_opt_live(y, x, start, end, c, tol, nbrs)
-    n = y.size
-    lazy = isinstance(c, _LazyCosts)
-    xv, yv, conn, prefix = _route_views(y, x, start, end, c)
-    into, out_of = nbrs[0][:, :_NEIGHBOURS], nbrs[1][:, :_NEIGHBOURS]
-    posx = np.full(c.shape[0], -1)
-    posx[xv] = np.arange(n + 1)  # connection leaving each exit node
-    posy = np.full(c.shape[0], -1)
-    posy[yv] = np.arange(n + 1)  # connection arriving at each entry node
-    parts = []
-    for length in range(1, min(_MAX_OR_OPT_BLOCK, n - 1) + 1):
-        i = np.arange(1, n - length + 2)  # first item of the block
-        j = i + length - 1  # last item
-        head, tail = yv[i - 1], xv[j]  # Y_i and X_j
-        gain = conn[i - 1] + conn[j] - c[xv[i - 1], yv[j]]
-        inner = prefix[j] - prefix[i]  # the block's own connections flown backwards
-        options = (
-            # as it is: X_g → Y_i … X_j → Y_{g+1}
-            (0, np.hstack([posx[into[head]], posy[out_of[tail]]]), head, tail, 0.0),
-            # reversed: X_g → X_j … Y_i → Y_{g+1}
-            (1, np.hstack([posx[into[tail]], posy[out_of[head]]]), tail, head, inner[:, None]),
-        )
-        for rev, g, first, last, extra in options:
-            ok = (g >= 0) & ((g < (i - 1)[:, None]) | (g > j[:, None]))
-            if lazy:  # costs on demand: only the valid moves (about half: posx of an entry is −1)
-                r, k = np.nonzero(ok)
-                gv = g[r, k]
-                dv = c[xv[gv], first[r]] + c[last[r], yv[gv]] - conn[gv] - gain[r]
-                d = np.full(g.shape, np.inf)
-                d[r, k] = dv + (extra[r, 0] if isinstance(extra, np.ndarray) else extra)
-                parts.append((d.ravel(), np.repeat(i, g.shape[1]), g.ravel(), length, rev))
-                continue
-            g = np.where(ok, g, 0)
-            d = c[xv[g], first[:, None]] + c[last[:, None], yv[g]] - conn[g] - gain[:, None]
-            d = np.where(ok, d + extra, np.inf)
-            parts.append((d.ravel(), np.repeat(i, g.shape[1]), g.ravel(), length, rev))
-    if not parts:
-        return 0
-    delta = np.concatenate([p[0] for p in parts])
-    firsts = np.concatenate([p[1] for p in parts])
-    gaps = np.concatenate([p[2] for p in parts])
-    lengths = np.concatenate([np.full(p[0].size, p[3]) for p in parts])
-    reverse = np.concatenate([np.full(p[0].size, p[4]) for p in parts])
+    delta, firsts, gaps, lengths, reverse = _or_opt_candidates(y, x, start, end, c, tol, nbrs)
     spans: list[tuple[int, int]] = []
     for k in _select(delta, tol):
         i, gap, length, rv = int(firsts[k]), int(gaps[k]), int(lengths[k]), bool(reverse[k])
@@ -858,15 +817,7 @@ def _or_opt_pass(y, x, start, end, c, tol, nbrs, live: bool = False) -> int:
         if not _disjoint(spans, lo, hi):
             continue
         spans.append((lo, hi))
-        by, bx = y[i - 1 : j].copy(), x[i - 1 : j].copy()
-        if rv:
-            by, bx = bx[::-1], by[::-1]
-        if gap < i - 1:  # items gap+1..i-1 shift right behind the block
-            y[gap + length : j], x[gap + length : j] = y[gap : i - 1].copy(), x[gap : i - 1].copy()
-            y[gap : gap + length], x[gap : gap + length] = by, bx
-        else:  # items j+1..gap shift left in front of the block
-            y[i - 1 : gap - length], x[i - 1 : gap - length] = y[j:gap].copy(), x[j:gap].copy()
-            y[gap - length : gap], x[gap - length : gap] = by, bx
+        _move_block(y, x, i, j, gap, rv)
     return len(spans)
 
 

@@ -288,7 +288,9 @@ def _scan_intervals_many(
 def _piece_sweeps(
     y: float, crossings: list[Interval], pminx: float, pmaxx: float, x_lo: float, x_hi: float
 ) -> list[tuple[float, Interval]]:
-    """The lines of one piece from its crossings at height y (see :func:`_sweeps_in_piece`)."""
+    """The lines of one piece from its crossings at height y (see :func:`_sweeps_in_piece`). The
+    part of the piece between two cuts spans x from max(c0, pminx) to min(c1, pmaxx): a connected
+    piece's x-projection is the interval [pminx, pmaxx]."""
     cuts = [x_lo] + [(a[1] + b[0]) / 2 for a, b in zip(crossings, crossings[1:])] + [x_hi]
     return [(y, (min(s0, max(c0, pminx)), max(s1, min(c1, pmaxx))))
             for (c0, c1), (s0, s1) in zip(zip(cuts, cuts[1:]), crossings)]  # fmt: skip
@@ -301,6 +303,9 @@ def _sweeps_in_piece(piece: Polygon, edges: np.ndarray, yc: float, x_lo: float, 
     piece's own mid-line (a sliver of area that the centre line misses). Where the line crosses
     the piece several times (a notch or hole inside the band), each crossing gets a sweep that is
     responsible for the part of the piece nearest to it.
+
+    One piece at a time, the rule as stated; the band fit runs :func:`_piece_lines`, which
+    scans all pieces at once (and is tested against this).
     """
     pminx, pminy, pmaxx, pmaxy = piece.bounds
     y = yc if pminy <= yc <= pmaxy else (pminy + pmaxy) / 2
@@ -308,11 +313,7 @@ def _sweeps_in_piece(piece: Polygon, edges: np.ndarray, yc: float, x_lo: float, 
     if not crossings:
         y = (pminy + pmaxy) / 2
         crossings = scan_intervals(edges, y, x_lo, x_hi) or [(pminx, pmaxx)]
-    # The part of the piece between two cuts spans x from max(c0, pminx) to min(c1, pmaxx): a
-    # connected piece's x-projection is the interval [pminx, pmaxx].
-    cuts = [x_lo] + [(a[1] + b[0]) / 2 for a, b in zip(crossings, crossings[1:])] + [x_hi]
-    for (c0, c1), (s0, s1) in zip(zip(cuts, cuts[1:]), crossings):
-        yield y, (min(s0, max(c0, pminx)), max(s1, min(c1, pmaxx)))
+    return _piece_sweeps(y, crossings, pminx, pmaxx, x_lo, x_hi)
 
 
 def sweep_strips(sweeps: list[tuple[XY, XY]], across: float, edge_reach: float) -> np.ndarray:

@@ -24,6 +24,8 @@ import threading
 from collections.abc import Callable, Sequence
 from typing import TypeVar
 
+from ..errors import InputError
+
 T = TypeVar("T")
 R = TypeVar("R")
 
@@ -31,21 +33,24 @@ WORKERS_ENV = "MAVPLAN_WORKERS"
 # Consecutive items go to the same process in chunks this long: neighbouring connections meet the
 # same clusters, whose prepared free spaces each process builds once and reuses.
 CHUNK = 16
+# Where a second planning process can be forked at all.
+FORKING = sys.platform.startswith("linux") and hasattr(os, "fork")
 
 
 def worker_count() -> int:
     """Processes planning may use: ``MAVPLAN_WORKERS`` if set (1 = this process only), else
     2 where forking is available and the machine has two cores or more."""
-    if not sys.platform.startswith("linux") or not hasattr(os, "fork"):
-        return 1
     value = os.environ.get(WORKERS_ENV, "").strip()
-    if value:
-        try:
-            return max(1, int(value))
-        except ValueError:
-            raise ValueError(
-                f"{WORKERS_ENV}={value!r} is not a whole number; set it to 1 or 2"
-            ) from None
+    try:
+        asked = max(1, int(value)) if value else None
+    except ValueError:
+        raise InputError(
+            f"{WORKERS_ENV}={value!r} is not a whole number; set it to 1 or 2"
+        ) from None
+    if not FORKING:
+        return 1
+    if asked is not None:
+        return asked
     return 2 if (os.cpu_count() or 1) >= 2 else 1
 
 
@@ -57,7 +62,7 @@ def parallel_map(
     n = len(items)
     # Forking a process that runs other threads can leave the child holding a lock one of them
     # held (Python 3.12 warns): a threaded caller plans in this process alone.
-    if n < max(2, min_items) or worker_count() < 2 or threading.active_count() > 1:
+    if worker_count() < 2 or n < max(2, min_items) or threading.active_count() > 1:
         return [fn(x) for x in items]
     mine = [i for i in range(n) if (i // chunk) % 2 == 0]
     theirs = [i for i in range(n) if (i // chunk) % 2 == 1]
