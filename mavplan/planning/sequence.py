@@ -672,8 +672,9 @@ def _sparse_two_opt_pass(
     """:func:`_two_opt_pass` for long routes: only the moves (a, b) one of whose new connections
     (X_a → X_b or Y_{a+1} → Y_{b+1}) joins a node to one of its ``_TWO_OPT_NEIGHBOURS``
     nearest, plus every single-item flip (b = a + 1), are evaluated: O(N k) instead of O(N²) per
-    pass. With symmetric costs every improving move is tried (each is re-evaluated on the
-    current route first, so the stale ones cost one check). ``active`` (a node mask) limits the
+    pass. With symmetric costs the best improving moves are applied by their end nodes
+    (:func:`_apply_by_ends`); otherwise only those disjoint from the ones applied before them
+    in the pass. ``active`` (a node mask) limits the
     moves to those from connections touching an active node. Returns the moves applied and the
     mask of the nodes of the connections they created."""
     n = y.size
@@ -705,24 +706,69 @@ def _sparse_two_opt_pass(
     a = np.minimum(a_all[ok], b_all[ok])  # duplicates are harmless: the later copy is stale
     b = np.maximum(a_all[ok], b_all[ok])
     delta = c[xv[a], xv[b]] + c[yv[a], yv[b]] - conn[a] - conn[b] + prefix[b] - prefix[a + 1]
+    if symmetric:
+        return _apply_by_ends(y, x, xv, yv, a, b, delta, tol, c.shape[0])
     spans: list[tuple[int, int]] = []
     applied = 0
     touched = np.zeros(c.shape[0], bool)
-    most = n if symmetric else _MOVES_PER_PASS
-    # One pair at a time: plain floats (costs on demand: no numpy call per pair).
-    pair = c.one if isinstance(c, _LazyCosts) else c.item
-    for m in _select(delta, tol, most):
+    for m in _select(delta, tol, _MOVES_PER_PASS):
         a_, b_ = int(a[m]), int(b[m])
+        if not _disjoint(spans, a_, b_ + 1):
+            continue
         xa = start if a_ == 0 else x[a_ - 1]
         ya, xb = y[a_], x[b_ - 1]
         yb = end if b_ == n else y[b_]
-        if symmetric:
-            if pair(xa, xb) + pair(ya, yb) - pair(xa, ya) - pair(xb, yb) >= -tol:
-                continue
-        elif not _disjoint(spans, a_, b_ + 1):
-            continue
         spans.append((a_, b_ + 1))
         y[a_:b_], x[a_:b_] = x[a_:b_][::-1].copy(), y[a_:b_][::-1].copy()
+        touched[[xa, ya, xb, yb]] = True
+        applied += 1
+    return applied, touched
+
+
+def _apply_by_ends(y, x, xv, yv, a, b, delta, tol, m) -> tuple[int, np.ndarray]:
+    """Apply the ``_MOVES_PER_PASS`` best improving symmetric 2-opt moves (a[k], b[k]) of a
+    pass, best first, each identified by its four end nodes rather than by route positions.
+
+    With symmetric costs a move's gain depends only on the two connections it replaces,
+    {X_a, Y_a+1} and {X_b, Y_b+1}: while both are still connections of the route and their
+    exits X_a, X_b point the same way along it (a reversal covering one of them turns it
+    round), the move is valid and gains exactly what it gained at the start of the pass,
+    wherever earlier reversals have moved the two. Checking moves at their old positions
+    instead rejected nearly all of them once a long reversal had shifted the route (first pass
+    of the densest 2 km map: 1684 improving candidates, 24 applied), and the full passes that
+    found them again were most of the polish's time. On 28 routes of 500–1750 sweeps this made
+    the polish ~30 % faster for 0.15–0.26 % shorter connections (applying every valid move of
+    a pass instead of the best 64: faster still, 0.3 % longer). Returns the moves applied and
+    the mask of the nodes of the connections they created."""
+    n = y.size
+    touched = np.zeros(m, bool)
+    chosen = _select(delta, tol, _MOVES_PER_PASS)
+    if chosen.size == 0:
+        return 0, touched
+    # Each node's connection: its position j (connection j runs X_j -> Y_j+1), its partner,
+    # and whether it is the connection's exit (X) end.
+    where = np.empty(m, np.intp)
+    partner = np.empty(m, np.intp)
+    is_exit = np.zeros(m, bool)
+    conn = np.arange(n + 1)
+    where[xv], where[yv] = conn, conn
+    partner[xv], partner[yv] = yv, xv
+    is_exit[xv] = True
+    ends = np.stack([xv[a[chosen]], yv[a[chosen]], xv[b[chosen]], yv[b[chosen]]], axis=1)
+    applied = 0
+    for xa, ya, xb, yb in ends.tolist():
+        if partner[xa] != ya or partner[xb] != yb or is_exit[xa] != is_exit[xb]:
+            continue
+        lo, hi = sorted((int(where[xa]), int(where[xb])))
+        # Reverse items lo+1..hi: connections lo+1..hi-1 are flown backwards, lo and hi join
+        # X_lo to X_hi and Y_lo+1 to Y_hi+1.
+        y[lo:hi], x[lo:hi] = x[lo:hi][::-1].copy(), y[lo:hi][::-1].copy()
+        new_x = np.concatenate([[xv[lo]], x[lo:hi]])  # X_lo .. X_hi
+        new_y = np.concatenate([y[lo:hi], [yv[hi]]])  # Y_lo+1 .. Y_hi+1
+        xv[lo : hi + 1], yv[lo : hi + 1] = new_x, new_y
+        where[new_x], where[new_y] = conn[lo : hi + 1], conn[lo : hi + 1]
+        partner[new_x], partner[new_y] = new_y, new_x
+        is_exit[new_x], is_exit[new_y] = True, False
         touched[[xa, ya, xb, yb]] = True
         applied += 1
     return applied, touched
