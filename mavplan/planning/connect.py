@@ -224,6 +224,7 @@ def connect(
     window: bool = True,
     bound: float = math.inf,
     reused: bool = False,
+    ends_free: bool = False,
 ) -> list[XY]:
     """Shortest polyline from ``a`` to ``b`` inside the free region, endpoints included.
 
@@ -240,11 +241,14 @@ def connect(
     200 blocks: ~2 s → ~30 ms per detour); L doubles until the criterion holds, the whole region
     being the last resort.
 
+    ``ends_free``: the caller knows both points lie in the region (its endpoint tests are
+    skipped; a point outside it would still find no path, as nothing is visible from there).
+
     Raises :class:`PlanningError` when either point is outside the free region or no path exists.
     """
     if is_free(space, a, b):
         return [a, b]
-    for label, p in (("start", a), ("end", b)):
+    for label, p in () if ends_free else (("start", a), ("end", b)):
         if not is_free(space, p, p):
             raise PlanningError(
                 f"connection {label} point ({p[0]:.1f}, {p[1]:.1f}) m is inside an obstacle's "
@@ -255,7 +259,7 @@ def connect(
 
         def search(limit: float = math.inf) -> list[XY]:
             if graph:
-                return _search_graph(space, a, b, bound=limit)
+                return _search_graph(space, a, b, bound=limit, a_sees_b=False)
             return _search(space, a, b, lazy=True, bound=limit)
 
         if math.isfinite(bound):
@@ -432,10 +436,12 @@ def _search(
     raise _no_path(a, b)
 
 
-def _search_graph(space: FreeSpace, a: XY, b: XY, bound: float = math.inf) -> list[XY]:
+def _search_graph(
+    space: FreeSpace, a: XY, b: XY, bound: float = math.inf, a_sees_b: bool | None = None
+) -> list[XY]:
     """:func:`_search` (lazy) over the space's precomputed :attr:`FreeSpace.tangent_graph`: the
     same nodes relaxed in the same order, so the same path, with visibility tested from a and b
-    only."""
+    only (``a_sees_b``: whether a sees b, if the caller has tested it)."""
     nodes = np.vstack([np.asarray([a, b], float), space.vertices])
     edges, ring_lengths = space.ring_edges
     n = len(space.vertices)
@@ -454,7 +460,7 @@ def _search_graph(space: FreeSpace, a: XY, b: XY, bound: float = math.inf) -> li
     sees_b = ends[1][0].tolist()
     to_b = ends[1][1].tolist()
     from_a = [(int(v) + 2, float(ends[0][1][v])) for v in np.flatnonzero(ends[0][0])]
-    if is_free(space, a, b):
+    if is_free(space, a, b) if a_sees_b is None else a_sees_b:
         from_a.insert(0, (1, float(np.hypot(*(nodes[1] - nodes[0])))))
     # np.hypot as in _search, whose sums and so ties this search repeats bit for bit.
     h = np.hypot(*(nodes - nodes[1]).T).tolist()

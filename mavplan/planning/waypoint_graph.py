@@ -92,6 +92,9 @@ class GraphContext:
     straight: dict = field(default_factory=dict)
     # Cluster k alone as a hole in the flight boundary's box (:func:`_around_cluster`).
     cluster_spaces: dict = field(default_factory=dict)
+    # The clusters a blocked straight connection runs through, found in the same batch:
+    # pair -> cluster indices (:func:`_met_clusters`).
+    met: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -184,6 +187,10 @@ def prime_straight(ctx: GraphContext, pairs: Sequence[tuple[Point3, Point3]]) ->
     rows = np.flatnonzero(ok)
     ok[rows] = segments_clear(ctx.obstacles, ends[rows, 0], ends[rows, 1])
     ctx.straight.update(zip(pairs, ok.tolist()))
+    blocked = np.flatnonzero(~ok)
+    if len(blocked):
+        for k, met in zip(blocked.tolist(), _met_clusters_many(ctx, lines[blocked])):
+            ctx.met[pairs[k]] = met
 
 
 def waypoint_graph(ctx: GraphContext, sweeps: Sequence[Sweep]) -> tuple[Connection, ...]:
@@ -221,7 +228,9 @@ def plan_connection(
     if known:
         return _result((a, b), "straight", ())
 
-    met = _met_clusters(ctx, a2, b2)
+    met = ctx.met.get((a, b))
+    if met is None:
+        met = _met_clusters(ctx, a2, b2)
     found: list[tuple[Option, tuple[Point3, ...]]] = []
     if len(met) == 1:
         k = int(met[0])
@@ -287,6 +296,16 @@ def _met_clusters(ctx: GraphContext, *route: XY) -> np.ndarray:
         return hit
     inside = shapely.length(shapely.intersection(ctx.clusters[hit], line)) > _MEETS_M
     return hit[inside]
+
+
+def _met_clusters_many(ctx: GraphContext, lines: np.ndarray) -> list[np.ndarray]:
+    """:func:`_met_clusters` of many straight lines in one vectorised pass (the same indices in
+    the same order: the tree's bulk query lists each line's hits as its single query does)."""
+    line_ix, hit = ctx.tree.query(lines, predicate="intersects")
+    inside = shapely.length(shapely.intersection(ctx.clusters[hit], lines[line_ix])) > _MEETS_M
+    line_ix, hit = line_ix[inside], hit[inside]
+    bounds = np.searchsorted(line_ix, np.arange(len(lines) + 1))  # bulk results are by line
+    return [hit[bounds[r] : bounds[r + 1]] for r in range(len(lines))]
 
 
 def _side_routes(hull: BaseGeometry, a2: XY, b2: XY) -> list[tuple[Option, list[XY]]]:
@@ -403,7 +422,10 @@ def _around_cluster(ctx: GraphContext, k: int, a: Point3, b: Point3) -> tuple[Po
             along = abs(ring.project(pa) - ring.project(pb))
             bound = min(along, ring.length - along) + ring.distance(pa) + ring.distance(pb) + 1e-3
         try:
-            route = connect(space, a[:2], b[:2], window=False, bound=bound, reused=True)
+            # No endpoint tests: the region contains the free space, where a and b are (from
+            # a point in an obstacle, nothing is visible: no path, as with the tests).
+            route = connect(space, a[:2], b[:2], window=False, bound=bound, reused=True,
+                            ends_free=True)  # fmt: skip
         except PlanningError:
             return None
         points = _lift(route, a[2], b[2])
