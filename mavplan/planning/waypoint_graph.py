@@ -44,7 +44,6 @@ import shapely
 from shapely import STRtree
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
-from shapely.geometry.polygon import orient
 
 from ..errors import PlanningError
 from ..model import Leg, Point3, Sweep
@@ -318,10 +317,15 @@ def _side_routes(hull: BaseGeometry, a2: XY, b2: XY) -> list[tuple[Option, list[
     if not isinstance(hull, Polygon) or hull.is_empty:
         return []
     corners = shapely.get_coordinates(hull.exterior)[:-1]
-    combined = shapely.convex_hull(shapely.multipoints(np.vstack([corners, [a2, b2]])))
+    # The hull of a line through the points is the hull of the points (GEOS takes the unique
+    # coordinates of any geometry), and a line is built ~10x faster than a multipoint.
+    combined = shapely.convex_hull(shapely.linestrings(np.vstack([corners, [a2, b2]])))
     if not isinstance(combined, Polygon):
         return []
-    ring = [tuple(map(float, c)) for c in orient(combined, 1.0).exterior.coords[:-1]]
+    closed = shapely.get_coordinates(combined)
+    if not shapely.is_ccw(combined.exterior):  # what orient(combined, 1.0) would reverse
+        closed = closed[::-1]
+    ring = list(map(tuple, closed[:-1].tolist()))
     ia = _insert_on_ring(ring, a2)
     if ia is None:
         return []
