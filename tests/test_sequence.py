@@ -9,6 +9,7 @@ from mavplan.planning import sequence
 from mavplan.planning.sequence import (
     AcoParams,
     aco_tour,
+    greedy_polished_sweeps,
     greedy_sweeps,
     nearest_neighbour_tour,
     or_opt,
@@ -347,6 +348,44 @@ def test_a_long_polished_route_has_no_improving_or_opt_move_left(monkeypatch, sp
         entries, entries ^ 1, 2 * n, 2 * n + 1, c, sequence._REL_TOL * typical, nbrs
     )
     assert delta.size == 0
+
+
+@pytest.mark.parametrize("sparse_from", [300, 10**9])  # costs on demand, or the dense matrix
+def test_a_long_polished_route_has_no_improving_two_opt_move_left(monkeypatch, sparse_from):
+    """The long-route 2-opt applies a pass's moves by their end nodes, wherever earlier moves of
+    the pass have shifted them: the route must still end 2-opt optimal over the neighbour
+    lists, and shorter than the nearest-neighbour start."""
+    monkeypatch.setattr(sequence, "_SPARSE_SWEEPS", sparse_from)
+    n = 420
+    ends = random_sweeps(n, seed=9)
+    home = np.array([500.0, -50.0])
+    greedy = greedy_sweeps(ends, home, home)
+    order = polish_sweeps(greedy, ends, home, home)
+    check_order(order, n)
+    assert sweep_connection_length(order, ends, home, home) < 0.95 * sweep_connection_length(
+        greedy, ends, home, home
+    )
+    nodes = sequence._sweep_nodes(ends, home, home)
+    c = (sequence._LazyCosts(nodes, None) if sparse_from == 300
+         else sequence._sweep_costs(ends, home, home, None))  # fmt: skip
+    nbrs = (c.neighbours() if sparse_from == 300
+            else sequence._neighbours(c, 2 * n, 2 * n + 1, sequence._TWO_OPT_NEIGHBOURS, True))
+    typical = c.typical if sparse_from == 300 else sequence._typical(c)
+    entries = sequence._entries_from_order(order, n)
+    y, x = entries.copy(), entries ^ 1
+    moves, _ = sequence._sparse_two_opt_pass(
+        y, x, 2 * n, 2 * n + 1, c, sequence._REL_TOL * typical, nbrs, True
+    )
+    assert moves == 0
+
+
+def test_greedy_polished_sweeps_is_the_polished_nearest_neighbour_route(monkeypatch):
+    """One cost table for both steps gives the route of the two calls."""
+    monkeypatch.setattr(sequence, "_SPARSE_SWEEPS", 300)
+    ends = random_sweeps(450, seed=4)
+    home = np.array([500.0, -50.0])
+    two_calls = polish_sweeps(greedy_sweeps(ends, home, home), ends, home, home)
+    assert greedy_polished_sweeps(ends, home, home) == two_calls
 
 
 def test_sparse_path_is_as_good_as_the_dense_one(monkeypatch):

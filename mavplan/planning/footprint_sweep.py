@@ -42,9 +42,8 @@ from .path_search import assemble_plan, build_path, edge_reach, stage_clock
 from .problem import Problem, polygons_of
 from .sequence import (
     AcoParams,
-    greedy_sweeps,
+    greedy_polished_sweeps,
     order_sweeps,
-    polish_sweeps,
     serpentine,
     zamboni_order,
 )
@@ -282,8 +281,7 @@ def _visiting_sequence(
     home = np.asarray(problem.home, float)
     if config.polish and config.aco_max_sweeps and len(sweeps) > config.aco_max_sweeps:
         # A large survey: the nearest-neighbour route, polished (see aco_max_sweeps).
-        order = greedy_sweeps(ends, home, home, cost=cost)
-        order = polish_sweeps(order, ends, home, home, cost=cost)
+        order = greedy_polished_sweeps(ends, home, home, cost=cost)
     else:
         params = config.aco
         if config.aco_budget and params.iterations * len(sweeps) > config.aco_budget:

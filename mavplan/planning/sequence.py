@@ -1710,6 +1710,20 @@ def polish_sweeps(
     return _order_from_entries(_polish_entries(entries, c))
 
 
+def greedy_polished_sweeps(
+    ends: np.ndarray, start: np.ndarray, end: np.ndarray, *, cost: CostFn | None = None
+) -> list[tuple[int, bool]]:
+    """``polish_sweeps(greedy_sweeps(...))`` on one table of costs: past ``_SPARSE_SWEEPS``
+    sweeps the k-nearest lists are found once, the polish's being the first columns of the
+    nearest-neighbour start's (densest 2 km map: 0.09 s less of 0.7)."""
+    nodes = _sweep_nodes(ends, start, end)
+    if not _lazy_for(nodes.shape[0] // 2 - 1):
+        order = greedy_sweeps(ends, start, end, cost=cost)
+        return polish_sweeps(order, ends, start, end, cost=cost)
+    c = _LazyCosts(nodes, cost)
+    return _order_from_entries(_polish_entries(_greedy_lazy(c), c))
+
+
 def order_sweeps(
     ends: np.ndarray,
     start: np.ndarray,
