@@ -34,6 +34,7 @@ from mavplan.planning.waypoint_graph import (
     graph_context,
     option_counts,
     plan_connection,
+    prepare_cluster_spaces,
     waypoint_graph,
 )
 
@@ -354,6 +355,27 @@ def test_endpoint_inside_the_hull_uses_the_visibility_path_for_the_sides():
     assert found.option == "top"
     assert {o for o, _ in found.candidates} == {"top", "visibility"}
     assert_safe(ctx, found)
+
+
+def test_cluster_spaces_prepared_ahead_give_the_connections_built_on_demand():
+    u_shape = Polygon(
+        [(200, 100), (400, 100), (400, 300), (360, 300), (360, 140), (240, 140), (240, 300),
+         (200, 300)]
+    )  # fmt: skip
+    towers = [LocalObstacle(u_shape, 120.0), LocalObstacle(box(460, 120, 520, 260), 150.0),
+              LocalObstacle(box(60, 250, 140, 330), 150.0)]  # fmt: skip
+    pairs = [((300, 250, ALT), (300, 20, ALT)), ((430, 190, ALT), (560, 200, ALT)),
+             ((100, 200, ALT), (100, 380, ALT)), ((20, 300, ALT), (180, 290, ALT))]  # fmt: skip
+    on_demand = context(towers, vehicle=Vehicle(h_max=100.0))
+    expected = [plan_connection(on_demand, a, b) for a, b in pairs]
+    assert {c.option for c in expected} >= {"visibility"}
+    ahead = context(towers, vehicle=Vehicle(h_max=100.0))
+    # Sweeps end on the zones' boundaries: here, the points are the zones' corners.
+    ends = shapely.get_coordinates([c.exterior for c in ahead.clusters])
+    assert prepare_cluster_spaces(ahead, ends, done=lambda: True) == 0  # stops when told
+    built = prepare_cluster_spaces(ahead, ends, done=lambda: False)
+    assert built == len(ahead.cluster_spaces) >= 2
+    assert [plan_connection(ahead, a, b) for a, b in pairs] == expected
 
 
 def merged(ctx, found):

@@ -100,3 +100,56 @@ def test_a_caller_running_threads_is_not_forked(monkeypatch):
         stop.set()
         helper.join()
     assert set(pids) == {os.getpid()}
+
+
+@forking
+def test_a_background_call_runs_in_a_child_while_this_process_works(monkeypatch):
+    import time
+
+    monkeypatch.setenv(workers.WORKERS_ENV, "2")
+    parent = os.getpid()
+
+    def slow() -> tuple[int, list[int]]:
+        time.sleep(0.3)
+        return os.getpid(), [x * x for x in range(1000)]
+
+    with workers.in_background(slow) as job:
+        waited = 0
+        while not job.ready():  # this process is free meanwhile
+            waited += 1
+            time.sleep(0.01)
+        pid, squares = job.result()
+    assert waited > 0 and pid != parent
+    assert squares == [x * x for x in range(1000)]
+
+
+@forking
+def test_a_failing_background_call_raises_its_own_error_here(monkeypatch):
+    monkeypatch.setenv(workers.WORKERS_ENV, "2")
+
+    def fails() -> None:
+        raise PlanningError("the order failed")
+
+    with workers.in_background(fails) as job:
+        with pytest.raises(PlanningError, match="the order failed"):
+            job.result()
+
+
+def test_one_worker_computes_the_background_call_when_asked(monkeypatch):
+    monkeypatch.setenv(workers.WORKERS_ENV, "1")
+    with workers.in_background(os.getpid) as job:
+        assert job.ready()  # nothing to wait for: no extra work meanwhile
+        assert job.result() == os.getpid()
+
+
+@forking
+def test_leaving_early_leaves_no_child_behind(monkeypatch):
+    import time
+
+    monkeypatch.setenv(workers.WORKERS_ENV, "2")
+    with pytest.raises(KeyboardInterrupt):
+        with workers.in_background(lambda: time.sleep(30)) as job:
+            pid = job._pid
+            raise KeyboardInterrupt
+    with pytest.raises(ChildProcessError):  # killed and reaped, not left running
+        os.waitpid(pid, os.WNOHANG)

@@ -22,7 +22,9 @@ region, coverage completion, 2-opt/or-opt polish); see ``benchmarks/ablation.py`
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from functools import partial
 from typing import Literal
 
 import numpy as np
@@ -38,7 +40,13 @@ from .connect import free_space
 from .direction import candidate_directions, heading_deg, span_direction
 from .environment import ObstacleModel, environment_model
 from .free_space import FreeSpaceModel, extract_free_space, require_survey
-from .path_search import assemble_plan, build_path, edge_reach, stage_clock
+from .path_search import (
+    PARALLEL_CONNECTIONS,
+    assemble_plan,
+    build_path,
+    edge_reach,
+    stage_clock,
+)
 from .problem import Problem, polygons_of
 from .sequence import (
     AcoParams,
@@ -55,8 +63,13 @@ from .sweep_fitting import (
     scan_intervals,
     sweep_key,
 )
-from .waypoint_graph import connection, graph_context, prime_straight
-from .workers import parallel_map
+from .waypoint_graph import (
+    connection,
+    graph_context,
+    prepare_cluster_spaces,
+    prime_straight,
+)
+from .workers import in_background, parallel_map
 
 XY = tuple[float, float]
 Segment = tuple[XY, XY]
@@ -159,7 +172,11 @@ def plan_footprint_sweeps(
     ctx = graph_context(modelled, space, obstacles, model=fs)
     lap("waypoint_graph_setup")
 
-    ordered = _visiting_sequence(problem, config, bands, sweeps, fs)
+    meanwhile = None
+    if len(sweeps) >= PARALLEL_CONNECTIONS and not problem.vehicle.is_fixed_wing:
+        ends = np.asarray(sweeps, float).reshape(-1, 2)
+        meanwhile = partial(prepare_cluster_spaces, ctx, ends)
+    ordered = _visiting_sequence(problem, config, bands, sweeps, fs, meanwhile)
     turnable_in_order = [sweep_key(s) in turnable for s in ordered]
     lap("sequence")
 
@@ -271,8 +288,13 @@ def _visiting_sequence(
     bands: list[list[Segment]],
     sweeps: list[Segment],
     fs: FreeSpaceModel,
+    meanwhile: Callable[[Callable[[], bool]], object] | None = None,
 ) -> list[Segment]:
-    """Order and direction of the sweeps (§3.5); fixed-wing: Zamboni with gap g (§3.6, Fig. 7b)."""
+    """Order and direction of the sweeps (§3.5); fixed-wing: Zamboni with gap g (§3.6, Fig. 7b).
+
+    With ``meanwhile`` the order is computed in a second process (:func:`.workers.in_background`)
+    while this one runs ``meanwhile(ready)``, work for a later stage that stops once ``ready()``
+    (the order is known). The order is the same either way."""
     if problem.vehicle.is_fixed_wing:
         return _zamboni(problem, bands, sweeps)
     ends = np.asarray(sweeps, float)
@@ -281,7 +303,7 @@ def _visiting_sequence(
     home = np.asarray(problem.home, float)
     if config.polish and config.aco_max_sweeps and len(sweeps) > config.aco_max_sweeps:
         # A large survey: the nearest-neighbour route, polished (see aco_max_sweeps).
-        order = greedy_polished_sweeps(ends, home, home, cost=cost)
+        ordering = partial(greedy_polished_sweeps, ends, home, home, cost=cost)
     else:
         params = config.aco
         if config.aco_budget and params.iterations * len(sweeps) > config.aco_budget:
@@ -291,7 +313,14 @@ def _visiting_sequence(
             # vs 3 iterations −0.35 % length for 0.2 s more.
             iterations = max(MIN_ACO_ITERATIONS, config.aco_budget // len(sweeps))
             params = replace(params, iterations=iterations)
-        order = order_sweeps(ends, home, home, params, cost=cost, polish=config.polish)
+        ordering = partial(order_sweeps, ends, home, home, params, cost=cost,
+                           polish=config.polish)  # fmt: skip
+    if meanwhile is None:
+        order = ordering()
+    else:
+        with in_background(ordering) as job:
+            meanwhile(job.ready)
+            order = job.result()
     return [(sweeps[i][1], sweeps[i][0]) if flipped else sweeps[i] for i, flipped in order]
 
 

@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -48,7 +48,14 @@ from shapely.geometry.base import BaseGeometry
 from ..errors import PlanningError
 from ..model import Leg, Point3, Sweep
 from .clearance import ObstacleSet, altitude_clear, is_clear, segments_clear
-from .connect import FreeSpace, connect, free_space, is_free, segments_free
+from .connect import (
+    GRAPH_MAX_VERTICES,
+    FreeSpace,
+    connect,
+    free_space,
+    is_free,
+    segments_free,
+)
 from .free_space import FreeSpaceModel, extract_free_space
 from .problem import Problem
 
@@ -406,16 +413,9 @@ def _around_cluster(ctx: GraphContext, k: int, a: Point3, b: Point3) -> tuple[Po
     map: 390 such connections around 70 clusters), and a query then tests visibility from its
     two ends only (path search 1.19 -> 0.82 s there, the same paths).
     """
-    x0, y0, x1, y1 = ctx.boundary.bounds
-    shell = shapely.box(x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0)
     around = [k]
     for _ in range(_AROUND_TRIES):
-        space = ctx.cluster_spaces.get(k) if len(around) == 1 else None
-        if space is None:
-            blocked = shapely.union_all([Polygon(ctx.clusters[j].exterior) for j in around])
-            space = free_space(shell.difference(blocked))
-            if len(around) == 1:
-                ctx.cluster_spaces[k] = space
+        space = _cluster_space(ctx, k) if len(around) == 1 else _space_around(ctx, around)
         bound = math.inf
         if len(around) == 1:
             # Walking the cluster's ring from a's nearest point to b's, the shorter way round,
@@ -440,6 +440,52 @@ def _around_cluster(ctx: GraphContext, k: int, a: Point3, b: Point3) -> tuple[Po
             return None
         around += new
     return None
+
+
+def _space_around(ctx: GraphContext, clusters: Sequence[int]) -> FreeSpace:
+    """The flight boundary's box (1 m larger) with ``clusters`` as its only holes."""
+    x0, y0, x1, y1 = ctx.boundary.bounds
+    shell = shapely.box(x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0)
+    blocked = shapely.union_all([Polygon(ctx.clusters[j].exterior) for j in clusters])
+    return free_space(shell.difference(blocked))
+
+
+def _cluster_space(ctx: GraphContext, k: int) -> FreeSpace:
+    """:func:`_space_around` cluster ``k`` alone, kept in the context: met again and again."""
+    space = ctx.cluster_spaces.get(k)
+    if space is None:
+        space = ctx.cluster_spaces[k] = _space_around(ctx, [k])
+    return space
+
+
+def prepare_cluster_spaces(
+    ctx: GraphContext, points: np.ndarray, done: Callable[[], bool]
+) -> int:
+    """Build the one-cluster spaces of :func:`_around_cluster`, with their tangent visibility
+    graphs, before the path search asks for them: the clusters with the most of ``points``
+    (sweep ends, (n, 2)) within half a metre first, until ``done()`` (checked before each).
+    Returns how many were built.
+
+    For the time the visiting sequence is computed in another process: built here, they are
+    inherited by both path-search processes instead of being built by each as it meets them
+    (densest 2 km map: ~70 of 190 clusters needed, 0.25 s of building, path search 1.05 ->
+    0.84 s with them ready; the 70 most-ended-at clusters include 62-66 of the needed ones).
+    The same spaces as built on demand, so the same paths."""
+    if len(ctx.clusters) == 0 or len(points) == 0:
+        return 0
+    _, hit = ctx.tree.query(shapely.points(points), predicate="dwithin", distance=0.5)
+    counts = np.bincount(hit, minlength=len(ctx.clusters))
+    built = 0
+    for k in np.argsort(-counts, kind="stable").tolist():
+        if counts[k] == 0 or done():
+            break
+        if k in ctx.cluster_spaces:
+            continue
+        space = _cluster_space(ctx, k)
+        if len(space.vertices) <= GRAPH_MAX_VERTICES:
+            space.tangent_graph  # noqa: B018 - computed now, cached on the space
+        built += 1
+    return built
 
 
 def _top_route(

@@ -5,6 +5,8 @@ deterministic calls: the connections between consecutive sweeps (path search) an
 coverage directions (each fitted in full). :func:`parallel_map` hands every other chunk of such a
 list to a forked child process and computes the rest itself; the child inherits everything in
 memory (no pickling of geometry or closures), so only its results travel back, through a pipe.
+:func:`in_background` runs one call (the visiting sequence) in a child while this process
+prepares what a later stage will need.
 A caller running other threads (a ground-station GUI, an asyncio loop's executor) is not forked:
 its plan is computed in its own process.
 
@@ -18,11 +20,12 @@ from __future__ import annotations
 
 import os
 import pickle
+import select
 import signal
 import sys
 import threading
 from collections.abc import Callable, Sequence
-from typing import TypeVar
+from typing import Generic, TypeVar
 
 from ..errors import InputError
 
@@ -118,3 +121,85 @@ def parallel_map(
     except Exception:  # noqa: BLE001 - a child that died mid-way: its items are redone here
         pass
     return [results[i] if i in results else fn(items[i]) for i in range(n)]
+
+
+class Background(Generic[R]):
+    """``fn()`` computed in a forked child while this process goes on with other work
+    (:func:`in_background`); :meth:`result` waits for it and returns what ``fn()`` returns,
+    or raises its error (a failing child's call is made again here). Where no child is forked
+    (see :func:`parallel_map`) ``fn`` runs in :meth:`result` and :meth:`ready` is true at once:
+    nothing to wait for, so a caller filling the wait does nothing extra."""
+
+    def __init__(self, fn: Callable[[], R]) -> None:
+        self._fn = fn
+        self._pid: int | None = None
+        self._fd: int | None = None
+        if worker_count() < 2 or threading.active_count() > 1:
+            return
+        read_end, write_end = os.pipe()
+        try:
+            pid = os.fork()
+        except (OSError, DeprecationWarning):
+            os.close(read_end)
+            os.close(write_end)
+            return
+        if pid == 0:  # the child: compute, send, leave without any cleanup
+            try:
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+                os.close(read_end)
+                try:
+                    payload = (True, fn())
+                except Exception:  # noqa: BLE001 - the parent computes it again and raises
+                    payload = (False, None)
+                with os.fdopen(write_end, "wb") as pipe:
+                    pipe.write(pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL))
+            finally:
+                os._exit(0)
+        os.close(write_end)
+        self._pid, self._fd = pid, read_end
+
+    def ready(self) -> bool:
+        """True once :meth:`result` would not wait (the child has answered, or there is none)."""
+        return self._fd is None or bool(select.select([self._fd], [], [], 0)[0])
+
+    def result(self) -> R:
+        if self._fd is None:
+            return self._fn()
+        with os.fdopen(self._fd, "rb") as pipe:
+            self._fd = None
+            data = pipe.read()
+        self._reap(kill=False)
+        try:
+            done, value = pickle.loads(data)
+        except Exception:  # noqa: BLE001 - a child that died mid-way: computed here instead
+            done, value = False, None
+        return value if done else self._fn()
+
+    def _reap(self, kill: bool) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+        if self._pid is None:
+            return
+        if kill:
+            try:
+                os.kill(self._pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        try:
+            os.waitpid(self._pid, 0)
+        except ChildProcessError:
+            pass
+        self._pid = None
+
+    def __enter__(self) -> Background[R]:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._reap(kill=True)  # an interrupted caller: the child's answer is not wanted
+
+
+def in_background(fn: Callable[[], R]) -> Background[R]:
+    """Start ``fn()`` in a forked child (see :class:`Background`); use as a context manager so
+    that a caller interrupted before :meth:`Background.result` leaves no child behind."""
+    return Background(fn)
