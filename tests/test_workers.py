@@ -57,7 +57,8 @@ def test_a_bad_worker_setting_names_the_variable(monkeypatch):
 @forking
 @pytest.mark.parametrize("planner", ["mavplan", "bcd"])
 def test_a_city_plans_the_same_in_one_process_and_in_two(monkeypatch, planner):
-    """Big enough that connections (200+) and direction fits (region over 1 km²) are shared."""
+    """Big enough that connections (200+) and direction fits (region over 1 km²) are shared, and
+    the ordering runs in the background."""
     import numpy as np
     from shapely.geometry import box
 
@@ -77,6 +78,9 @@ def test_a_city_plans_the_same_in_one_process_and_in_two(monkeypatch, planner):
         box(0, 0, 1400, 1100), tuple(towers), (-40.0, -40.0),
         footprint_imaging(40, 30, 60, 20, 70), Vehicle(), 0,
     )  # fmt: skip
+    from mavplan.planning import sweep_fitting
+
+    monkeypatch.setattr(sweep_fitting, "PARALLEL_PIECES", 10)  # completion's pieces shared too
     plans = {}
     for count in ("1", "2"):
         monkeypatch.setenv(workers.WORKERS_ENV, count)

@@ -23,6 +23,7 @@ from shapely.geometry.base import BaseGeometry
 from shapely.ops import nearest_points
 
 from .problem import polygons_of
+from .workers import parallel_map
 
 XY = tuple[float, float]
 Interval = tuple[float, float]
@@ -30,6 +31,8 @@ Interval = tuple[float, float]
 
 # Shortest sweep: even a sliver gets a real segment (a direction for its photo footprints).
 MIN_SWEEP_M = 1.0
+# Uncovered pieces from which completion shares them between two processes.
+PARALLEL_PIECES = 200
 
 
 def fit_band_sweeps(
@@ -377,7 +380,25 @@ def complete_coverage(
     extra: list[tuple[XY, XY]] = []
     turnable: dict[tuple, bool] = {}
     seen = {sweep_key(s) for s in sweeps}
-    flight_inner: BaseGeometry | None = None
+    inner: list[BaseGeometry] = []  # the flight space shrunk for spot sweeps, once per process
+
+    def sweeps_for(piece: Polygon) -> list[tuple[XY, XY]]:
+        angle, width = _long_axis(piece)
+        found: list[tuple[XY, XY]] = []
+        if width >= spacing:
+            found = [s for band in fit_band_sweeps(piece, flight, angle, spacing, edge_reach)
+                     for s in band]  # fmt: skip
+        if not found:
+            found = _nearest_free_line(piece, flight, angle, across, edge_reach)
+        if not found:
+            # A corner or a sliver beside a wall: image it with short sweeps from wherever in
+            # free space a footprint, along or across the piece, holds all of it.
+            if not inner:
+                inner.append(flight.buffer(-MIN_SWEEP_M / 2 - 1e-6, quad_segs=2))
+            found = _spot_sweeps(piece, inner[0], (angle, angle + math.pi / 2), across,
+                                 edge_reach)  # fmt: skip
+        return found
+
     # What is still uncovered only shrinks: each round subtracts just the new sweeps' strips
     # from the previous remainder instead of re-uniting every strip of the plan.
     rest = _uncovered(target, sweep_strips(sweeps, across, edge_reach))
@@ -385,23 +406,9 @@ def complete_coverage(
         pieces = _thick_pieces(rest, 0.5)
         if not pieces:
             break
-        added: list[tuple[XY, XY]] = []
-        for piece in pieces:
-            angle, width = _long_axis(piece)
-            found: list[tuple[XY, XY]] = []
-            if width >= spacing:
-                found = [s for band in fit_band_sweeps(piece, flight, angle, spacing, edge_reach)
-                         for s in band]  # fmt: skip
-            if not found:
-                found = _nearest_free_line(piece, flight, angle, across, edge_reach)
-            if not found:
-                # A corner or a sliver beside a wall: image it with short sweeps from wherever
-                # in free space a footprint, along or across the piece, holds all of it.
-                if flight_inner is None:
-                    flight_inner = flight.buffer(-MIN_SWEEP_M / 2 - 1e-6, quad_segs=2)
-                found = _spot_sweeps(piece, flight_inner, (angle, angle + math.pi / 2), across,
-                                     edge_reach)  # fmt: skip
-            added.extend(found)
+        # Each piece's sweeps depend on the piece alone: many pieces (a dense city's first
+        # round: ~500) are shared between two processes (.workers.parallel_map).
+        added = [s for found in parallel_map(sweeps_for, pieces, PARALLEL_PIECES) for s in found]
         # Two pieces can call for the same spot, and a piece no sweep can image comes back every
         # round: keep each sweep once.
         unique = []
