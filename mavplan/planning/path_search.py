@@ -131,7 +131,9 @@ def build_path(
     legs: list[Leg] = []
     here: XY = problem.home
     turns = [k < len(turnable) and bool(turnable[k]) for k in range(len(sweeps))]
-    known = {} if fixed_wing else planned_ahead(problem.home, sweeps, turns, space, connector, z)
+    known, known_turns = (
+        ({}, {}) if fixed_wing else planned_ahead(problem.home, sweeps, turns, space, connector, z)
+    )
 
     def go_to(target: XY) -> tuple[Point3, ...]:
         nonlocal here
@@ -153,7 +155,8 @@ def build_path(
             if lead != a:
                 legs.append(Leg(_lift([lead, a], z), "lead_in"))
         elif turns[k]:
-            route, a, b = _turned(space, go_to(a), a, b, z)
+            turned = known_turns.get((here, a))
+            route, a, b = turned if turned is not None else _turned(space, go_to(a), a, b, z)
             add_connection(route)
         else:
             add_connection(go_to(a))
@@ -194,17 +197,18 @@ def planned_ahead(
     space: FreeSpace,
     connector: Connector,
     z: float,
-) -> dict[tuple[XY, XY], tuple[Point3, ...]]:
+) -> tuple[dict[tuple[XY, XY], tuple[Point3, ...]], dict[tuple[XY, XY], tuple]]:
     """The connections home → first sweep → … → last sweep → home (multirotor), planned before
     the path is assembled, in two processes when there are :data:`PARALLEL_CONNECTIONS` or more
-    (:func:`.workers.parallel_map`: the same routes as one process plans). The connection into a
-    turnable sweep also settles the turn, and the connection on from the turned sweep's new end
-    is planned with it. A connection that fails here is left out: the path's own call raises."""
+    (:func:`.workers.parallel_map`: the same routes as one process plans): (here, there) →
+    route. The connection into a turnable sweep also settles the turn (here, start) →
+    :func:`_turned`'s result, and the connection on from the turned sweep's new end is planned
+    with it. A connection that fails here is left out: the path's own call raises."""
     stops = [home, *(p for sweep in sweeps for p in sweep), home]
     pairs = [((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
              for a, b in zip(stops[::2], stops[1::2])]  # fmt: skip
     if len(pairs) < PARALLEL_CONNECTIONS:
-        return {}
+        return {}, {}
 
     def route(here: XY, there: XY) -> tuple[Point3, ...] | None:
         try:
@@ -212,21 +216,28 @@ def planned_ahead(
         except PlanningError:
             return None
 
-    def plan(k: int) -> list[tuple[tuple[XY, XY], tuple[Point3, ...]]]:
+    def plan(k: int) -> list[tuple[bool, tuple[XY, XY], tuple]]:
         here, there = pairs[k]
         found = route(here, there)
         if found is None:
             return []
-        out = [((here, there), found)]
+        out = [(False, (here, there), found)]
         if k < len(sweeps) and turns[k]:
-            _, start, end = _turned(space, found, there, sweeps[k][1], z)
+            turned = _turned(space, found, there, sweeps[k][1], z)
+            out.append((True, (here, there), turned))
+            _, start, end = turned
             if start != there:  # the next connection leaves from the new end
                 after = route(end, pairs[k + 1][1])
                 if after is not None:
-                    out.append(((end, pairs[k + 1][1]), after))
+                    out.append((False, (end, pairs[k + 1][1]), after))
         return out
 
-    return {key: found for part in parallel_map(plan, range(len(pairs))) for key, found in part}
+    routes: dict[tuple[XY, XY], tuple[Point3, ...]] = {}
+    turned: dict[tuple[XY, XY], tuple] = {}
+    for part in parallel_map(plan, range(len(pairs))):
+        for is_turn, key, value in part:
+            (turned if is_turn else routes)[key] = value
+    return routes, turned
 
 
 def merged_corners(
