@@ -181,12 +181,13 @@ def plan_footprint_sweeps(
     turnable_in_order = [sweep_key(s) in turnable for s in ordered]
     lap("sequence")
 
-    if not problem.vehicle.is_fixed_wing:  # fixed-wing connections start at overshoot ends
-        z = problem.altitude
-        stops = [problem.home, *(p for sweep in ordered for p in sweep), problem.home]
-        prime_straight(ctx, [((*a, z), (*b, z)) for a, b in zip(stops[::2], stops[1::2])])
+    z = problem.altitude
+
+    def prime(pairs: list[tuple[XY, XY]]) -> None:
+        prime_straight(ctx, [((*a, z), (*b, z)) for a, b in pairs])
+
     legs = build_path(problem, ordered, space, lambda a, b: connection(ctx, a, b),
-                      turnable_in_order)  # fmt: skip
+                      turnable_in_order, prime)  # fmt: skip
     lap("path_search")
 
     main_direction = fitted[0][0] if fitted else 0.0

@@ -23,7 +23,7 @@ from ..model import Leg, Plan, Point3
 from .clearance import obstacle_set, path_violations, problem_obstacles
 from .connect import CORNER_MERGE_FRACTION, FreeSpace, connect, is_free, merge_corners
 from .problem import Problem
-from .workers import parallel_map
+from .workers import CHUNK, parallel_map
 
 if TYPE_CHECKING:  # free_space imports this module
     from .free_space import FreeSpaceModel
@@ -113,6 +113,7 @@ def build_path(
     space: FreeSpace,
     connector: Connector | None = None,
     turnable: Sequence[bool] = (),
+    prime: Callable[[list[tuple[XY, XY]]], None] | None = None,
 ) -> tuple[Leg, ...]:
     """Legs from home through ``sweeps`` (each flown first point → second point) back home.
 
@@ -123,6 +124,9 @@ def build_path(
     :func:`.sweep_fitting.complete_coverage`; multirotor) is turned about its middle to point
     away from the approach's last corner (or the previous sweep's end, when the approach is
     straight), so that the approach runs straight on into it: one turn less.
+    ``prime`` (multirotor) is given the (from, to) pairs about to be connected, in blocks, before
+    ``connector`` is asked for them (the waypoint graph tests their straight lines in one
+    vectorised pass, :func:`.waypoint_graph.prime_straight`).
     """
     z = problem.altitude
     connector = connector or planar_connector(space, z)
@@ -132,7 +136,9 @@ def build_path(
     here: XY = problem.home
     turns = [k < len(turnable) and bool(turnable[k]) for k in range(len(sweeps))]
     known, known_turns = (
-        ({}, {}) if fixed_wing else planned_ahead(problem.home, sweeps, turns, space, connector, z)
+        ({}, {})
+        if fixed_wing
+        else planned_ahead(problem.home, sweeps, turns, space, connector, z, prime)
     )
 
     def go_to(target: XY) -> tuple[Point3, ...]:
@@ -197,17 +203,22 @@ def planned_ahead(
     space: FreeSpace,
     connector: Connector,
     z: float,
+    prime: Callable[[list[tuple[XY, XY]]], None] | None = None,
 ) -> tuple[dict[tuple[XY, XY], tuple[Point3, ...]], dict[tuple[XY, XY], tuple]]:
     """The connections home → first sweep → … → last sweep → home (multirotor), planned before
     the path is assembled, in two processes when there are :data:`PARALLEL_CONNECTIONS` or more
     (:func:`.workers.parallel_map`: the same routes as one process plans): (here, there) →
     route. The connection into a turnable sweep also settles the turn (here, start) →
     :func:`_turned`'s result, and the connection on from the turned sweep's new end is planned
-    with it. A connection that fails here is left out: the path's own call raises."""
+    with it. A connection that fails here is left out: the path's own call raises. ``prime``
+    (see :func:`build_path`) gets all pairs at once when there are fewer, else each block of
+    :data:`.workers.CHUNK` in the process that plans it."""
     stops = [home, *(p for sweep in sweeps for p in sweep), home]
     pairs = [((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
              for a, b in zip(stops[::2], stops[1::2])]  # fmt: skip
     if len(pairs) < PARALLEL_CONNECTIONS:
+        if prime is not None:
+            prime(pairs)
         return {}, {}
 
     def route(here: XY, there: XY) -> tuple[Point3, ...] | None:
@@ -232,9 +243,15 @@ def planned_ahead(
                     out.append((False, (end, pairs[k + 1][1]), after))
         return out
 
+    def plan_block(block: range) -> list[tuple[bool, tuple[XY, XY], tuple]]:
+        if prime is not None:
+            prime(pairs[block.start : block.stop])
+        return [item for k in block for item in plan(k)]
+
+    blocks = [range(b, min(b + CHUNK, len(pairs))) for b in range(0, len(pairs), CHUNK)]
     routes: dict[tuple[XY, XY], tuple[Point3, ...]] = {}
     turned: dict[tuple[XY, XY], tuple] = {}
-    for part in parallel_map(plan, range(len(pairs))):
+    for part in parallel_map(plan_block, blocks, chunk=1):
         for is_turn, key, value in part:
             (turned if is_turn else routes)[key] = value
     return routes, turned
