@@ -64,6 +64,9 @@ CostFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 # Polishing tries at most this many improving moves per pass (best first; 4× for 2-opt with
 # symmetric costs, where stale moves are re-evaluated instead of skipped).
 _MOVES_PER_PASS = 64
+# A long-route 2-opt reversal of at most this many items marks all their nodes for the next
+# don't-look pass (see _apply_by_ends).
+_MARK_RUN = 128
 # Improvements smaller than this fraction of the typical connection cost are noise.
 _REL_TOL = 1e-9
 # Visibility η = 1/d uses max(d, this × typical cost) so coincident points get a finite weight.
@@ -738,8 +741,15 @@ def _apply_by_ends(y, x, xv, yv, a, b, delta, tol, m) -> tuple[int, np.ndarray]:
     of the densest 2 km map: 1684 improving candidates, 24 applied), and the full passes that
     found them again were most of the polish's time. On 28 routes of 500–1750 sweeps this made
     the polish ~30 % faster for 0.15–0.26 % shorter connections (applying every valid move of
-    a pass instead of the best 64: faster still, 0.3 % longer). Returns the moves applied and
-    the mask of the nodes of the connections they created."""
+    a pass instead of the best 64: faster still, 0.3 % longer).
+
+    Returns the moves applied and the mask of the nodes the next don't-look pass starts from:
+    those of the connections they created, and every node of a reversed run of at most
+    ``_MARK_RUN`` items. Reversing a run turns its nodes round (exits become entries), which
+    makes moves valid that pair them with nodes outside it: marking short runs finds those
+    without a full pass (-14 % polish time on 13 maps of 1026-1865 sweeps, -8 % on 12
+    colony-started routes of 500-1000, lengths within ±0.07 %); long runs would mark most of
+    the route, and the full pass that ends the don't-look phase finds what they leave."""
     n = y.size
     touched = np.zeros(m, bool)
     chosen = _select(delta, tol, _MOVES_PER_PASS)
@@ -770,6 +780,9 @@ def _apply_by_ends(y, x, xv, yv, a, b, delta, tol, m) -> tuple[int, np.ndarray]:
         partner[new_x], partner[new_y] = new_y, new_x
         is_exit[new_x], is_exit[new_y] = True, False
         touched[[xa, ya, xb, yb]] = True
+        if hi - lo <= _MARK_RUN:
+            touched[new_x] = True
+            touched[new_y] = True
         applied += 1
     return applied, touched
 
