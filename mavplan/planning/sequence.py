@@ -1597,7 +1597,11 @@ def _power(x: np.ndarray, beta: float) -> np.ndarray:
 def _greedy_lazy(lc: _LazyCosts) -> np.ndarray:
     """Nearest-neighbour entries over candidate lists; a full scan of the unflown ends (from the
     coordinates) only when all the candidates are flown."""
-    cand, _ = lc.colony_candidates(2 * _TWO_OPT_NEIGHBOURS + 2)
+    # The nearest free end is the first free one in any list of the nearest (or, when all of
+    # those are flown, the scan's): the list length changes only how often the scan runs.
+    # This one is the polish's table (greedy_polished_sweeps): -17 % greedy time against
+    # lists twice as long, the same routes.
+    cand, _ = lc.colony_candidates(_TWO_OPT_NEIGHBOURS + 1)
     n_ends = lc.n_ends
     free = np.ones(n_ends, bool)
     cur = lc.start
@@ -1727,8 +1731,8 @@ def greedy_polished_sweeps(
     ends: np.ndarray, start: np.ndarray, end: np.ndarray, *, cost: CostFn | None = None
 ) -> list[tuple[int, bool]]:
     """``polish_sweeps(greedy_sweeps(...))`` on one table of costs: past ``_SPARSE_SWEEPS``
-    sweeps the k-nearest lists are found once, the polish's being the first columns of the
-    nearest-neighbour start's (densest 2 km map: 0.09 s less of 0.7)."""
+    sweeps the k-nearest lists are found once, for the start's candidates and the polish's
+    neighbours alike (densest 2 km map: 0.09 s less of 0.7)."""
     nodes = _sweep_nodes(ends, start, end)
     if not _lazy_for(nodes.shape[0] // 2 - 1):
         order = greedy_sweeps(ends, start, end, cost=cost)
