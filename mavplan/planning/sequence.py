@@ -55,6 +55,7 @@ import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -1133,7 +1134,15 @@ def _nearest(points: np.ndarray, k: int) -> np.ndarray:
     cols = [np.ascontiguousarray(points[:, j]) for j in range(dim)]
     slack = 1e-9 * h  # cell membership and block edges may round differently
     out = np.empty((m, k), np.intp)
-    for cell in np.unique(key).tolist():
+    grid = _BucketGrid(lo, h, nx, ny, order, starts, cols, slack)
+    cells = np.unique(key)
+    settled = np.zeros(cells.size, bool)
+    # r = 2 for all cells at once, in chunks whose distance tables stay a few MB; the cells it
+    # does not settle (too few points around, or a k-th neighbour farther than the block's
+    # edge) widen one by one below. Either way the result is the exact k nearest, ties by
+    # index, so it does not depend on where a cell settles.
+    settled[:] = _nearest_block(grid, cells, k, out)
+    for cell in cells[~settled].tolist():
         q = order[starts[cell] : starts[cell + 1]]
         gx, gy = divmod(cell, ny)
         r = 2
@@ -1172,6 +1181,87 @@ def _nearest(points: np.ndarray, k: int) -> np.ndarray:
         out[q] = cand[sel]
     return out
 
+
+# Distance-table entries (points x candidates) at most, and cells at most, per group of
+# _nearest_block.
+_NEAREST_CHUNK = 2_000_000
+_NEAREST_GROUP = 64
+
+
+class _BucketGrid(NamedTuple):
+    """:func:`_nearest`'s grid: origin, cell size, shape, the points sorted by cell (``order``)
+    and where each cell's run starts in it, the coordinate columns, and the rounding slack."""
+
+    lo: np.ndarray
+    h: float
+    nx: int
+    ny: int
+    order: np.ndarray
+    starts: np.ndarray
+    cols: list[np.ndarray]
+    slack: float
+
+
+def _nearest_block(grid: _BucketGrid, cells: np.ndarray, k: int, out: np.ndarray) -> np.ndarray:
+    """:func:`_nearest`'s first try (r = 2: the 5 x 5 cells around) for many cells at once:
+    each cell's candidates ascending by index as the loop has them (ties by index), padded into
+    a table per group of cells with about as many candidates, distances summed per coordinate
+    in the loop's order (so bit for bit its values). Writes the k nearest of the points of
+    every cell it settles by the loop's rule into ``out``; returns which cells those are."""
+    lo, h, nx, ny, order, starts, cols, slack = grid
+    r = 2
+    gx, gy = np.divmod(cells, ny)
+    x0, x1 = np.maximum(gx - r, 0), np.minimum(gx + r, nx - 1)
+    y0, y1 = np.maximum(gy - r, 0), np.minimum(gy + r, ny - 1)
+    # One run of `order` per grid column of the block: cells (i, y0..y1) are consecutive keys.
+    col = x0[:, None] + np.arange(2 * r + 1)[None, :]
+    inside = col <= x1[:, None]
+    col = np.minimum(col, nx - 1)
+    run_lo = starts[col * ny + y0[:, None]]
+    run_len = np.where(inside, starts[col * ny + y1[:, None] + 1] - run_lo, 0)
+    total = run_len.sum(axis=1)
+    own = starts[cells + 1] - starts[cells]
+    whole = (x0 == 0) & (y0 == 0) & (x1 == nx - 1) & (y1 == ny - 1)
+    settled = np.zeros(cells.size, bool)
+    by_size = np.argsort(total, kind="stable")
+    step = max(1, min(_NEAREST_GROUP, _NEAREST_CHUNK // max(1, int(total.max() * own.max()))))
+    for g0 in range(0, cells.size, step):
+        g = by_size[g0 : g0 + step]
+        lens = run_len[g].ravel()
+        flat = np.repeat(run_lo[g].ravel() - (np.cumsum(lens) - lens), lens)
+        flat += np.arange(lens.sum())
+        row = np.repeat(np.arange(g.size), total[g])
+        at = np.arange(row.size) - np.repeat(np.cumsum(total[g]) - total[g], total[g])
+        cand = np.full((g.size, int(total[g].max())), order.size, np.intp)  # pads after all
+        cand[row, at] = order[flat]
+        cand.sort(axis=1)
+        mine = own[g]
+        q = order[np.repeat(starts[cells[g]] - (np.cumsum(mine) - mine), mine)
+                  + np.arange(mine.sum())]  # fmt: skip
+        q_row = np.repeat(np.arange(g.size), mine)
+        d = None
+        for c in cols:
+            diff = c[q][:, None] - np.append(c, np.inf)[cand[q_row]]
+            diff *= diff
+            d = diff if d is None else np.add(d, diff, out=d)
+        sel = _smallest(d, min(k, d.shape[1]))
+        kth = np.sqrt(d[np.arange(q.size), sel[:, -1]])
+        qx, qy = cols[0][q], cols[1][q]
+        gx0, gx1, gy0, gy1 = x0[g][q_row], x1[g][q_row], y0[g][q_row], y1[g][q_row]
+        far = np.full(q.size, np.inf)
+        margin = np.minimum.reduce([
+            np.where(gx0 > 0, qx - (lo[0] + gx0 * h), far),
+            np.where(gx1 < nx - 1, lo[0] + (gx1 + 1) * h - qx, far),
+            np.where(gy0 > 0, qy - (lo[1] + gy0 * h), far),
+            np.where(gy1 < ny - 1, lo[1] + (gy1 + 1) * h - qy, far),
+        ])  # fmt: skip
+        short = np.bincount(q_row, weights=kth >= margin - slack, minlength=g.size) > 0
+        ok = ((total[g] >= k) | whole[g]) & (whole[g] | ~short)
+        keep = ok[q_row]
+        if keep.any():
+            out[q[keep]] = np.take_along_axis(cand[q_row[keep]], sel[keep], axis=1)
+        settled[g] = ok
+    return settled
 
 class _LazyCosts:
     """Connection costs between the nodes of a sweep problem, computed only where asked.
