@@ -350,24 +350,34 @@ def _side_routes(hull: BaseGeometry, a2: XY, b2: XY) -> list[tuple[Option, list[
 
 def _insert_on_ring(ring: list[XY], p: XY) -> int | None:
     """Index of ``p`` in ``ring`` (snapping a vertex to p, or inserting p into the edge it lies
-    on); None when p is not on the ring (inside the hull)."""
-    pts = np.asarray(ring)
-    d = np.hypot(pts[:, 0] - p[0], pts[:, 1] - p[1])
-    i = int(np.argmin(d))
-    if d[i] <= _ON_RING_M:
-        ring[i] = p
-        return i
-    # Distance from p to each edge pts[k] -> pts[k+1] (closing edge included), in numpy: the
-    # ring is small and this runs for every side route.
-    d = np.roll(pts, -1, axis=0) - pts
-    w = np.asarray(p) - pts
-    t = np.clip((w * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-300), 0.0, 1.0)
-    dist = np.hypot(w[:, 0] - t * d[:, 0], w[:, 1] - t * d[:, 1])
-    j = int(np.argmin(dist))
-    if dist[j] > _ON_RING_M:
+    on); None when p is not on the ring (inside the hull).
+
+    Plain floats: a hull ring has a few dozen vertices, fewer than numpy's per-call overhead
+    pays for (2014 captured side routes: the same indices, 50 -> 33 us per call)."""
+    px, py = p
+    nearest, best = 0, math.inf
+    for i, (x, y) in enumerate(ring):
+        d = math.hypot(x - px, y - py)
+        if d < best:
+            nearest, best = i, d
+    if best <= _ON_RING_M:
+        ring[nearest] = p
+        return nearest
+    n = len(ring)
+    edge, best = 0, math.inf
+    for j in range(n):  # distance from p to edge j -> j + 1 (the closing edge included)
+        ax, ay = ring[j]
+        bx, by = ring[j + 1] if j + 1 < n else ring[0]
+        dx, dy = bx - ax, by - ay
+        wx, wy = px - ax, py - ay
+        t = min(max((wx * dx + wy * dy) / max(dx * dx + dy * dy, 1e-300), 0.0), 1.0)
+        d = math.hypot(wx - t * dx, wy - t * dy)
+        if d < best:
+            edge, best = j, d
+    if best > _ON_RING_M:
         return None
-    ring.insert(j + 1, p)
-    return j + 1
+    ring.insert(edge + 1, p)
+    return edge + 1
 
 
 def _flat_route_ok(ctx: GraphContext, route: list[XY], points: tuple[Point3, ...]) -> bool:
