@@ -220,3 +220,27 @@ def test_band_pieces_scanned_at_once_give_the_lines_one_at_a_time(seed):
     one_by_one = [list(sf._sweeps_in_piece(p, e, float(c), x_lo, x_hi))
                   for p, e, c in zip(pieces, edges, centres)]  # fmt: skip
     assert at_once == one_by_one
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_completion_rounds_remainder_piece_by_piece_is_the_remainder_of_the_union(seed):
+    """Each uncovered piece less the strips over it is what the union of the pieces less the
+    union of the strips leaves (strips over no piece, over one, and over several)."""
+    from mavplan.planning import sweep_fitting as sf
+
+    rng = np.random.default_rng(seed)
+    pieces = []
+    for _ in range(40):
+        x, y = rng.uniform(0, 1000, 2)
+        w, h = rng.uniform(2, 30, 2)
+        pieces.append(affinity.rotate(box(x, y, x + w, y + h), rng.uniform(0, 90)))
+    pieces = sf.polygons_of(shapely.union_all(pieces))  # disjoint, as completion's are
+    sweeps = [((x, y), (x + dx, y + dy)) for x, y, dx, dy in zip(
+        rng.uniform(0, 1000, 60), rng.uniform(0, 1000, 60), rng.uniform(-20, 20, 60),
+        rng.uniform(-20, 20, 60))]  # fmt: skip
+    strips = sf.sweep_strips(sweeps, 15.0, 3.0)
+    assert shapely.STRtree(strips).query(np.asarray(pieces, dtype=object)).size > 0
+    expected = sf._uncovered(shapely.union_all(pieces), strips)
+    got = sf._uncovered_pieces(pieces, strips)
+    assert got.symmetric_difference(expected).area < 1e-6 * expected.area
+    assert 0 < expected.area < shapely.union_all(pieces).area

@@ -348,6 +348,25 @@ def _uncovered(target: BaseGeometry, strips: np.ndarray) -> BaseGeometry:
     return target if len(strips) == 0 else target.difference(shapely.union_all(strips))
 
 
+def _uncovered_pieces(pieces: list[Polygon], strips: np.ndarray) -> BaseGeometry:
+    """:func:`_uncovered` of the union of ``pieces``, which are disjoint: each piece less the
+    strips that meet it (a completion round's strips are short, each meeting a piece or two),
+    instead of one difference of two unions of hundreds of parts (densest 2 km map: ~500
+    pieces and strips, 0.09 -> 0.03 s)."""
+    parts = np.asarray(pieces, dtype=object)
+    if len(strips) == 0 or len(parts) == 0:
+        return shapely.GeometryCollection(list(parts))
+    piece_ix, strip_ix = shapely.STRtree(strips).query(parts, predicate="intersects")
+    out = parts.copy()
+    hits = np.bincount(piece_ix, minlength=len(parts))
+    single = hits[piece_ix] == 1
+    # One strip over a piece: all such differences in one vectorised call.
+    out[piece_ix[single]] = shapely.difference(parts[piece_ix[single]], strips[strip_ix[single]])
+    for k in np.flatnonzero(hits > 1).tolist():
+        out[k] = parts[k].difference(shapely.union_all(strips[strip_ix[piece_ix == k]]))
+    return shapely.GeometryCollection([p for g in out for p in polygons_of(g)])
+
+
 def _thick_pieces(rest: BaseGeometry, min_width: float) -> list[Polygon]:
     pieces = polygons_of(rest)
     if not pieces:
@@ -422,7 +441,7 @@ def complete_coverage(
         extra.extend(added)
         for s, free in zip(added, _images_any_heading(added, pieces, across, edge_reach)):
             turnable[sweep_key(s)] = free
-        rest = _uncovered(shapely.union_all(pieces), sweep_strips(added, across, edge_reach))
+        rest = _uncovered_pieces(pieces, sweep_strips(added, across, edge_reach))
     return Completion(extra, tuple(turnable[sweep_key(s)] for s in extra))
 
 
