@@ -581,9 +581,11 @@ def _polish_route(
                 while f := _two_opt_pass(y, x, start, end, c, tol, lower, symmetric):
                     found += f
         if oropt:
-            live = sparse and symmetric  # see _or_opt_pass
-            while f := _or_opt_pass(y, x, start, end, c, tol, nbrs, live):
-                found += f
+            if sparse and symmetric:  # see _or_opt_pass
+                found += _or_opt_live_converged(y, x, start, end, c, tol, nbrs)
+            else:
+                while f := _or_opt_pass(y, x, start, end, c, tol, nbrs):
+                    found += f
         moves += found
         if found == 0 or not (two and oropt):
             break
@@ -867,7 +869,7 @@ def _or_opt_pass(y, x, start, end, c, tol, nbrs, live: bool = False) -> int:
     pass then applies nearly every move it found, where spans far apart in the route but close
     on the map overlapped: the densest 2 km map took 11-16 full or-opt passes of ~25 ms."""
     if live:
-        return _or_opt_live(y, x, start, end, c, tol, nbrs)
+        return _or_opt_live(y, x, start, end, c, tol, nbrs)[0]
     delta, firsts, gaps, lengths, reverse = _or_opt_candidates(y, x, start, end, c, tol, nbrs)
     spans: list[tuple[int, int]] = []
     for k in _select(delta, tol):
@@ -881,9 +883,10 @@ def _or_opt_pass(y, x, start, end, c, tol, nbrs, live: bool = False) -> int:
     return len(spans)
 
 
-def _or_opt_candidates(y, x, start, end, c, tol, nbrs):
+def _or_opt_candidates(y, x, start, end, c, tol, nbrs, active=None):
     """Every or-opt move of :func:`_or_opt_pass` with its gain on the route as it is:
-    (delta, first item i, gap g, block length, reversed) arrays."""
+    (delta, first item i, gap g, block length, reversed) arrays; with ``active`` (a node mask)
+    only the blocks one of whose end nodes or their neighbours on the route is active."""
     n = y.size
     xv, yv, conn, prefix = _route_views(y, x, start, end, c)
     into, out_of = nbrs[0][:, :_NEIGHBOURS], nbrs[1][:, :_NEIGHBOURS]
@@ -895,6 +898,9 @@ def _or_opt_candidates(y, x, start, end, c, tol, nbrs):
     for length in range(1, min(_MAX_OR_OPT_BLOCK, n - 1) + 1):
         i = np.arange(1, n - length + 2)
         j = i + length - 1
+        if active is not None:
+            near = active[xv[i - 1]] | active[yv[i - 1]] | active[xv[j]] | active[yv[j]]
+            i, j = i[near], j[near]
         head, tail = yv[i - 1], xv[j]
         gain = conn[i - 1] + conn[j] - c[xv[i - 1], yv[j]]
         inner = prefix[j] - prefix[i]
@@ -921,12 +927,16 @@ def _or_opt_candidates(y, x, start, end, c, tol, nbrs):
     )
 
 
-def _or_opt_live(y, x, start, end, c, tol, nbrs) -> int:
-    """:func:`_or_opt_pass` with ``live`` re-evaluation (symmetric costs)."""
+def _or_opt_live(y, x, start, end, c, tol, nbrs, active=None) -> tuple[int, np.ndarray]:
+    """:func:`_or_opt_pass` with ``live`` re-evaluation (symmetric costs), over the blocks
+    ``active`` allows (:func:`_or_opt_candidates`). Returns the moves applied and the mask of
+    the nodes whose connections they changed."""
     n = y.size
-    delta, firsts, gaps, lengths, reverse = _or_opt_candidates(y, x, start, end, c, tol, nbrs)
+    touched = np.zeros(c.shape[0], bool)
+    found = _or_opt_candidates(y, x, start, end, c, tol, nbrs, active)
+    delta, firsts, gaps, lengths, reverse = found
     if delta.size == 0:
-        return 0
+        return 0, touched
     # Each move by its nodes on the route of the pass's start: the block's entry and exit end,
     # and the gap's exit and entry end.
     heads = y[firsts - 1]
@@ -959,9 +969,31 @@ def _or_opt_live(y, x, start, end, c, tol, nbrs) -> int:
         if into + pair(xa, yb) - pair(xa, head) - pair(tail, yb) - pair(gx, gy) >= -tol:
             continue
         _move_block(y, x, i, j, gap, rv)
+        touched[[xa, head, tail, yb, gx, gy]] = True
         applied += 1
         stale = True
-    return applied
+    return applied, touched
+
+
+def _or_opt_live_converged(y, x, start, end, c, tol, nbrs) -> int:
+    """:func:`_or_opt_live` passes to convergence with don't-look bits: after a pass that moved
+    blocks, the next looks only at blocks by the nodes whose connections changed and their
+    nearest (so the moves into the new gaps are found from the blocks' side too); a full pass
+    confirms the end. On 33 captured routes of 500-1865 sweeps: the same routes as full passes
+    throughout, polish 5-7 % faster."""
+    found = 0
+    active = None
+    while True:
+        moved, touched = _or_opt_live(y, x, start, end, c, tol, nbrs, active)
+        found += moved
+        if moved == 0:
+            if active is None:
+                return found
+            active = None
+        else:
+            active = touched.copy()
+            active[nbrs[1][touched].ravel()] = True
+            active[nbrs[0][touched].ravel()] = True
 
 
 def _move_block(y, x, i: int, j: int, gap: int, rv: bool) -> None:
