@@ -401,17 +401,9 @@ def _search(
     goal = nodes[1]
     dist_to_goal = np.hypot(nodes[:, 0] - goal[0], nodes[:, 1] - goal[1])
     best = np.full(len(nodes), math.inf)
-    parent = np.full(len(nodes), -1)
-    best[0] = 0.0
-    heap = [(dist_to_goal[0], 0)]
     closed = np.zeros(len(nodes), bool)
-    while heap:
-        _, u = heapq.heappop(heap)
-        if closed[u]:
-            continue
-        if u == 1:
-            return _unwind(nodes, parent)
-        closed[u] = True
+
+    def relax(u: int) -> list[tuple[int, float]]:
         steps = np.hypot(nodes[:, 0] - nodes[u, 0], nodes[:, 1] - nodes[u, 1])
         candidate = best[u] + steps
         if lazy:
@@ -429,11 +421,9 @@ def _search(
             if len(improve):
                 improve = improve[_taut(nodes[improve] - nodes[u], steps[improve],
                                         edges[improve], lengths[improve], edges[u], lengths[u])]
-        for v in improve:
-            best[v] = candidate[v]
-            parent[v] = u
-            heapq.heappush(heap, (candidate[v] + dist_to_goal[v], int(v)))
-    raise _no_path(a, b)
+        return [(int(v), candidate[v]) for v in improve]
+
+    return _astar(a, b, nodes, dist_to_goal, best, closed, relax)
 
 
 def _search_graph(
@@ -465,17 +455,9 @@ def _search_graph(
     # np.hypot as in _search, whose sums and so ties this search repeats bit for bit.
     h = np.hypot(*(nodes - nodes[1]).T).tolist()
     best = [math.inf] * (n + 2)
-    parent = np.full(n + 2, -1)
-    best[0] = 0.0
-    heap = [(h[0], 0)]
     closed = [False] * (n + 2)
-    while heap:
-        _, u = heapq.heappop(heap)
-        if closed[u]:
-            continue
-        if u == 1:
-            return _unwind(nodes, parent)
-        closed[u] = True
+
+    def relax(u: int):
         if u == 0:
             out = from_a
         else:  # b first, as the all-nodes search takes them in index order
@@ -486,9 +468,30 @@ def _search_graph(
         for v, step in out:
             c = here + step
             if not closed[v] and c < best[v] - 1e-9 and c + h[v] <= bound:
-                best[v] = c
-                parent[v] = u
-                heapq.heappush(heap, (c + h[v], v))
+                yield v, c
+
+    return _astar(a, b, nodes, h, best, closed, relax)
+
+
+def _astar(a: XY, b: XY, nodes: np.ndarray, h, best, closed, relax) -> list[XY]:
+    """The A* loop of both searches, from node 0 (a) to node 1 (b) of ``nodes``: ``h`` the
+    estimates, ``best`` and ``closed`` the caller's tables (numpy arrays for the vectorised
+    search, lists for the graph search), ``relax(u)`` the (node, cost) pairs an expansion of u
+    improves, read lazily (each is recorded before the next is asked for)."""
+    parent = np.full(len(nodes), -1)
+    best[0] = 0.0
+    heap = [(h[0], 0)]
+    while heap:
+        _, u = heapq.heappop(heap)
+        if closed[u]:
+            continue
+        if u == 1:
+            return _unwind(nodes, parent)
+        closed[u] = True
+        for v, c in relax(u):
+            best[v] = c
+            parent[v] = u
+            heapq.heappush(heap, (c + h[v], v))
     raise _no_path(a, b)
 
 

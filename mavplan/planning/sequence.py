@@ -1167,50 +1167,14 @@ def _nearest(points: np.ndarray, k: int) -> np.ndarray:
     slack = 1e-9 * h  # cell membership and block edges may round differently
     out = np.empty((m, k), np.intp)
     grid = _BucketGrid(lo, h, nx, ny, order, starts, cols, slack)
-    cells = np.unique(key)
-    settled = np.zeros(cells.size, bool)
-    # r = 2 for all cells at once, in chunks whose distance tables stay a few MB; the cells it
-    # does not settle (too few points around, or a k-th neighbour farther than the block's
-    # edge) widen one by one below. Either way the result is the exact k nearest, ties by
-    # index, so it does not depend on where a cell settles.
-    settled[:] = _nearest_block(grid, cells, k, out)
-    for cell in cells[~settled].tolist():
-        q = order[starts[cell] : starts[cell + 1]]
-        gx, gy = divmod(cell, ny)
-        r = 2
-        while True:
-            x0, x1 = max(gx - r, 0), min(gx + r, nx - 1)
-            y0, y1 = max(gy - r, 0), min(gy + r, ny - 1)
-            # Ascending, so that ties by column are ties by index in _smallest.
-            cand = np.sort(
-                np.concatenate([order[starts[i * ny + y0] : starts[i * ny + y1 + 1]]
-                                for i in range(x0, x1 + 1)])
-            )  # fmt: skip
-            whole = x0 == 0 and y0 == 0 and x1 == nx - 1 and y1 == ny - 1
-            if cand.size >= k or whole:
-                d = None
-                for c in cols:
-                    diff = c[q][:, None] - c[cand][None, :]
-                    diff *= diff
-                    d = diff if d is None else np.add(d, diff, out=d)
-                sel = _smallest(d, k)
-                if whole:
-                    break
-                kth = np.sqrt(d[np.arange(q.size), sel[:, -1]])
-                margin = np.full(q.size, np.inf)
-                qx, qy = cols[0][q], cols[1][q]
-                if x0 > 0:
-                    margin = np.minimum(margin, qx - (lo[0] + x0 * h))
-                if x1 < nx - 1:
-                    margin = np.minimum(margin, lo[0] + (x1 + 1) * h - qx)
-                if y0 > 0:
-                    margin = np.minimum(margin, qy - (lo[1] + y0 * h))
-                if y1 < ny - 1:
-                    margin = np.minimum(margin, lo[1] + (y1 + 1) * h - qy)
-                if (kth < margin - slack).all():
-                    break
-            r += 1
-        out[q] = cand[sel]
+    # All cells at r = 2, then the cells that did not settle (too few points around, or a k-th
+    # neighbour farther than the block's edge) at r = 3, and so on: the whole grid settles every
+    # cell. Each round is one vectorised pass; the result is the exact k nearest, ties by index,
+    # so it does not depend on the round a cell settles in.
+    pending, r = np.unique(key), 2
+    while pending.size:
+        pending = pending[~_nearest_block(grid, pending, k, r, out)]
+        r += 1
     return out
 
 
@@ -1234,14 +1198,16 @@ class _BucketGrid(NamedTuple):
     slack: float
 
 
-def _nearest_block(grid: _BucketGrid, cells: np.ndarray, k: int, out: np.ndarray) -> np.ndarray:
-    """:func:`_nearest`'s first try (r = 2: the 5 x 5 cells around) for many cells at once:
-    each cell's candidates ascending by index as the loop has them (ties by index), padded into
-    a table per group of cells with about as many candidates, distances summed per coordinate
-    in the loop's order (so bit for bit its values). Writes the k nearest of the points of
-    every cell it settles by the loop's rule into ``out``; returns which cells those are."""
+def _nearest_block(
+    grid: _BucketGrid, cells: np.ndarray, k: int, r: int, out: np.ndarray
+) -> np.ndarray:
+    """:func:`_nearest`'s try of the (2r+1)² cells around each of many cells at once: each
+    cell's candidates ascending by index (ties by index in :func:`_smallest`), padded into a
+    table per group of cells with about as many candidates. A cell is settled when its block
+    holds k points and every point's k-th distance is shorter than its distance to the block's
+    outside (or the block is the whole grid); their points' k nearest are written to ``out``.
+    Returns which cells settled."""
     lo, h, nx, ny, order, starts, cols, slack = grid
-    r = 2
     gx, gy = np.divmod(cells, ny)
     x0, x1 = np.maximum(gx - r, 0), np.minimum(gx + r, nx - 1)
     y0, y1 = np.maximum(gy - r, 0), np.minimum(gy + r, ny - 1)

@@ -1,12 +1,12 @@
 """Independent pieces of planning work spread over two processes, with the same results as one.
 
-The machines mavplan plans on have two cores or more, and two stages are lists of independent,
-deterministic calls: the connections between consecutive sweeps (path search) and the candidate
-coverage directions (each fitted in full). :func:`parallel_map` hands every other chunk of such a
-list to a forked child process and computes the rest itself; the child inherits everything in
-memory (no pickling of geometry or closures), so only its results travel back, through a pipe.
-:func:`in_background` runs one call (the visiting sequence) in a child while this process
-prepares what a later stage will need.
+The machines mavplan plans on have two cores or more, and several stages hold lists of
+independent, deterministic calls: the connections between consecutive sweeps (path search), the
+uncovered pieces of coverage completion. :func:`in_background` runs one call in a forked child
+(the visiting sequence, a region's direction fits) while this process does other work; the child
+inherits everything in memory (no pickling of geometry or closures), so only its result travels
+back, through a pipe. :func:`parallel_map` is built on it: the child computes every other chunk
+of a list, this process the rest.
 A caller running other threads (a ground-station GUI, an asyncio loop's executor) is not forked:
 its plan is computed in its own process.
 
@@ -61,66 +61,34 @@ def parallel_map(
     fn: Callable[[T], R], items: Sequence[T], min_items: int = 2, chunk: int = CHUNK
 ) -> list[R]:
     """``[fn(x) for x in items]``, every other ``chunk`` of items computed in a forked child
-    when :func:`worker_count` allows and there are at least ``min_items`` items."""
+    (:func:`in_background`) when :func:`worker_count` allows and there are at least
+    ``min_items`` items."""
     n = len(items)
-    # Forking a process that runs other threads can leave the child holding a lock one of them
-    # held (Python 3.12 warns): a threaded caller plans in this process alone.
-    if worker_count() < 2 or n < max(2, min_items) or threading.active_count() > 1:
+    if not _may_fork() or n < max(2, min_items):  # a bad MAVPLAN_WORKERS raises either way
         return [fn(x) for x in items]
     mine = [i for i in range(n) if (i // chunk) % 2 == 0]
     theirs = [i for i in range(n) if (i // chunk) % 2 == 1]
-    read_end, write_end = os.pipe()
-    try:
-        pid = os.fork()
-    except (OSError, DeprecationWarning):  # no process to spare, or warnings raised as errors
-        os.close(read_end)
-        os.close(write_end)
-        return [fn(x) for x in items]
-    if pid == 0:  # the child: compute its chunks, send them, leave without any cleanup
-        try:
-            signal.signal(signal.SIGINT, signal.SIG_IGN)
-            os.close(read_end)
-            out = []
-            for i in theirs:
-                try:
-                    out.append((i, fn(items[i])))
-                except Exception:  # noqa: BLE001 - the parent recomputes it and raises
-                    pass
-            with os.fdopen(write_end, "wb") as pipe:
-                pipe.write(pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL))
-        finally:
-            os._exit(0)
-    os.close(write_end)
-    results: dict[int, R] = {}
-    received = False
-    try:
-        for i in mine:
+
+    def computed(indices: list[int]) -> dict[int, R]:
+        out = {}
+        for i in indices:
             try:
-                results[i] = fn(items[i])
-            except Exception:  # noqa: BLE001 - raised below, in list order
+                out[i] = fn(items[i])
+            except Exception:  # noqa: BLE001 - computed again below, raising in list order
                 pass
-        with os.fdopen(read_end, "rb") as pipe:
-            data = pipe.read()
-        received = True
-    finally:
-        if not received:  # interrupted: the child's results are not wanted
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-            try:
-                os.close(read_end)
-            except OSError:
-                pass
-        try:
-            os.waitpid(pid, 0)
-        except ChildProcessError:
-            pass
-    try:
-        results.update(pickle.loads(data))
-    except Exception:  # noqa: BLE001 - a child that died mid-way: its items are redone here
-        pass
+        return out
+
+    with in_background(lambda: computed(theirs)) as child:
+        results = computed(mine)
+        results.update(child.result())
     return [results[i] if i in results else fn(items[i]) for i in range(n)]
+
+
+def _may_fork() -> bool:
+    """Whether a second process may be forked now: :func:`worker_count` allows it, and no other
+    thread runs (forking a threaded process can leave the child holding a lock one of them
+    held; Python 3.12 warns): a threaded caller plans in this process alone."""
+    return worker_count() >= 2 and threading.active_count() == 1
 
 
 class Background(Generic[R]):
@@ -134,7 +102,7 @@ class Background(Generic[R]):
         self._fn = fn
         self._pid: int | None = None
         self._fd: int | None = None
-        if worker_count() < 2 or threading.active_count() > 1:
+        if not _may_fork():
             return
         read_end, write_end = os.pipe()
         try:
