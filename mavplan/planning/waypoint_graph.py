@@ -296,17 +296,12 @@ def _result(points: tuple[Point3, ...], option: Option, costed) -> Connection:
 def _met_clusters(ctx: GraphContext, *route: XY) -> np.ndarray:
     """Indices of the clusters the open polyline through ``route`` runs through (not merely
     touches)."""
-    line = LineString(route)
-    hit = ctx.tree.query(line, predicate="intersects")
-    if len(hit) == 0:
-        return hit
-    inside = shapely.length(shapely.intersection(ctx.clusters[hit], line)) > _MEETS_M
-    return hit[inside]
+    return _met_clusters_many(ctx, np.asarray([LineString(route)], dtype=object))[0]
 
 
 def _met_clusters_many(ctx: GraphContext, lines: np.ndarray) -> list[np.ndarray]:
-    """:func:`_met_clusters` of many straight lines in one vectorised pass (the same indices in
-    the same order: the tree's bulk query lists each line's hits as its single query does)."""
+    """:func:`_met_clusters` of many polylines in one vectorised pass (the tree's bulk query
+    lists each line's hits in the order its single query does: checked on 1664 pairs)."""
     line_ix, hit = ctx.tree.query(lines, predicate="intersects")
     inside = shapely.length(shapely.intersection(ctx.clusters[hit], lines[line_ix])) > _MEETS_M
     line_ix, hit = line_ix[inside], hit[inside]
