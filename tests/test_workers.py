@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import time
 
 import pytest
 
@@ -19,10 +20,32 @@ forking = pytest.mark.skipif(
 def test_results_come_back_in_order_and_from_the_child(monkeypatch):
     monkeypatch.setenv(workers.WORKERS_ENV, "2")
     parent = os.getpid()
-    out = parallel_map(lambda x: (x * x, os.getpid()), list(range(100)), chunk=8)
+
+    def square(x: int) -> tuple[int, int]:
+        time.sleep(0.002)  # long enough for the child to start claiming chunks too
+        return x * x, os.getpid()
+
+    out = parallel_map(square, list(range(100)), chunk=8)
     assert [v for v, _ in out] == [x * x for x in range(100)]
     ran_in = {pid for _, pid in out}
-    assert parent in ran_in and len(ran_in) == 2  # every other chunk ran in a forked child
+    assert parent in ran_in and len(ran_in) == 2  # some chunks ran in a forked child
+    # Whole chunks go to one process.
+    assert all(len({pid for _, pid in out[k : k + 8]}) == 1 for k in range(0, 100, 8))
+
+
+@forking
+def test_a_slow_process_takes_fewer_chunks(monkeypatch):
+    """Chunks are claimed as each process gets to them: work the parent finds slow (here: every
+    item it computes) goes mostly to the child."""
+    monkeypatch.setenv(workers.WORKERS_ENV, "2")
+    parent = os.getpid()
+
+    def item(x: int) -> int:
+        time.sleep(0.02 if os.getpid() == parent else 0.002)
+        return os.getpid()
+
+    pids = parallel_map(item, list(range(64)), chunk=4)
+    assert sum(pid == parent for pid in pids) <= 16  # an every-other-chunk split gives it 32
 
 
 @forking
@@ -30,7 +53,7 @@ def test_the_first_failing_item_raises_its_own_error(monkeypatch):
     monkeypatch.setenv(workers.WORKERS_ENV, "2")
 
     def fn(x: int) -> int:
-        if x in (20, 30):  # 20 is in the child's chunk (16-31), 30 too: recomputed here
+        if x in (20, 30):  # whichever process meets them, 20 is the first in list order
             raise PlanningError(f"item {x} failed")
         return x
 
@@ -108,7 +131,6 @@ def test_a_caller_running_threads_is_not_forked(monkeypatch):
 
 @forking
 def test_a_background_call_runs_in_a_child_while_this_process_works(monkeypatch):
-    import time
 
     monkeypatch.setenv(workers.WORKERS_ENV, "2")
     parent = os.getpid()
@@ -148,7 +170,6 @@ def test_one_worker_computes_the_background_call_when_asked(monkeypatch):
 
 @forking
 def test_leaving_early_leaves_no_child_behind(monkeypatch):
-    import time
 
     monkeypatch.setenv(workers.WORKERS_ENV, "2")
     with pytest.raises(KeyboardInterrupt):

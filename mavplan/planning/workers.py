@@ -5,8 +5,8 @@ independent, deterministic calls: the connections between consecutive sweeps (pa
 uncovered pieces of coverage completion. :func:`in_background` runs one call in a forked child
 (the visiting sequence, a region's direction fits) while this process does other work; the child
 inherits everything in memory (no pickling of geometry or closures), so only its result travels
-back, through a pipe. :func:`parallel_map` is built on it: the child computes every other chunk
-of a list, this process the rest.
+back, through a pipe. :func:`parallel_map` is built on it: the two processes claim chunks of a
+list in turn until none are left.
 A caller running other threads (a ground-station GUI, an asyncio loop's executor) is not forked:
 its plan is computed in its own process.
 
@@ -36,6 +36,8 @@ WORKERS_ENV = "MAVPLAN_WORKERS"
 # Consecutive items go to the same process in chunks this long: neighbouring connections meet the
 # same clusters, whose prepared free spaces each process builds once and reuses.
 CHUNK = 16
+# At most this many chunk claims (4 bytes each) wait in a pipe: fewer than its 64 KiB buffer.
+_MAX_CLAIMS = 8192
 # Where a second planning process can be forked at all.
 FORKING = sys.platform.startswith("linux") and hasattr(os, "fork")
 
@@ -60,27 +62,45 @@ def worker_count() -> int:
 def parallel_map(
     fn: Callable[[T], R], items: Sequence[T], min_items: int = 2, chunk: int = CHUNK
 ) -> list[R]:
-    """``[fn(x) for x in items]``, every other ``chunk`` of items computed in a forked child
-    (:func:`in_background`) when :func:`worker_count` allows and there are at least
-    ``min_items`` items."""
+    """``[fn(x) for x in items]``, shared with a forked child (:func:`in_background`) when
+    :func:`worker_count` allows and there are at least ``min_items`` items.
+
+    The two processes claim ``chunk`` consecutive items at a time until none are left: a
+    process whose items turn out cheaper takes more of them, so neither waits long for the
+    other (a fixed every-other-chunk split left the densest 2 km map's parent 0.05-0.09 s
+    behind its child in each shared stage). Which process computes an item does not change
+    its result."""
     n = len(items)
     if not _may_fork() or n < max(2, min_items):  # a bad MAVPLAN_WORKERS raises either way
         return [fn(x) for x in items]
-    mine = [i for i in range(n) if (i // chunk) % 2 == 0]
-    theirs = [i for i in range(n) if (i // chunk) % 2 == 1]
+    chunk = max(chunk, -(-n // _MAX_CLAIMS))
+    starts = range(0, n, chunk)
+    claims, fill = os.pipe()
+    try:
+        # Chunk numbers, 4 bytes each, all written before the fork: a read of 4 bytes from a
+        # pipe is atomic, so each number is claimed by exactly one process.
+        os.write(fill, b"".join(k.to_bytes(4, "little") for k in range(len(starts))))
+        os.close(fill)
+        fill = -1
 
-    def computed(indices: list[int]) -> dict[int, R]:
-        out = {}
-        for i in indices:
-            try:
-                out[i] = fn(items[i])
-            except Exception:  # noqa: BLE001 - computed again below, raising in list order
-                pass
-        return out
+        def claimed() -> dict[int, R]:
+            out = {}
+            while len(number := os.read(claims, 4)) == 4:
+                first = starts[int.from_bytes(number, "little")]
+                for i in range(first, min(first + chunk, n)):
+                    try:
+                        out[i] = fn(items[i])
+                    except Exception:  # noqa: BLE001 - computed again below, in list order
+                        pass
+            return out
 
-    with in_background(lambda: computed(theirs)) as child:
-        results = computed(mine)
-        results.update(child.result())
+        with in_background(claimed) as child:
+            results = claimed()
+            results.update(child.result())
+    finally:
+        os.close(claims)
+        if fill >= 0:
+            os.close(fill)
     return [results[i] if i in results else fn(items[i]) for i in range(n)]
 
 
