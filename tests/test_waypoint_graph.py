@@ -30,6 +30,8 @@ from mavplan.planning.path_search import merged_corners
 from mavplan.planning.problem import LocalObstacle, Problem
 from mavplan.planning.waypoint_graph import (
     CLIMB_MARGIN_M,
+    _deep_inside,
+    _side_routes,
     connection,
     graph_context,
     option_counts,
@@ -355,6 +357,28 @@ def test_endpoint_inside_the_hull_uses_the_visibility_path_for_the_sides():
     assert found.option == "top"
     assert {o for o, _ in found.candidates} == {"top", "visibility"}
     assert_safe(ctx, found)
+
+
+def test_points_deep_in_a_hull_have_no_side_routes_and_points_on_its_ring_have():
+    """The quick test that skips the side routes agrees with building them."""
+    u_shape = Polygon(
+        [(200, 100), (400, 100), (400, 300), (360, 300), (360, 140), (240, 140), (240, 300),
+         (200, 300)]
+    )  # fmt: skip
+    ctx = context([LocalObstacle(u_shape, 120.0)])
+    hull = ctx.hulls[0]
+    far = (300.0, 20.0)
+    ring = shapely.get_coordinates(hull.exterior)[:-1]
+    on_ring = [tuple(v) for v in ring] + [tuple((ring[i] + ring[i + 1]) / 2) for i in range(3)]
+    grid = [(float(x), float(y)) for x in range(180, 430, 7) for y in range(80, 330, 7)]
+    deep = [p for p in grid if _deep_inside(ctx, 0, p, far)]
+    assert 50 < len(deep) < len(grid)
+    assert all(_side_routes(hull, p, far) == [] for p in deep)
+    assert not any(_deep_inside(ctx, 0, p, far) for p in on_ring)
+    # Outside the hull, with the hull in the way to b: a extreme point of the hull of both.
+    behind = [p for p in grid if not hull.buffer(1e-3).covers(Point(p))
+              and LineString([p, far]).crosses(hull)]  # fmt: skip
+    assert behind and all(len(_side_routes(hull, p, far)) == 2 for p in behind)
 
 
 def test_cluster_spaces_prepared_ahead_give_the_connections_built_on_demand():

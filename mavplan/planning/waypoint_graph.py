@@ -69,6 +69,9 @@ CLIMB_MARGIN_M = 0.5
 _MEETS_M = 1e-6
 # Points closer than this are the same point when locating a and b on a hull ring.
 _ON_RING_M = 1e-6
+# A point this far inside a hull's ring is surely not on it (1000 x _ON_RING_M: rounding in
+# the two distance computations cannot tell them apart).
+_DEEP_M = 1e-3
 # Fractions of the distance from a to the D_safe zone at which the climb may end, tried in turn.
 _CLIMB_STARTS = (1.0, 0.5, 0.25, 0.0)
 # Rounds of adding the clusters a route around some clusters runs into (see _around_cluster).
@@ -79,8 +82,9 @@ _AROUND_TRIES = 6
 class GraphContext:
     """What every connection of one plan needs, built once by :func:`graph_context`.
 
-    ``clusters[k]`` is an enlarged keep-out cluster, ``hulls[k]`` its convex hull and ``tops[k]``
-    the height of its tallest member (inf when it holds a no-fly zone or an AOI hole).
+    ``clusters[k]`` is an enlarged keep-out cluster, ``hulls[k]`` its convex hull, ``cores[k]``
+    that hull shrunk by :data:`_DEEP_M` and ``tops[k]`` the height of its tallest member (inf
+    when it holds a no-fly zone or an AOI hole).
     """
 
     problem: Problem
@@ -88,6 +92,7 @@ class GraphContext:
     obstacles: ObstacleSet
     clusters: np.ndarray
     hulls: np.ndarray
+    cores: np.ndarray
     tops: np.ndarray
     tree: STRtree
     boundary: BaseGeometry
@@ -155,6 +160,8 @@ def graph_context(
         np.maximum.at(tops, cluster, member_height[member])
     tops[np.isneginf(tops)] = math.inf  # a cluster whose members were not found: never overfly
     hulls = shapely.convex_hull(clusters) if len(clusters) else np.empty(0, dtype=object)
+    cores = shapely.buffer(hulls, -_DEEP_M, join_style="mitre")
+    shapely.prepare(cores)
     shapely.prepare(clusters)
     boundary = model.boundary.buffer(_ON_RING_M)
     shapely.prepare(boundary)
@@ -164,6 +171,7 @@ def graph_context(
         obstacles=obstacles,
         clusters=clusters,
         hulls=hulls,
+        cores=cores,
         tops=tops,
         tree=tree,
         boundary=boundary,
@@ -240,8 +248,10 @@ def plan_connection(
     found: list[tuple[Option, tuple[Point3, ...]]] = []
     if len(met) == 1:
         k = int(met[0])
-        sides = [(option, _lift(route, a[2], b[2]), route)
-                 for option, route in _side_routes(ctx.hulls[k], a2, b2)]  # fmt: skip
+        sides = [] if _deep_inside(ctx, k, a2, b2) else [
+            (option, _lift(route, a[2], b[2]), route)
+            for option, route in _side_routes(ctx.hulls[k], a2, b2)
+        ]
         if not exhaustive:  # shortest first (stable: left before right on a tie)
             sides.sort(key=lambda side: _length(side[1]))
         for option, points, route in sides:
@@ -309,6 +319,15 @@ def _met_clusters_many(ctx: GraphContext, lines: np.ndarray) -> list[np.ndarray]
     return [hit[bounds[r] : bounds[r + 1]] for r in range(len(lines))]
 
 
+def _deep_inside(ctx: GraphContext, k: int, a2: XY, b2: XY) -> bool:
+    """Whether a or b lies in cluster ``k``'s hull farther than :data:`_DEEP_M` from its ring:
+    then :func:`_side_routes` has none (its routes start and end on the ring), known without
+    building the hull of the hull and a, b. Half of a dense city's blocked connections start or
+    end in a cluster's concave bay (densest 2 km maps: 967 of 1983 one-cluster connections)."""
+    core = ctx.cores[k]
+    return bool(shapely.contains_xy(core, *a2) or shapely.contains_xy(core, *b2))
+
+
 def _side_routes(hull: BaseGeometry, a2: XY, b2: XY) -> list[tuple[Option, list[XY]]]:
     """The taut paths a → b around the convex ``hull``: (``"left"``, …) passes it on the left of
     the directed line a→b, (``"right"``, …) on the right. Empty when a or b is inside the hull.
@@ -349,6 +368,10 @@ def _insert_on_ring(ring: list[XY], p: XY) -> int | None:
 
     Plain floats: a hull ring has a few dozen vertices, fewer than numpy's per-call overhead
     pays for (2014 captured side routes: the same indices, 50 -> 33 us per call)."""
+    try:  # a vertex of the ring (a and b are, where outside the hull and not on an edge)
+        return ring.index(p)  # as the nearest-vertex search below would find it: at 0 m
+    except ValueError:
+        pass
     px, py = p
     nearest, best = 0, math.inf
     for i, (x, y) in enumerate(ring):
