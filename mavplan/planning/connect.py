@@ -526,7 +526,7 @@ def _visible_mask(space: FreeSpace, origin: np.ndarray, targets: np.ndarray) -> 
     coords = np.empty((len(targets), 2, 2))
     coords[:, 0] = origin
     coords[:, 1] = targets
-    same = np.all(targets == origin, axis=1)
+    same = (targets[:, 0] == origin[0]) & (targets[:, 1] == origin[1])
     coords[same, 1] += 1e-9  # a zero-length line is invalid; the node itself is masked later
     return segments_free(space, shapely.linestrings(coords))
 

@@ -450,9 +450,11 @@ def _around_cluster(ctx: GraphContext, k: int, a: Point3, b: Point3) -> tuple[Po
             # is a free path of the region: no shortest path is longer, so the search need not
             # look farther.
             ring = ctx.clusters[k].exterior
-            pa, pb = shapely.Point(a[:2]), shapely.Point(b[:2])
-            along = abs(ring.project(pa) - ring.project(pb))
-            bound = min(along, ring.length - along) + ring.distance(pa) + ring.distance(pb) + 1e-3
+            ends = shapely.points([a[:2], b[:2]])
+            (at_a, at_b), (off_a, off_b) = (shapely.line_locate_point(ring, ends).tolist(),
+                                            shapely.distance(ring, ends).tolist())  # fmt: skip
+            along = abs(at_a - at_b)
+            bound = min(along, ring.length - along) + off_a + off_b + 1e-3
         try:
             # No endpoint tests: the region contains the free space, where a and b are (from
             # a point in an obstacle, nothing is visible: no path, as with the tests).
