@@ -91,7 +91,7 @@ def test_a_city_plans_the_same_in_one_process_and_in_two(monkeypatch, planner):
     from mavplan.planning.path_search import PARALLEL_CONNECTIONS
     from mavplan.planning.problem import LocalObstacle, Problem
 
-    rng = np.random.default_rng(7)
+    rng = np.random.default_rng(8)  # a city whose path turns two spot sweeps in a row
     towers = []
     for _ in range(220):
         x, y = rng.uniform(0, 1400, 2)
@@ -110,6 +110,15 @@ def test_a_city_plans_the_same_in_one_process_and_in_two(monkeypatch, planner):
         plans[count] = get_planner(planner).plan(problem)
     assert sum(leg.kind == "sweep" for leg in plans["1"].legs) >= PARALLEL_CONNECTIONS
     assert [(leg.kind, leg.points) for leg in plans["2"].legs] == [
+        (leg.kind, leg.points) for leg in plans["1"].legs
+    ]
+    # Connections planned ahead (turns settled, corners merged block by block) are those the
+    # path would plan one by one as it is assembled.
+    from mavplan.planning import path_search
+
+    monkeypatch.setattr(path_search, "PARALLEL_CONNECTIONS", 10**9)
+    one_by_one = get_planner(planner).plan(problem)
+    assert [(leg.kind, leg.points) for leg in one_by_one.legs] == [
         (leg.kind, leg.points) for leg in plans["1"].legs
     ]
 

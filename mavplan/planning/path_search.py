@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -138,8 +138,10 @@ def build_path(
     known, known_turns = (
         ({}, {})
         if fixed_wing
-        else planned_ahead(problem.home, sweeps, turns, space, connector, z, prime)
-    )
+        else planned_ahead(problem.home, sweeps, turns, space, connector, z, prime,
+                           finish=lambda routes: merged_routes(problem, routes, space))
+    )  # fmt: skip
+    finished: set[int] = set()  # legs whose corners planned_ahead merged already
 
     def go_to(target: XY) -> tuple[Point3, ...]:
         nonlocal here
@@ -161,10 +163,17 @@ def build_path(
             if lead != a:
                 legs.append(Leg(_lift([lead, a], z), "lead_in"))
         elif turns[k]:
-            turned = known_turns.get((here, a))
-            route, a, b = turned if turned is not None else _turned(space, go_to(a), a, b, z)
+            turned = known_turns.pop((here, a), None)
+            if turned is not None:
+                known.pop((here, a), None)  # the unturned route, not flown
+                finished.add(len(legs))
+                route, a, b = turned
+            else:
+                route, a, b = _turned(space, go_to(a), a, b, z)
             add_connection(route)
         else:
+            if (here, a) in known:
+                finished.add(len(legs))
             add_connection(go_to(a))
         legs.append(Leg(_lift([a, b], z), "sweep"))
         here = b
@@ -173,12 +182,14 @@ def build_path(
             if over != b:
                 legs.append(Leg(_lift([b, over], z), "overshoot"))
             here = over
+    if (here, problem.home) in known:
+        finished.add(len(legs))
     add_connection(go_to(problem.home))
     if fixed_wing:
         # A fixed wing rounds each corner on its turn radius, cutting inside it: several small
         # bends keep it closer to the planned line than one sharp merged corner would.
         return tuple(legs)
-    return merged_corners(problem, tuple(legs), space)
+    return merged_corners(problem, tuple(legs), space, skip=finished)
 
 
 def _turned(
@@ -204,15 +215,20 @@ def planned_ahead(
     connector: Connector,
     z: float,
     prime: Callable[[list[tuple[XY, XY]]], None] | None = None,
+    finish: Callable[[list[tuple[Point3, ...]]], list[tuple[Point3, ...]]] | None = None,
 ) -> tuple[dict[tuple[XY, XY], tuple[Point3, ...]], dict[tuple[XY, XY], tuple]]:
     """The connections home → first sweep → … → last sweep → home (multirotor), planned before
     the path is assembled, in two processes when there are :data:`PARALLEL_CONNECTIONS` or more
     (:func:`.workers.parallel_map`: the same routes as one process plans): (here, there) →
     route. The connection into a turnable sweep also settles the turn (here, start) →
     :func:`_turned`'s result, and the connection on from the turned sweep's new end is planned
-    with it. A connection that fails here is left out: the path's own call raises. ``prime``
-    (see :func:`build_path`) gets all pairs at once when there are fewer, else each block of
-    :data:`.workers.CHUNK` in the process that plans it."""
+    with it (and turned too when it leads into a turnable sweep: every route planned here into
+    one has its turn settled from the route as planned, before ``finish``). A connection that
+    fails here is left out: the path's own call raises. ``prime`` (see :func:`build_path`) gets
+    all pairs at once when there are fewer, else each block of :data:`.workers.CHUNK` in the
+    process that plans it. ``finish`` is given each block's routes (turned ones as turned) once
+    they are planned and returns them as the path flies them (:func:`merged_routes`: corners
+    merged in both processes, instead of in one batch after all of them)."""
     stops = [home, *(p for sweep in sweeps for p in sweep), home]
     pairs = [((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
              for a, b in zip(stops[::2], stops[1::2])]  # fmt: skip
@@ -238,15 +254,24 @@ def planned_ahead(
             out.append((True, (here, there), turned))
             _, start, end = turned
             if start != there:  # the next connection leaves from the new end
-                after = route(end, pairs[k + 1][1])
+                following = pairs[k + 1][1]
+                after = route(end, following)
                 if after is not None:
-                    out.append((False, (end, pairs[k + 1][1]), after))
+                    out.append((False, (end, following), after))
+                    if k + 1 < len(sweeps) and turns[k + 1]:  # turned as build_path would
+                        again = _turned(space, after, following, sweeps[k + 1][1], z)
+                        out.append((True, (end, following), again))
         return out
 
     def plan_block(block: range) -> list[tuple[bool, tuple[XY, XY], tuple]]:
         if prime is not None:
             prime(pairs[block.start : block.stop])
-        return [item for k in block for item in plan(k)]
+        items = [item for k in block for item in plan(k)]
+        if finish is None:
+            return items
+        done = finish([value[0] if is_turn else value for is_turn, _, value in items])
+        return [(is_turn, key, (route, *value[1:]) if is_turn else route)
+                for (is_turn, key, value), route in zip(items, done)]  # fmt: skip
 
     blocks = [range(b, min(b + CHUNK, len(pairs))) for b in range(0, len(pairs), CHUNK)]
     routes: dict[tuple[XY, XY], tuple[Point3, ...]] = {}
@@ -261,26 +286,41 @@ def merged_corners(
     problem: Problem,
     legs: tuple[Leg, ...],
     space: FreeSpace,
+    skip: Collection[int] = (),
 ) -> tuple[Leg, ...]:
-    """The connection legs flown at survey altitude with their rounded bends merged into single
-    corners (:func:`.connect.merge_corners`, each merge adding at most
-    :data:`.connect.CORNER_MERGE_FRACTION` × D_safe), all legs of the path in one batch.
-    The new stretches are tested against the 2D flight space only: at survey altitude that
-    keeps the clearance rule by construction (:func:`assemble_plan` checks the whole path)."""
-    z = problem.altitude
-    bent = [k for k, leg in enumerate(legs)
-            if leg.kind == "connection" and len(leg.points) >= 4
-            and all(p[2] == z for p in leg.points)]  # fmt: skip
-    if not bent:
-        return legs
-    flat = [[p[:2] for p in legs[k].points] for k in bent]
-    allowance = CORNER_MERGE_FRACTION * problem.vehicle.d_safe
-    routes = merge_corners(space, flat, allowance)
+    """The connection legs (but those whose index is in ``skip``) as :func:`merged_routes`
+    merges them, all in one batch."""
+    picked = [k for k, leg in enumerate(legs) if leg.kind == "connection" and k not in skip]
+    routes = merged_routes(problem, [legs[k].points for k in picked], space)
     out = list(legs)
-    for k, route in zip(bent, routes):
-        if len(route) < len(legs[k].points):
-            out[k] = Leg(_lift(route, z), "connection")
+    for k, route in zip(picked, routes):
+        if route is not legs[k].points:
+            out[k] = Leg(route, "connection")
     return tuple(out)
+
+
+def merged_routes(
+    problem: Problem, routes: Sequence[tuple[Point3, ...]], space: FreeSpace
+) -> list[tuple[Point3, ...]]:
+    """Connection routes flown at survey altitude with their rounded bends merged into single
+    corners (:func:`.connect.merge_corners`, each merge adding at most
+    :data:`.connect.CORNER_MERGE_FRACTION` × D_safe), in one batch; the other routes, and
+    those with nothing to merge, are returned as they are (the same objects).
+    The new stretches are tested against the 2D flight space only: at survey altitude that
+    keeps the clearance rule by construction (:func:`assemble_plan` checks the whole path).
+    Each route's result depends on that route alone, so batches of any size give the same."""
+    z = problem.altitude
+    bent = [k for k, route in enumerate(routes)
+            if len(route) >= 4 and all(p[2] == z for p in route)]  # fmt: skip
+    out = list(routes)
+    if not bent:
+        return out
+    flat = [[p[:2] for p in routes[k]] for k in bent]
+    allowance = CORNER_MERGE_FRACTION * problem.vehicle.d_safe
+    for k, route in zip(bent, merge_corners(space, flat, allowance)):
+        if len(route) < len(routes[k]):
+            out[k] = _lift(route, z)
+    return out
 
 
 def _pointed_from(space: FreeSpace, here: XY, a: XY, b: XY) -> tuple[XY, XY]:

@@ -82,9 +82,8 @@ _AROUND_TRIES = 6
 class GraphContext:
     """What every connection of one plan needs, built once by :func:`graph_context`.
 
-    ``clusters[k]`` is an enlarged keep-out cluster, ``hulls[k]`` its convex hull, ``cores[k]``
-    that hull shrunk by :data:`_DEEP_M` and ``tops[k]`` the height of its tallest member (inf
-    when it holds a no-fly zone or an AOI hole).
+    ``clusters[k]`` is an enlarged keep-out cluster, ``hulls[k]`` its convex hull and ``tops[k]``
+    the height of its tallest member (inf when it holds a no-fly zone or an AOI hole).
     """
 
     problem: Problem
@@ -92,7 +91,6 @@ class GraphContext:
     obstacles: ObstacleSet
     clusters: np.ndarray
     hulls: np.ndarray
-    cores: np.ndarray
     tops: np.ndarray
     tree: STRtree
     boundary: BaseGeometry
@@ -106,6 +104,8 @@ class GraphContext:
     # The clusters a blocked straight connection runs through, found in the same batch:
     # pair -> cluster indices (:func:`_met_clusters`).
     met: dict = field(default_factory=dict)
+    # Hull k shrunk by _DEEP_M, prepared, built when first needed (:func:`_deep_inside`).
+    cores: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -160,8 +160,6 @@ def graph_context(
         np.maximum.at(tops, cluster, member_height[member])
     tops[np.isneginf(tops)] = math.inf  # a cluster whose members were not found: never overfly
     hulls = shapely.convex_hull(clusters) if len(clusters) else np.empty(0, dtype=object)
-    cores = shapely.buffer(hulls, -_DEEP_M, join_style="mitre")
-    shapely.prepare(cores)
     shapely.prepare(clusters)
     boundary = model.boundary.buffer(_ON_RING_M)
     shapely.prepare(boundary)
@@ -171,7 +169,6 @@ def graph_context(
         obstacles=obstacles,
         clusters=clusters,
         hulls=hulls,
-        cores=cores,
         tops=tops,
         tree=tree,
         boundary=boundary,
@@ -324,7 +321,10 @@ def _deep_inside(ctx: GraphContext, k: int, a2: XY, b2: XY) -> bool:
     then :func:`_side_routes` has none (its routes start and end on the ring), known without
     building the hull of the hull and a, b. Half of a dense city's blocked connections start or
     end in a cluster's concave bay (densest 2 km maps: 967 of 1983 one-cluster connections)."""
-    core = ctx.cores[k]
+    core = ctx.cores.get(k)
+    if core is None:
+        core = ctx.cores[k] = shapely.buffer(ctx.hulls[k], -_DEEP_M, join_style="mitre")
+        shapely.prepare(core)
     return bool(shapely.contains_xy(core, *a2) or shapely.contains_xy(core, *b2))
 
 
