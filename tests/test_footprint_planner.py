@@ -222,6 +222,26 @@ def test_band_pieces_scanned_at_once_give_the_lines_one_at_a_time(seed):
     assert at_once == one_by_one
 
 
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_scanlines_at_once_give_the_intervals_line_by_line(seed):
+    """The direction estimate scans all band lines of a region in one pass: the same interval
+    lengths, in the same order, as scanning the lines one by one (holes, lines through
+    vertices, lines missing the region)."""
+    from mavplan.planning import sweep_fitting as sf
+
+    rng = np.random.default_rng(seed)
+    region = box(0, 0, 500, 300)
+    for _ in range(10):
+        x, y = rng.uniform(0, 480, 2)
+        region = region.difference(affinity.rotate(box(x, y, x + 30, y + 25), rng.uniform(0, 90)))
+    edges = sf.rotated_edges(sf.ring_segments(region), rng.uniform(0, math.pi))
+    ys = np.sort(np.concatenate([rng.uniform(-400, 600, 40), edges[:5, 1], [edges[:, 1].min()]]))
+    x_lo, x_hi = -700.0, 700.0
+    one_by_one = [b - a for y in ys for a, b in sf.scan_intervals(edges, float(y), x_lo, x_hi)]
+    assert sf.scan_interval_lengths(edges, ys, x_lo, x_hi).tolist() == one_by_one
+
+
 @pytest.mark.parametrize("seed", [0, 1])
 def test_a_completion_rounds_remainder_piece_by_piece_is_the_remainder_of_the_union(seed):
     """Each uncovered piece less the strips over it is what the union of the pieces less the

@@ -61,7 +61,7 @@ from .sweep_fitting import (
     fit_band_sweeps,
     ring_segments,
     rotated_edges,
-    scan_intervals,
+    scan_interval_lengths,
     sweep_key,
 )
 from .waypoint_graph import (
@@ -288,9 +288,7 @@ def estimated_direction_cost(
     miny, maxy = float(e[:, 1].min()), float(e[:, 3].max())
     n_bands = max(1, math.ceil((maxy - miny) / spacing - 1e-9))
     ys = miny + ((maxy - miny) - (n_bands - 1) * spacing) / 2 + spacing * np.arange(n_bands)
-    lengths = np.asarray(
-        [b - a for y in ys for a, b in scan_intervals(e, float(y), minx - 1, maxx + 1)]
-    )
+    lengths = scan_interval_lengths(e, ys, minx - 1, maxx + 1)
     lengths = lengths[lengths > 0]
     sweeps = len(lengths)
     length = float(np.maximum(lengths - 2 * reach, 1.0).sum())

@@ -194,6 +194,34 @@ def scan_intervals(edges: np.ndarray, y: float, x_lo: float, x_hi: float) -> lis
     return list(zip(lo[keep].tolist(), hi[keep].tolist()))
 
 
+def scan_interval_lengths(
+    edges: np.ndarray, ys: np.ndarray, x_lo: float, x_hi: float
+) -> np.ndarray:
+    """The lengths of :func:`scan_intervals` at every height of ``ys`` (ascending), line by
+    line and left to right, in one vectorised pass: each edge is paired with the lines its
+    half-open y-range holds (two binary searches), so the crossings are those of the per-line
+    test, computed by the same formula."""
+    first = np.searchsorted(ys, edges[:, 1], "left")  # first line with y >= the edge's y0
+    stop = np.searchsorted(ys, edges[:, 3], "left")  # first line with y >= its y1
+    counts = np.maximum(stop - first, 0)
+    owner = np.repeat(np.arange(len(edges)), counts)
+    offset = np.arange(len(owner)) - np.repeat(np.cumsum(counts) - counts, counts)
+    line = np.repeat(first, counts) + offset
+    e = edges[owner]
+    y = ys[line]
+    xs = e[:, 0] + (y - e[:, 1]) * (e[:, 2] - e[:, 0]) / (e[:, 3] - e[:, 1])
+    order = np.lexsort((xs, line))
+    xs, line = xs[order], line[order]
+    rank = np.arange(len(line)) - np.searchsorted(line, line)  # pair crossings 0-1, 2-3, …
+    k = np.flatnonzero(rank % 2 == 0)
+    k = k[k + 1 < len(line)]
+    k = k[line[k + 1] == line[k]]
+    lo = np.clip(xs[k], x_lo, x_hi)
+    hi = np.clip(xs[k + 1], x_lo, x_hi)
+    keep = hi - lo > 1e-9
+    return hi[keep] - lo[keep]
+
+
 def _clip(geom: BaseGeometry, strip: Polygon) -> BaseGeometry:
     try:
         return shapely.make_valid(shapely.clip_by_rect(geom, *strip.bounds))
