@@ -65,6 +65,7 @@ from .sweep_fitting import (
     sweep_key,
 )
 from .waypoint_graph import (
+    GraphContext,
     connection,
     graph_context,
     prepare_cluster_spaces,
@@ -168,16 +169,29 @@ def plan_footprint_sweeps(
         raise PlanningError("no sweep fits in the free space; lower the altitude or --dsafe")
     lap("sweep_fitting")
 
-    space = free_space(fs.flight)
-    obstacles = obstacle_set(problem_obstacles(modelled), problem.vehicle.d_safe)
-    ctx = graph_context(modelled, space, obstacles, model=fs)
-    lap("waypoint_graph_setup")
+    def setup() -> GraphContext:
+        space = free_space(fs.flight)
+        obstacles = obstacle_set(problem_obstacles(modelled), problem.vehicle.d_safe)
+        return graph_context(modelled, space, obstacles, model=fs)
 
-    meanwhile = None
     if len(sweeps) >= PARALLEL_CONNECTIONS and not problem.vehicle.is_fixed_wing:
+        # A large survey: the waypoint graph is set up, and its cluster spaces built, while the
+        # visiting sequence is computed in a second process (its time is in "sequence").
         ends = np.asarray(sweeps, float).reshape(-1, 2)
-        meanwhile = partial(prepare_cluster_spaces, ctx, ends)
-    ordered = _visiting_sequence(problem, config, bands, sweeps, fs, meanwhile)
+        built: list[GraphContext] = []
+
+        def meanwhile(ready: Callable[[], bool]) -> None:
+            built.append(setup())
+            prepare_cluster_spaces(built[0], ends, ready)
+
+        lap("waypoint_graph_setup")
+        ordered = _visiting_sequence(problem, config, bands, sweeps, fs, meanwhile)
+        ctx = built[0]
+    else:
+        ctx = setup()
+        lap("waypoint_graph_setup")
+        ordered = _visiting_sequence(problem, config, bands, sweeps, fs)
+    space = ctx.space
     turnable_in_order = [sweep_key(s) in turnable for s in ordered]
     lap("sequence")
 
