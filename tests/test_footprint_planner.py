@@ -242,6 +242,22 @@ def test_scanlines_at_once_give_the_intervals_line_by_line(seed):
     assert sf.scan_interval_lengths(edges, ys, x_lo, x_hi).tolist() == one_by_one
 
 
+def test_a_band_line_gives_each_sweep_the_free_intervals_it_reaches():
+    from mavplan.planning import sweep_fitting as sf
+
+    rng = np.random.default_rng(3)
+    region = box(0, 0, 900, 100)
+    for x in rng.uniform(0, 880, 25):
+        region = region.difference(box(x, 20, x + rng.uniform(2, 15), 80))
+    cutter = sf.LineCutter(region, -10.0, 910.0)
+    cut = cutter.intervals(50.0)
+    assert len(cut) > 10
+    for lo, hi in rng.uniform(-20, 920, (200, 2)):
+        lo, hi = min(lo, hi), max(lo, hi)
+        assert cutter.meeting(50.0, lo, hi) == [(a, b) for a, b in cut if b >= lo and a <= hi]
+    assert cutter.meeting(50.0, *cut[3]) == [cut[3]]  # touching ends count
+
+
 @pytest.mark.parametrize("seed", [0, 1])
 def test_a_completion_rounds_remainder_piece_by_piece_is_the_remainder_of_the_union(seed):
     """Each uncovered piece less the strips over it is what the union of the pieces less the

@@ -11,6 +11,7 @@ sweep is clipped to the flight space, so no sweep enters an obstacle's D_safe zo
 
 from __future__ import annotations
 
+import bisect
 import math
 from typing import NamedTuple
 
@@ -87,7 +88,7 @@ def fit_band_sweeps(
                 if hi - lo < MIN_SWEEP_M:
                     mid = (x0 + x1) / 2
                     lo, hi = mid - MIN_SWEEP_M / 2, mid + MIN_SWEEP_M / 2
-                for f0, f1 in free_lines.intervals(y):
+                for f0, f1 in free_lines.meeting(y, lo, hi):
                     a, b = max(lo, f0), min(hi, f1)
                     if b - a >= MIN_SWEEP_M - 1e-9:
                         sweeps.append((y, a, b))
@@ -114,6 +115,7 @@ class LineCutter:
         self.edges = ring_edges(region)
         self.x_lo, self.x_hi = x_lo, x_hi
         self.cache: dict[float, list[Interval]] = {}
+        self.ends: dict[float, list[float]] = {}  # the intervals' right ends, for bisection
         e = self.edges
         n_bins = max(1, min(1024, len(e) // 8))
         self.y0 = float(e[:, 1].min()) if len(e) else 0.0
@@ -140,8 +142,23 @@ class LineCutter:
         if y not in self.cache:
             k = int(self._bin(np.asarray(y)))
             near = self.edges[self.members[self.indptr[k] : self.indptr[k + 1]]]
-            self.cache[y] = scan_intervals(near, y, self.x_lo, self.x_hi)
+            found = scan_intervals(near, y, self.x_lo, self.x_hi)
+            self.cache[y] = found
+            self.ends[y] = [x1 for _, x1 in found]
         return self.cache[y]
+
+    def meeting(self, y: float, lo: float, hi: float) -> list[Interval]:
+        """The :meth:`intervals` at height y that reach [lo, hi] (x1 >= lo and x0 <= hi), in
+        order: a band line of a dense city is cut into dozens of intervals, and each of its
+        pieces' sweeps meets one or two (the intervals are sorted and disjoint, so those with
+        x1 >= lo start at a bisection)."""
+        found = self.intervals(y)
+        out = []
+        for k in range(bisect.bisect_left(self.ends[y], lo), len(found)):
+            if found[k][0] > hi:
+                break
+            out.append(found[k])
+        return out
 
 
 def ring_segments(geom: BaseGeometry) -> np.ndarray:
