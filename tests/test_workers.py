@@ -187,3 +187,41 @@ def test_leaving_early_leaves_no_child_behind(monkeypatch):
             raise KeyboardInterrupt
     with pytest.raises(ChildProcessError):  # killed and reaped, not left running
         os.waitpid(pid, os.WNOHANG)
+
+
+def test_the_collector_is_paused_while_planning_and_restored_after(monkeypatch):
+    import gc
+
+    from mavplan.planning import footprint_sweep
+
+    seen = []
+    real = footprint_sweep.extract_free_space
+
+    def spy(problem):
+        seen.append(gc.isenabled())
+        return real(problem)
+
+    monkeypatch.setattr(footprint_sweep, "extract_free_space", spy)
+    from shapely.geometry import box
+
+    from mavplan.camera import footprint_imaging
+    from mavplan.model import Vehicle
+    from mavplan.planners import get_planner
+    from mavplan.planning.problem import LocalObstacle, Problem
+
+    problem = Problem(box(0, 0, 300, 200), (), (0.0, 0.0), footprint_imaging(40, 30, 60, 20, 70),
+                      Vehicle(), 0)  # fmt: skip
+    assert gc.isenabled()
+    get_planner("mavplan").plan(problem)
+    assert seen == [False] and gc.isenabled()
+    gc.disable()  # a caller that runs without it gets it back off
+    try:
+        get_planner("mavplan").plan(problem)
+        assert not gc.isenabled()
+    finally:
+        gc.enable()
+    covered = Problem(box(0, 0, 300, 200), (LocalObstacle(box(-20, -20, 320, 220), 500.0),),
+                      (0.0, 0.0), footprint_imaging(40, 30, 60, 20, 70), Vehicle(), 0)  # fmt: skip
+    with pytest.raises(PlanningError, match="nothing left to survey"):
+        get_planner("mavplan").plan(covered)
+    assert gc.isenabled()  # back on after a failed plan too

@@ -71,7 +71,7 @@ from .waypoint_graph import (
     prepare_cluster_spaces,
     prime_straight,
 )
-from .workers import in_background
+from .workers import collector_paused, in_background
 
 XY = tuple[float, float]
 Segment = tuple[XY, XY]
@@ -137,6 +137,7 @@ class FootprintSweepPlanner:
         return plan_footprint_sweeps(problem, self.config, self.name)
 
 
+@collector_paused()
 def plan_footprint_sweeps(
     problem: Problem, config: SweepPlannerConfig = DEFAULT, name: str = "mavplan"
 ) -> Plan:

@@ -18,13 +18,15 @@ work runs in this process alone.
 
 from __future__ import annotations
 
+import gc
 import os
 import pickle
 import select
 import signal
 import sys
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from typing import Generic, TypeVar
 
 from ..errors import InputError
@@ -191,3 +193,25 @@ def in_background(fn: Callable[[], R]) -> Background[R]:
     """Start ``fn()`` in a forked child (see :class:`Background`); use as a context manager so
     that a caller interrupted before :meth:`Background.result` leaves no child behind."""
     return Background(fn)
+
+
+@contextmanager
+def collector_paused() -> Iterator[None]:
+    """CPython's cyclic garbage collector paused while a plan is computed (a decorator of the
+    planners' entry points), then back as it was.
+
+    Planning allocates millions of short-lived points, tuples and arrays and almost no reference
+    cycles (a whole densest 2 km plan leaves ~300 objects in cycles; the same peak memory either
+    way, 67 MB there and 179 MB at 5 x 5 km), yet the collector walks every live container
+    each time its allocation counters trip, and in a forked child (:func:`in_background`) that
+    walk writes to every inherited object, copying pages the child would otherwise share with
+    this process. Paused, the 5 densest 2 km maps planned 5-9 % faster (three alternating runs
+    of each). Reference counting still frees all that is not in a cycle; the few cycles left are
+    collected once the collector is back."""
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
