@@ -440,6 +440,44 @@ def test_merge_corners_takes_the_mitre_point_only_where_it_is_free_and_cheap():
     assert merge_corners(open_space, [bend], 3.0, veto) == [bend]
 
 
+def _merge_one_by_one(space, routes, max_added):
+    """merge_corners as first written: one merge per route per round, each tested alone."""
+    from mavplan.planning.connect import _mitre, is_free
+
+    out = []
+    for route in routes:
+        route, i = [tuple(map(float, p)) for p in route], 1
+        while i + 2 < len(route):
+            corner = _mitre(route[i - 1], route[i], route[i + 1], route[i + 2])
+            added = (math.dist(route[i], corner) + math.dist(corner, route[i + 1])
+                     - math.dist(route[i], route[i + 1])) if corner else math.inf  # fmt: skip
+            if added <= max_added and is_free(space, route[i], corner) and is_free(
+                space, corner, route[i + 1]
+            ):
+                route[i : i + 2] = [corner]
+            else:
+                i += 1
+        out.append(route)
+    return out
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_corners_merged_in_chains_are_those_merged_one_at_a_time(seed):
+    """Rounded corners (many bends) around towers, some mitre points blocked by a neighbour."""
+    rng = np.random.default_rng(seed)
+    towers = [box(x, y, x + 30, y + 30) for x, y in rng.uniform(20, 350, (6, 2))]
+    space = free_space(box(-50, -50, 450, 450).difference(shapely.union_all(towers)))
+    routes = []
+    for tower in towers:
+        ring = shapely.get_coordinates(tower.buffer(rng.uniform(3, 12), quad_segs=4).exterior)
+        k = int(rng.integers(0, len(ring) - 8))
+        routes.append([tuple(p) for p in ring[k : k + int(rng.integers(4, 9))]])
+    for max_added in (0.5, 3.0, 50.0):
+        one_by_one = _merge_one_by_one(space, routes, max_added)
+        assert merge_corners(space, routes, max_added) == one_by_one
+
+
 def test_side_blocked_by_a_neighbour_is_not_taken():
     # The north detour's first tangent would cross a second tower (a cluster of its own, clear of
     # the straight line); too tall to climb over, so only south remains.

@@ -302,43 +302,60 @@ def merge_corners(
     corner keeps at least D_safe from the obstacle, and a vehicle that cuts the corner (waypoint
     acceptance, trajectory smoothing) cuts back towards the zone's boundary instead of into it.
 
-    Per route, bends are merged left to right, a new corner trying the next bend too. A merge
-    only adds the two stretches from the old bends to the mitre point (the rest of the new legs
-    is the old legs), so only those are tested, every route's pending stretches in one
-    vectorised call per step.
+    Per route, bends are merged left to right, a new corner trying the next bend too; a merge
+    whose stretches are not free is skipped and the next bend tried. Which merges come next
+    depends on the free-space tests only through those skips, so each round takes every
+    route's whole chain of merges as if all passed, tests all their stretches (only the two from
+    the old bends to the mitre point are new: the rest of the new legs is the old legs) in one
+    vectorised call, and keeps each chain up to its first failure: the same corners as testing
+    merge by merge, in about two rounds instead of one per merge (a rounded D_safe corner is
+    five or six merges).
     """
     pts = [[(float(p[0]), float(p[1])) for p in route] for route in routes]
     at = [1] * len(pts)
     active = [r for r in range(len(pts)) if len(pts[r]) >= 4]
     while active:
-        pending: list[tuple[int, XY]] = []
+        chains: list[tuple[int, list[tuple[int, XY]]]] = []
+        stretches: list[tuple[XY, XY]] = []
         for r in active:
-            route, i = pts[r], at[r]
+            route, i = list(pts[r]), at[r]
+            chain: list[tuple[int, XY]] = []
             while i + 2 < len(route):
                 corner = _mitre(route[i - 1], route[i], route[i + 1], route[i + 2])
                 if corner is not None and (
                     math.dist(route[i], corner) + math.dist(corner, route[i + 1])
                     - math.dist(route[i], route[i + 1]) <= max_added
                 ):  # fmt: skip
-                    pending.append((r, corner))
-                    break
-                i += 1
+                    chain.append((i, corner))
+                    stretches += [(route[i], corner), (corner, route[i + 1])]
+                    route[i : i + 2] = [corner]  # as if merged: the next try is from it
+                else:
+                    i += 1
             at[r] = i
-        if not pending:
+            if chain:
+                chains.append((r, chain))
+        if not chains:
             break
-        stretches = np.asarray([[[pts[r][at[r]], c], [c, pts[r][at[r] + 1]]] for r, c in pending])
-        flat = stretches.reshape(-1, 2, 2)
+        flat = np.asarray(stretches, float)
         ok = segments_free(space, shapely.linestrings(flat))
         if stretches_ok is not None and ok.any():
             rows = np.flatnonzero(ok)
             ok[rows] = stretches_ok(flat[rows])
-        ok = ok.reshape(-1, 2).all(axis=1)
-        for (r, corner), merged in zip(pending, ok.tolist()):
-            if merged:  # the new corner may merge with the next bend too: stay at it
-                pts[r][at[r] : at[r] + 2] = [corner]
-            else:
-                at[r] += 1
-        active = [r for r, _ in pending if at[r] + 2 < len(pts[r])]
+        passed = ok.reshape(-1, 2).all(axis=1).tolist()
+        active = []
+        k = 0
+        for r, chain in chains:
+            kept = 0
+            while kept < len(chain) and passed[k + kept]:
+                kept += 1
+            route = pts[r]
+            for i, corner in chain[:kept]:
+                route[i : i + 2] = [corner]
+            if kept < len(chain):  # a merge that failed: skip that bend, go on after it
+                at[r] = chain[kept][0] + 1
+                if at[r] + 2 < len(route):
+                    active.append(r)
+            k += len(chain)
     return pts
 
 
