@@ -242,6 +242,18 @@ def test_scanlines_at_once_give_the_intervals_line_by_line(seed):
     assert sf.scan_interval_lengths(edges, ys, x_lo, x_hi).tolist() == one_by_one
 
 
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10_000), deg=st.floats(-360, 360))
+def test_rotated_bounds_are_those_of_the_rotated_geometry(seed, deg):
+    from mavplan.planning import sweep_fitting as sf
+
+    rng = np.random.default_rng(seed)
+    piece = Polygon(rng.uniform(-3000, 3000, (int(rng.integers(3, 12)), 2))).convex_hull
+    for angle in (deg, 0.0, 90.0, -90.0, 180.0):
+        rotated = affinity.rotate(piece, angle, origin=(0, 0))
+        assert sf.rotated_bounds(piece, angle) == rotated.bounds
+
+
 def test_a_band_line_gives_each_sweep_the_free_intervals_it_reaches():
     from mavplan.planning import sweep_fitting as sf
 

@@ -161,6 +161,23 @@ class LineCutter:
         return out
 
 
+def rotated_bounds(geom: BaseGeometry, deg: float) -> tuple[float, float, float, float]:
+    """``affinity.rotate(geom, deg, origin=(0, 0)).bounds`` without building the rotated
+    geometry: the same products and sums on the coordinates (shapely's 2D affine transform,
+    its near-zero sine and cosine set to 0), so the same bounds to the bit, in a tenth of the
+    time (completion asks for them for every uncovered piece)."""
+    angle = deg * math.pi / 180.0
+    cosp, sinp = math.cos(angle), math.sin(angle)
+    if abs(cosp) < 2.5e-16:
+        cosp = 0.0
+    if abs(sinp) < 2.5e-16:
+        sinp = 0.0
+    x, y = shapely.get_coordinates(geom).T
+    xp = cosp * x + -sinp * y + 0.0
+    yp = sinp * x + cosp * y + 0.0
+    return float(xp.min()), float(yp.min()), float(xp.max()), float(yp.max())
+
+
 def ring_segments(geom: BaseGeometry) -> np.ndarray:
     """All edges of all rings of ``geom`` as rows (x0, y0, x1, y1)."""
     rings = [r for p in polygons_of(geom) for r in (p.exterior, *p.interiors)]
@@ -548,8 +565,7 @@ def _nearest_free_line(
     """A sweep on the free line closest to the piece's middle (offsets tried 0, ±1, ±2 … m up to
     half a footprint width), spanning the piece's extent along that line."""
     deg = math.degrees(angle)
-    piece_r = affinity.rotate(piece, -deg, origin=(0, 0))
-    x0, y0, x1, y1 = piece_r.bounds
+    x0, y0, x1, y1 = rotated_bounds(piece, -deg)
     mid = (y0 + y1) / 2
     reach = across / 2 - (y1 - y0) / 2
     if reach < 0:
@@ -600,8 +616,7 @@ def _spot_sweeps(
     half_y = across / 2
     for angle in angles:
         deg = math.degrees(angle)
-        piece_r = affinity.rotate(piece, -deg, origin=(0, 0))
-        x0, y0, x1, y1 = piece_r.bounds
+        x0, y0, x1, y1 = rotated_bounds(piece, -deg)
         centres = box(x1 - half_x, y1 - half_y, x0 + half_x, y0 + half_y)
         if x1 - x0 >= 2 * half_x or y1 - y0 >= 2 * half_y:
             continue
