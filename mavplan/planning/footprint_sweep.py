@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from contextlib import ExitStack
 from dataclasses import dataclass, field, replace
 from functools import partial
 from typing import Literal
@@ -71,7 +70,7 @@ from .waypoint_graph import (
     prepare_cluster_spaces,
     prime_straight,
 )
-from .workers import collector_paused, in_background
+from .workers import collector_paused, in_background, parallel_map
 
 XY = tuple[float, float]
 Segment = tuple[XY, XY]
@@ -259,27 +258,19 @@ def _best_direction(
     def fit(k: int) -> list[list[Segment]]:
         return fit_band_sweeps(region, fs.flight, candidates[k], spacing, reach)
 
-    # Each shortlisted direction is fitted in full, independently. A large region fits its
-    # always-fitted directions 1 and 2 in a second process from the start, while this one
-    # estimates the others and fits direction 0 and those the estimate adds (the same bands;
-    # densest 2 km maps: 3 fits of ~0.08 s, direction stage 0.24 -> 0.21 s).
-    fitted: dict[int, list[list[Segment]]] = {}
-    with ExitStack() as background:
-        others = None
-        if region.area >= PARALLEL_FIT_M2 and len(always) > 1:
-            others = background.enter_context(in_background(lambda: [fit(k) for k in always[1:]]))
-        segments = ring_segments(region)
-        estimates = [estimated_direction_cost(segments, a, spacing, reach, turn_m)
-                     for a in candidates]  # fmt: skip
-        # The span axes and the minimum-width direction (candidates 0-2) are always fitted:
-        # the centre-line estimate undervalues slanted band ends, which favours diagonals.
-        shortlist = sorted(set(always) | set(np.argsort(estimates)[:SHORTLIST].tolist()))
-        for k in shortlist:
-            if others is None or k not in always[1:]:
-                fitted[k] = fit(k)
-        if others is not None:
-            fitted.update(zip(always[1:], others.result()))
-    fits = [fitted[k] for k in shortlist]
+    segments = ring_segments(region)
+    estimates = [estimated_direction_cost(segments, a, spacing, reach, turn_m)
+                 for a in candidates]  # fmt: skip
+    # The span axes and the minimum-width direction (candidates 0-2) are always fitted:
+    # the centre-line estimate undervalues slanted band ends, which favours diagonals.
+    shortlist = sorted(set(always) | set(np.argsort(estimates)[:SHORTLIST].tolist()))
+    # Each shortlisted direction is fitted in full, independently: a large region's fits are
+    # shared with a second process, one direction at a time (densest 2 km maps: 3-4 fits of
+    # ~0.06 s; the estimates before them take ~6 ms).
+    if region.area >= PARALLEL_FIT_M2:
+        fits = parallel_map(fit, shortlist, chunk=1)
+    else:
+        fits = [fit(k) for k in shortlist]
     best: tuple[float, float, list[list[Segment]]] | None = None
     for k, bands in zip(shortlist, fits):
         cost = direction_cost(bands, turn_m)
