@@ -61,7 +61,6 @@ from .sweep_fitting import (
     ring_segments,
     rotated_edges,
     scan_interval_lengths,
-    sweep_key,
 )
 from .waypoint_graph import (
     GraphContext,
@@ -158,13 +157,13 @@ def plan_footprint_sweeps(
 
     bands = [band for _, region_bands in fitted for band in region_bands]
     sweeps = [s for band in bands for s in band]
-    turnable: set[tuple] = set()
+    turnable = [False] * len(sweeps)  # per sweep: a spot sweep the path may turn
     if config.complete_coverage:
         extra, turns = complete_coverage(
             fs.reachable, fs.flight, sweeps, img.spacing, img.footprint_across, reach
         )
         sweeps += extra
-        turnable = {sweep_key(s) for s, free in zip(extra, turns) if free}
+        turnable += turns
     if not sweeps:
         raise PlanningError("no sweep fits in the free space; lower the altitude or --dsafe")
     lap("sweep_fitting")
@@ -185,14 +184,14 @@ def plan_footprint_sweeps(
             prepare_cluster_spaces(built[0], ends, ready)
 
         lap("waypoint_graph_setup")
-        ordered = _visiting_sequence(problem, config, bands, sweeps, fs, meanwhile)
+        ordered, picked = _visiting_sequence(problem, config, bands, sweeps, fs, meanwhile)
         ctx = built[0]
     else:
         ctx = setup()
         lap("waypoint_graph_setup")
-        ordered = _visiting_sequence(problem, config, bands, sweeps, fs)
+        ordered, picked = _visiting_sequence(problem, config, bands, sweeps, fs)
     space = ctx.space
-    turnable_in_order = [sweep_key(s) in turnable for s in ordered]
+    turnable_in_order = [turnable[i] for i in picked]
     lap("sequence")
 
     z = problem.altitude
@@ -308,14 +307,16 @@ def _visiting_sequence(
     sweeps: list[Segment],
     fs: FreeSpaceModel,
     meanwhile: Callable[[Callable[[], bool]], object] | None = None,
-) -> list[Segment]:
+) -> tuple[list[Segment], list[int]]:
     """Order and direction of the sweeps (§3.5); fixed-wing: Zamboni with gap g (§3.6, Fig. 7b).
 
     With ``meanwhile`` the order is computed in a second process (:func:`.workers.in_background`)
     while this one runs ``meanwhile(ready)``, work for a later stage that stops once ``ready()``
-    (the order is known). The order is the same either way."""
+    (the order is known). The order is the same either way. Returns the sweeps in order and
+    which of ``sweeps`` each is (multirotor; none for the fixed-wing order, which turns no
+    sweep)."""
     if problem.vehicle.is_fixed_wing:
-        return _zamboni(problem, bands, sweeps)
+        return _zamboni(problem, bands, sweeps), []
     ends = np.asarray(sweeps, float)
     near = max(200.0, 10 * problem.imaging.spacing)
     cost = _obstacle_aware_cost(fs, near) if config.obstacle_aware_order else None
@@ -340,7 +341,8 @@ def _visiting_sequence(
         with in_background(ordering) as job:
             meanwhile(job.ready)
             order = job.result()
-    return [(sweeps[i][1], sweeps[i][0]) if flipped else sweeps[i] for i, flipped in order]
+    ordered = [(sweeps[i][1], sweeps[i][0]) if flipped else sweeps[i] for i, flipped in order]
+    return ordered, [i for i, _ in order]
 
 
 def _obstacle_aware_cost(fs: FreeSpaceModel, near_m: float):
