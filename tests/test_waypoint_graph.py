@@ -394,12 +394,17 @@ def test_cluster_spaces_prepared_ahead_give_the_connections_built_on_demand():
     expected = [plan_connection(on_demand, a, b) for a, b in pairs]
     assert {c.option for c in expected} >= {"visibility"}
     ahead = context(towers, vehicle=Vehicle(h_max=100.0))
-    # Sweeps end on the zones' boundaries: here, the points are the zones' corners.
-    ends = shapely.get_coordinates([c.exterior for c in ahead.clusters])
+    # Sweeps end on the zones' boundaries (here: their corners) and in the U's bay.
+    ends = np.vstack([shapely.get_coordinates([c.exterior for c in ahead.clusters]),
+                      [a[:2] for a, _ in pairs], [b[:2] for _, b in pairs]])  # fmt: skip
     assert prepare_cluster_spaces(ahead, ends, done=lambda: True) == 0  # stops when told
     built = prepare_cluster_spaces(ahead, ends, done=lambda: False)
-    assert built == len(ahead.cluster_spaces) >= 2
+    # Only the U holds an end deep in its hull: the one cluster searched around.
+    u = next(k for k, c in enumerate(ahead.clusters) if c.contains(Point(300, 120)))
+    assert built == 1 and set(ahead.cluster_spaces) == {u}
     assert [plan_connection(ahead, a, b) for a, b in pairs] == expected
+    assert set(ahead.cluster_spaces) == {u}  # none had to be built on demand
+    assert set(on_demand.cluster_spaces) == {u}
 
 
 def merged(ctx, found):

@@ -158,6 +158,7 @@ def plan_footprint_sweeps(
     bands = [band for _, region_bands in fitted for band in region_bands]
     sweeps = [s for band in bands for s in band]
     turnable = [False] * len(sweeps)  # per sweep: a spot sweep the path may turn
+
     if config.complete_coverage:
         extra, turns = complete_coverage(
             fs.reachable, fs.flight, sweeps, img.spacing, img.footprint_across, reach
@@ -168,28 +169,28 @@ def plan_footprint_sweeps(
         raise PlanningError("no sweep fits in the free space; lower the altitude or --dsafe")
     lap("sweep_fitting")
 
-    def setup() -> GraphContext:
+    built: list[GraphContext] = []
+
+    def graph(ready: Callable[[], bool] | None = None) -> None:
+        """The waypoint graph's context (flight space, the clearance rule's obstacles), then,
+        given ``ready``, its one-cluster spaces until ``ready()``."""
         space = free_space(fs.flight)
         obstacles = obstacle_set(problem_obstacles(modelled), problem.vehicle.d_safe)
-        return graph_context(modelled, space, obstacles, model=fs)
+        built.append(graph_context(modelled, space, obstacles, model=fs))
+        if ready is not None:
+            prepare_cluster_spaces(built[0], np.asarray(sweeps, float).reshape(-1, 2), ready)
 
+    meanwhile = None
     if len(sweeps) >= PARALLEL_CONNECTIONS and not problem.vehicle.is_fixed_wing:
         # A large survey: the waypoint graph is set up, and its cluster spaces built, while the
-        # visiting sequence is computed in a second process (its time is in "sequence").
-        ends = np.asarray(sweeps, float).reshape(-1, 2)
-        built: list[GraphContext] = []
-
-        def meanwhile(ready: Callable[[], bool]) -> None:
-            built.append(setup())
-            prepare_cluster_spaces(built[0], ends, ready)
-
-        lap("waypoint_graph_setup")
-        ordered, picked = _visiting_sequence(problem, config, bands, sweeps, fs, meanwhile)
-        ctx = built[0]
+        # visiting sequence is computed in a second process (its time is in "sequence"); the
+        # path-search processes forked later inherit them.
+        meanwhile = graph
     else:
-        ctx = setup()
-        lap("waypoint_graph_setup")
-        ordered, picked = _visiting_sequence(problem, config, bands, sweeps, fs)
+        graph()
+    lap("waypoint_graph_setup")
+    ordered, picked = _visiting_sequence(problem, config, bands, sweeps, fs, meanwhile)
+    ctx = built[0]
     space = ctx.space
     turnable_in_order = [turnable[i] for i in picked]
     lap("sequence")

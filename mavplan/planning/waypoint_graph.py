@@ -492,18 +492,28 @@ def prepare_cluster_spaces(
     ctx: GraphContext, points: np.ndarray, done: Callable[[], bool]
 ) -> int:
     """Build the one-cluster spaces of :func:`_around_cluster`, with their tangent visibility
-    graphs, before the path search asks for them: the clusters with the most of ``points``
-    (sweep ends, (n, 2)) within half a metre first, until ``done()`` (checked before each).
-    Returns how many were built.
+    graphs, before the path search asks for them: the clusters whose hull holds some of
+    ``points`` (sweep ends, (n, 2)) deep inside (:func:`_deep_inside`), most such points first,
+    until ``done()`` (checked before each). Returns how many were built.
 
+    A connection is searched around a cluster when that cluster alone blocks it and it has no
+    side route, i.e. when an end lies deep in the cluster's hull: on the 5 densest 2 km maps the
+    clusters with such ends were exactly the ones searched around (68-71 of 166-192; counting
+    all ends within half a metre of a cluster ranked 5-8 needed ones below the top 70 and built
+    all ~190, ~0.33 s of work beside the visiting sequence's, which it slowed by ~15 %).
     For the time the visiting sequence is computed in another process: built here, they are
     inherited by both path-search processes instead of being built by each as it meets them
-    (densest 2 km map: ~70 of 190 clusters needed, 0.25 s of building, path search 1.05 ->
-    0.84 s with them ready; the 70 most-ended-at clusters include 62-66 of the needed ones).
-    The same spaces as built on demand, so the same paths."""
+    (path search 1.05 -> 0.84 s when introduced). The same spaces as built on demand, so the
+    same paths."""
     if len(ctx.clusters) == 0 or len(points) == 0:
         return 0
-    _, hit = ctx.tree.query(shapely.points(points), predicate="dwithin", distance=0.5)
+    missing = [k for k in range(len(ctx.clusters)) if k not in ctx.cores]
+    if missing:  # all cores at once (the test of each connection finds them here)
+        cores = shapely.buffer(ctx.hulls[missing], -_DEEP_M, join_style="mitre")
+        shapely.prepare(cores)
+        ctx.cores.update(zip(missing, cores))
+    cores = np.asarray([ctx.cores[k] for k in range(len(ctx.clusters))], dtype=object)
+    _, hit = shapely.STRtree(cores).query(shapely.points(points), predicate="within")
     counts = np.bincount(hit, minlength=len(ctx.clusters))
     built = 0
     for k in np.argsort(-counts, kind="stable").tolist():
