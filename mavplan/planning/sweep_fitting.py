@@ -459,7 +459,7 @@ def complete_coverage(
     (:func:`.path_search.build_path` points it along the approach, which saves a turn).
     """
     extra: list[tuple[XY, XY]] = []
-    turnable: dict[tuple, bool] = {}
+    turnable: list[bool] = []  # per sweep of extra
     seen = {sweep_key(s) for s in sweeps}
     inner: list[BaseGeometry] = []  # the flight space shrunk for spot sweeps, once per process
 
@@ -494,17 +494,17 @@ def complete_coverage(
         # round: keep each sweep once.
         unique = []
         for s in added:
-            if sweep_key(s) not in seen:
-                seen.add(sweep_key(s))
+            key = sweep_key(s)
+            if key not in seen:
+                seen.add(key)
                 unique.append(s)
         added = unique
         if not added:
             break
         extra.extend(added)
-        for s, free in zip(added, _images_any_heading(added, pieces, across, edge_reach)):
-            turnable[sweep_key(s)] = free
+        turnable.extend(_images_any_heading(added, pieces, across, edge_reach).tolist())
         rest = _uncovered_pieces(pieces, sweep_strips(added, across, edge_reach))
-    return Completion(extra, tuple(turnable[sweep_key(s)] for s in extra))
+    return Completion(extra, tuple(turnable))
 
 
 class Completion(NamedTuple):
@@ -543,7 +543,8 @@ def _images_any_heading(
 
 def sweep_key(sweep: tuple[XY, XY]) -> tuple:
     """A sweep regardless of its direction, to the millimetre (to find it again once ordered)."""
-    a, b = (tuple(round(c, 3) for c in p) for p in sweep)
+    (ax, ay), (bx, by) = sweep
+    a, b = (round(ax, 3), round(ay, 3)), (round(bx, 3), round(by, 3))
     return (a, b) if a <= b else (b, a)
 
 
