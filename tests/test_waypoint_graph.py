@@ -687,3 +687,17 @@ def test_corners_are_merged_for_multirotors_only():
         bends[vehicle.kind] = len(detour.points) - 2
         assert path_violations(ctx.obstacles, detour.points) == []
     assert bends["multirotor"] == 2 < bends["fixedwing"]
+
+
+def test_a_path_through_a_d_safe_zone_is_never_handed_on():
+    """The final check every planner's plan passes (assemble_plan): a path that runs through a
+    zone raises, naming the obstacle and the metres inside it; a clear one passes."""
+    from mavplan.planning.path_search import _verify_clearance
+
+    tower = LocalObstacle(box(1000, 40, 1010, 60), 200.0, "tower")
+    problem = Problem(box(0, 0, 2000, 100), (tower,), (0.0, 0.0),
+                      footprint_imaging(40, 30, ALT, 20, 70), MULTIROTOR)  # fmt: skip
+    _verify_clearance(problem, (Leg(((0.0, 5.0, ALT), (2000.0, 5.0, ALT)), "connection"),))
+    through = tuple((2000.0 * k / 4000, 50.0, ALT) for k in range(4001))
+    with pytest.raises(PlanningError, match=r"runs 30\.0 m inside the D_safe zone of tower"):
+        _verify_clearance(problem, (Leg(through, "connection"),))

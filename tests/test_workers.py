@@ -228,29 +228,3 @@ def test_the_collector_is_paused_while_planning_and_restored_after(monkeypatch):
     with pytest.raises(PlanningError, match="nothing left to survey"):
         get_planner("mavplan").plan(covered)
     assert gc.isenabled()  # back on after a failed plan too
-
-
-@pytest.mark.parametrize("workers_setting", ["1", "2"])
-def test_the_final_clearance_check_sees_the_whole_long_path(monkeypatch, workers_setting):
-    """A path of thousands of points is checked in two halves by two processes: a breach in
-    either half, or in the segment across the middle, is found and measured in full."""
-    from shapely.geometry import box
-
-    from mavplan.camera import footprint_imaging
-    from mavplan.model import Leg, Vehicle
-    from mavplan.planning.path_search import PARALLEL_CHECK_POINTS, _verify_clearance
-    from mavplan.planning.problem import LocalObstacle, Problem
-
-    monkeypatch.setenv(workers.WORKERS_ENV, workers_setting)
-    tower = LocalObstacle(box(1000, 40, 1010, 60), 200.0, "tower")
-    problem = Problem(box(0, 0, 2000, 100), (tower,), (0.0, 0.0),
-                      footprint_imaging(40, 30, 60, 20, 70), Vehicle(), 0)  # fmt: skip
-    n = PARALLEL_CHECK_POINTS + 2
-    clear = [(2000.0 * k / n, 5.0, 60.0) for k in range(n)]
-    _verify_clearance(problem, (Leg(tuple(clear), "connection"),))  # 35 m from the tower
-    # Along y = 50 the path runs through the tower's zone (x 990-1020), split by the middle
-    # point (x = 1000): each half sees part of it, the error gives the whole ~30 m.
-    through = [(2000.0 * k / n, 50.0, 60.0) for k in range(n)]
-    assert 990 < through[len(through) // 2][0] < 1020
-    with pytest.raises(PlanningError, match=r"runs (29|30|31)\.\d m inside the D_safe zone of tow"):
-        _verify_clearance(problem, (Leg(tuple(through), "connection"),))

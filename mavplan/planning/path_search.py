@@ -20,7 +20,7 @@ from shapely.ops import nearest_points
 
 from ..errors import PlanningError
 from ..model import Leg, Plan, Point3
-from .clearance import Violation, obstacle_set, path_violations, problem_obstacles
+from .clearance import obstacle_set, path_violations, problem_obstacles
 from .connect import CORNER_MERGE_FRACTION, FreeSpace, connect, is_free, merge_corners
 from .problem import Problem
 from .workers import CHUNK, parallel_map
@@ -38,8 +38,6 @@ MULTIROTOR_END_MARGIN_M = 3.0
 MIN_FIXED_WING_RUN_M = 10.0
 # Paths with at least this many connections plan them in two processes (see planned_ahead).
 PARALLEL_CONNECTIONS = 200
-# Paths with at least this many points have their clearance checked in two processes.
-PARALLEL_CHECK_POINTS = 4000
 
 
 def stage_clock() -> tuple[dict[str, float], Callable[[str], None]]:
@@ -401,23 +399,12 @@ def assemble_plan(
 
 
 def _verify_clearance(problem: Problem, legs: tuple[Leg, ...]) -> None:
-    """Raise :class:`PlanningError` if the path through ``legs`` breaks the clearance rule.
-
-    A long path is checked in two halves (sharing their middle point, so every segment is in
-    one) by two processes (:func:`.workers.parallel_map`)."""
+    """Raise :class:`PlanningError` if the path through ``legs`` breaks the clearance rule."""
     obstacles = problem_obstacles(problem)
     points = [problem.start, *(p for leg in legs for p in leg.points)]
     if not obstacles or len(points) < 2:
         return
-    rule = obstacle_set(obstacles, problem.vehicle.d_safe)
-    middle = len(points) // 2
-    halves = [points[: middle + 1], points[middle:]]
-    found = parallel_map(lambda half: path_violations(rule, half), halves,
-                         min_items=2 if len(points) >= PARALLEL_CHECK_POINTS else 3, chunk=1)
-    totals: dict[int, float] = {}
-    for violation in (v for half in found for v in half):
-        totals[violation.obstacle] = totals.get(violation.obstacle, 0.0) + violation.length_m
-    bad = [Violation(k, length) for k, length in sorted(totals.items())]
+    bad = path_violations(obstacle_set(obstacles, problem.vehicle.d_safe), points)
     if bad:
         worst = max(bad, key=lambda v: v.length_m)
         name = obstacles[worst.obstacle].name or f"obstacle {worst.obstacle}"
