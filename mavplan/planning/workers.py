@@ -205,10 +205,11 @@ def collector_paused() -> Iterator[None]:
     way, 67 MB there and 179 MB at 5 x 5 km), yet the collector walks every live container
     each time its allocation counters trip, and in a forked child (:func:`in_background`) that
     walk writes to every inherited object, copying pages the child would otherwise share with
-    this process. Paused, the 5 densest 2 km maps planned ~4 % faster (median of 5 per run,
-    seven alternating pairs of runs: ratios 0.91-1.03, mean 0.96). Reference counting still
-    frees all that is not in a cycle; the few cycles left are collected once the collector is
-    back."""
+    this process (the effect gc.freeze's documentation describes).
+    Measured on the 5 densest 2 km maps (median of 5 per run, 13 alternating pairs of runs):
+    ratios 0.86-1.11, mean 0.98: within the host's noise, and the same peak memory.
+    Reference counting still frees all that is not in a cycle; the few cycles left are
+    collected once the collector is back."""
     was_enabled = gc.isenabled()
     gc.disable()
     try:
