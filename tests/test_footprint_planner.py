@@ -292,3 +292,24 @@ def test_a_completion_rounds_remainder_piece_by_piece_is_the_remainder_of_the_un
     got = sf._uncovered_pieces(pieces, strips)
     assert got.symmetric_difference(expected).area < 1e-6 * expected.area
     assert 0 < expected.area < shapely.union_all(pieces).area
+
+
+def test_edge_orientations_find_a_rotated_street_grid_in_holes_and_parts():
+    """The free space's tendency (§3.3) from every ring: a block's holes, a multipolygon's
+    parts; lines and empty geometries are not areas and count for nothing."""
+    import shapely
+    from shapely.geometry import LineString, MultiPolygon
+
+    from mavplan.planning.direction import edge_orientations
+
+    towers = [box(x, y, x + 30, y + 12) for x in range(0, 400, 50) for y in range(0, 400, 40)]
+    block = affinity.rotate(box(-50, -50, 450, 450).difference(shapely.union_all(towers)), 20,
+                            origin=(0, 0))  # fmt: skip
+    part = affinity.rotate(MultiPolygon([box(600, 0, 700, 5), box(800, 0, 900, 5)]), 20,
+                           origin=(0, 0))  # fmt: skip
+    noise = [LineString([(0, 0), (1000, 137)]), Polygon()]
+    peaks = edge_orientations([block, part, *noise])
+    # The grid's two directions fold onto 20° mod 90; the ±2° smoothing makes a plateau of
+    # equal bins 18-22 for edges all at exactly 20°, whose first bin is taken.
+    assert 18 <= round(math.degrees(peaks[0])) <= 22
+    assert edge_orientations(noise) == []

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import shapely
 from shapely.geometry.base import BaseGeometry
 
 
@@ -60,16 +61,14 @@ def edge_orientations(geoms: list[BaseGeometry], top: int = 3) -> list[float]:
     perpendicular families), 1° bins smoothed over ±2°; returns the ``top`` peaks in radians,
     each as the direction itself (the perpendicular is added by the caller).
     """
-    rings = []
-    for g in geoms:
-        for poly in getattr(g, "geoms", [g]):
-            if poly.geom_type != "Polygon" or poly.is_empty:
-                continue
-            rings.append(np.asarray(poly.exterior.coords))
-            rings.extend(np.asarray(r.coords) for r in poly.interiors)
-    if not rings:
+    # Every ring of every polygon part, exterior first, in order: one vectorised pass (a dense
+    # region has hundreds of holes, a ring-by-ring copy cost ~15 ms).
+    parts = shapely.get_parts(np.asarray(geoms, dtype=object))
+    parts = parts[(shapely.get_type_id(parts) == 3) & ~shapely.is_empty(parts)]
+    if len(parts) == 0:
         return []
-    d = np.concatenate([np.diff(r, axis=0) for r in rings])
+    coords, ring = shapely.get_coordinates(shapely.get_rings(parts), return_index=True)
+    d = np.diff(coords, axis=0)[ring[1:] == ring[:-1]]
     length = np.hypot(d[:, 0], d[:, 1])
     angle = np.mod(np.degrees(np.arctan2(d[:, 1], d[:, 0])), 90.0)
     hist = np.bincount(np.round(angle).astype(int) % 90, weights=length, minlength=90)
