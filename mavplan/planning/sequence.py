@@ -581,7 +581,7 @@ def _polish_route(
                 while f := _two_opt_pass(y, x, start, end, c, tol, lower, symmetric):
                     found += f
         if oropt:
-            if sparse and symmetric:  # see _or_opt_pass
+            if sparse and symmetric:  # see _or_opt_live
                 found += _or_opt_live_converged(y, x, start, end, c, tol, nbrs)
             else:
                 while f := _or_opt_pass(y, x, start, end, c, tol, nbrs):
@@ -856,20 +856,14 @@ def _smallest(key: np.ndarray, k: int) -> np.ndarray:
     return np.ascontiguousarray(part[:, :k])
 
 
-def _or_opt_pass(y, x, start, end, c, tol, nbrs, live: bool = False) -> int:
+def _or_opt_pass(y, x, start, end, c, tol, nbrs) -> int:
     """Move a block of 1–3 consecutive items (items i..j) into connection g, as it is or reversed
     (block order reversed and every item flown the other way). Only connections g one of whose
     new neighbours is in the ``_NEIGHBOURS`` nearest of the block's end are tried.
 
-    The improving moves are applied best first. By default a move is skipped when its span (the
-    items from the block to the gap) overlaps one applied before in the pass. ``live`` (for long
-    routes with symmetric costs) instead finds each move's block and gap again on the current
-    route by their end nodes and re-evaluates it there, as the long-route 2-opt does: with
-    symmetric costs a move's gain depends on those nodes and their current neighbours only. A
-    pass then applies nearly every move it found, where spans far apart in the route but close
-    on the map overlapped: the densest 2 km map took 11-16 full or-opt passes of ~25 ms."""
-    if live:
-        return _or_opt_live(y, x, start, end, c, tol, nbrs)[0]
+    The improving moves are applied best first; a move is skipped when its span (the items from
+    the block to the gap) overlaps one applied before in the pass. Long routes with symmetric
+    costs use :func:`_or_opt_live` instead."""
     delta, firsts, gaps, lengths, reverse = _or_opt_candidates(y, x, start, end, c, tol, nbrs)
     spans: list[tuple[int, int]] = []
     for k in _select(delta, tol):
@@ -928,9 +922,14 @@ def _or_opt_candidates(y, x, start, end, c, tol, nbrs, active=None):
 
 
 def _or_opt_live(y, x, start, end, c, tol, nbrs, active=None) -> tuple[int, np.ndarray]:
-    """:func:`_or_opt_pass` with ``live`` re-evaluation (symmetric costs), over the blocks
-    ``active`` allows (:func:`_or_opt_candidates`). Returns the moves applied and the mask of
-    the nodes whose connections they changed."""
+    """:func:`_or_opt_pass` for long routes with symmetric costs, over the blocks ``active``
+    allows (:func:`_or_opt_candidates`): each move's block and gap are found again on the
+    current route by their end nodes and the move re-evaluated there, as the long-route 2-opt
+    does (with symmetric costs a move's gain depends on those nodes and their current
+    neighbours only). A pass then applies nearly every move it found, where spans far apart in
+    the route but close on the map overlapped: the densest 2 km map took 11-16 full or-opt
+    passes of ~25 ms. Returns the moves applied and the mask of the nodes whose connections
+    they changed."""
     n = y.size
     touched = np.zeros(c.shape[0], bool)
     found = _or_opt_candidates(y, x, start, end, c, tol, nbrs, active)

@@ -244,16 +244,26 @@ def scan_interval_lengths(
     e = edges[owner]
     y = ys[line]
     xs = e[:, 0] + (y - e[:, 1]) * (e[:, 2] - e[:, 0]) / (e[:, 3] - e[:, 1])
-    order = np.lexsort((xs, line))
-    xs, line = xs[order], line[order]
-    rank = np.arange(len(line)) - np.searchsorted(line, line)  # pair crossings 0-1, 2-3, …
+    _, lo, hi = _paired_crossings(xs, line, x_lo, x_hi)
+    return hi - lo
+
+
+def _paired_crossings(
+    xs: np.ndarray, owner: np.ndarray, x_lo: float, x_hi: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The inside intervals from scanline crossings ``xs`` of many lines at once (``owner``:
+    each crossing's line): sorted along each line they pair up 0-1, 2-3, … (even-odd rule),
+    clipped to [x_lo, x_hi], empty ones dropped. Returns (owner, lo, hi), by owner then x."""
+    order = np.lexsort((xs, owner))
+    xs, owner = xs[order], owner[order]
+    rank = np.arange(len(owner)) - np.searchsorted(owner, owner)  # rank along its line
     k = np.flatnonzero(rank % 2 == 0)
-    k = k[k + 1 < len(line)]
-    k = k[line[k + 1] == line[k]]
+    k = k[k + 1 < len(owner)]
+    k = k[owner[k + 1] == owner[k]]
     lo = np.clip(xs[k], x_lo, x_hi)
     hi = np.clip(xs[k + 1], x_lo, x_hi)
     keep = hi - lo > 1e-9
-    return hi[keep] - lo[keep]
+    return owner[k][keep], lo[keep], hi[keep]
 
 
 def _clip(geom: BaseGeometry, strip: Polygon) -> BaseGeometry:
@@ -336,16 +346,8 @@ def _scan_intervals_many(
     hit = (edges[:, 1] <= y) & (y < edges[:, 3])
     e, owner, y = edges[hit], owner[hit], y[hit]
     xs = e[:, 0] + (y - e[:, 1]) * (e[:, 2] - e[:, 0]) / (e[:, 3] - e[:, 1])
-    order = np.lexsort((xs, owner))
-    xs, owner = xs[order], owner[order]
-    first = np.searchsorted(owner, owner)  # each crossing's rank within its piece: pair 0-1, 2-3
-    k = np.flatnonzero((np.arange(len(owner)) - first) % 2 == 0)
-    k = k[k + 1 < len(owner)]
-    k = k[owner[k + 1] == owner[k]]
-    lo = np.clip(xs[k], x_lo, x_hi)
-    hi = np.clip(xs[k + 1], x_lo, x_hi)
-    keep = hi - lo > 1e-9
-    for o, a, b in zip(owner[k][keep].tolist(), lo[keep].tolist(), hi[keep].tolist()):
+    owners, lo, hi = _paired_crossings(xs, owner, x_lo, x_hi)
+    for o, a, b in zip(owners.tolist(), lo.tolist(), hi.tolist()):
         result[o].append((a, b))
     return result
 

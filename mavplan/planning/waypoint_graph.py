@@ -323,9 +323,16 @@ def _deep_inside(ctx: GraphContext, k: int, a2: XY, b2: XY) -> bool:
     end in a cluster's concave bay (densest 2 km maps: 967 of 1983 one-cluster connections)."""
     core = ctx.cores.get(k)
     if core is None:
-        core = ctx.cores[k] = shapely.buffer(ctx.hulls[k], -_DEEP_M, join_style="mitre")
-        shapely.prepare(core)
+        core = _add_cores(ctx, [k])[0]
     return bool(shapely.contains_xy(core, *a2) or shapely.contains_xy(core, *b2))
+
+
+def _add_cores(ctx: GraphContext, clusters: Sequence[int]) -> np.ndarray:
+    """The hulls of ``clusters`` shrunk by :data:`_DEEP_M`, prepared, kept in the context."""
+    cores = shapely.buffer(ctx.hulls[list(clusters)], -_DEEP_M, join_style="mitre")
+    shapely.prepare(cores)
+    ctx.cores.update(zip(clusters, cores))
+    return cores
 
 
 def _side_routes(hull: BaseGeometry, a2: XY, b2: XY) -> list[tuple[Option, list[XY]]]:
@@ -508,10 +515,8 @@ def prepare_cluster_spaces(
     if len(ctx.clusters) == 0 or len(points) == 0:
         return 0
     missing = [k for k in range(len(ctx.clusters)) if k not in ctx.cores]
-    if missing:  # all cores at once (the test of each connection finds them here)
-        cores = shapely.buffer(ctx.hulls[missing], -_DEEP_M, join_style="mitre")
-        shapely.prepare(cores)
-        ctx.cores.update(zip(missing, cores))
+    if missing:  # all at once (each connection's test finds them here)
+        _add_cores(ctx, missing)
     cores = np.asarray([ctx.cores[k] for k in range(len(ctx.clusters))], dtype=object)
     _, hit = shapely.STRtree(cores).query(shapely.points(points), predicate="within")
     counts = np.bincount(hit, minlength=len(ctx.clusters))
