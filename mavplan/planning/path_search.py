@@ -166,7 +166,6 @@ def build_path(
         elif turns[k]:
             turned = known_turns.pop((here, a), None)
             if turned is not None:
-                known.pop((here, a), None)  # the unturned route, not flown
                 finished.add(len(legs))
                 route, a, b = turned
             else:
@@ -221,10 +220,10 @@ def planned_ahead(
     """The connections home → first sweep → … → last sweep → home (multirotor), planned before
     the path is assembled, in two processes when there are :data:`PARALLEL_CONNECTIONS` or more
     (:func:`.workers.parallel_map`: the same routes as one process plans): (here, there) →
-    route. The connection into a turnable sweep also settles the turn (here, start) →
-    :func:`_turned`'s result, and the connection on from the turned sweep's new end is planned
-    with it (and turned too when it leads into a turnable sweep: every route planned here into
-    one has its turn settled from the route as planned, before ``finish``). A connection that
+    route. A connection into a turnable sweep is kept with its turn settled instead (here,
+    start) → :func:`_turned`'s result, and the connection on from the turned sweep's new end is
+    planned with it (turned too when it leads into a turnable sweep: every route planned here
+    into one has its turn settled from the route as planned, before ``finish``). A connection that
     fails here is left out: the path's own call raises. ``prime`` (see :func:`build_path`) gets
     all pairs at once when there are fewer, else each block of :data:`.workers.CHUNK` in the
     process that plans it. ``finish`` is given each block's routes (turned ones as turned) once
@@ -244,24 +243,24 @@ def planned_ahead(
         except PlanningError:
             return None
 
+    def settled(k: int, here: XY, there: XY, found: tuple[Point3, ...]):
+        """The route into sweep k as the path takes it: turned when the sweep is turnable."""
+        if k < len(sweeps) and turns[k]:
+            return True, (here, there), _turned(space, found, there, sweeps[k][1], z)
+        return False, (here, there), found
+
     def plan(k: int) -> list[tuple[bool, tuple[XY, XY], tuple]]:
         here, there = pairs[k]
         found = route(here, there)
         if found is None:
             return []
-        out = [(False, (here, there), found)]
-        if k < len(sweeps) and turns[k]:
-            turned = _turned(space, found, there, sweeps[k][1], z)
-            out.append((True, (here, there), turned))
-            _, start, end = turned
-            if start != there:  # the next connection leaves from the new end
-                following = pairs[k + 1][1]
-                after = route(end, following)
-                if after is not None:
-                    out.append((False, (end, following), after))
-                    if k + 1 < len(sweeps) and turns[k + 1]:  # turned as build_path would
-                        again = _turned(space, after, following, sweeps[k + 1][1], z)
-                        out.append((True, (end, following), again))
+        out = [settled(k, here, there, found)]
+        is_turn, _, value = out[0]
+        if is_turn and value[1] != there:  # the next connection leaves from the new end
+            end, following = value[2], pairs[k + 1][1]
+            after = route(end, following)
+            if after is not None:
+                out.append(settled(k + 1, end, following, after))
         return out
 
     def plan_block(block: range) -> list[tuple[bool, tuple[XY, XY], tuple]]:
