@@ -270,6 +270,67 @@ def test_a_band_line_gives_each_sweep_the_free_intervals_it_reaches():
     assert cutter.meeting(50.0, *cut[3]) == [cut[3]]  # touching ends count
 
 
+def _city_flight_space(rng, size=800.0, n=120):
+    """A flight space like a city's: an area less many rotated, D_safe-rounded buildings."""
+    holes = []
+    for _ in range(n):
+        x, y = rng.uniform(0, size, 2)
+        w, h = rng.uniform(5, 50, 2)
+        holes.append(
+            affinity.rotate(box(x, y, x + w, y + h), rng.choice([0.0, 90.0, rng.uniform(0, 90)]))
+        )
+    holes = shapely.buffer(np.asarray(holes, dtype=object), rng.uniform(2, 10), quad_segs=4)
+    return box(0, 0, size, size).difference(shapely.union_all(holes))
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_an_edge_grid_window_scans_as_the_region_clipped_to_it(seed):
+    """Completion scans lines through small windows of a city's flight space from a grid of its
+    edges: the same intervals as scanning the region clipped to the window (lines at any
+    angle, windows at the area's sides and over holes, lines through vertices and along edges,
+    where the grid declines and the caller clips)."""
+    from mavplan.planning import sweep_fitting as sf
+
+    rng = np.random.default_rng(seed)
+    region = _city_flight_space(rng)
+    grid = sf.EdgeGrid(region, cell=float(rng.choice([16.0, 64.0, 200.0])))
+    segments = sf.ring_segments(region)
+    checked = declined = 0
+    for _ in range(40):
+        x, y = rng.uniform(-50, 800, 2)
+        window = (x, y, x + rng.uniform(1, 200), y + rng.uniform(1, 200))
+        lo = np.minimum(segments[:, :2], segments[:, 2:])
+        hi = np.maximum(segments[:, :2], segments[:, 2:])
+        meets = ((lo[:, 0] <= window[2]) & (hi[:, 0] >= window[0])
+                 & (lo[:, 1] <= window[3]) & (hi[:, 1] >= window[1]))  # fmt: skip
+        assert sorted(map(tuple, grid.near(window).tolist())) == sorted(
+            map(tuple, segments[meets].tolist()))  # fmt: skip
+        angle = float(rng.choice([0.0, math.pi / 2, rng.uniform(0, math.pi)]))
+        clipped = shapely.make_valid(shapely.clip_by_rect(region, *window))
+        edges = sf.rotated_edges(sf.ring_segments(clipped), angle)
+        scan = grid.scanner(window, angle)
+        near = sf.rotated_edges(grid.near(window), angle)
+        # Lines anywhere, and through the window's vertices (of edges at any angle or along it).
+        ys = [*rng.uniform(-1200, 1200, 5), *(near[:3, 1] if len(near) else [])]
+        for line in ys:
+            lo_x, hi_x = sorted(rng.uniform(-1200, 1200, 2))
+            got = scan(float(line), lo_x, hi_x)
+            if got is None:
+                declined += 1
+                continue
+            want = sf.scan_intervals(edges, float(line), lo_x, hi_x)
+            assert len(got) == len(want)
+            assert np.allclose(np.asarray(got).reshape(-1, 2), np.asarray(want).reshape(-1, 2),
+                               rtol=0, atol=1e-7)  # fmt: skip
+            checked += 1
+    assert checked > 100
+    # A line along a building's side at 0 or 90 degrees: declined, not guessed.
+    side = next(s for s in segments if s[1] == s[3] and abs(s[2] - s[0]) > 5)
+    window = (min(s for s in side[[0, 2]]) - 5, side[1] - 5, max(side[[0, 2]]) + 5, side[1] + 5)
+    assert grid.scanner(window, 0.0)(float(side[1]), -1e4, 1e4) is None
+
+
 @pytest.mark.parametrize("seed", [0, 1])
 def test_a_completion_rounds_remainder_piece_by_piece_is_the_remainder_of_the_union(seed):
     """Each uncovered piece less the strips over it is what the union of the pieces less the

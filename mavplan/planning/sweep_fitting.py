@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import bisect
 import math
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -159,6 +160,117 @@ class LineCutter:
                 break
             out.append(found[k])
         return out
+
+
+class EdgeGrid:
+    """The ring edges of a region (a city's flight space) on a square grid, for scanlines through
+    small windows of it (:meth:`window_intervals`).
+
+    Completion scans a line or two through a small window around each of hundreds of uncovered
+    pieces. Clipping the region to each window (clip_by_rect, make_valid, the clip's rings) walks
+    every hole of the city each time: ~0.25 ms of a piece's ~0.35 ms on the densest 2 km map.
+    Here a window's edges are a few slices of arrays sorted by cell, and whether the line is
+    inside the region is one point-in-polygon test (the region prepared).
+    """
+
+    def __init__(self, region: BaseGeometry, cell: float = 64.0) -> None:
+        self.region = region
+        shapely.prepare(region)
+        s = _all_ring_segments(region)
+        lo, hi = np.minimum(s[:, :2], s[:, 2:]), np.maximum(s[:, :2], s[:, 2:])
+        self.cell = cell
+        self.origin = lo.min(axis=0).tolist() if len(s) else [0.0, 0.0]
+        # An edge no longer than a cell is filed under the cell of its low corner only (no
+        # duplicates to remove); the few longer ones (the area's sides) are tested every time.
+        short = ((hi - lo) <= cell).all(axis=1)
+        self.long = s[~short], lo[~short], hi[~short]
+        c = np.floor((lo[short] - np.asarray(self.origin)) / cell).astype(np.intp)
+        self.nx = int(c[:, 0].max()) + 1 if len(c) else 1
+        self.ny = int(c[:, 1].max()) + 1 if len(c) else 1
+        key = c[:, 1] * self.nx + c[:, 0]
+        order = np.argsort(key, kind="stable")
+        self.short = s[short][order], lo[short][order], hi[short][order]
+        counts = np.bincount(key, minlength=self.nx * self.ny)
+        self.indptr = np.concatenate([[0], np.cumsum(counts)]).tolist()
+
+    def near(self, window: tuple[float, float, float, float]) -> np.ndarray:
+        """The edges (x0, y0, x1, y1) whose bounding box meets ``window`` (minx, miny, maxx,
+        maxy)."""
+        x0, y0, x1, y1 = window
+        ox, oy = self.origin
+        # A short edge meeting the window has its low corner at most one cell below or left of it.
+        i0 = max(math.floor((x0 - ox) / self.cell) - 1, 0)
+        j0 = max(math.floor((y0 - oy) / self.cell) - 1, 0)
+        i1 = min(math.floor((x1 - ox) / self.cell), self.nx - 1)
+        j1 = min(math.floor((y1 - oy) / self.cell), self.ny - 1)
+        groups = [self.long]
+        if i0 <= i1 and j0 <= j1:
+            at, nx = self.indptr, self.nx
+            spans = [(at[j * nx + i0], at[j * nx + i1 + 1]) for j in range(j0, j1 + 1)]
+            groups.append(tuple(np.concatenate([a[p:q] for p, q in spans]) for a in self.short))
+        found = []
+        for seg, lo, hi in groups:
+            meets = (lo[:, 0] <= x1) & (hi[:, 0] >= x0) & (lo[:, 1] <= y1) & (hi[:, 1] >= y0)
+            found.append(seg[meets])
+        return np.concatenate(found[::-1])
+
+    def scanner(
+        self, window: tuple[float, float, float, float], angle: float
+    ) -> Callable[[float, float, float], list[Interval] | None]:
+        """``scan(y, lo, hi)``: :func:`scan_intervals` of the region clipped to ``window``
+        (minx, miny, maxx, maxy) in the frame rotated by −angle, i.e. the x-intervals within
+        [lo, hi] where the line at height y is inside both; None when an edge runs along the
+        line (inside or not is then a matter of rounding: the caller clips instead)."""
+        c, s = math.cos(angle), math.sin(angle)
+        segments = self.near(window)
+        ry0 = segments[:, 1] * c - segments[:, 0] * s
+        ry1 = segments[:, 3] * c - segments[:, 2] * s
+        edges = rotated_edges(segments, angle)  # the crossings as scan_intervals computes them
+
+        def scan(y: float, lo: float, hi: float) -> list[Interval] | None:
+            t0, t1 = lo, hi
+            # The window's part of the line, per axis: (x, y) → (x c − y s, x s + y c).
+            for k, w0, w1, off in (
+                (c, window[0], window[2], -y * s),
+                (s, window[1], window[3], y * c),
+            ):
+                if abs(k) < 1e-12:
+                    if not w0 <= off <= w1:
+                        return []
+                    continue
+                a, b = (w0 - off) / k, (w1 - off) / k
+                t0, t1 = max(t0, min(a, b)), min(t1, max(a, b))
+            if t1 - t0 <= 1e-9:
+                return []
+            if ((np.abs(ry0 - y) < 1e-7) & (np.abs(ry1 - y) < 1e-7)).any():
+                return None
+            e = edges[(edges[:, 1] <= y) & (y < edges[:, 3])]
+            xs = e[:, 0] + (y - e[:, 1]) * (e[:, 2] - e[:, 0]) / (e[:, 3] - e[:, 1])
+            bounds = [t0, *np.sort(xs[(xs > t0) & (xs < t1)]).tolist(), t1]
+            # Inside or not alternates from gap to gap: ask in the middle of the widest, the
+            # point farthest from the crossings.
+            widest = max(range(len(bounds) - 1), key=lambda k: bounds[k + 1] - bounds[k])
+            m = (bounds[widest] + bounds[widest + 1]) / 2
+            inside = bool(shapely.contains_xy(self.region, m * c - y * s, m * s + y * c))
+            first = (widest + (0 if inside else 1)) % 2
+            return [
+                (bounds[k], bounds[k + 1])
+                for k in range(first, len(bounds) - 1, 2)
+                if bounds[k + 1] - bounds[k] > 1e-9
+            ]
+
+        return scan
+
+
+def _all_ring_segments(geom: BaseGeometry) -> np.ndarray:
+    """:func:`ring_segments` of a region of many rings in one vectorised pass."""
+    parts = polygons_of(geom)
+    if not parts:
+        return np.empty((0, 4))
+    rings = shapely.get_rings(np.asarray(parts, dtype=object))
+    coords, ring = shapely.get_coordinates(rings, return_index=True)
+    same = ring[1:] == ring[:-1]
+    return np.column_stack([coords[:-1], coords[1:]])[same]
 
 
 def rotated_bounds(geom: BaseGeometry, deg: float) -> tuple[float, float, float, float]:
@@ -472,7 +584,7 @@ def complete_coverage(
             found = [s for band in fit_band_sweeps(piece, flight, angle, spacing, edge_reach)
                      for s in band]  # fmt: skip
         if not found:
-            found = _nearest_free_line(piece, flight, angle, across, edge_reach)
+            found = _nearest_free_line(piece, grid[0], angle, across, edge_reach)
         if not found:
             # A corner or a sliver beside a wall: image it with short sweeps from wherever in
             # free space a footprint, along or across the piece, holds all of it.
@@ -485,10 +597,13 @@ def complete_coverage(
     # What is still uncovered only shrinks: each round subtracts just the new sweeps' strips
     # from the previous remainder instead of re-uniting every strip of the plan.
     rest = _uncovered(target, sweep_strips(sweeps, across, edge_reach))
+    grid: list[EdgeGrid] = []
     for _ in range(rounds):
         pieces = _thick_pieces(rest, 0.5)
         if not pieces:
             break
+        if not grid:  # built before the pieces are shared out: both processes use it
+            grid.append(EdgeGrid(flight))
         # Each piece's sweeps depend on the piece alone: many pieces (a dense city's first
         # round: ~500) are shared between two processes (.workers.parallel_map).
         added = [s for found in parallel_map(sweeps_for, pieces, PARALLEL_PIECES) for s in found]
@@ -563,10 +678,12 @@ def _long_axis(piece: Polygon) -> tuple[float, float]:
 
 
 def _nearest_free_line(
-    piece: Polygon, flight: BaseGeometry, angle: float, across: float, edge_reach: float
+    piece: Polygon, grid: EdgeGrid, angle: float, across: float, edge_reach: float
 ) -> list[tuple[XY, XY]]:
     """A sweep on the free line closest to the piece's middle (offsets tried 0, ±1, ±2 … m up to
-    half a footprint width), spanning the piece's extent along that line."""
+    half a footprint width), spanning the piece's extent along that line, within the piece's
+    bounding box grown by a footprint width and the edge reach (``grid``: the flight space's
+    edges)."""
     deg = math.degrees(angle)
     x0, y0, x1, y1 = rotated_bounds(piece, -deg)
     mid = (y0 + y1) / 2
@@ -583,15 +700,16 @@ def _nearest_free_line(
     def unrotate(x: float, y: float) -> XY:
         return (x * cos_a - y * sin_a, x * sin_a + y * cos_a)
 
-    # Only the flight space near the piece matters: clip before rotating (the whole city's free
-    # space has hundreds of holes).
     px0, py0, px1, py1 = piece.bounds
     pad = across + edge_reach + 1.0
-    local = shapely.clip_by_rect(flight, px0 - pad, py0 - pad, px1 + pad, py1 + pad)
-    edges = rotated_edges(ring_segments(shapely.make_valid(local)), angle)
+    window = (px0 - pad, py0 - pad, px1 + pad, py1 + pad)
+    scan = grid.scanner(window, angle)
     for y in ys:
-        parts = [(a, b) for a, b in scan_intervals(edges, float(y), lo, hi)
-                 if b - a >= MIN_SWEEP_M - 1e-9]  # fmt: skip
+        found = scan(float(y), lo, hi)
+        if found is None:  # a line through a corner of the region: clip it, the exact way
+            local = shapely.make_valid(shapely.clip_by_rect(grid.region, *window))
+            found = scan_intervals(rotated_edges(ring_segments(local), angle), float(y), lo, hi)
+        parts = [(a, b) for a, b in found if b - a >= MIN_SWEEP_M - 1e-9]
         if parts:
             a, b = max(parts, key=lambda ab: ab[1] - ab[0])
             return [(unrotate(a, float(y)), unrotate(b, float(y)))]
