@@ -708,9 +708,10 @@ def _sparse_two_opt_pass(
             b_parts.append(other.ravel())
     a_all = np.concatenate(a_parts)
     b_all = np.concatenate(b_parts)
-    ok = (b_all >= 0) & (b_all != a_all)
-    a = np.minimum(a_all[ok], b_all[ok])  # duplicates are harmless: the later copy is stale
-    b = np.maximum(a_all[ok], b_all[ok])
+    keep = np.flatnonzero((b_all >= 0) & (b_all != a_all))
+    a_all, b_all = a_all.take(keep), b_all.take(keep)
+    a = np.minimum(a_all, b_all)  # duplicates are harmless: the later copy is stale
+    b = np.maximum(a_all, b_all)
     delta = c[xv[a], xv[b]] + c[yv[a], yv[b]] - conn[a] - conn[b] + prefix[b] - prefix[a + 1]
     if symmetric:
         return _apply_by_ends(y, x, xv, yv, a, b, delta, tol, c.shape[0])
@@ -903,9 +904,9 @@ def _or_opt_candidates(y, x, start, end, c, tol, nbrs, active=None):
             (1, np.hstack([posx[into[tail]], posy[out_of[head]]]), tail, head, inner[:, None]),
         )
         for rev, g, first, last, extra in options:
-            ok = (g >= 0) & ((g < (i - 1)[:, None]) | (g > j[:, None]))
-            r, k = np.nonzero(ok)
-            gv = g[r, k]
+            ok = np.flatnonzero((g >= 0) & ((g < (i - 1)[:, None]) | (g > j[:, None])))
+            r = ok // g.shape[1]
+            gv = g.ravel().take(ok)
             dv = c[xv[gv], first[r]] + c[last[r], yv[gv]] - conn[gv] - gain[r]
             dv = dv + (extra[r, 0] if isinstance(extra, np.ndarray) else extra)
             keep = dv < -tol
