@@ -592,6 +592,18 @@ def _polish_route(
     return y, x, moves
 
 
+def _euclid(p: list[np.ndarray], i: np.ndarray, q: list[np.ndarray], j: np.ndarray) -> np.ndarray:
+    """|p[i] − q[j]| of coordinate arrays (one per axis), as :meth:`_LazyCosts._raw` computes
+    the Euclidean cost: the squares summed in axis order, so the same bits."""
+    total = None
+    for pk, qk in zip(p, q):
+        d = pk.take(i)
+        d -= qk.take(j)
+        d *= d
+        total = d if total is None else np.add(total, d, out=total)
+    return np.sqrt(total, out=total)
+
+
 def _route_views(y, x, start, end, c):
     """xv[j] = exit of item j (item 0 = start), yv[j] = entry of item j+1 (item N+1 = end),
     conn[j] = c[xv[j], yv[j]] (connection j), and prefix sums of reversing each connection."""
@@ -712,7 +724,19 @@ def _sparse_two_opt_pass(
     a_all, b_all = a_all.take(keep), b_all.take(keep)
     a = np.minimum(a_all, b_all)  # duplicates are harmless: the later copy is stale
     b = np.maximum(a_all, b_all)
-    delta = c[xv[a], xv[b]] + c[yv[a], yv[b]] - conn[a] - conn[b] + prefix[b] - prefix[a + 1]
+    if isinstance(c, _LazyCosts) and c.cost_fn is None:
+        at_x, at_y = c.coords_at(xv), c.coords_at(yv)
+        # The same sums as c[xv[a], xv[b]] + c[yv[a], yv[b]] - ... below, to the bit, from the
+        # coordinates at route positions: no node gathers, no start/end test (neither pair has
+        # one: a < b, the start is X_0 only, the end Y_N only).
+        delta = _euclid(at_x, a, at_x, b)
+        delta += _euclid(at_y, a, at_y, b)
+        delta -= conn[a]
+        delta -= conn[b]
+        delta += prefix[b]
+        delta -= prefix[a + 1]
+    else:
+        delta = c[xv[a], xv[b]] + c[yv[a], yv[b]] - conn[a] - conn[b] + prefix[b] - prefix[a + 1]
     if symmetric:
         return _apply_by_ends(y, x, xv, yv, a, b, delta, tol, c.shape[0])
     spans: list[tuple[int, int]] = []
@@ -889,6 +913,11 @@ def _or_opt_candidates(y, x, start, end, c, tol, nbrs, active=None):
     posx[xv] = np.arange(n + 1)
     posy = np.full(c.shape[0], -1)
     posy[yv] = np.arange(n + 1)
+    # Euclidean costs from the coordinates (_euclid): no pair has the start as its second
+    # node or the end as its first, so none is one of _LazyCosts.pairs' zeros.
+    euclid = isinstance(c, _LazyCosts) and c.cost_fn is None
+    if euclid:
+        at_x, at_y, nodes_xy = c.coords_at(xv), c.coords_at(yv), c._coords
     parts = []
     for length in range(1, min(_MAX_OR_OPT_BLOCK, n - 1) + 1):
         i = np.arange(1, n - length + 2)
@@ -907,7 +936,13 @@ def _or_opt_candidates(y, x, start, end, c, tol, nbrs, active=None):
             ok = np.flatnonzero((g >= 0) & ((g < (i - 1)[:, None]) | (g > j[:, None])))
             r = ok // g.shape[1]
             gv = g.ravel().take(ok)
-            dv = c[xv[gv], first[r]] + c[last[r], yv[gv]] - conn[gv] - gain[r]
+            if euclid:  # c[xv[gv], first[r]] + c[last[r], yv[gv]], the same bits
+                dv = _euclid(at_x, gv, nodes_xy, first.take(r))
+                dv += _euclid(nodes_xy, last.take(r), at_y, gv)
+                dv -= conn[gv]
+                dv -= gain[r]
+            else:
+                dv = c[xv[gv], first[r]] + c[last[r], yv[gv]] - conn[gv] - gain[r]
             dv = dv + (extra[r, 0] if isinstance(extra, np.ndarray) else extra)
             keep = dv < -tol
             parts.append((dv[keep], i[r][keep], gv[keep], length, rev))
@@ -1327,6 +1362,10 @@ class _LazyCosts:
             raise ValueError("connection cost contains negative costs")
         v[np.isinf(v)] = self.penalty
         return v
+
+    def coords_at(self, nodes: np.ndarray) -> list[np.ndarray]:
+        """The coordinates of ``nodes``, one array per axis (for :func:`_euclid`)."""
+        return [x.take(nodes) for x in self._coords]
 
     def pairs(self, a, b) -> np.ndarray:
         """Costs c[a, b] of broadcast index arrays, in their shape."""
