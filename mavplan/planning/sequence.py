@@ -609,6 +609,21 @@ def _route_views(y, x, start, end, c):
     conn[j] = c[xv[j], yv[j]] (connection j), and prefix sums of reversing each connection."""
     xv = np.concatenate([[start], x])
     yv = np.concatenate([y, [end]])
+    if isinstance(c, _LazyCosts) and c.cost_fn is None and y.size:
+        # Euclidean: c[xv, yv] has no start/end zero (the start is no entry, the end no exit),
+        # and every connection but the first and last costs the same both ways to the bit (the
+        # same squares): its reversal adds exactly 0, so the prefix sums are those of two terms.
+        conn = None
+        for px, py in zip(c.coords_at(xv), c.coords_at(yv)):
+            d = px - py
+            d *= d
+            conn = d if conn is None else np.add(conn, d, out=conn)
+        conn = np.sqrt(conn, out=conn)
+        prefix = np.empty(len(conn) + 1)
+        prefix[0] = 0.0
+        prefix[1:-1] = c[yv[0], xv[0]] - conn[0]
+        prefix[-1] = prefix[-2] + (c[yv[-1], xv[-1]] - conn[-1])
+        return xv, yv, conn, prefix
     conn = c[xv, yv]
     rev = c[yv, xv] - conn  # flying connection j backwards (from Y_{j+1} to X_j)
     prefix = np.concatenate([[0.0], np.cumsum(rev)])
