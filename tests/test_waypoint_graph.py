@@ -701,3 +701,46 @@ def test_a_path_through_a_d_safe_zone_is_never_handed_on():
     through = tuple((2000.0 * k / 4000, 50.0, ALT) for k in range(4001))
     with pytest.raises(PlanningError, match=r"runs 30\.0 m inside the D_safe zone of tower"):
         _verify_clearance(problem, (Leg(through, "connection"),))
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_reflex_vertices_are_the_corners_turning_away_from_the_free_side(seed):
+    """The search bends only at reflex corners: concave corners of the outer rings, convex
+    corners of the holes (a ring walked with the free side on its left turns right there),
+    each with its two ring neighbours; a point where rings touch is listed once, its
+    neighbours unknown (NaN). Checked ring by ring against the turn of every vertex."""
+    from mavplan.planning.connect import _reflex_vertices
+
+    rng = np.random.default_rng(seed)
+    region = box(0, 0, 500, 400).difference(box(200, -1, 300, 150))  # a notch: concave corners
+    for _ in range(int(rng.integers(0, 12))):
+        x, y = rng.uniform(0, 440), rng.uniform(160, 290)
+        hole = affinity.rotate(box(x, y, x + rng.uniform(5, 40), y + rng.uniform(5, 40)),
+                               rng.uniform(0, 90))  # fmt: skip
+        region = region.difference(hole)
+    region = region.union(box(600, 0, 620, 20).difference(box(605, 5, 610, 10)))  # two parts
+    # Two holes touching at a corner: a point of two rings, reflex in both.
+    touching = shapely.union_all([box(450, 350, 470, 370), box(470, 370, 490, 390)])
+    region = region.difference(touching)
+    points, neighbours = _reflex_vertices(region)
+    expected: dict[tuple[float, float], list] = {}
+    for poly in getattr(region, "geoms", [region]):
+        poly = shapely.geometry.polygon.orient(poly, 1.0)
+        for ring in (poly.exterior, *poly.interiors):
+            pts = list(ring.coords)[:-1]
+            for k, p in enumerate(pts):
+                before, after = pts[k - 1], pts[(k + 1) % len(pts)]
+                turn = (p[0] - before[0]) * (after[1] - p[1]) - (p[1] - before[1]) * (
+                    after[0] - p[0]
+                )
+                if turn < 0:
+                    expected.setdefault(p, []).append((before, after))
+    assert sorted(map(tuple, points.tolist())) == sorted(expected)
+    assert points.tolist() == sorted(points.tolist())
+    for p, around in zip(map(tuple, points.tolist()), neighbours.tolist()):
+        if len(expected[p]) > 1:
+            assert np.isnan(around).all()
+        else:
+            assert [tuple(q) for q in around] == list(expected[p][0])
+    assert len(expected[(470.0, 370.0)]) == 2

@@ -142,27 +142,45 @@ def segments_free(space: FreeSpace, lines: np.ndarray) -> np.ndarray:
 
 def _reflex_vertices(region: BaseGeometry) -> tuple[np.ndarray, np.ndarray]:
     """Vertices where the free region's boundary turns away from the free side, and their two
-    neighbours on the ring ((n, 2, 2); NaN for a point that is a vertex of several rings)."""
-    found, around = [], []
-    for poly in polygons_of(region):
-        poly = shapely.geometry.polygon.orient(poly, sign=1.0)  # free side on the left of rings
-        for ring in [poly.exterior, *poly.interiors]:
-            pts = np.asarray(ring.coords)[:-1]
-            if len(pts) < 3:
-                continue
-            prev = np.roll(pts, 1, axis=0)
-            nxt = np.roll(pts, -1, axis=0)
-            d1 = pts - prev
-            d2 = nxt - pts
-            cross = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
-            reflex = cross < 0
-            found.append(pts[reflex])
-            around.append(np.stack([prev[reflex], nxt[reflex]], axis=1))
-    if not found:
+    neighbours on the ring ((n, 2, 2); NaN for a point that is a vertex of several rings).
+
+    All rings at once (a city's flight space has hundreds): each ring oriented with the free
+    side on its left, every vertex's turn from its ring neighbours' coordinates."""
+    parts = polygons_of(region)
+    if not parts:
         return np.empty((0, 2)), np.empty((0, 2, 2))
-    points, first, counts = np.unique(np.concatenate(found), axis=0, return_index=True,
-                                      return_counts=True)  # fmt: skip
-    neighbours = np.concatenate(around)[first]
+    oriented = shapely.orient_polygons(np.asarray(parts, dtype=object))  # free side on the left
+    coords, ring = shapely.get_coordinates(shapely.get_rings(oriented), return_index=True)
+    # Each ring's points without the closing one, and its neighbours round the ring.
+    first = np.flatnonzero(np.r_[True, ring[1:] != ring[:-1]])
+    size = np.diff(np.r_[first, len(ring)]) - 1
+    keep = size >= 3
+    first, size = first[keep], size[keep]
+    if len(first) == 0:
+        return np.empty((0, 2)), np.empty((0, 2, 2))
+    start = np.repeat(first, size)
+    offset = np.arange(size.sum()) - np.repeat(np.cumsum(size) - size, size)
+    length = np.repeat(size, size)
+    pts = coords[start + offset]
+    prev = coords[start + (offset - 1) % length]
+    nxt = coords[start + (offset + 1) % length]
+    d1 = pts - prev
+    d2 = nxt - pts
+    cross = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    reflex = np.flatnonzero(cross < 0)
+    if len(reflex) == 0:
+        return np.empty((0, 2)), np.empty((0, 2, 2))
+    found = pts[reflex]
+    around = np.stack([prev[reflex], nxt[reflex]], axis=1)
+    # np.unique(found, axis=0, return_index=True, return_counts=True), without its structured
+    # view: rows in lexicographic order, each with its first occurrence and count.
+    order = np.lexsort((found[:, 1], found[:, 0]))
+    rows = found[order]
+    new = np.r_[True, (rows[1:] != rows[:-1]).any(axis=1)]
+    starts = np.flatnonzero(new)
+    counts = np.diff(np.r_[starts, len(rows)])
+    points = rows[starts]
+    neighbours = around[order[starts]]
     neighbours[counts > 1] = np.nan
     return points, neighbours
 
