@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import os
+import signal
+import subprocess
+import sys
 import time
 
 import pytest
@@ -190,6 +193,38 @@ def test_leaving_early_leaves_no_child_behind(monkeypatch):
             raise KeyboardInterrupt
     with pytest.raises(ChildProcessError):  # killed and reaped, not left running
         os.waitpid(pid, os.WNOHANG)
+
+
+@pytest.mark.skipif(not workers.FORKING, reason="planning forks children on Linux only")
+def test_a_killed_planner_leaves_no_child_planning_on():
+    """A planning process killed outright (SIGKILL: a benchmark's time limit, a user's kill -9)
+    cannot reap its children; they must die with it instead of holding a core for minutes."""
+    script = (
+        "import os, signal, sys, time\n"
+        "from mavplan.planning import workers\n"
+        "job = workers.in_background(lambda: time.sleep(60))\n"
+        "print(job._pid, flush=True)\n"
+        "time.sleep(0.5)\n"
+        "os.kill(os.getpid(), signal.SIGKILL)\n"
+    )
+    env = {**os.environ, workers.WORKERS_ENV: "2"}
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         env=env, timeout=30)  # fmt: skip
+    assert out.returncode == -signal.SIGKILL
+    child = int(out.stdout.split()[0])
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and _running(child):
+        time.sleep(0.05)
+    assert not _running(child)
+
+
+def _running(pid: int) -> bool:
+    """Alive and not a zombie (an orphan is reaped by whoever adopts it, or stays a zombie)."""
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
 
 
 def test_the_collector_is_paused_while_planning_and_restored_after(monkeypatch):

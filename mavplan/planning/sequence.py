@@ -932,7 +932,7 @@ def _or_opt_candidates(y, x, start, end, c, tol, nbrs, active=None):
     # node or the end as its first, so none is one of _LazyCosts.pairs' zeros.
     euclid = isinstance(c, _LazyCosts) and c.cost_fn is None
     if euclid:
-        at_x, at_y, nodes_xy = c.coords_at(xv), c.coords_at(yv), c._coords
+        at_x, at_y, nodes_xy = c.coords_at(xv), c.coords_at(yv), c.axes
     parts = []
     for length in range(1, min(_MAX_OR_OPT_BLOCK, n - 1) + 1):
         i = np.arange(1, n - length + 2)
@@ -1377,6 +1377,11 @@ class _LazyCosts:
             raise ValueError("connection cost contains negative costs")
         v[np.isinf(v)] = self.penalty
         return v
+
+    @property
+    def axes(self) -> list[np.ndarray]:
+        """The nodes' coordinates, one array per axis (for :func:`_euclid`)."""
+        return self._coords
 
     def coords_at(self, nodes: np.ndarray) -> list[np.ndarray]:
         """The coordinates of ``nodes``, one array per axis (for :func:`_euclid`)."""

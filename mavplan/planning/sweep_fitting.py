@@ -164,7 +164,7 @@ class LineCutter:
 
 class EdgeGrid:
     """The ring edges of a region (a city's flight space) on a square grid, for scanlines through
-    small windows of it (:meth:`window_intervals`).
+    small windows of it (:meth:`scanner`).
 
     Completion scans a line or two through a small window around each of hundreds of uncovered
     pieces. Clipping the region to each window (clip_by_rect, make_valid, the clip's rings) walks
@@ -706,7 +706,7 @@ def _nearest_free_line(
     scan = grid.scanner(window, angle)
     for y in ys:
         found = scan(float(y), lo, hi)
-        if found is None:  # a line through a corner of the region: clip it, the exact way
+        if found is None:  # an edge along the line: clip the region, the exact way
             local = shapely.make_valid(shapely.clip_by_rect(grid.region, *window))
             found = scan_intervals(rotated_edges(ring_segments(local), angle), float(y), lo, hi)
         parts = [(a, b) for a, b in found if b - a >= MIN_SWEEP_M - 1e-9]

@@ -18,6 +18,8 @@ work runs in this process alone.
 
 from __future__ import annotations
 
+import ctypes
+import functools
 import gc
 import os
 import pickle
@@ -127,6 +129,7 @@ class Background(Generic[R]):
         if not _may_fork():
             return
         read_end, write_end = os.pipe()
+        parent, die_with_parent = os.getpid(), _parent_death_signal()
         try:
             pid = os.fork()
         except (OSError, DeprecationWarning):
@@ -136,6 +139,9 @@ class Background(Generic[R]):
         if pid == 0:  # the child: compute, send, leave without any cleanup
             try:
                 signal.signal(signal.SIGINT, signal.SIG_IGN)
+                die_with_parent()
+                if os.getppid() != parent:  # the parent was gone before the request took
+                    os._exit(0)
                 os.close(read_end)
                 try:
                     payload = (True, fn())
@@ -187,6 +193,28 @@ class Background(Generic[R]):
 
     def __exit__(self, *exc) -> None:
         self._reap(kill=True)  # an interrupted caller: the child's answer is not wanted
+
+
+_PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
+
+
+@functools.cache
+def _parent_death_signal() -> Callable[[], None]:
+    """A call that makes the calling (forked) process receive SIGKILL when its parent exits,
+    however it exits: a killed ``mavplan plan`` or a benchmark run stopped at its time limit
+    (SIGKILL, no clean-up) must not leave a child planning on alone, holding a core. Linux
+    prctl(PR_SET_PDEATHSIG); elsewhere (no forking there anyway) a no-op. Loaded once, before
+    the first fork."""
+    try:
+        prctl = ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):
+        return lambda: None
+    prctl.argtypes = [ctypes.c_int, ctypes.c_ulong]
+
+    def request() -> None:
+        prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+
+    return request
 
 
 def in_background(fn: Callable[[], R]) -> Background[R]:
