@@ -374,3 +374,22 @@ def test_edge_orientations_find_a_rotated_street_grid_in_holes_and_parts():
     # equal bins 18-22 for edges all at exactly 20°, whose first bin is taken.
     assert 18 <= round(math.degrees(peaks[0])) <= 22
     assert edge_orientations(noise) == []
+
+
+def test_ring_segments_are_every_rings_edges_in_ring_order():
+    """Each polygon's exterior then its interiors, every edge from one vertex to the next
+    (the closing one included); lines and points in a collection have none."""
+    from shapely.geometry import GeometryCollection, LineString, MultiPolygon
+
+    from mavplan.planning import sweep_fitting as sf
+
+    courtyard = box(0, 0, 40, 30).difference(box(10, 10, 20, 20)).difference(box(25, 5, 35, 15))
+    region = GeometryCollection([MultiPolygon([courtyard, box(50, 0, 60, 10)]),
+                                 LineString([(0, 0), (5, 5)])])  # fmt: skip
+    expected = []
+    for poly in (courtyard, box(50, 0, 60, 10)):
+        for ring in (poly.exterior, *poly.interiors):
+            c = list(ring.coords)
+            expected += [(*c[k], *c[k + 1]) for k in range(len(c) - 1)]
+    assert [tuple(r) for r in sf.ring_segments(region).tolist()] == expected
+    assert sf.ring_segments(Polygon()).shape == (0, 4)

@@ -176,7 +176,7 @@ class EdgeGrid:
     def __init__(self, region: BaseGeometry, cell: float = 64.0) -> None:
         self.region = region
         shapely.prepare(region)
-        s = _all_ring_segments(region)
+        s = ring_segments(region)
         lo, hi = np.minimum(s[:, :2], s[:, 2:]), np.maximum(s[:, :2], s[:, 2:])
         self.cell = cell
         self.origin = lo.min(axis=0).tolist() if len(s) else [0.0, 0.0]
@@ -262,17 +262,6 @@ class EdgeGrid:
         return scan
 
 
-def _all_ring_segments(geom: BaseGeometry) -> np.ndarray:
-    """:func:`ring_segments` of a region of many rings in one vectorised pass."""
-    parts = polygons_of(geom)
-    if not parts:
-        return np.empty((0, 4))
-    rings = shapely.get_rings(np.asarray(parts, dtype=object))
-    coords, ring = shapely.get_coordinates(rings, return_index=True)
-    same = ring[1:] == ring[:-1]
-    return np.column_stack([coords[:-1], coords[1:]])[same]
-
-
 def rotated_bounds(geom: BaseGeometry, deg: float) -> tuple[float, float, float, float]:
     """``affinity.rotate(geom, deg, origin=(0, 0)).bounds`` without building the rotated
     geometry: the same products and sums on the coordinates (shapely's 2D affine transform,
@@ -291,15 +280,17 @@ def rotated_bounds(geom: BaseGeometry, deg: float) -> tuple[float, float, float,
 
 
 def ring_segments(geom: BaseGeometry) -> np.ndarray:
-    """All edges of all rings of ``geom`` as rows (x0, y0, x1, y1)."""
-    rings = [r for p in polygons_of(geom) for r in (p.exterior, *p.interiors)]
-    if not rings:
+    """All edges of all rings of ``geom`` as rows (x0, y0, x1, y1), ring by ring (each polygon's
+    exterior, then its interiors), in one vectorised pass (a city's flight space has hundreds
+    of rings)."""
+    parts = polygons_of(geom)
+    if not parts:
         return np.empty((0, 4))
-    segments = []
-    for ring in rings:
-        c = shapely.get_coordinates(ring)
-        segments.append(np.column_stack([c[:-1], c[1:]]))
-    return np.concatenate(segments)
+    coords, ring = shapely.get_coordinates(
+        shapely.get_rings(np.asarray(parts, dtype=object)), return_index=True
+    )
+    same = ring[1:] == ring[:-1]
+    return np.column_stack([coords[:-1], coords[1:]])[same]
 
 
 def scan_edges(segments: np.ndarray) -> np.ndarray:
