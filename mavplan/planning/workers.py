@@ -13,12 +13,11 @@ its plan is computed in its own process.
 Results are the same, in the same order, as ``[fn(x) for x in items]``: an item that fails in
 the child is computed again in the parent, and the first failing item in list order raises its
 own error. Forking needs Linux; elsewhere, with ``MAVPLAN_WORKERS=1``, or for short lists the
-work runs in this process alone.
+work runs in this process alone. A child dies with its parent, however the parent ends.
 """
 
 from __future__ import annotations
 
-import ctypes
 import functools
 import gc
 import os
@@ -205,6 +204,8 @@ def _parent_death_signal() -> Callable[[], None]:
     (SIGKILL, no clean-up) must not leave a child planning on alone, holding a core. Linux
     prctl(PR_SET_PDEATHSIG); elsewhere (no forking there anyway) a no-op. Loaded once, before
     the first fork."""
+    import ctypes  # here: only a forking process needs it
+
     try:
         prctl = ctypes.CDLL(None, use_errno=True).prctl
     except (OSError, AttributeError):
