@@ -11,8 +11,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import shapely
 from shapely.geometry.base import BaseGeometry
+
+from .problem import polygons_of
+from .sweep_fitting import ring_segments_of
 
 
 def widths_for_directions(geom: BaseGeometry, angles: np.ndarray) -> np.ndarray:
@@ -63,12 +65,10 @@ def edge_orientations(geoms: list[BaseGeometry], top: int = 3) -> list[float]:
     """
     # Every ring of every polygon part, exterior first, in order: one vectorised pass (a dense
     # region has hundreds of holes, a ring-by-ring copy cost ~15 ms).
-    parts = shapely.get_parts(np.asarray(geoms, dtype=object))
-    parts = parts[(shapely.get_type_id(parts) == 3) & ~shapely.is_empty(parts)]
-    if len(parts) == 0:
+    segments, _ = ring_segments_of([p for g in geoms for p in polygons_of(g)])
+    if len(segments) == 0:
         return []
-    coords, ring = shapely.get_coordinates(shapely.get_rings(parts), return_index=True)
-    d = np.diff(coords, axis=0)[ring[1:] == ring[:-1]]
+    d = segments[:, 2:] - segments[:, :2]
     length = np.hypot(d[:, 0], d[:, 1])
     angle = np.mod(np.degrees(np.arctan2(d[:, 1], d[:, 0])), 90.0)
     hist = np.bincount(np.round(angle).astype(int) % 90, weights=length, minlength=90)

@@ -143,38 +143,40 @@ def build_path(
     )  # fmt: skip
     finished: set[int] = set()  # legs whose corners planned_ahead merged already
 
-    def go_to(target: XY) -> tuple[Point3, ...]:
+    def go_to(target: XY) -> tuple[tuple[Point3, ...], bool]:
+        """The route from here to ``target``, and whether it was planned ahead (merged)."""
         nonlocal here
         route = known.pop((here, target), None)
-        if route is None:
+        ahead = route is not None
+        if not ahead:
             route = tuple(connector((here[0], here[1], z), (target[0], target[1], z)))
         here = target
-        return route
+        return route, ahead
 
-    def add_connection(route: tuple[Point3, ...]) -> None:
+    def add_connection(route: tuple[Point3, ...], ahead: bool) -> None:
         if len(route) >= 2 and route[0] != route[-1]:
-            if len(legs) not in finished:  # planned ahead: tuples of floats already
+            if ahead:  # planned ahead: merged, and tuples of floats already
+                finished.add(len(legs))
+            else:
                 route = tuple((float(x), float(y), float(h)) for x, y, h in route)
             legs.append(Leg(route, "connection"))
 
     for k, (a, b) in enumerate(sweeps):
         if fixed_wing:
             lead = _straight_run(space, a, _unit(b, a), run)
-            add_connection(go_to(lead))
+            add_connection(*go_to(lead))
             if lead != a:
                 legs.append(Leg(_lift([lead, a], z), "lead_in"))
         elif turns[k]:
             turned = known_turns.pop((here, a), None)
             if turned is not None:
-                finished.add(len(legs))
                 route, a, b = turned
+                add_connection(route, True)
             else:
-                route, a, b = _turned(space, go_to(a), a, b, z)
-            add_connection(route)
+                route, a, b = _turned(space, go_to(a)[0], a, b, z)
+                add_connection(route, False)
         else:
-            if (here, a) in known:
-                finished.add(len(legs))
-            add_connection(go_to(a))
+            add_connection(*go_to(a))
         legs.append(Leg(_lift([a, b], z), "sweep"))
         here = b
         if fixed_wing:
@@ -182,9 +184,7 @@ def build_path(
             if over != b:
                 legs.append(Leg(_lift([b, over], z), "overshoot"))
             here = over
-    if (here, problem.home) in known:
-        finished.add(len(legs))
-    add_connection(go_to(problem.home))
+    add_connection(*go_to(problem.home))
     if fixed_wing:
         # A fixed wing rounds each corner on its turn radius, cutting inside it: several small
         # bends keep it closer to the planned line than one sharp merged corner would.

@@ -592,13 +592,20 @@ def _polish_route(
     return y, x, moves
 
 
-def _euclid(p: list[np.ndarray], i: np.ndarray, q: list[np.ndarray], j: np.ndarray) -> np.ndarray:
-    """|p[i] − q[j]| of coordinate arrays (one per axis), as :meth:`_LazyCosts._raw` computes
-    the Euclidean cost: the squares summed in axis order, so the same bits."""
+def _euclid(
+    p: list[np.ndarray], i: np.ndarray | None, q: list[np.ndarray], j: np.ndarray | None
+) -> np.ndarray:
+    """|p[i] − q[j]| of coordinate arrays (one per axis; an index of None takes the array as
+    it is): the squares summed in axis order. The one Euclidean cost of the module
+    (:meth:`_LazyCosts._raw` and the polish's move gains), so they agree to the bit."""
     total = None
     for pk, qk in zip(p, q):
-        d = pk.take(i)
-        d -= qk.take(j)
+        other = qk if j is None else qk.take(j)
+        if i is None:
+            d = pk - other
+        else:
+            d = pk.take(i)
+            d -= other
         d *= d
         total = d if total is None else np.add(total, d, out=total)
     return np.sqrt(total, out=total)
@@ -613,12 +620,7 @@ def _route_views(y, x, start, end, c):
         # Euclidean: c[xv, yv] has no start/end zero (the start is no entry, the end no exit),
         # and every connection but the first and last costs the same both ways to the bit (the
         # same squares): its reversal adds exactly 0, so the prefix sums are those of two terms.
-        conn = None
-        for px, py in zip(c.coords_at(xv), c.coords_at(yv)):
-            d = px - py
-            d *= d
-            conn = d if conn is None else np.add(conn, d, out=conn)
-        conn = np.sqrt(conn, out=conn)
+        conn = _euclid(c.coords_at(xv), None, c.coords_at(yv), None)
         prefix = np.empty(len(conn) + 1)
         prefix[0] = 0.0
         prefix[1:-1] = c[yv[0], xv[0]] - conn[0]
@@ -1361,13 +1363,7 @@ class _LazyCosts:
         """Costs of the pairs (a[k], b[k]) (flat index arrays); ``inf`` → the penalty."""
         if self.cost_fn is None:
             # Σ (a_k − b_k)², summed in coordinate order like ((p − q)²).sum(axis=-1).
-            total = None
-            for x in self._coords:
-                d = x.take(a)
-                d -= x.take(b)
-                d *= d
-                total = d if total is None else np.add(total, d, out=total)
-            return np.sqrt(total, out=total)
+            return _euclid(self._coords, a, self._coords, b)
         v = np.array(self.cost_fn(self.nodes[a], self.nodes[b]), dtype=float)
         if v.shape != (a.size,):
             raise ValueError(f"cost must return one length per pair, shape ({a.size},)")

@@ -222,10 +222,9 @@ class EdgeGrid:
         [lo, hi] where the line at height y is inside both; None when an edge runs along the
         line (inside or not is then a matter of rounding: the caller clips instead)."""
         c, s = math.cos(angle), math.sin(angle)
-        segments = self.near(window)
-        ry0 = segments[:, 1] * c - segments[:, 0] * s
-        ry1 = segments[:, 3] * c - segments[:, 2] * s
-        edges = rotated_edges(segments, angle)  # the crossings as scan_intervals computes them
+        rotated = rotated_segments(self.near(window), angle)
+        ry0, ry1 = rotated[:, 1], rotated[:, 3]
+        edges = scan_edges(rotated)  # the crossings as scan_intervals computes them
 
         def scan(y: float, lo: float, hi: float) -> list[Interval] | None:
             t0, t1 = lo, hi
@@ -283,14 +282,17 @@ def ring_segments(geom: BaseGeometry) -> np.ndarray:
     """All edges of all rings of ``geom`` as rows (x0, y0, x1, y1), ring by ring (each polygon's
     exterior, then its interiors), in one vectorised pass (a city's flight space has hundreds
     of rings)."""
-    parts = polygons_of(geom)
-    if not parts:
-        return np.empty((0, 4))
-    coords, ring = shapely.get_coordinates(
-        shapely.get_rings(np.asarray(parts, dtype=object)), return_index=True
-    )
+    return ring_segments_of(polygons_of(geom))[0]
+
+
+def ring_segments_of(polygons: list[Polygon]) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`ring_segments` of many polygons at once, and for each edge its polygon's index."""
+    if not polygons:
+        return np.empty((0, 4)), np.empty(0, np.intp)
+    rings, owner = shapely.get_rings(np.asarray(polygons, dtype=object), return_index=True)
+    coords, ring = shapely.get_coordinates(rings, return_index=True)
     same = ring[1:] == ring[:-1]
-    return np.column_stack([coords[:-1], coords[1:]])[same]
+    return np.column_stack([coords[:-1], coords[1:]])[same], owner[ring[:-1][same]]
 
 
 def scan_edges(segments: np.ndarray) -> np.ndarray:
@@ -306,15 +308,20 @@ def ring_edges(geom: BaseGeometry) -> np.ndarray:
     return scan_edges(ring_segments(geom))
 
 
-def rotated_edges(segments: np.ndarray, angle: float) -> np.ndarray:
-    """``scan_edges`` of the geometry rotated by −angle about the origin, from its
-    ``ring_segments`` (all of them: an edge horizontal before the rotation is not after it)."""
+def rotated_segments(segments: np.ndarray, angle: float) -> np.ndarray:
+    """``segments`` (x0, y0, x1, y1) rotated by −angle about the origin."""
     c, s = math.cos(angle), math.sin(angle)
     x0 = segments[:, 0] * c + segments[:, 1] * s
     y0 = -segments[:, 0] * s + segments[:, 1] * c
     x1 = segments[:, 2] * c + segments[:, 3] * s
     y1 = -segments[:, 2] * s + segments[:, 3] * c
-    return scan_edges(np.column_stack([x0, y0, x1, y1]))
+    return np.column_stack([x0, y0, x1, y1])
+
+
+def rotated_edges(segments: np.ndarray, angle: float) -> np.ndarray:
+    """``scan_edges`` of the geometry rotated by −angle about the origin, from its
+    ``ring_segments`` (all of them: an edge horizontal before the rotation is not after it)."""
+    return scan_edges(rotated_segments(segments, angle))
 
 
 def scan_intervals(edges: np.ndarray, y: float, x_lo: float, x_hi: float) -> list[Interval]:
@@ -394,11 +401,7 @@ def _scan_edges_of(polygons: list[Polygon]) -> list[np.ndarray]:
     """:func:`ring_edges` of each polygon, for many small polygons in one vectorised pass."""
     if not polygons:
         return []
-    rings, owner = shapely.get_rings(np.asarray(polygons, dtype=object), return_index=True)
-    coords, coord_ring = shapely.get_coordinates(rings, return_index=True)
-    same = coord_ring[1:] == coord_ring[:-1]
-    segments = np.column_stack([coords[:-1], coords[1:]])[same]
-    seg_owner = owner[coord_ring[:-1][same]]
+    segments, seg_owner = ring_segments_of(polygons)
     keep = segments[:, 1] != segments[:, 3]
     edges = scan_edges(segments)
     splits = np.searchsorted(seg_owner[keep], np.arange(1, len(polygons)))
