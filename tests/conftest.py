@@ -2,9 +2,17 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# Property tests draw the same examples on every run (CI included): a red run is a
+# reproducible one. HYPOTHESIS_PROFILE=explore searches new examples on each run instead.
+settings.register_profile("reproducible", derandomize=True)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "reproducible"))
 
 # ../shared beside the repository (CI clones the repo with shared/ next to it).
 SHARED_DIR = Path(__file__).resolve().parents[1].parent / "shared"

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 import shapely
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from shapely import affinity
 from shapely.geometry import LineString, Point, Polygon, box
@@ -113,6 +113,8 @@ def star_polygons(draw):
     poly = Polygon(pts)
     if not poly.is_valid or poly.area < 20_000:
         poly = poly.convex_hull
+    # Angles drawn almost equal can leave a hull with no area (a line): not an AOI.
+    assume(poly.geom_type == "Polygon" and poly.area > 1_000)
     return poly
 
 
