@@ -11,6 +11,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from mavplan.errors import InputError
+from mavplan.formats.kml_out import write_kml
 from mavplan.formats.qgc_plan import read_plan, write_plan
 from mavplan.formats.waypoints import read_waypoints, write_waypoints
 from mavplan.mission.items import Mission
@@ -22,19 +23,11 @@ _READERS: dict[str, Callable[[str | os.PathLike[str]], Mission]] = {
 }
 
 
-def _write_kml(path: str | os.PathLike[str], mission: Mission) -> None:
-    # Imported here: the KML writer reads the path through mavplan.preview, which imports this
-    # package's atomic writer.
-    from mavplan.formats.kml_out import write_kml
-
-    write_kml(path, mission)
-
-
 _WRITERS: dict[str, Callable[[str | os.PathLike[str], Mission], None]] = {
     ".plan": write_plan,
     ".waypoints": write_waypoints,
     ".txt": write_waypoints,
-    ".kml": _write_kml,  # Google Earth: the path only (written, never read back as a mission)
+    ".kml": write_kml,  # Google Earth: the path only (written, never read back as a mission)
 }
 
 

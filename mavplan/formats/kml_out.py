@@ -1,6 +1,6 @@
 """KML export of a mission's flight path, for a look in Google Earth (OGC KML 2.2).
 
-The path is the one the items fly (:func:`mavplan.preview.layers.flight_pieces`: takeoff, every
+The path is the one the items fly (:func:`mavplan.mission.flown.flight_pieces`: takeoff, every
 positional item, RTL or LAND), split where the camera goes on or off: sweeps and connections are
 separate, separately styled LineStrings in two folders, each Placemark numbered in flight order
 (``ExtendedData`` ``order``). The AOI (from the file's ``mavplan`` block) and the keep-out fence
@@ -19,8 +19,9 @@ import xml.etree.ElementTree as ET
 from typing import Literal
 
 from ..errors import InputError
+from ..mission.flown import flight_pieces
 from ..mission.items import Mission
-from ..preview.layers import flight_pieces, key_figures
+from ..mission.summary import key_figures
 from .atomic import write_text_atomic
 
 AltitudeMode = Literal["absolute", "relativeToGround"]

@@ -181,3 +181,66 @@ def info_table(mission: Mission, file: str = "") -> str:
         lines.append(title)
         lines += [f"  {k:<{width}}  {v}" for k, v in rows]
     return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class KeyFigures:
+    """The numbers a surveyor checks before flying (title block of the PNG, header of the map)."""
+
+    path_length_m: float
+    photos: int
+    flight_time_s: float
+    sweeps: int
+    coverage_ratio: float | None = None
+    altitude_m: float | None = None
+    gsd_cm: float | None = None
+    camera: str | None = None
+    planner: str | None = None
+    max_altitude_m: float = 0.0
+
+    def line(self) -> str:
+        """One line, e.g. ``20.79 km · 1138 photos · ~72.9 min · coverage 1.000``."""
+        parts = [
+            f"{self.path_length_m / 1000:.2f} km",
+            f"{self.photos} photos",
+            f"~{self.flight_time_s / 60:.1f} min",
+            f"coverage {self.coverage_ratio:.3f}"
+            if self.coverage_ratio is not None
+            else "coverage n/a",
+            f"{self.sweeps} sweeps",
+        ]
+        return " · ".join(parts)
+
+    def detail(self) -> str:
+        """Second line: altitude, GSD, camera, planner (what is known)."""
+        parts = []
+        if self.altitude_m is not None:
+            parts.append(f"survey altitude {self.altitude_m:g} m")
+        parts.append(f"max {self.max_altitude_m:.1f} m above home")
+        if self.gsd_cm is not None:
+            parts.append(f"GSD {self.gsd_cm:.2f} cm/px")
+        if self.camera:
+            parts.append(self.camera)
+        if self.planner:
+            parts.append(f"planner {self.planner}")
+        return " · ".join(parts)
+
+
+def key_figures(mission: Mission, altitude_m: float | None = None) -> KeyFigures:
+    """The mission's :class:`KeyFigures`: the flown figures of :func:`summarize`, the coverage,
+    GSD, camera and planner of its ``mavplan`` block when it has one."""
+    summary = summarize(mission)
+    meta = mission.metadata or {}
+    coverage = meta.get("coverage_ratio")
+    return KeyFigures(
+        path_length_m=summary.path_length_m,
+        photos=summary.photos,
+        flight_time_s=summary.flight_time_s,
+        sweeps=summary.sweeps,
+        coverage_ratio=float(coverage) if isinstance(coverage, (int, float)) else None,
+        altitude_m=float(altitude_m) if altitude_m is not None else None,
+        gsd_cm=meta.get("gsd_cm"),
+        camera=meta.get("camera"),
+        planner=meta.get("planner"),
+        max_altitude_m=summary.max_altitude_m,
+    )

@@ -1,15 +1,13 @@
-"""What a preview draws, computed once from a mission file for every renderer (PNG, HTML, KML).
+"""What a preview draws, computed once from a mission file for every renderer (PNG, HTML).
 
-The flown path is read back from the mission items alone, as the autopilot will fly them, not
-from the planner's internal legs: the picture shows what is in the file, so a ``.plan`` edited in
-QGC or a ``.waypoints`` from Mission Planner preview just as faithfully. The camera is on between a
-DO_SET_CAM_TRIGG_DIST with a distance and the next one with 0 (the item pattern of
-:mod:`mavplan.mission.builder`: WP, 206 [t, 0, 1], WP, 206 [0, 0, 1]); those stretches are the
-sweeps, the rest are connections. Photo centres are placed along each sweep as
+The flown path is read back from the mission items alone, as the autopilot will fly them
+(:func:`mavplan.mission.flown.flight_pieces`), not from the planner's internal legs: the picture
+shows what is in the file, so a ``.plan`` edited in QGC or a ``.waypoints`` from Mission Planner
+preview just as faithfully. Photo centres are placed along each sweep as
 :func:`mavplan.metrics.photo_offsets` counts them (start line, every trigger distance, end line).
 
 Everything is in metres in the ENU frame at home (:class:`mavplan.geodesy.LocalFrame`), the frame
-the autopilot flies in; :func:`flight_pieces` also gives the geodetic coordinates for KML.
+the autopilot flies in.
 """
 
 from __future__ import annotations
@@ -17,108 +15,24 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field, replace
-from typing import Literal
 
 import numpy as np
 import shapely
 from shapely.geometry import Point, Polygon
 
+from ..formats import read_mission
 from ..geodesy import LocalFrame
+from ..inputs import read_obstacles
 from ..metrics import photo_offsets
-from ..mission.items import (
-    DO_SET_CAM_TRIGG_DIST,
-    FRAME_GLOBAL,
-    FRAME_GLOBAL_INT,
-    NAV_LAND,
-    NAV_RETURN_TO_LAUNCH,
-    NAV_TAKEOFF,
-    Mission,
-)
-from ..mission.summary import summarize
+from ..mission.flown import flight_pieces
+from ..mission.items import Mission
+from ..mission.summary import KeyFigures, key_figures
 
-PieceKind = Literal["sweep", "connection"]
-LatLonAlt = tuple[float, float, float]
 # A leg counts as a climb when it is flown this much above the survey altitude (altimeter-level
 # differences are not climbs).
 CLIMB_TOLERANCE_M = 0.5
 # Buildings farther than this from the path or the AOI are not drawn (they only slow rendering).
 BUILDING_MARGIN_M = 150.0
-
-
-@dataclass(frozen=True)
-class PathPiece:
-    """A run of the flown path with the camera in one state.
-
-    ``points`` are (lat, lon, alt above home) as the items give them; ``trigger_distance`` is the
-    camera's distance between photos on a sweep (0 on a connection).
-    """
-
-    kind: PieceKind
-    points: tuple[LatLonAlt, ...]
-    trigger_distance: float = 0.0
-
-
-@dataclass(frozen=True)
-class KeyFigures:
-    """The numbers a surveyor checks before flying (title block of the PNG, header of the map)."""
-
-    path_length_m: float
-    photos: int
-    flight_time_s: float
-    sweeps: int
-    coverage_ratio: float | None = None
-    altitude_m: float | None = None
-    gsd_cm: float | None = None
-    camera: str | None = None
-    planner: str | None = None
-    max_altitude_m: float = 0.0
-
-    def line(self) -> str:
-        """One line, e.g. ``20.79 km · 1138 photos · ~72.9 min · coverage 1.000``."""
-        parts = [
-            f"{self.path_length_m / 1000:.2f} km",
-            f"{self.photos} photos",
-            f"~{self.flight_time_s / 60:.1f} min",
-            f"coverage {self.coverage_ratio:.3f}"
-            if self.coverage_ratio is not None
-            else "coverage n/a",
-            f"{self.sweeps} sweeps",
-        ]
-        return " · ".join(parts)
-
-    def detail(self) -> str:
-        """Second line: altitude, GSD, camera, planner (what is known)."""
-        parts = []
-        if self.altitude_m is not None:
-            parts.append(f"survey altitude {self.altitude_m:g} m")
-        parts.append(f"max {self.max_altitude_m:.1f} m above home")
-        if self.gsd_cm is not None:
-            parts.append(f"GSD {self.gsd_cm:.2f} cm/px")
-        if self.camera:
-            parts.append(self.camera)
-        if self.planner:
-            parts.append(f"planner {self.planner}")
-        return " · ".join(parts)
-
-
-def key_figures(mission: Mission, altitude_m: float | None = None) -> KeyFigures:
-    """The mission's :class:`KeyFigures`: the flown figures of :func:`summarize`, the coverage,
-    GSD, camera and planner of its ``mavplan`` block when it has one."""
-    summary = summarize(mission)
-    meta = mission.metadata or {}
-    coverage = meta.get("coverage_ratio")
-    return KeyFigures(
-        path_length_m=summary.path_length_m,
-        photos=summary.photos,
-        flight_time_s=summary.flight_time_s,
-        sweeps=summary.sweeps,
-        coverage_ratio=float(coverage) if isinstance(coverage, (int, float)) else None,
-        altitude_m=float(altitude_m) if altitude_m is not None else None,
-        gsd_cm=meta.get("gsd_cm"),
-        camera=meta.get("camera"),
-        planner=meta.get("planner"),
-        max_altitude_m=summary.max_altitude_m,
-    )
 
 
 @dataclass(frozen=True)
@@ -184,62 +98,6 @@ class PreviewLayers:
         pts = np.asarray(points, float).reshape(-1, np.shape(points)[-1])
         lon, lat = self.frame.surface_to_geodetic(pts[:, 0], pts[:, 1])
         return np.column_stack([np.atleast_1d(lon), np.atleast_1d(lat)])
-
-
-def flight_pieces(mission: Mission) -> list[PathPiece]:
-    """The flown path from the mission items, split where the camera goes on or off.
-
-    From home on the ground: the takeoff climb, every positional item in order (items at 0, 0
-    mean "here" and are skipped, as in :mod:`mavplan.mission.summary`), then RTL back over home
-    (at the last altitude) and down, or LAND. Altitudes are above home: frame 0 (AMSL, as
-    ``.waypoints`` store some items) is converted with the home altitude.
-    """
-    home_lat, home_lon, home_alt = mission.home
-    pieces: list[PathPiece] = []
-    current: list[LatLonAlt] = [(home_lat, home_lon, 0.0)]
-    kind: PieceKind = "connection"
-    trigger = 0.0
-
-    def add(p: LatLonAlt) -> None:
-        if p != current[-1]:
-            current.append(p)
-
-    def switch(new_kind: PieceKind, new_trigger: float) -> None:
-        nonlocal current, kind, trigger
-        if new_kind == kind and new_trigger == trigger:
-            return
-        last = current[-1]
-        if len(current) > 1:
-            pieces.append(PathPiece(kind, tuple(current), trigger))
-        current, kind, trigger = [last], new_kind, new_trigger
-
-    for item in mission.items:
-        if item.command == DO_SET_CAM_TRIGG_DIST:
-            distance = item.params[0]
-            if math.isfinite(distance) and distance > 0:
-                switch("sweep", float(distance))
-            else:
-                switch("connection", 0.0)
-        elif item.command in (NAV_RETURN_TO_LAUNCH, NAV_LAND):
-            if item.command == NAV_LAND and not (item.lat == 0 and item.lon == 0):
-                target = (item.lat, item.lon)
-            elif item.command == NAV_LAND:
-                target = current[-1][:2]
-            else:
-                target = (home_lat, home_lon)
-            add((target[0], target[1], current[-1][2]))
-            add((target[0], target[1], 0.0))
-        elif item.is_positional and not (item.lat == 0 and item.lon == 0):
-            amsl = item.frame in (FRAME_GLOBAL, FRAME_GLOBAL_INT)
-            alt = item.alt - home_alt if amsl else item.alt
-            if not math.isfinite(alt):
-                alt = current[-1][2]
-            add((float(item.lat), float(item.lon), float(alt)))
-        elif item.command == NAV_TAKEOFF:
-            add((current[-1][0], current[-1][1], float(item.alt)))
-    if len(current) > 1:
-        pieces.append(PathPiece(kind, tuple(current), trigger))
-    return pieces
 
 
 def photo_centres(points: np.ndarray, trigger_distance: float) -> np.ndarray:
@@ -418,9 +276,6 @@ def read_layers(
     default_height: float | None = None,
 ) -> PreviewLayers:
     """Read a ``.plan`` / ``.waypoints`` (and optionally buildings) into preview layers."""
-    from ..formats import read_mission
-    from ..inputs import read_obstacles
-
     mission = read_mission(path)
     obstacles = (
         read_obstacles(obstacles_path, height_key, default_height) if obstacles_path else None
@@ -429,11 +284,7 @@ def read_layers(
 
 
 __all__ = [
-    "KeyFigures",
-    "key_figures",
-    "PathPiece",
     "PreviewLayers",
-    "flight_pieces",
     "mission_layers",
     "photo_centres",
     "read_layers",
