@@ -16,13 +16,19 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import shapely
-from shapely.geometry import Polygon
+from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
+from shapely.ops import nearest_points
 
 from ..errors import PlanningError
-from .path_search import flight_boundary
 from .problem import Problem, inflate, polygons_of
 
+# A multirotor counts a waypoint as reached within its acceptance radius (ArduCopter WPNAV_RADIUS
+# and PX4 NAV_ACC_RAD default to 2 m) and then runs the trigger-stop item, whose photo is taken up
+# to that far before the end line: the end photo is planned as if this much short of it.
+MULTIROTOR_END_MARGIN_M = 3.0
+# Fixed-wing lead-in / overshoot never shorter than this, even for a tiny turn radius.
+MIN_FIXED_WING_RUN_M = 10.0
 # Enlarged obstacles closer than this are one cluster: a gap that narrow between two D_safe zones
 # is not a passage worth planning through (GPS error alone is ~1-2 m).
 MIN_PASSAGE_M = 2.0
@@ -87,6 +93,34 @@ def extract_free_space(problem: Problem, min_passage: float = MIN_PASSAGE_M) -> 
         reachable=reachable,
         free_target=free_target,
     )
+
+
+def flight_margin(problem: Problem) -> float:
+    """How far outside the AOI the path may go: half a sweep spacing (sweep lines sit at band
+    centres), a metre of rounding, and the fixed-wing lead-in / overshoot."""
+    img = problem.imaging
+    margin = img.spacing / 2 + MULTIROTOR_END_MARGIN_M + 1.0
+    if problem.vehicle.is_fixed_wing:
+        margin += fixed_wing_run(problem)
+    return margin
+
+
+def fixed_wing_run(problem: Problem) -> float:
+    return max(problem.vehicle.turn_radius, MIN_FIXED_WING_RUN_M)
+
+
+def flight_boundary(problem: Problem) -> Polygon:
+    """The region the path stays in: the AOI grown by :func:`flight_margin`, plus a corridor to
+    home when home is outside it. The geofence inclusion polygon is built from this."""
+    margin = flight_margin(problem)
+    outer = Polygon(problem.area.exterior)
+    region = outer.buffer(margin, quad_segs=4)
+    home = shapely.Point(problem.home)
+    if not region.covers(home):
+        nearest = nearest_points(outer, home)[0]
+        corridor = LineString([nearest, home]).buffer(margin, quad_segs=4)
+        region = region.union(corridor)
+    return shapely.simplify(region, 0.5)
 
 
 def _home_component(

@@ -11,31 +11,19 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Collection, Sequence
-from typing import TYPE_CHECKING
 
 import numpy as np
-import shapely
-from shapely.geometry import LineString, Polygon
-from shapely.ops import nearest_points
 
 from ..errors import PlanningError
 from ..model import Leg, Plan, Point3
 from .clearance import obstacle_set, path_violations, problem_obstacles
 from .connect import CORNER_MERGE_FRACTION, FreeSpace, connect, is_free, merge_corners
+from .free_space import MULTIROTOR_END_MARGIN_M, FreeSpaceModel, fixed_wing_run
 from .problem import Problem
 from .workers import CHUNK, parallel_map
 
-if TYPE_CHECKING:  # free_space imports this module
-    from .free_space import FreeSpaceModel
-
 XY = tuple[float, float]
 
-# A multirotor counts a waypoint as reached within its acceptance radius (ArduCopter WPNAV_RADIUS
-# and PX4 NAV_ACC_RAD default to 2 m) and then runs the trigger-stop item, whose photo is taken up
-# to that far before the end line: the end photo is planned as if this much short of it.
-MULTIROTOR_END_MARGIN_M = 3.0
-# Fixed-wing lead-in / overshoot never shorter than this, even for a tiny turn radius.
-MIN_FIXED_WING_RUN_M = 10.0
 # Paths with at least this many connections plan them in two processes (see planned_ahead).
 PARALLEL_CONNECTIONS = 200
 
@@ -65,34 +53,6 @@ def edge_reach(problem: Problem) -> float:
     if problem.vehicle.is_fixed_wing:
         return half
     return max(0.0, half - MULTIROTOR_END_MARGIN_M)
-
-
-def flight_margin(problem: Problem) -> float:
-    """How far outside the AOI the path may go: half a sweep spacing (sweep lines sit at band
-    centres), a metre of rounding, and the fixed-wing lead-in / overshoot."""
-    img = problem.imaging
-    margin = img.spacing / 2 + MULTIROTOR_END_MARGIN_M + 1.0
-    if problem.vehicle.is_fixed_wing:
-        margin += fixed_wing_run(problem)
-    return margin
-
-
-def fixed_wing_run(problem: Problem) -> float:
-    return max(problem.vehicle.turn_radius, MIN_FIXED_WING_RUN_M)
-
-
-def flight_boundary(problem: Problem) -> Polygon:
-    """The region the path stays in: the AOI grown by :func:`flight_margin`, plus a corridor to
-    home when home is outside it. The geofence inclusion polygon is built from this."""
-    margin = flight_margin(problem)
-    outer = Polygon(problem.area.exterior)
-    region = outer.buffer(margin, quad_segs=4)
-    home = shapely.Point(problem.home)
-    if not region.covers(home):
-        nearest = nearest_points(outer, home)[0]
-        corridor = LineString([nearest, home]).buffer(margin, quad_segs=4)
-        region = region.union(corridor)
-    return shapely.simplify(region, 0.5)
 
 
 Connector = Callable[[Point3, Point3], Sequence[Point3]]
