@@ -1,0 +1,168 @@
+"""The package's shape: data flows one way through its layers, with no import circle.
+
+The graph is read from the source with :mod:`ast`, not from what happens to be imported at
+run time: an import inside a function or under ``if TYPE_CHECKING:`` is a dependency too (it
+only hides a circle from the interpreter). Importing ``mavplan.a.b`` also runs ``mavplan/a``'s
+``__init__``, so an edge to a module is an edge to each package above it, except the packages
+the importing module itself lives in (those are always being initialised already).
+
+Data flows one way, through these layers (:data:`LAYERS`, lowest first); a module imports only
+from its own layer and the ones below:
+
+0. ``errors``, ``geodesy``, ``model``, ``camera``, ``progress`` — plain values and units;
+1. ``inputs`` — reading the user's AOI, obstacles and zones;
+2. ``planning``, ``metrics`` — the paper's stages in ENU metres, and the criteria of a plan;
+3. ``baselines``, ``planners`` — the other planners, composed of the same stages;
+4. ``mission`` — MAVLink items from a plan, and the path those items fly;
+5. ``formats`` — mission files: ``.plan``, ``.waypoints``, GeoJSON, KML;
+6. ``preview``, ``vehicle`` — pictures of a mission file, and uploading one;
+7. ``pipeline``, ``cli`` — the commands.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "mavplan"
+
+LAYERS = (
+    ("errors", "geodesy", "model", "camera", "progress"),
+    ("inputs",),
+    ("planning", "metrics"),
+    ("baselines", "planners"),
+    ("mission",),
+    ("formats",),
+    ("preview", "vehicle"),
+    ("pipeline", "cli"),
+)
+# Nothing in the planning stages speaks MAVLink, writes files or knows a vehicle link.
+PLANNING_MUST_NOT_IMPORT = ("pymavlink", "mavsdk", "mavplan.mission", "mavplan.formats",
+                            "mavplan.vehicle")  # fmt: skip
+
+
+def module_name(path: Path) -> str:
+    parts = path.relative_to(ROOT).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def is_package(path: Path) -> bool:
+    return path.name == "__init__.py"
+
+
+def modules() -> dict[str, Path]:
+    return {module_name(p): p for p in sorted(PACKAGE.rglob("*.py"))}
+
+
+def imported_names(path: Path, name: str) -> set[str]:
+    """Every module name ``path`` imports, anywhere in the file, relative imports resolved."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    package = name if is_package(path) else name.rpartition(".")[0]
+    found: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                origin = ".".join([*base, node.module] if node.module else base)
+            else:
+                origin = node.module or ""
+            found.add(origin)
+            # ``from pkg import sub`` imports the module pkg.sub when there is one.
+            found.update(f"{origin}.{alias.name}" for alias in node.names)
+    return found
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module → the mavplan modules it depends on (see the module docstring for the rules)."""
+    known = modules()
+    graph: dict[str, set[str]] = {}
+    for name, path in known.items():
+        own = set(ancestors(name)) | ({name} if is_package(path) else set())
+        edges: set[str] = set()
+        for target in imported_names(path, name):
+            if target not in known:
+                continue
+            edges.update(t for t in (target, *ancestors(target)) if t not in own)
+        edges.discard(name)
+        graph[name] = edges
+    return graph
+
+
+def ancestors(name: str) -> list[str]:
+    parts = name.split(".")
+    return [".".join(parts[:k]) for k in range(1, len(parts))]
+
+
+def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """One import circle as a path ``[a, b, …, a]``, or None (depth-first search)."""
+    state: dict[str, int] = {}  # 1: on the current path, 2: done
+    path: list[str] = []
+
+    def visit(node: str) -> list[str] | None:
+        state[node] = 1
+        path.append(node)
+        for nxt in sorted(graph.get(node, ())):
+            if state.get(nxt) == 1:
+                return [*path[path.index(nxt) :], nxt]
+            if nxt not in state and (cycle := visit(nxt)):
+                return cycle
+        path.pop()
+        state[node] = 2
+        return None
+
+    for start in sorted(graph):
+        if start not in state and (cycle := visit(start)):
+            return cycle
+    return None
+
+
+def test_cycle_finder_reports_the_circle_and_accepts_a_tree() -> None:
+    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+    assert find_cycle({"a": {"b", "c"}, "b": {"c"}, "c": set()}) is None
+
+
+def test_graph_sees_imports_inside_functions_and_relative_ones() -> None:
+    graph = import_graph()
+    assert "mavplan.planning.problem" in graph["mavplan.planning.free_space"]  # from .problem
+    assert "mavplan.formats" in graph["mavplan.preview.layers"]  # imported inside read_layers
+
+
+def test_no_import_circle() -> None:
+    cycle = find_cycle(import_graph())
+    assert cycle is None, "import circle: " + " -> ".join(cycle or [])
+
+
+def layer(name: str) -> int:
+    """The layer of module ``mavplan.<top>[.…]`` (a module not in :data:`LAYERS` fails here)."""
+    top = name.split(".")[1]
+    found = [k for k, names in enumerate(LAYERS) if top in names]
+    assert found, f"{name}: add mavplan.{top} to LAYERS in {Path(__file__).name}"
+    return found[0]
+
+
+def test_data_flows_one_way_through_the_layers() -> None:
+    upward = sorted(
+        f"{name} (layer {layer(name)}) imports {target} (layer {layer(target)})"
+        for name, targets in import_graph().items()
+        if name != "mavplan"
+        for target in targets
+        if layer(target) > layer(name)
+    )
+    assert upward == []
+
+
+@pytest.mark.parametrize("name", sorted(n for n in modules() if n.startswith("mavplan.planning")))
+def test_planning_imports_no_mavlink_files_or_vehicle(name: str) -> None:
+    path = modules()[name]
+    bad = sorted(
+        target
+        for target in imported_names(path, name)
+        for banned in PLANNING_MUST_NOT_IMPORT
+        if target == banned or target.startswith(banned + ".")
+    )
+    assert bad == [], f"{name} imports {bad}"
