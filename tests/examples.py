@@ -1,4 +1,6 @@
-"""The bundled example missions as the tests plan them (one place for the paths and options)."""
+"""The data the tests read, all in the repository: the bundled example missions as the tests plan
+them, and ``tests/data/`` (origin and licence in ``tests/data/SOURCES.md``). One place for the
+paths and options."""
 
 from __future__ import annotations
 
@@ -6,6 +8,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSIONS = ROOT / "missions"
+DATA = ROOT / "tests" / "data"
+# Real mission files written by QGC, MAVSDK and ArduPilot (their test suites' samples).
+SAMPLES = DATA / "samples"
 HELSINKI_BUILDINGS = MISSIONS / "helsinki_centre/buildings.geojson"
 # `mavplan plan` arguments for the README's Helsinki example, without the output.
 HELSINKI = [

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 import shapely
+from examples import DATA, MISSIONS
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from shapely import affinity
@@ -23,7 +23,8 @@ from mavplan.planning.footprint_sweep import PAPER, FootprintSweepPlanner
 from mavplan.planning.free_space import extract_free_space
 from mavplan.planning.problem import LocalObstacle, Problem
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
+# Real city blocks (tests/data/SOURCES.md): Helsinki's mid-rise centre, Kotka's low-rise suburb.
+CITIES = {"helsinki_centre": MISSIONS / "helsinki_centre", "kotka_karhula": DATA / "kotka_karhula"}
 MULTIROTOR = Vehicle()
 
 
@@ -118,9 +119,9 @@ def test_a_large_survey_is_ordered_from_the_nearest_neighbour_route():
     assert coverage_of(nearest, extract_free_space(problem).reachable) >= 0.999
 
 
-@pytest.mark.parametrize("city", ["helsinki_centre", "rotterdam_delfshaven"])
+@pytest.mark.parametrize("city", sorted(CITIES))
 def test_real_city_blocks_at_60m(city):
-    data = SHARED / "data" / city
+    data = CITIES[city]
     area = read_area(data / "aoi.geojson")
     buildings = read_obstacles(data / "buildings.geojson")
     survey = plan_survey(

@@ -8,6 +8,7 @@ import os
 from pathlib import Path
 
 import pytest
+from examples import SAMPLES
 
 from mavplan.errors import InputError
 from mavplan.formats import read_mission, write_mission
@@ -140,28 +141,28 @@ def plan_json(**mission_overrides: object) -> dict:
 # ------------------------------------------------------------------------------ .plan samples
 
 
-def test_every_sample_plan_is_classified(shared_dir: Path) -> None:
+def test_every_sample_file_is_classified() -> None:
     """A new sample file must get an expectation here rather than go untested."""
     found = {
-        p.relative_to(shared_dir / "samples").as_posix()
-        for sub in ("qgc", "mavsdk")
-        for p in (shared_dir / "samples" / sub).glob("*.plan")
+        p.relative_to(SAMPLES).as_posix()
+        for sub in ("qgc", "mavsdk", "ardupilot")
+        for p in (SAMPLES / sub).iterdir()
     }
-    assert found == set(VALID_PLANS) | set(INVALID_PLANS)
+    assert found == {*VALID_PLANS, *INVALID_PLANS, *WAYPOINT_SAMPLES, *NOT_MISSIONS}
 
 
 @pytest.mark.parametrize("name", sorted(VALID_PLANS))
-def test_valid_sample_plans_load(shared_dir: Path, name: str) -> None:
+def test_valid_sample_plans_load(name: str) -> None:
     n_items, firmware = VALID_PLANS[name]
-    mission = read_plan(shared_dir / "samples" / name)
+    mission = read_plan(SAMPLES / name)
     assert len(mission.items) == n_items
     assert mission.firmware == firmware
     assert all(len(item.params) == 4 for item in mission.items)
 
 
 @pytest.mark.parametrize("name", sorted(INVALID_PLANS))
-def test_invalid_sample_plans_raise(shared_dir: Path, name: str) -> None:
-    path = shared_dir / "samples" / name
+def test_invalid_sample_plans_raise(name: str) -> None:
+    path = SAMPLES / name
     with pytest.raises(InputError, match=INVALID_PLANS[name]) as info:
         read_plan(path)
     message = str(info.value)
@@ -169,13 +170,13 @@ def test_invalid_sample_plans_raise(shared_dir: Path, name: str) -> None:
 
 
 @pytest.mark.parametrize("name", sorted(VALID_PLANS))
-def test_sample_plans_survive_our_round_trip(shared_dir: Path, name: str) -> None:
-    mission = read_plan(shared_dir / "samples" / name)
+def test_sample_plans_survive_our_round_trip(name: str) -> None:
+    mission = read_plan(SAMPLES / name)
     assert_same_mission(loads_plan(dumps_plan(mission)), mission)
 
 
-def test_survey_sample_flattens_transect_items(shared_dir: Path) -> None:
-    plan = shared_dir / "samples/mavsdk/qgroundcontrol_sample_with_survey.plan"
+def test_survey_sample_flattens_transect_items() -> None:
+    plan = SAMPLES / "mavsdk/qgroundcontrol_sample_with_survey.plan"
     mission = read_plan(plan)
     survey = json.loads(plan.read_text())["mission"]["items"][1]["TransectStyleComplexItem"]
     assert [i.command for i in mission.items] == [530] + [it["command"] for it in survey["Items"]]
@@ -187,8 +188,8 @@ def test_survey_sample_flattens_transect_items(shared_dir: Path) -> None:
     assert mission.items[0].params[:2] == (0.0, 2.0) and math.isnan(mission.items[0].params[2])
 
 
-def test_legacy_v2_items_and_v1_fence_ignored(shared_dir: Path) -> None:
-    mission = read_plan(shared_dir / "samples/qgc/SectionTest.plan")
+def test_legacy_v2_items_and_v1_fence_ignored() -> None:
+    mission = read_plan(SAMPLES / "qgc/SectionTest.plan")
     takeoff, speed = mission.items[0], mission.items[3]
     assert (takeoff.command, takeoff.lat, takeoff.lon, takeoff.alt) == (
         22,
@@ -201,21 +202,21 @@ def test_legacy_v2_items_and_v1_fence_ignored(shared_dir: Path) -> None:
     assert mission.fence_polygons == () and mission.rally_points == ()
 
 
-def test_fence_polygons_sample(shared_dir: Path) -> None:
-    mission = read_plan(shared_dir / "samples/qgc/ce_geofence_home_base.plan")
+def test_fence_polygons_sample() -> None:
+    mission = read_plan(SAMPLES / "qgc/ce_geofence_home_base.plan")
     assert [p.inclusion for p in mission.fence_polygons] == [True, False]
     assert mission.fence_polygons[0].vertices[0] == (38.7507608625056, -77.49735908548331)
     assert all(len(p.vertices) == 4 for p in mission.fence_polygons)
 
 
-def test_terrain_sample_keeps_frames_and_nan_altitude(shared_dir: Path) -> None:
-    mission = read_plan(shared_dir / "samples/qgc/TerrainTest-ArduCopter.plan")
+def test_terrain_sample_keeps_frames_and_nan_altitude() -> None:
+    mission = read_plan(SAMPLES / "qgc/TerrainTest-ArduCopter.plan")
     assert [i.frame for i in mission.items] == [3, 3, 2, 0, 3, 0, 3, 10, 3, 3, 3]
     assert math.isnan(mission.items[5].alt)  # AltitudeMode 3: QGC computes it, file has null
 
 
-def test_read_plan_polygons(shared_dir: Path) -> None:
-    samples = shared_dir / "samples"
+def test_read_plan_polygons() -> None:
+    samples = SAMPLES
     survey = read_plan_polygons(samples / "mavsdk/qgroundcontrol_sample_with_survey.plan")
     assert [kind for kind, _ in survey] == ["survey"]
     assert len(survey[0][1]) >= 3 and all(len(v) == 2 for v in survey[0][1])
@@ -382,27 +383,34 @@ WAYPOINT_SAMPLES = {  # file → (items after the home row, home)
 
 
 @pytest.mark.parametrize("name", sorted(WAYPOINT_SAMPLES))
-def test_waypoint_samples_load(shared_dir: Path, name: str) -> None:
+def test_waypoint_samples_load(name: str) -> None:
     n_items, home = WAYPOINT_SAMPLES[name]
-    mission = read_mission(shared_dir / "samples" / name)
+    mission = read_mission(SAMPLES / name)
     assert len(mission.items) == n_items
     assert mission.home == home
     assert mission.firmware == "ardupilot"
 
 
-def test_waypoint_sample_details(shared_dir: Path) -> None:
-    survey = read_waypoints(shared_dir / "samples/ardupilot/TopOfTheWorldShort.waypoints")
+def test_waypoint_sample_details() -> None:
+    survey = read_waypoints(SAMPLES / "ardupilot/TopOfTheWorldShort.waypoints")
     trigger = survey.items[2]  # seq 3
     assert (trigger.command, trigger.frame, trigger.params) == (206, 0, (12.68999958, 0, 1, 0))
     assert (survey.items[1].frame, survey.items[1].lat) == (10, 64.1641075)
-    mp = read_waypoints(shared_dir / "samples/qgc/MissionPlanner.waypoints.txt")
+    mp = read_waypoints(SAMPLES / "qgc/MissionPlanner.waypoints.txt")
     jump = mp.items[6]  # seq 7: DO_JUMP to seq 2 = item index 2 in a Mission
     assert (jump.command, jump.frame, jump.params[:2]) == (177, 3, (2.0, -1.0))
 
 
-def test_fence_file_is_not_a_mission(shared_dir: Path) -> None:
-    with pytest.raises(InputError, match="not a QGC WPL waypoint file .*fence point list"):
-        read_mission(shared_dir / "samples/ardupilot/fence-in-middle-of-nowhere.txt")
+# Sample files that are not missions: file → text the InputError must contain.
+NOT_MISSIONS = {
+    "ardupilot/fence-in-middle-of-nowhere.txt": "not a QGC WPL waypoint file .*fence point list",
+}
+
+
+@pytest.mark.parametrize("name", sorted(NOT_MISSIONS))
+def test_fence_file_is_not_a_mission(name: str) -> None:
+    with pytest.raises(InputError, match=NOT_MISSIONS[name]):
+        read_mission(SAMPLES / name)
 
 
 def test_dumps_waypoints_format() -> None:

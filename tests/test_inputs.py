@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from examples import DATA, MISSIONS
 from pyproj import Geod
 from shapely.geometry import Polygon
 
@@ -16,10 +17,11 @@ from mavplan.errors import InputError
 from mavplan.inputs import read_area, read_no_fly_zones, read_obstacles
 from mavplan.model import Area, Obstacle
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
-HELSINKI = SHARED / "data" / "helsinki_centre"
-ROTTERDAM = SHARED / "data" / "rotterdam_delfshaven"
-needs_data = pytest.mark.skipif(not HELSINKI.is_dir(), reason="shared data not present")
+# City data (tests/data/SOURCES.md): the files, and the figures their converter wrote about them.
+HELSINKI = MISSIONS / "helsinki_centre"
+KOTKA = DATA / "kotka_karhula"
+CITIES = {"helsinki": (HELSINKI, DATA / "helsinki_centre/stats.json"),
+          "kotka": (KOTKA, KOTKA / "stats.json")}  # fmt: skip
 
 # A 555 m x 556 m block in central Helsinki with a courtyard hole, (lon, lat).
 OUTER = [(24.94, 60.165), (24.95, 60.165), (24.95, 60.17), (24.94, 60.17), (24.94, 60.165)]
@@ -189,10 +191,9 @@ def test_read_area_accepts_str_path(tmp_path: Path) -> None:
     assert_block(read_area(str(write(tmp_path, "a.geojson", polygon(OUTER)))), 0)
 
 
-# --- shared city data ----------------------------------------------------------------------
+# --- city data -----------------------------------------------------------------------------
 
 
-@needs_data
 def test_helsinki_area() -> None:
     area = read_area(HELSINKI / "aoi.geojson")
     assert area.name == "helsinki_centre_aoi"
@@ -201,11 +202,21 @@ def test_helsinki_area() -> None:
     assert m2 == pytest.approx(541208, rel=1e-3)
 
 
-@needs_data
-@pytest.mark.parametrize(("city", "count"), [(HELSINKI, 446), (ROTTERDAM, 853)])
-def test_city_buildings(city: Path, count: int) -> None:
-    stats = json.loads((city / "stats.json").read_text())
-    obstacles = read_obstacles(city / "buildings.geojson")
+def test_kotka_area_is_its_concave_outline() -> None:
+    stats = json.loads((KOTKA / "stats.json").read_text())
+    area = read_area(KOTKA / "aoi.geojson")
+    assert area.name == "kotka_karhula_aoi"
+    assert len(area.polygon.exterior.coords) - 1 == stats["aoi_n_vertices"]
+    assert area.polygon.area < 0.7 * area.polygon.convex_hull.area
+    m2 = abs(Geod(ellps="WGS84").geometry_area_perimeter(area.polygon)[0])
+    assert m2 == pytest.approx(stats["aoi_area_m2"], rel=1e-3)
+
+
+@pytest.mark.parametrize(("city", "count"), [("helsinki", 446), ("kotka", 439)])
+def test_city_buildings(city: str, count: int) -> None:
+    folder, stats_file = CITIES[city]
+    stats = json.loads(stats_file.read_text())
+    obstacles = read_obstacles(folder / "buildings.geojson")
     assert len(obstacles) == count == stats["n_buildings"]
     assert all(isinstance(o, Obstacle) and o.footprint.is_valid for o in obstacles)
     assert all(0 < o.height < math.inf for o in obstacles)
@@ -214,7 +225,6 @@ def test_city_buildings(city: Path, count: int) -> None:
     assert all(o.name and not o.name.startswith("feature ") for o in obstacles)
 
 
-@needs_data
 def test_helsinki_buildings_keep_courtyards() -> None:
     obstacles = read_obstacles(HELSINKI / "buildings.geojson")
     assert obstacles[1].name == "way/8033120"  # Ateneum

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
+from examples import SAMPLES
 from mavsdk_harness import (
     FENCE,
     RALLY,
@@ -81,9 +81,9 @@ def test_vehicle_receives_exactly_our_plan() -> None:
     ]
 
 
-def test_our_rewrite_of_a_qgc_survey_imports_like_the_original(shared_dir: Path) -> None:
+def test_our_rewrite_of_a_qgc_survey_imports_like_the_original() -> None:
     """Flattening a survey ourselves gives MAVSDK the same items as QGC's complex item did."""
-    original_path = shared_dir / "samples/mavsdk/qgroundcontrol_sample_with_survey.plan"
+    original_path = SAMPLES / "mavsdk/qgroundcontrol_sample_with_survey.plan"
     ours = dumps_plan(read_plan(original_path))
     with vehicle_link() as link:
         original = link.import_plan(original_path.read_text()).mission_items
