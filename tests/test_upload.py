@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -303,8 +304,10 @@ def test_too_many_items_for_the_vehicle_says_its_limit_without_retrying(tmp_path
         link.max_items = None
         held, _ = _vehicle_holds(url)
     msg = str(err.value)
-    assert f"the vehicle holds at most 20 mission items, this mission has {len(new.items)}" in msg
-    assert "split the area into smaller surveys" in msg and msg.endswith("(verified)")
+    assert msg.startswith(f"the vehicle holds fewer than {len(new.items)} mission items (it holds "
+                          "at most 20); re-plan with fewer items: split the area into smaller "
+                          "surveys")  # fmt: skip
+    assert msg.endswith("(verified)")
     assert [c for c in link.counts_seen if c > 20] == [len(new.items)]  # asked once
     assert elapsed < RETRY_DELAY_S + 3  # no retry loop burning the timeout
     assert held == [(c, lat) for c, lat in OLD_ITEMS]
@@ -386,7 +389,140 @@ def test_refusal_messages_name_the_value_or_the_room_the_vehicle_had() -> None:
         "(MAV_MISSION_INVALID_PARAM1); param1 = 25.5"
     )
     full = failure_message(Failure("TOO_MANY_MISSION_ITEMS", 4, 7), items, 0, "px4")
-    assert full.startswith("the vehicle ran out of room at mission item 7: it holds at most 7 "
-                           "mission items, this mission has 10; split the area")  # fmt: skip
+    assert full.startswith("the vehicle holds fewer than 10 mission items (it ran out of room at "
+                           "mission item 7: it holds at most 7); re-plan with fewer items: split "
+                           "the area")  # fmt: skip
     silent = failure_message(Failure("TOO_MANY_MISSION_ITEMS", 4), items, 2, "px4")
-    assert "no room for 10 rally points (NO_SPACE" in silent and "--no-rally" in silent
+    assert silent.startswith("the vehicle holds fewer than 10 rally points (NO_SPACE; it did not "
+                             "say how many it holds)") and "--no-rally" in silent  # fmt: skip
+    # an ArduPilot mission's seq 0 is its home, not one of the plan's items
+    home = [MissionItem(16, 0, (0, 0, 0, 0), 60.1, 24.9, 10.0), *items]
+    limit = failure_message(Failure("TOO_MANY_MISSION_ITEMS", 4, 5, 650), home, 0, "ardupilot")
+    assert limit.startswith("the vehicle holds fewer than 10 mission items (it holds at most 649 "
+                            "besides its home)")  # fmt: skip
+
+
+# What each autopilot keeps of an item (mavplan.vehicle.echo, measured on the SITLs: the same
+# rules are checked against the real builds in tests/test_sitl.py). Verification accepts what
+# the firmware really stores and names any other difference, field and both values.
+
+NAN = float("nan")
+
+
+def _wp(params, alt=47.333, frame=3, lat=60.1701234, lon=24.9405678, autocontinue=True):
+    from mavplan.mission.items import MissionItem
+
+    return MissionItem(16, frame, tuple(params), lat, lon, alt, autocontinue)
+
+
+def test_ardupilot_echo_whole_seconds_centimetres_frame_0_and_dropped_params_is_no_difference():
+    from mavplan.mission.items import MissionItem
+    from mavplan.vehicle.echo import MISSION, Storage, list_difference
+
+    copter, plane = Storage("ardupilot"), Storage("ardupilot", fixed_wing=True)
+    home = MissionItem(16, 0, (0, 0, 0, 0), 60.17, 24.94, 10.0)
+    speed = MissionItem(178, 2, (1.0, 5.5, -1.0, 0.0))
+    sent = [home, _wp((2.5, 5.0, 3.0, NAN)), speed]
+    # as ArduCopter sends them back: its own home, hold time in whole seconds, altitude in
+    # whole centimetres (float32), the other params 0, commands without a position in frame 0
+    held = [MissionItem(16, 0, (0, 0, 0, 0), 60.1699999, 24.9399999, 10.1),
+            _wp((2.0, 0.0, 0.0, 0.0), alt=47.32999801635742),
+            MissionItem(178, 0, (1.0, 5.5, -1.0, 0.0))]  # fmt: skip
+    assert list_difference(sent, held, MISSION, copter, home_first=True) is None
+    lower = [held[0], _wp((2.0, 0.0, 0.0, 0.0), alt=47.32), held[2]]
+    assert list_difference(sent, lower, MISSION, copter, home_first=True) == (
+        "mission item 1 (NAV_WAYPOINT): altitude sent 47.333 (stored as 47.33), vehicle holds 47.32"
+    )
+    longer = [held[0], _wp((3.0, 0.0, 0.0, 0.0), alt=47.33), held[2]]
+    assert list_difference(sent, longer, MISSION, copter, home_first=True) == (
+        "mission item 1 (NAV_WAYPOINT): param1 sent 2.5 (stored as 2.0), vehicle holds 3.0"
+    )
+    # ArduPlane keeps acceptance radius and pass-by distance (whole metres), not the hold time
+    plane_held = [held[0], _wp((0.0, 5.0, 3.0, 0.0), alt=47.33), held[2]]
+    assert list_difference(sent, plane_held, MISSION, plane, home_first=True) is None
+    assert list_difference(sent, held, MISSION, plane, home_first=True) == (
+        "mission item 1 (NAV_WAYPOINT): param1 sent 2.5 (stored as 0.0), vehicle holds 2.0"
+    )
+    # a fresh ArduPilot's mission is only its home: the same as an empty one
+    assert list_difference([home], [], MISSION, copter, home_first=True) is None
+    assert list_difference([], held, MISSION, copter, home_first=True) == (
+        "the vehicle holds 2 mission items besides its home, 0 were sent"
+    )
+
+
+def test_px4_echo_int_frames_wrapped_yaw_and_fence_autocontinue_is_no_difference():
+    from mavplan.mission.items import MissionItem
+    from mavplan.vehicle.echo import FENCE, MISSION, RALLY, Storage, list_difference
+
+    px4 = Storage("px4")
+    trigger = MissionItem(206, 2, (25.3, 0.0, 1.0, 0.0))
+    sent = [_wp((1.5, 5.0, 3.0, -90.0)), trigger]
+    held = [_wp((1.5, 5.0, 0.0, 270.0), frame=6), trigger]  # param3 not kept, yaw in [0, 360)
+    assert list_difference(sent, held, MISSION, px4) is None
+    stopped = [held[0], MissionItem(206, 2, (25.3, 0.0, 0.0, 0.0))]
+    assert list_difference(sent, stopped, MISSION, px4) == (
+        "mission item 1 (DO_SET_CAM_TRIGG_DIST): param3 sent 1.0, vehicle holds 0.0"
+    )
+    halted = [_wp((1.5, 5.0, 0.0, 270.0), frame=6, autocontinue=False), trigger]
+    assert list_difference(sent, halted, MISSION, px4) == (
+        "mission item 0 (NAV_WAYPOINT): autocontinue sent 1, vehicle holds 0"
+    )
+    vertex = MissionItem(5001, 0, (4.0, 0.0, 0.0, 0.0), 60.17, 24.94)
+    assert list_difference([vertex], [replace(vertex, frame=5, autocontinue=False)], FENCE,
+                           px4) is None  # fmt: skip
+    moved = replace(vertex, frame=5, autocontinue=False, lon=24.9400001)
+    assert list_difference([vertex], [moved], FENCE, px4) == (
+        "geofence item 0 (NAV_FENCE_POLYGON_VERTEX_INCLUSION): longitude sent 24.9400000, "
+        "vehicle holds 24.9400001"
+    )
+    rally = MissionItem(5100, 3, (0.0, 0.0, 0.0, 0.0), 60.17, 24.94, 45.5)
+    assert list_difference([rally], [replace(rally, frame=6)], RALLY, px4) is None
+    assert list_difference([rally], [replace(rally, alt=45.0)], RALLY, px4) == (
+        "rally point 0 (NAV_RALLY_POINT): altitude sent 45.5, vehicle holds 45.0"
+    )
+
+
+def test_a_vehicle_that_keeps_what_it_is_sent_must_echo_all_of_it():
+    """MAVSDK's mission_raw_server (no PX4 / ArduPilot heartbeat) stores items as sent: a NaN
+    that comes back 0 is a difference there."""
+    from mavplan.vehicle.echo import MISSION, Storage, list_difference
+
+    sent = [_wp((0.0, 0.0, 0.0, NAN)), _wp((0.0, 0.0, 0.0, NAN), lat=60.18)]
+    assert list_difference(sent, sent, MISSION, Storage(None)) is None
+    zeroed = [sent[0], _wp((0.0, 0.0, 0.0, 0.0), lat=60.18)]
+    assert list_difference(sent, zeroed, MISSION, Storage(None)) == (
+        "mission item 1 (NAV_WAYPOINT): param4 sent NaN, vehicle holds 0.0"
+    )
+    assert list_difference(sent, sent[:1], MISSION, Storage(None)) == (
+        "the vehicle holds 1 mission items, 2 were sent"
+    )
+
+
+def test_a_vehicle_holding_another_value_than_sent_fails_the_upload_naming_the_field(
+    tmp_path: Path,
+) -> None:
+    """The relay changes one trigger distance on its way to the vehicle, which stores it: the
+    upload fails at once (a vehicle that stores a field differently does so again), names the
+    item, the field and both values, and the vehicle gets its previous mission back."""
+    from udp_relay import relay
+
+    from mavplan.vehicle.echo import show
+
+    new = _concave(tmp_path)
+    seq = next(k for k, i in enumerate(new.items) if i.command == 206 and i.params[0] > 0)
+    gcs_port = free_udp_port()
+    with relay(gcs_port) as link, mission_server(link.port):
+        url = f"udpin://127.0.0.1:{gcs_port}"
+        upload_verified(url, _old_mission(), timeout_s=10)
+        link.alter_item = (seq, 0, "param1", 99.0)
+        with pytest.raises(VehicleError) as err:
+            upload_verified(url, new, timeout_s=10)
+        link.alter_item = None
+        held, _ = _vehicle_holds(url)
+    assert str(err.value) == (
+        f"the vehicle does not hold the mission that was sent: mission item {seq} "
+        f"(DO_SET_CAM_TRIGG_DIST): param1 sent {show(new.items[seq].params[0])}, vehicle holds "
+        "99.0; it holds its previous mission, fence and rally points (verified)"
+    )
+    assert link.altered == 1  # not retried
+    assert held == [(c, lat) for c, lat in OLD_ITEMS]

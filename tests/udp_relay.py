@@ -18,6 +18,9 @@ so the ground station sees real protocol messages from the vehicle's system and 
   MissionItemProtocol::handle_mission_count).
 - ``boot_for_s = t``: for ``t`` seconds from the first heartbeat the vehicle's heartbeats say
   MAV_STATE_BOOT and every MISSION_COUNT is answered NO_SPACE (ArduPilot before it is ready).
+- ``alter_item = (seq, mission_type, field, value)``: item ``seq`` reaches the vehicle with
+  MISSION_ITEM_INT ``field`` (param1..4, x, y, z, frame, autocontinue, command) set to ``value``:
+  a vehicle that stores something else than it was sent.
 """
 
 from __future__ import annotations
@@ -50,6 +53,8 @@ class Relay:
         self.refuse_item: tuple[int, int, int] | None = None
         self.max_items: int | None = None
         self.boot_for_s = 0.0
+        self.alter_item: tuple[int, int, str, float] | None = None
+        self.altered = 0  # items the relay changed on their way to the vehicle
         self.refused = 0  # MISSION_ACK errors the relay answered for the vehicle
         self.counts_seen: list[int] = []  # MISSION_COUNTs the ground station sent
         self.booting_heartbeats = 0
@@ -62,7 +67,8 @@ class Relay:
         self._seq = 0
 
     def _faulty(self) -> bool:
-        return self.refuse_item is not None or self.max_items is not None or self.boot_for_s > 0
+        return (self.refuse_item is not None or self.max_items is not None
+                or self.boot_for_s > 0 or self.alter_item is not None)  # fmt: skip
 
     def _booting(self) -> bool:
         start = self._boot_start
@@ -121,6 +127,14 @@ class Relay:
                 seq, ack_type, mission_type = self.refuse_item
                 if msg.seq == seq and msg.mission_type == mission_type:
                     answers.append(self._ack(msg, ack_type, mission_type))
+                    continue
+            if kind == "MISSION_ITEM_INT" and self.alter_item is not None:
+                seq, mission_type, field, value = self.alter_item
+                if msg.seq == seq and msg.mission_type == mission_type:
+                    setattr(msg, field, value)
+                    self.altered += 1
+                    src = (msg.get_srcSystem(), msg.get_srcComponent())
+                    to_vehicle.append(self._pack(msg, src, msg.get_seq()))
                     continue
             to_vehicle.append(msg.get_msgbuf())
         return b"".join(to_vehicle), b"".join(answers)
