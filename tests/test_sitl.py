@@ -242,7 +242,7 @@ def test_a_refused_upload_leaves_the_previous_mission(
 
 @pytest.mark.parametrize("vehicle", ["arducopter"], indirect=True)
 def test_arducopter_flies_the_survey_and_takes_the_photos(
-    vehicle: SitlVehicle, city: Path, tmp_path: Path
+    vehicle: SitlVehicle, city: Path, tmp_path: Path, record_property
 ) -> None:
     """Arm, fly, last waypoint reached, one CAMERA_FEEDBACK per photo taken (± 10 % of the
     plan's count; the tighter flight checks with clearance live with the flight tests)."""
@@ -259,4 +259,5 @@ def test_arducopter_flies_the_survey_and_takes_the_photos(
         f"{[m.seq for m in vehicle.monitor.since(mark, 'MISSION_ITEM_REACHED')][-3:]}"  # fmt: skip
     photos = len(vehicle.monitor.since(mark, "CAMERA_FEEDBACK"))
     predicted = summarize(sent).photos
+    record_property("photos_taken_vs_planned", f"{photos}/{predicted}")
     assert abs(photos - predicted) <= 0.1 * predicted, (photos, predicted)
