@@ -184,10 +184,10 @@ class Monitor:
         from pymavlink import mavutil
 
         self.mavutil = mavutil
-        kwargs = {"source_system": 255, "source_component": 190, "autoreconnect": False}
+        self.link = mavutil.mavlink_connection(self.device, source_system=255,
+                                               source_component=190)  # fmt: skip
         if self.tlog is not None:
-            kwargs["logfile"] = str(self.tlog)
-        self.link = mavutil.mavlink_connection(self.device, **kwargs)
+            self.link.setup_logfile(str(self.tlog))  # what the link receives, timestamped
         self.target: tuple[int, int] | None = None
         self._cond = threading.Condition()
         self._stop = threading.Event()
@@ -221,6 +221,8 @@ class Monitor:
         self._thread.join(timeout=5)
         with contextlib.suppress(OSError):
             self.link.close()
+        if self.link.logfile is not None:
+            self.link.logfile.close()
 
     def wait(self, types: str | tuple[str, ...], where: Callable = lambda _m: True,
              timeout_s: float = 10.0, since: int | None = None):  # fmt: skip
@@ -261,6 +263,14 @@ class Monitor:
         mark = self.mark()
         self.link.mav.command_long_send(sysid, compid, command, 0, *p)
         return self.wait("COMMAND_ACK", lambda m: m.command == command, timeout_s, since=mark)
+
+    def stream(self, message: str, rate_hz: float) -> bool:
+        """Ask for ``message`` (e.g. "GLOBAL_POSITION_INT") at ``rate_hz`` on this link
+        (MAV_CMD_SET_MESSAGE_INTERVAL); whether the autopilot accepted."""
+        mavlink = self.mavutil.mavlink
+        msg_id = getattr(mavlink, f"MAVLINK_MSG_ID_{message}")
+        ack = self.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / rate_hz)
+        return ack is not None and ack.result == 0
 
     def armed(self, timeout_s: float = 2.0) -> bool:
         beat = self.wait("HEARTBEAT", lambda m: (m.get_srcSystem(), m.get_srcComponent())
