@@ -32,13 +32,12 @@ Links, per vehicle (``SitlVehicle``):
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import fcntl
 import os
 import shutil
-import signal
 import socket
 import subprocess
+import sys
 import tarfile
 import tempfile
 import threading
@@ -368,9 +367,13 @@ def stop_process(process: subprocess.Popen) -> None:
             process.wait(timeout=10)
 
 
-def _die_with_parent() -> None:  # runs in the child between fork and exec
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+# Runs the SITL with PR_SET_PDEATHSIG set, so it gets SIGTERM if the test process dies: a fresh
+# single-threaded interpreter sets it and execs the SITL (it survives exec). Not preexec_fn:
+# this process has MAVSDK's threads, and code between fork and exec could deadlock on a lock
+# one of them held.
+_LAUNCHER = ("import ctypes, os, signal, sys; "
+             "ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM); "
+             "os.execv(sys.argv[1], sys.argv[1:])")  # fmt: skip
 
 
 def _command(kind: str, source: str, n: int, home: tuple, workdir: Path,
@@ -404,9 +407,9 @@ def sitl_vehicle(kind: str, home: tuple[float, float, float, float], workdir: Pa
     with free_instance(kind) as n:
         cmd, env = _command(kind, source, n, home, workdir, speedup or SPEEDUP[kind])
         log = open(workdir / "sitl.log", "wb")  # noqa: SIM115 - closed below
-        process = subprocess.Popen(cmd, cwd=workdir, env=env, stdout=log,
-                                   stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                   preexec_fn=_die_with_parent)  # fmt: skip
+        process = subprocess.Popen([sys.executable, "-c", _LAUNCHER, *cmd], cwd=workdir, env=env,
+                                   stdout=log, stderr=subprocess.STDOUT,
+                                   stdin=subprocess.DEVNULL)  # fmt: skip
         monitor = None
         try:
             if kind == "px4":
