@@ -11,6 +11,7 @@ import json
 import math
 import sys
 import textwrap
+from dataclasses import replace
 from pathlib import Path
 
 from . import __version__
@@ -40,6 +41,14 @@ PREVIEW_EXAMPLE = """examples:
   mavplan preview helsinki.plan \\
       --obstacles missions/helsinki_centre/buildings.geojson -o helsinki.png
   mavplan preview helsinki.plan -o helsinki.html   # SVG offline, OSM online
+"""
+
+
+CHECK_EXAMPLE = """examples:
+  mavplan check flight.tlog --plan survey.plan
+  mavplan check flight.tlog --plan survey.plan \\
+      --obstacles missions/helsinki_centre/buildings.geojson -o refly.plan
+  mavplan check 00000042.BIN --plan survey.plan --json
 """
 
 
@@ -310,6 +319,31 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("-o", "--output", required=True, metavar="OUT",
                    help="OUT.png (picture) or OUT.html (map)")  # fmt: skip
 
+    v.add_argument("--track", metavar="FLIGHT", action="append",
+                   help="also draw a flight (.tlog/.bin): track, photo footprints")  # fmt: skip
+
+    c = sub.add_parser(
+        "check",
+        help="check a flight's log against its plan: photos, coverage, gaps, clearance",
+        usage="%(prog)s FLIGHT.tlog|FLIGHT.bin --plan FILE.plan [options]",
+        description="Photos taken vs planned, the ground the real photos cover, the gaps left "
+        "(polygons with area), the closest approach to a building (with --obstacles), and with "
+        "-o a mission that images only the gaps.",
+        epilog=CHECK_EXAMPLE,
+        formatter_class=_HelpFormatter,
+    )
+    c.add_argument("logs", nargs="+", metavar="FLIGHT",
+                   help=".tlog (telemetry) or .bin (ArduPilot); photos of all add up")  # fmt: skip
+    c.add_argument("--plan", required=True, metavar="FILE", help="the .plan mavplan wrote for it")
+    c.add_argument("--obstacles", metavar="FILE", help="buildings: GeoJSON polygons with height")
+    c.add_argument("--height-key", default="height", metavar="KEY",
+                   help="obstacle height property (default: height)")  # fmt: skip
+    c.add_argument("--default-height", type=_number("nonnegative"), metavar="M",
+                   help="height for obstacles that have none")  # fmt: skip
+    c.add_argument("-o", "--output", metavar="REFLY",
+                   help="REFLY.plan or .waypoints: a mission imaging only the gaps")  # fmt: skip
+    c.add_argument("--json", action="store_true", help="machine-readable output")
+
     sub.add_parser("cameras", help="list camera presets", description="The camera presets "
                    "--camera takes: sensor, image size, focal length and their source.",
                    epilog="example:\n  mavplan cameras", formatter_class=_HelpFormatter)
@@ -524,6 +558,51 @@ def cmd_preview(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_check(args: argparse.Namespace) -> int:
+    from .flightlog import check_flight, check_table, read_flight_log, refly_survey
+    from .formats import read_mission, write_mission
+    from .inputs import read_obstacles
+    from .mission.summary import summarize
+
+    if args.output:
+        suffix = Path(args.output).suffix.lower()
+        if suffix not in (".plan", ".waypoints"):
+            raise InputError(f"cannot write '{args.output}': use REFLY.plan or REFLY.waypoints")
+        parent = Path(args.output).resolve().parent
+        if not parent.is_dir():
+            raise InputError(f"cannot write '{args.output}': directory {parent} does not exist")
+    mission = read_mission(args.plan)
+    logs = [read_flight_log(path) for path in args.logs]
+    buildings = (read_obstacles(args.obstacles, args.height_key, args.default_height)
+                 if args.obstacles else None)  # fmt: skip
+    check = check_flight(logs, mission, args.plan, buildings)
+    refly = None
+    if args.output and check.coverage.gaps:
+        if check.settings.climbs and buildings is None:
+            raise InputError(f"{args.plan} climbs over buildings its geofence does not hold; "
+                             "give them with --obstacles FILE so that the re-fly avoids them")
+        meta = dict(mission.metadata, refly_of=Path(args.plan).name)
+        refly = refly_survey(check.coverage.gaps, check.frame, check.settings,
+                             check.settings.fence_obstacles() + list(buildings or []),
+                             metadata=meta)  # fmt: skip
+        flown = summarize(refly.mission)
+        check = replace(check, refly={
+            "file": args.output, "items": flown.items, "sweeps": flown.sweeps,
+            "photos": flown.photos, "path_length_m": round(flown.path_length_m, 1),
+            "flight_time_s": round(flown.flight_time_s, 1),
+            "gap_coverage": round(refly.metrics.coverage_ratio or 0.0, 4),
+            "areas": len(refly.areas)})  # fmt: skip
+    if refly is not None:
+        write_mission(args.output, refly.mission)
+    if args.json:
+        print(json.dumps(check.as_dict(), indent=2, sort_keys=True))
+    else:
+        print(check_table(check))
+        if args.output and refly is None:
+            print(f"re-fly: none needed (no gaps); {args.output} not written")
+    return 0
+
+
 def cmd_cameras(_args: argparse.Namespace) -> int:
     for name in sorted(CAMERA_PRESETS):
         c = CAMERA_PRESETS[name]
@@ -542,6 +621,7 @@ def main(argv: list[str] | None = None) -> int:
         "upload": cmd_upload,
         "download": cmd_download,
         "preview": cmd_preview,
+        "check": cmd_check,
         "cameras": cmd_cameras,
     }
     try:

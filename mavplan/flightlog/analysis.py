@@ -1,0 +1,265 @@
+"""What a flight really did, in the local ENU frame: photo footprints, ground covered, gaps, and
+the closest approach of the flown track to a building.
+
+Plain functions over arrays and shapely geometries (metres, z above home), so the command, the
+preview and the tests all use the same figures.
+
+* **Real photo footprint** — the plan's footprint (across × along at the survey altitude) scaled
+  by the photo's own altitude above home over the survey altitude (a pinhole camera looking
+  straight down at flat ground at home's level), centred on the photo's position, its along
+  side on the heading the photo reports (the vehicle's yaw, ``CAMERA_FEEDBACK`` /
+  ``CAMERA_IMAGE_CAPTURED`` / ``CAM``), or, when it reports none, on the direction the track
+  was flown at that moment. Tilt is not modelled (a mapping camera is on a gimbal).
+* **Ground covered** — the target area under the union of those footprints; the ratio is by
+  area (exact polygons, not a raster).
+* **Gaps** — the parts of the target no footprint covers, as polygons; slivers narrower than
+  ``min_gap_m`` (1 m: within the position accuracy of a GNSS track) are not gaps, but their area
+  still counts as not covered.
+* **Closest approach** — the least horizontal distance from the flown track (its segments, not
+  only its samples) to the footprint of a building whose roof is above the vehicle at that
+  moment (building heights above the ground, the ground at home's level); only airborne
+  (above :data:`AIRBORNE_M`) segments count.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
+
+from ..planning.problem import polygons_of
+
+# Photos taken this low (on the ground, a test shot at takeoff) image no survey ground.
+MIN_PHOTO_ALT_M = 1.0
+# A track segment counts for the closest approach when the vehicle is above this (in flight).
+AIRBORNE_M = 1.0
+# The track's direction at a photo, when the photo reports no heading: over this many seconds.
+HEADING_WINDOW_S = 1.0
+MIN_GAP_M = 1.0
+# Gaps smaller than this are not listed (a crumb at a footprint's corner).
+MIN_GAP_AREA_M2 = 1.0
+
+
+@dataclass(frozen=True)
+class Coverage:
+    """Ground covered by the photos over ``target``: areas in m², ``gaps`` the uncovered parts
+    wider than the sliver width (largest first)."""
+
+    target_m2: float
+    covered_m2: float
+    gaps: tuple[Polygon, ...]
+
+    @property
+    def ratio(self) -> float:
+        return self.covered_m2 / self.target_m2 if self.target_m2 > 0 else 1.0
+
+    @property
+    def gap_m2(self) -> float:
+        return float(sum(g.area for g in self.gaps))
+
+
+@dataclass(frozen=True)
+class Approach:
+    """The closest approach: horizontal ``distance_m`` from ``point`` (e, n, z above home) of
+    the track to building ``building`` (its index in the list given) of ``height_m``, at
+    ``time_s`` on the log's clock (``boot_s`` on the vehicle's)."""
+
+    distance_m: float
+    building: int
+    height_m: float
+    point: tuple[float, float, float]
+    time_s: float
+    boot_s: float
+
+
+def track_headings(
+    times: np.ndarray,
+    e: np.ndarray,
+    n: np.ndarray,
+    at: np.ndarray,
+    window_s: float = HEADING_WINDOW_S,
+) -> np.ndarray:
+    """Direction of travel (degrees clockwise from north) of a track at times ``at``: from its
+    position ``window_s`` before to ``window_s`` after; NaN where it moved less than 0.5 m.
+
+    Examples
+    --------
+    >>> t = np.array([0.0, 1.0, 2.0])
+    >>> float(track_headings(t, np.array([0.0, 5, 10]), np.zeros(3), np.array([1.0]))[0])
+    90.0
+    """
+    at = np.asarray(at, float)
+    if len(times) < 2:
+        return np.full(len(at), np.nan)
+    de = np.interp(at + window_s, times, e) - np.interp(at - window_s, times, e)
+    dn = np.interp(at + window_s, times, n) - np.interp(at - window_s, times, n)
+    heading = np.degrees(np.arctan2(de, dn)) % 360.0
+    return np.where(np.hypot(de, dn) >= 0.5, heading, np.nan)
+
+
+def photo_footprints(
+    e: np.ndarray,
+    n: np.ndarray,
+    alt: np.ndarray,
+    heading_deg: np.ndarray,
+    footprint: tuple[float, float],
+    altitude: float,
+) -> np.ndarray:
+    """Ground rectangles of photos taken at (e, n, alt above home) on ``heading_deg``.
+
+    Parameters
+    ----------
+    e, n, alt, heading_deg
+        One value per photo; the heading is of the footprint's *along* side.
+    footprint
+        (across, along) in metres at ``altitude`` (the plan's).
+    altitude
+        The survey altitude the footprint is for.
+
+    Returns
+    -------
+    numpy.ndarray
+        One shapely Polygon per photo; None for photos below :data:`MIN_PHOTO_ALT_M`.
+
+    Examples
+    --------
+    >>> fp = photo_footprints(np.zeros(1), np.zeros(1), np.array([60.0]), np.zeros(1),
+    ...                       (40.0, 30.0), 30.0)
+    >>> round(fp[0].area)
+    4800
+    """
+    e, n, alt, h = (np.asarray(v, float) for v in (e, n, alt, heading_deg))
+    scale = alt / altitude
+    half_across = footprint[0] / 2 * scale
+    half_along = footprint[1] / 2 * scale
+    rad = np.radians(h)
+    along = np.column_stack([np.sin(rad), np.cos(rad)]) * half_along[:, None]
+    across = np.column_stack([np.cos(rad), -np.sin(rad)]) * half_across[:, None]
+    centre = np.column_stack([e, n])
+    corners = np.stack([centre + along + across, centre + along - across,
+                        centre - along - across, centre - along + across], axis=1)  # fmt: skip
+    shapes = shapely.polygons(corners)
+    out = np.empty(len(e), dtype=object)
+    ok = alt >= MIN_PHOTO_ALT_M
+    out[ok] = shapes[ok]
+    return out
+
+
+def ground_coverage(
+    target: BaseGeometry, footprints, min_gap_m: float = MIN_GAP_M
+) -> Coverage:
+    """How much of ``target`` the ``footprints`` cover, and where they leave gaps.
+
+    Parameters
+    ----------
+    target
+        The ground to image (ENU polygons).
+    footprints
+        Photo footprints (None entries are skipped).
+    min_gap_m
+        Uncovered slivers narrower than this are not gaps (their area is still uncovered).
+
+    Returns
+    -------
+    Coverage
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> c = ground_coverage(box(0, 0, 100, 10), [box(0, 0, 50, 10)])
+    >>> round(c.ratio, 3), len(c.gaps), round(c.gap_m2)
+    (0.5, 1, 500)
+    """
+    shapes = [f for f in footprints if f is not None and not f.is_empty]
+    covered = shapely.union_all(shapes) if shapes else Polygon()
+    target = shapely.make_valid(target)
+    uncovered = shapely.make_valid(target.difference(covered))
+    r = min_gap_m / 2
+    gaps = []
+    for piece in polygons_of(uncovered):
+        # An opening (erode, dilate; mitred so square corners stay square) keeps only the parts
+        # at least min_gap_m wide.
+        opened = piece.buffer(-r, join_style="mitre").buffer(r, join_style="mitre")
+        gaps += [g for g in polygons_of(opened.intersection(piece)) if g.area >= MIN_GAP_AREA_M2]
+    gaps.sort(key=lambda g: -g.area)
+    target_m2 = float(target.area)
+    return Coverage(target_m2, target_m2 - float(uncovered.area), tuple(gaps))
+
+
+def closest_approach(
+    points: np.ndarray,
+    times: np.ndarray,
+    boot: np.ndarray,
+    footprints: list[Polygon],
+    heights: np.ndarray,
+) -> Approach | None:
+    """The closest the track ``points`` (n, 3: e, n, z above home) came to a building whose roof
+    was above it at that moment.
+
+    Parameters
+    ----------
+    points, times, boot
+        The track in ENU, its log clock and its vehicle clock (seconds), in time order.
+    footprints, heights
+        The buildings' footprints (ENU) and heights above the ground (inf for a no-fly zone).
+
+    Returns
+    -------
+    Approach or None
+        None when the track never flew below the roof of any of the buildings.
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> track = np.array([[0.0, -50, 20], [0.0, 50, 20]])
+    >>> a = closest_approach(track, np.array([0.0, 20]), np.array([0.0, 20]),
+    ...                      [box(12, -5, 20, 5)], np.array([30.0]))
+    >>> round(a.distance_m, 2), round(a.time_s, 1)
+    (12.0, 10.0)
+    """
+    pts = np.asarray(points, float)
+    heights = np.asarray(heights, float)
+    if len(pts) < 2 or not len(footprints):
+        return None
+    a, b = pts[:-1], pts[1:]
+    low = np.minimum(a[:, 2], b[:, 2])
+    keep = np.flatnonzero(np.maximum(a[:, 2], b[:, 2]) > AIRBORNE_M)
+    if not len(keep):
+        return None
+    segments = shapely.linestrings(np.stack([a[keep, :2], b[keep, :2]], axis=1))
+    fps = np.asarray(footprints, dtype=object)
+    tree = shapely.STRtree(fps)
+    extent = shapely.union_all([shapely.envelope(shapely.multilinestrings(segments)),
+                                shapely.envelope(shapely.union_all(fps))])  # fmt: skip
+    limit = math.hypot(*np.subtract(extent.bounds[2:], extent.bounds[:2])) + 1.0
+    radius = 50.0
+    while True:
+        seg_i, fp_j = tree.query(segments, predicate="dwithin", distance=radius)
+        above = heights[fp_j] > low[keep][seg_i]
+        seg_i, fp_j = seg_i[above], fp_j[above]
+        if len(seg_i) or radius >= limit:
+            break
+        radius *= 4
+    if not len(seg_i):
+        return None
+    d = shapely.distance(segments[seg_i], fps[fp_j])
+    k = int(np.argmin(d))
+    s, j = int(keep[seg_i[k]]), int(fp_j[k])
+    on_track = shapely.get_coordinates(shapely.shortest_line(segments[seg_i[k]], fps[j]))[0]
+    span = b[s, :2] - a[s, :2]
+    length2 = float(span @ span)
+    f = float((on_track - a[s, :2]) @ span / length2) if length2 > 0 else 0.0
+    f = min(1.0, max(0.0, f))
+    z = float(a[s, 2] + f * (b[s, 2] - a[s, 2]))
+    return Approach(
+        distance_m=float(d[k]),
+        building=j,
+        height_m=float(heights[j]),
+        point=(float(on_track[0]), float(on_track[1]), z),
+        time_s=float(times[s] + f * (times[s + 1] - times[s])),
+        boot_s=float(boot[s] + f * (boot[s + 1] - boot[s])),
+    )

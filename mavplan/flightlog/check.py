@@ -1,0 +1,319 @@
+"""The post-flight check: a flight's log against the plan it flew.
+
+:func:`check_flight` reads nothing and writes nothing: it takes the logs
+(:func:`mavplan.flightlog.logs.read_flight_log`), the mission and the buildings, and returns a
+:class:`FlightCheck` with the figures ``mavplan check`` prints (:func:`check_table`) or gives as
+JSON (:meth:`FlightCheck.as_dict`).
+
+* photos taken (what the vehicle reported) against planned (``mavplan info``'s count);
+* the ground covered by the photos taken, against the plan's coverage target — the AOI outside
+  the D_safe zones of keep-out footprints, the target of the plan's own coverage ratio
+  (:mod:`mavplan.planning.free_space`); the keep-out footprints are the buildings given and the
+  plan's geofence exclusions (no-fly zones, AOI holes, buildings flown around);
+* the gaps, as polygons with their area (:mod:`.analysis`);
+* with buildings: the closest approach of the flown track to a building at flight level.
+
+Examples
+--------
+>>> check = check_flight([read_flight_log("f.tlog")], mission, "survey.plan")  # doctest: +SKIP
+>>> check.photos_taken, round(check.coverage.ratio, 3)                          # doctest: +SKIP
+(38, 0.512)
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import shapely
+from shapely.geometry import mapping
+from shapely.geometry.base import BaseGeometry
+
+from ..geodesy import LocalFrame, frame_at_centroid
+from ..mission.items import Mission
+from ..mission.summary import summarize
+from ..model import Area, Obstacle
+from ..pipeline import local_problem
+from ..planning.free_space import extract_free_space
+from .analysis import (
+    Approach,
+    Coverage,
+    closest_approach,
+    ground_coverage,
+    photo_footprints,
+    track_headings,
+)
+from .logs import FlightLog
+from .survey import SurveySettings, survey_settings
+
+# Log clocks before this are not wall-clock times (a dataflash log without GPS time).
+_PLAUSIBLE_UNIX_S = 946_684_800.0  # 2000-01-01
+
+
+@dataclass(frozen=True)
+class FlownFootprints:
+    """A log's track and photo footprints in ENU: ``track`` (n, 3: e, n, z above home),
+    ``centres`` (m, 3) and ``footprints`` (m shapely polygons; None for a photo on the ground)."""
+
+    track: np.ndarray
+    centres: np.ndarray
+    footprints: np.ndarray
+
+
+@dataclass(frozen=True)
+class FlightCheck:
+    """The figures of a post-flight check (ENU in ``frame``)."""
+
+    plan: str
+    logs: tuple[FlightLog, ...]
+    settings: SurveySettings
+    frame: LocalFrame
+    photos_planned: int
+    planned_coverage: float | None
+    target: BaseGeometry
+    coverage: Coverage
+    flown: tuple[FlownFootprints, ...]
+    approach: Approach | None = None
+    approach_log: int = 0
+    buildings: tuple[Obstacle, ...] | None = None
+    refly: dict | None = field(default=None)
+
+    @property
+    def photos_taken(self) -> int:
+        return sum(len(log.photos) for log in self.logs)
+
+    def lonlat(self, geom: BaseGeometry) -> BaseGeometry:
+        return self.frame.geometry_to_lonlat(geom)
+
+    def as_dict(self) -> dict:
+        """Everything as plain JSON values (gaps as GeoJSON polygons, [lon, lat])."""
+        cov = self.coverage
+        d_safe = self.settings.vehicle.d_safe
+        return {
+            "plan": self.plan,
+            "logs": [_log_dict(log, f) for log, f in zip(self.logs, self.flown)],
+            "photos": {"taken": self.photos_taken, "planned": self.photos_planned},
+            "coverage": {
+                "target_m2": round(cov.target_m2, 1),
+                "covered_m2": round(cov.covered_m2, 1),
+                "ratio": round(cov.ratio, 4),
+                "planned_ratio": self.planned_coverage,
+                "target": "reachable AOI (buildings given + geofence exclusions)"
+                if self.buildings is not None else "reachable AOI (geofence exclusions)",
+            },
+            "gap_area_m2": round(cov.gap_m2, 1),
+            "gaps": [self._gap_dict(g) for g in cov.gaps],
+            "closest_approach": self._approach_dict(),
+            "d_safe_m": d_safe,
+            "refly": self.refly,
+        }
+
+    def _gap_dict(self, gap) -> dict:
+        c = self.lonlat(gap.centroid)
+        geometry = shapely.set_precision(self.lonlat(gap), 1e-8)
+        return {"area_m2": round(gap.area, 1), "centroid": [round(c.y, 7), round(c.x, 7)],
+                "geometry": mapping(geometry)}  # fmt: skip
+
+    def _approach_dict(self) -> dict | None:
+        a = self.approach
+        if a is None:
+            return None
+        lon, lat = self.frame.surface_to_geodetic(a.point[0], a.point[1])
+        building = self.buildings[a.building]
+        return {
+            "distance_m": round(a.distance_m, 2),
+            "building": building.name or f"building {a.building + 1}",
+            "building_height_m": a.height_m,
+            "vehicle_alt_m": round(a.point[2], 2),
+            "position": [round(float(lat), 7), round(float(lon), 7)],
+            "log": self.logs[self.approach_log].path,
+            "boot_s": round(a.boot_s, 2),
+            "time_utc": _utc(a.time_s),
+            "below_d_safe": a.distance_m < self.settings.vehicle.d_safe,
+        }
+
+
+def _log_dict(log: FlightLog, flown: FlownFootprints) -> dict:
+    t = log.track
+    return {
+        "path": log.path,
+        "kind": log.kind,
+        "autopilot": log.autopilot,
+        "system_id": log.system_id,
+        "positions": len(t),
+        "photos": len(log.photos),
+        "photo_message": log.photo_message,
+        "duration_s": round(float(t.boot_s[-1] - t.boot_s[0]), 1) if len(t) else 0.0,
+        "track_length_m": round(_length(flown.track), 1),
+        "max_alt_m": round(float(t.alt.max()), 1) if len(t) else 0.0,
+    }
+
+
+def _length(points: np.ndarray) -> float:
+    return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum()) if len(points) > 1 else 0.0
+
+
+def _utc(t: float) -> str | None:
+    if not math.isfinite(t) or t < _PLAUSIBLE_UNIX_S:
+        return None
+    return dt.datetime.fromtimestamp(t, tz=dt.timezone.utc).isoformat(timespec="milliseconds")
+
+
+def coverage_target(
+    settings: SurveySettings, buildings: list[Obstacle] | None
+) -> tuple[LocalFrame, BaseGeometry]:
+    """The plan's coverage target (ENU) in a frame at the survey area's centroid.
+
+    Parameters
+    ----------
+    settings
+        The plan's settings.
+    buildings
+        Buildings with heights, or None (then only the geofence's exclusions are keep-out).
+
+    Returns
+    -------
+    (LocalFrame, geometry)
+        The frame and the reachable ground to image (the target of the plan's coverage ratio).
+    """
+    keep = settings.fence_obstacles() + list(buildings or [])
+    frame = frame_at_centroid(shapely.union_all(list(settings.areas)))
+    parts = []
+    for area in settings.areas:
+        local, problem = local_problem(Area(area), keep, settings.imaging, settings.vehicle,
+                                       settings.home, settings.seed)  # fmt: skip
+        reachable = extract_free_space(problem).reachable
+        parts.append(frame.geometry_to_enu(local.geometry_to_lonlat(reachable)))
+    return frame, shapely.union_all(parts)
+
+
+def flown_footprints(
+    log: FlightLog, frame: LocalFrame, settings: SurveySettings, fallback_heading_deg: float
+) -> FlownFootprints:
+    """The log's track and its photos' footprints in ``frame`` (see :mod:`.analysis`)."""
+    t, p = log.track, log.photos
+    e, n, _ = frame.to_enu(t.lon, t.lat, 0.0)
+    track = np.column_stack([e, n, t.alt]) if len(t) else np.zeros((0, 3))
+    pe, pn, _ = frame.to_enu(p.lon, p.lat, 0.0)
+    heading = np.where(np.isfinite(p.yaw_deg), p.yaw_deg,
+                       track_headings(t.time_s, e, n, p.time_s))  # fmt: skip
+    heading = np.where(np.isfinite(heading), heading, fallback_heading_deg)
+    img = settings.imaging
+    size = (img.footprint_across, img.footprint_along)
+    footprints = photo_footprints(pe, pn, p.alt, heading, size, img.altitude)
+    centres = np.column_stack([pe, pn, p.alt]) if len(p) else np.zeros((0, 3))
+    return FlownFootprints(track, centres, footprints)
+
+
+def check_flight(
+    logs: list[FlightLog],
+    mission: Mission,
+    plan: str,
+    buildings: list[Obstacle] | None = None,
+) -> FlightCheck:
+    """Check the flights in ``logs`` against ``mission`` (read from the file ``plan``).
+
+    Parameters
+    ----------
+    logs
+        One or more logs of flights of the mission (their photos count together).
+    mission
+        The mission flown, from a ``.plan`` mavplan wrote (it needs the camera information).
+    plan
+        The plan file's name, for messages and the report.
+    buildings
+        Buildings with heights; None: no closest approach, keep-out from the geofence only.
+
+    Returns
+    -------
+    FlightCheck
+
+    Raises
+    ------
+    InputError
+        The plan has no camera information or survey area.
+    """
+    settings = survey_settings(mission, plan)
+    frame, target = coverage_target(settings, buildings)
+    meta = mission.metadata or {}
+    direction = float(meta.get("direction_deg", 0.0) or 0.0)
+    flown = tuple(flown_footprints(log, frame, settings, direction) for log in logs)
+    footprints = [fp for f in flown for fp in f.footprints]
+    coverage = ground_coverage(target, footprints)
+    approach, which = None, 0
+    if buildings:
+        fps = list(frame.geometry_to_enu(np.array([b.footprint for b in buildings], dtype=object)))
+        heights = np.array([b.height for b in buildings], float)
+        for k, (log, f) in enumerate(zip(logs, flown)):
+            a = closest_approach(f.track, log.track.time_s, log.track.boot_s, fps, heights)
+            if a is not None and (approach is None or a.distance_m < approach.distance_m):
+                approach, which = a, k
+    planned = meta.get("coverage_ratio")
+    return FlightCheck(
+        plan=plan,
+        logs=tuple(logs),
+        settings=settings,
+        frame=frame,
+        photos_planned=summarize(mission).photos,
+        planned_coverage=float(planned) if isinstance(planned, (int, float)) else None,
+        target=target,
+        coverage=coverage,
+        flown=flown,
+        approach=approach,
+        approach_log=which,
+        buildings=tuple(buildings) if buildings is not None else None,
+    )
+
+
+def check_table(check: FlightCheck) -> str:
+    """``mavplan check``'s text: aligned ``label  value`` rows."""
+    data = check.as_dict()
+    logs = data["logs"]
+    rows: list[tuple[str, str]] = []
+    for log in logs:
+        rows.append(("flight log", f"{Path(log['path']).name}: {log['autopilot']}, "
+                     f"{log['positions']} positions, {log['duration_s'] / 60:.1f} min, "
+                     f"{log['track_length_m'] / 1000:.2f} km flown, max {log['max_alt_m']:.1f} m "
+                     "above home"))  # fmt: skip
+    taken, planned = data["photos"]["taken"], data["photos"]["planned"]
+    sources = sorted({log["photo_message"] for log in logs if log["photo_message"]})
+    share = f": {100 * taken / planned:.0f} %" if planned else ""
+    rows.append(("photos", f"{taken} taken{' (' + ', '.join(sources) + ')' if sources else ''}, "
+                 f"{planned} planned{share}"))  # fmt: skip
+    cov = data["coverage"]
+    planned_ratio = cov["planned_ratio"]
+    rows.append(("ground covered", f"{cov['ratio']:.3f} of {cov['target_m2']:,.0f} m²"
+                 + (f" (planned {planned_ratio:.3f})" if planned_ratio is not None else "")))
+    gaps = data["gaps"]
+    if gaps:
+        big = gaps[0]
+        rows.append(("gaps", f"{len(gaps)}, {data['gap_area_m2']:,.0f} m² (largest "
+                     f"{big['area_m2']:,.0f} m² around {big['centroid'][0]:.6f}, "
+                     f"{big['centroid'][1]:.6f})"))  # fmt: skip
+    else:
+        rows.append(("gaps", "none"))
+    rows.append(("closest approach", _approach_text(data)))
+    if data["refly"]:
+        r = data["refly"]
+        rows.append(("re-fly", f"{r['file']}: {r['items']} items, {r['sweeps']} sweeps, "
+                     f"{r['photos']} photos, {r['path_length_m'] / 1000:.2f} km, "
+                     f"~{r['flight_time_s'] / 60:.1f} min, covers {r['gap_coverage']:.3f} of "
+                     "the gaps"))  # fmt: skip
+    width = max(len(k) for k, _ in rows)
+    return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
+
+
+def _approach_text(data: dict) -> str:
+    a = data["closest_approach"]
+    if a is None:
+        if data["coverage"]["target"].startswith("reachable AOI (buildings"):
+            return "never below the roof of a building given"
+        return "not checked (give the buildings with --obstacles)"
+    when = f"{a['boot_s']:.1f} s after boot" + (f", {a['time_utc']}" if a["time_utc"] else "")
+    warn = " — closer than D_safe" if a["below_d_safe"] else ""
+    return (f"{a['distance_m']:.2f} m from {a['building']} ({a['building_height_m']:g} m tall) "
+            f"at {a['vehicle_alt_m']:.1f} m above home, {when}; D_safe {data['d_safe_m']:g} m"
+            f"{warn}")  # fmt: skip

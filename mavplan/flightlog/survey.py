@@ -1,0 +1,209 @@
+"""What a ``.plan`` says about the survey it flies: area, camera, altitude, vehicle, home.
+
+A mission's items say where to fly and when to trigger; the camera footprint, overlaps, the
+survey area and the planner's settings are in the ``mavplan`` block a plan mavplan wrote carries
+(:func:`mavplan.pipeline.survey_metadata`). A post-flight check needs them to place the real
+photos' footprints and to plan a re-fly with the same settings; a plan without them (QGC's, one
+downloaded from a vehicle) cannot be checked.
+
+Examples
+--------
+>>> from mavplan.formats import read_mission
+>>> s = survey_settings(read_mission("survey.plan"), "survey.plan")    # doctest: +SKIP
+>>> s.imaging.footprint_across, s.imaging.altitude                     # doctest: +SKIP
+(40.0, 30.0)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from shapely.geometry import Polygon
+
+from ..camera import CAMERA_PRESETS, Imaging, camera_imaging, footprint_imaging
+from ..errors import InputError
+from ..mission.builder import EndAction
+from ..mission.items import (
+    DO_CHANGE_SPEED,
+    FRAME_GLOBAL,
+    MAV_TYPE_FIXED_WING,
+    NAV_LAND,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_TAKEOFF,
+    Mission,
+)
+from ..model import Obstacle, Vehicle
+
+# Settings older plans do not record: the `mavplan plan` defaults.
+FALLBACK_TURN_RADIUS_M = {"multirotor": 0.0, "fixedwing": 50.0}
+FALLBACK_D_SAFE_M = 10.0
+# A connection flown this much above the survey altitude climbs over a building.
+CLIMB_TOLERANCE_M = 0.5
+
+
+@dataclass(frozen=True)
+class SurveySettings:
+    """A planned survey's settings, as planned: ``areas`` are the polygons to image (lon, lat;
+    one for a survey, one per part for a re-fly), ``keep_out`` the geofence's exclusion
+    polygons (lon, lat), ``climbs`` whether the path climbs over buildings (those are not in
+    the geofence: the buildings file is needed to avoid them)."""
+
+    areas: tuple[Polygon, ...]
+    imaging: Imaging
+    vehicle: Vehicle
+    home: tuple[float, float]
+    home_alt_amsl: float
+    planner: str
+    seed: int
+    end_action: EndAction
+    keep_out: tuple[Polygon, ...]
+    climbs: bool
+
+    def fence_obstacles(self) -> list[Obstacle]:
+        """The geofence's exclusions as no-fly zones (height infinite)."""
+        return [Obstacle(p, math.inf, f"geofence exclusion {k + 1}")
+                for k, p in enumerate(self.keep_out)]  # fmt: skip
+
+
+def survey_settings(mission: Mission, source: str = "<plan>") -> SurveySettings:
+    """The settings of the survey ``mission`` flies, from its items and ``mavplan`` block.
+
+    Parameters
+    ----------
+    mission
+        A mission read from a ``.plan`` mavplan wrote.
+    source
+        The file's name, for error messages.
+
+    Returns
+    -------
+    SurveySettings
+
+    Raises
+    ------
+    InputError
+        The plan has no camera footprint / altitude or no survey area in its ``mavplan`` block.
+    """
+    meta = mission.metadata or {}
+    imaging = _imaging(meta, source)
+    areas = _areas(meta, source)
+    fixed_wing = mission.vehicle_type == MAV_TYPE_FIXED_WING
+    kind = "fixedwing" if fixed_wing else "multirotor"
+    altitude = imaging.altitude
+    takeoff = next((it.alt for it in mission.items if it.command == NAV_TAKEOFF), altitude)
+    vehicle = Vehicle(
+        kind=kind,
+        cruise_speed=_speed(mission, fixed_wing),
+        turn_radius=_number(meta, "turn_radius_m", FALLBACK_TURN_RADIUS_M[kind]),
+        takeoff_altitude=None if math.isclose(takeoff, altitude) else float(takeoff),
+        h_min=min(_number(meta, "h_min_m", Vehicle.h_min), altitude),
+        h_max=max(_number(meta, "h_max_m", Vehicle.h_max), altitude),
+        d_safe=_number(meta, "d_safe_m", FALLBACK_D_SAFE_M),
+        firmware=mission.firmware if mission.firmware in ("px4", "ardupilot") else "px4",
+    )
+    lat, lon, alt = mission.home
+    ends = [it.command for it in mission.items if it.command in (NAV_LAND, NAV_RETURN_TO_LAUNCH)]
+    keep_out = tuple(
+        Polygon([(b, a) for a, b in fence.vertices])
+        for fence in mission.fence_polygons
+        if not fence.inclusion and len(fence.vertices) >= 3
+    )
+    return SurveySettings(
+        areas=areas,
+        imaging=imaging,
+        vehicle=vehicle,
+        home=(float(lat), float(lon)),
+        home_alt_amsl=float(alt) if math.isfinite(alt) else 0.0,
+        planner=str(meta.get("planner", "mavplan")),
+        seed=int(_number(meta, "seed", 0)),
+        end_action="land" if ends and ends[-1] == NAV_LAND else "rtl",
+        keep_out=keep_out,
+        climbs=_climbs(mission, altitude),
+    )
+
+
+def _number(meta: dict, key: str, default: float) -> float:
+    value = meta.get(key)
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
+        return float(value)
+    return float(default)
+
+
+def _imaging(meta: dict, source: str) -> Imaging:
+    footprint, altitude = meta.get("footprint_m"), meta.get("altitude_m")
+    ok = (
+        isinstance(footprint, list)
+        and len(footprint) == 2
+        and all(isinstance(v, (int, float)) and v > 0 for v in footprint)
+        and isinstance(altitude, (int, float))
+        and altitude > 0
+    )
+    if not ok:
+        raise InputError(
+            f"{source}: the plan has no camera information (footprint and altitude in its "
+            "'mavplan' block); check it against the .plan mavplan wrote for the flight"
+        )
+    across, along = (float(v) for v in footprint)
+    side = _overlap(meta, "side_overlap_pct", "spacing_m", across)
+    front = _overlap(meta, "front_overlap_pct", "trigger_distance_m", along)
+    imaging = footprint_imaging(across, along, float(altitude), side, front)
+    camera = CAMERA_PRESETS.get(str(meta.get("camera")))
+    if camera is not None:
+        # The preset's own figures at this altitude, when they are the plan's (portrait or not).
+        for landscape in (True, False):
+            candidate = camera_imaging(camera, float(altitude), side, front, landscape)
+            if math.isclose(candidate.footprint_across, across, rel_tol=1e-3, abs_tol=0.01):
+                return candidate
+    gsd = meta.get("gsd_cm")
+    return replace(imaging, gsd_cm=float(gsd)) if isinstance(gsd, (int, float)) else imaging
+
+
+def _overlap(meta: dict, key: str, distance_key: str, size: float) -> float:
+    """An overlap in %, from the block or else from the distance it gives (spacing, trigger)."""
+    value = meta.get(key)
+    if isinstance(value, (int, float)) and 0 <= value < 100:
+        return float(value)
+    distance = meta.get(distance_key)
+    if isinstance(distance, (int, float)) and 0 < distance <= size:
+        return 100.0 * (1.0 - distance / size)
+    return 0.0
+
+
+def _areas(meta: dict, source: str) -> tuple[Polygon, ...]:
+    """The polygons to image: ``survey_areas`` (a re-fly's parts) or ``aoi``, [lat, lon] rings."""
+    rings = meta.get("survey_areas")
+    if not isinstance(rings, list) or not rings:
+        rings = [meta.get("aoi")]
+    areas = []
+    for ring in rings:
+        try:
+            poly = Polygon([(float(lon), float(lat)) for lat, lon in ring])
+        except (TypeError, ValueError):
+            poly = None
+        if poly is None or poly.is_empty or not poly.is_valid or poly.area <= 0:
+            raise InputError(
+                f"{source}: the plan has no valid survey area ('aoi' in its 'mavplan' block); "
+                "check it against the .plan mavplan wrote for the flight"
+            )
+        areas.append(poly)
+    return tuple(areas)
+
+
+def _speed(mission: Mission, fixed_wing: bool) -> float:
+    """The survey speed: the mission's first DO_CHANGE_SPEED, else the plan's vehicle speed."""
+    for item in mission.items:
+        if item.command == DO_CHANGE_SPEED and item.params[1] > 0:
+            return float(item.params[1])
+    return float(mission.cruise_speed if fixed_wing else mission.hover_speed)
+
+
+def _climbs(mission: Mission, altitude: float) -> bool:
+    """Whether a waypoint is above the survey altitude (a climb over a building)."""
+    home_alt = mission.home[2]
+    for item in mission.items:
+        if item.is_positional and item.command != NAV_TAKEOFF and math.isfinite(item.alt):
+            alt = item.alt - home_alt if item.frame == FRAME_GLOBAL else item.alt
+            if alt > altitude + CLIMB_TOLERANCE_M:
+                return True
+    return False
