@@ -552,6 +552,13 @@ def cmd_preview(args: argparse.Namespace) -> int:
     preview_kind(args.output)
     layers = read_layers(args.file, obstacles_path=args.obstacles, height_key=args.height_key,
                          default_height=args.default_height)  # fmt: skip
+    if args.track:
+        from .flightlog import read_flight_log
+        from .flightlog.drawing import with_flights
+        from .formats import read_mission
+
+        logs = [read_flight_log(path) for path in args.track]
+        layers = with_flights(layers, logs, read_mission(args.file))
     write_preview(args.output, layers)
     f = layers.figures
     print(f"{args.output}: {f.line()}")

@@ -109,11 +109,13 @@ def _geodetic(frame: LocalFrame, t, xyz, heading) -> np.ndarray:
 # ---------------------------------------------------------------------------------------- .tlog
 
 
-def write_tlog(path: Path, flight: Flight, *, autopilot: str = "ardupilot",
-               system: int = 1, gcs_noise: bool = True) -> None:  # fmt: skip
+def write_tlog(path: Path, flight: Flight, *, autopilot: str = "ardupilot", system: int = 1,
+               resend: bool = False, positions: bool = True) -> None:  # fmt: skip
     """Write ``flight`` as a ground station records it: the vehicle's HEARTBEAT (1 Hz),
-    GLOBAL_POSITION_INT per sample, one photo message per photo (CAMERA_FEEDBACK for ArduPilot,
-    CAMERA_IMAGE_CAPTURED from the camera component for PX4), and the GCS's own heartbeats."""
+    GLOBAL_POSITION_INT per sample (unless not ``positions``), one photo message per photo
+    (CAMERA_FEEDBACK for ArduPilot, CAMERA_IMAGE_CAPTURED from the camera component for PX4;
+    each twice with ``resend``, as a camera answers a GCS that asks again), and the GCS's own
+    heartbeats."""
     vehicle = mavlink2.MAVLink(None, srcSystem=system, srcComponent=1)
     camera = mavlink2.MAVLink(None, srcSystem=system, srcComponent=100)
     gcs = mavlink2.MAVLink(None, srcSystem=255, srcComponent=190)
@@ -125,11 +127,10 @@ def write_tlog(path: Path, flight: Flight, *, autopilot: str = "ardupilot",
     for k in range(int(flight.samples[-1, 0] - t0) + 1):
         hb = mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_QUADROTOR, ap, 0, 0, 4, 3)
         records.append((t0 + k, hb.pack(vehicle)))
-        if gcs_noise:
-            g = mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_GCS,
-                                                   mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3)
-            records.append((t0 + k + 0.5, g.pack(gcs)))
-    for t, lat, lon, alt, heading in flight.samples:
+        g = mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_GCS,
+                                               mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3)
+        records.append((t0 + k + 0.5, g.pack(gcs)))
+    for t, lat, lon, alt, heading in flight.samples if positions else ():
         boot_ms = int((t - t0 + 30.0) * 1000)
         m = mavlink2.MAVLink_global_position_int_message(
             boot_ms, _e7(lat), _e7(lon), int((alt + alt0) * 1000), int(alt * 1000), 0, 0, 0,
@@ -140,14 +141,14 @@ def write_tlog(path: Path, flight: Flight, *, autopilot: str = "ardupilot",
             m = mavlink2.MAVLink_camera_feedback_message(
                 int(t * 1e6), 0, 0, k + 1, _e7(lat), _e7(lon), alt + alt0, alt, 0.0, 0.0,
                 float(yaw), 0.0, 0, k + 1)
-            records.append((t + 0.01, m.pack(vehicle)))
+            records += [(t + 0.01, m.pack(vehicle))] * (2 if resend else 1)
         else:
             half = math.radians(yaw) / 2
             q = [math.cos(half), 0.0, 0.0, math.sin(half)]
             m = mavlink2.MAVLink_camera_image_captured_message(
                 int((t - t0 + 30.0) * 1000), int(t * 1e6), 0, _e7(lat), _e7(lon),
                 int((alt + alt0) * 1000), int(alt * 1000), q, k, 1, b"")
-            records.append((t + 0.01, m.pack(camera)))
+            records += [(t + 0.01, m.pack(camera))] * (2 if resend else 1)
     records.sort(key=lambda r: r[0])
     with open(path, "wb") as f:
         for t, packet in records:

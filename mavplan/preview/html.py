@@ -37,6 +37,9 @@ LAYERS = (
     ("climbs", "climbs over buildings"),
     ("sweeps", "sweeps (camera on)"),
     ("photos", "photo centres"),
+    ("footprints", "real photo footprints"),
+    ("track", "flown track"),
+    ("shots", "photos taken"),
     ("markers", "home, survey start / end"),
 )
 
@@ -107,6 +110,13 @@ def layers_geojson(layers: PreviewLayers) -> dict[str, dict]:
             for i, p in enumerate(layers.sweeps)
         ),
         "photos": collection(photos),
+        "footprints": collection(feature("Polygon", ring(p)) for p in layers.shot_footprints),
+        "track": collection(feature("LineString", line(p), index=i)
+                            for i, p in enumerate(layers.flown)),  # fmt: skip
+        "shots": collection(
+            [feature("MultiPoint", [c[:2] for c in line(layers.shots)], count=len(layers.shots))]
+            if len(layers.shots) else []
+        ),
         "markers": collection(
             feature("Point", line([[*xy, 0.0]])[0][:2], kind=kind, label=label)
             for kind, xy, label in markers
@@ -200,6 +210,21 @@ def svg_drawing(layers: PreviewLayers) -> str:
         "photos",
         f'fill="white" stroke="{c["photo"]}" stroke-width="0.8"',
         [f'<circle cx="{_fmt(e)}" cy="{_fmt(-n)}" r="{_fmt(r)}"/>' for e, n, _ in layers.photos],
+    )
+    group(
+        "footprints",
+        f'fill="{c["shot"]}" fill-opacity="0.15" stroke="{c["shot"]}" stroke-width="0.6"',
+        [f'<polygon points="{_points_attr(p.exterior.coords)}"/>' for p in layers.shot_footprints],
+    )
+    group(
+        "track",
+        f'fill="none" stroke="{c["track"]}" stroke-width="1.3"',
+        [f'<polyline class="track" points="{_points_attr(p)}"/>' for p in layers.flown],
+    )
+    group(
+        "shots",
+        f'fill="{c["shot"]}" stroke="none"',
+        [f'<circle cx="{_fmt(e)}" cy="{_fmt(-n)}" r="{_fmt(r)}"/>' for e, n, _ in layers.shots],
     )
     marks = []
     for key, point, label in (
@@ -331,6 +356,15 @@ _LEAFLET_JS = """
                                         fillColor: "#ffffff", fillOpacity: 1 });
       }
     }),
+    footprints: L.geoJSON(data.footprints, { style: { color: colors.shot, weight: 0.8,
+                                                      fillOpacity: 0.15 } }),
+    track: L.geoJSON(data.track, { style: line(colors.track, 2, null) }),
+    shots: L.geoJSON(data.shots, {
+      pointToLayer: function (f, latlng) {
+        return L.circleMarker(latlng, { radius: 2, color: colors.shot, weight: 1,
+                                        fillColor: colors.shot, fillOpacity: 1 });
+      }
+    }),
     markers: L.geoJSON(data.markers, {
       pointToLayer: function (f, latlng) {
         return L.circleMarker(latlng, { radius: 7, color: "#ffffff", weight: 2,
@@ -363,7 +397,8 @@ _LEAFLET_JS = """
   map.on("overlayremove", sync(false));
   L.control.layers({ "OpenStreetMap": osm }, control, { collapsed: true }).addTo(map);
   L.control.scale({ metric: true, imperial: false }).addTo(map);
-  var bounds = L.featureGroup([overlays.aoi, overlays.sweeps, overlays.connections]).getBounds();
+  var bounds = L.featureGroup([overlays.aoi, overlays.sweeps, overlays.connections,
+                               overlays.track]).getBounds();
   map.fitBounds(bounds.isValid() ? bounds : overlays.markers.getBounds(), { padding: [20, 20] });
   window.mavplanMap = map;
   window.mavplanOverlays = overlays;
@@ -403,6 +438,9 @@ def render_html(layers: PreviewLayers) -> str:
         "climbs": f"border:0;border-top:4px solid {COLORS['climb']}",
         "sweeps": f"border:0;border-top:3px solid {COLORS['sweep']}",
         "photos": f"border-radius:50%;width:8px;height:8px;border-color:{COLORS['photo']}",
+        "footprints": f"background:{COLORS['shot']}26;border-color:{COLORS['shot']}",
+        "track": f"border:0;border-top:2px solid {COLORS['track']}",
+        "shots": f"border-radius:50%;width:6px;height:6px;background:{COLORS['shot']}",
         "markers": f"background:{COLORS['home']};width:10px",
     }
     counts = {
@@ -414,6 +452,9 @@ def render_html(layers: PreviewLayers) -> str:
         "climbs": len(layers.climbs),
         "sweeps": len(layers.sweeps),
         "photos": len(layers.photos),
+        "footprints": len(layers.shot_footprints),
+        "track": len(layers.flown),
+        "shots": len(layers.shots),
         "markers": 1 + (layers.start is not None) + (layers.end is not None),
     }
     boxes = "\n".join(

@@ -59,12 +59,17 @@ class PreviewLayers:
     end: tuple[float, float] | None = None
     survey_altitude: float | None = None
     details: tuple[tuple[str, str], ...] = ()
+    # A flight drawn over the plan (``mavplan preview --track``): its tracks (n, 3), the
+    # photos it reported (m, 3) and their footprints on the ground.
+    flown: tuple[np.ndarray, ...] = ()
+    shots: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    shot_footprints: tuple[Polygon, ...] = ()
 
     def bounds(self) -> tuple[float, float, float, float]:
         """(min e, min n, max e, max n) of everything but the buildings, with margins."""
         xs: list[np.ndarray] = [np.array([self.home[0]])]
         ys: list[np.ndarray] = [np.array([self.home[1]])]
-        for piece in (*self.sweeps, *self.connections):
+        for piece in (*self.sweeps, *self.connections, *self.flown):
             xs.append(piece[:, 0])
             ys.append(piece[:, 1])
         for poly in (*self.aoi, *self.exclusions, *self.inclusions):
@@ -146,10 +151,10 @@ def mission_layers(
         survey_alt = float(np.median(np.concatenate([s[:, 2] for s in sweeps])))
     climbs = tuple(_climbs(connections, survey_alt)) if survey_alt is not None else ()
 
-    aoi = ()
-    if isinstance(meta.get("aoi"), list):
-        poly = enu_polygon(meta["aoi"])
-        aoi = (poly,) if poly is not None else ()
+    # The survey area; a re-fly plan (`mavplan check -o`) has one per part in survey_areas.
+    rings = meta.get("survey_areas") if isinstance(meta.get("survey_areas"), list) else None
+    rings = rings or ([meta["aoi"]] if isinstance(meta.get("aoi"), list) else [])
+    aoi = tuple(p for p in (enu_polygon(r) for r in rings) if p is not None)
     exclusions = []
     inclusions = []
     for fence in mission.fence_polygons:

@@ -301,6 +301,7 @@ def _draw_layers(ax, layers: PreviewLayers) -> list:
                 label=f"photo centres ({len(layers.photos)})",
             )
         )
+    _draw_flight(ax, handles, layers)
     for key, point, marker, label, size in (
         ("start", layers.start, "o", layers.start_label, 9),
         ("end", layers.end, "s", layers.end_label, 8),
@@ -332,6 +333,23 @@ def _draw_layers(ax, layers: PreviewLayers) -> list:
             )
         )
     return handles
+
+
+def _draw_flight(ax, handles: list, layers: PreviewLayers) -> None:
+    """A flight over the plan: real photo footprints (translucent), the track, photo centres."""
+    c = COLORS
+    if layers.shot_footprints:
+        _areas(ax, handles, _rings(layers.shot_footprints),
+               f"real photo footprints ({len(layers.shot_footprints)})", face=c["shot"] + "26",
+               edge=c["shot"] + "99", width=0.5, zorder=3.4)  # fmt: skip
+    if layers.flown:
+        _lines(ax, handles, [p[:, :2] for p in layers.flown], "flown track", color=c["track"],
+               width=1.1, zorder=5.5)  # fmt: skip
+    if len(layers.shots):
+        ax.plot(layers.shots[:, 0], layers.shots[:, 1], linestyle="none", marker="x",
+                markersize=3.2, color=c["shot"], markeredgewidth=0.9, zorder=6.5)  # fmt: skip
+        handles.append(Line2D([], [], linestyle="none", marker="x", markersize=4.5,
+                              color=c["shot"], label=f"photos taken ({len(layers.shots)})"))
 
 
 def _sweep_arrows(ax, layers: PreviewLayers) -> None:

@@ -18,6 +18,8 @@ COLORS = {
     "home": "#000000",
     "start": "#2e7d32",
     "end": "#c62828",
+    "track": "#d81b60",
+    "shot": "#ff8f00",
 }
 
 

@@ -1,0 +1,296 @@
+"""``mavplan check`` and ``mavplan preview --track`` on real flight logs of a small city survey.
+
+The logs are written as autopilots and ground stations write them (``tests/flightlogs.py``): a
+``.tlog`` of MAVLink 2 packets from pymavlink's encoder, a dataflash ``.bin``. The flights fly
+the planned path; one stops halfway (the gaps), one flies past a building at a known distance.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+from pathlib import Path
+
+import examples
+import numpy as np
+import pytest
+import shapely
+from flightlogs import simulated_flight, straight_flight, write_bin, write_tlog
+from shapely.geometry import Polygon, box, shape
+
+from mavplan.cli import main
+from mavplan.formats import read_mission
+from mavplan.geodesy import LocalFrame
+from mavplan.metrics import photo_offsets
+from mavplan.preview.layers import flight_pieces
+
+HOME = (60.17, 24.94)
+FRAME = LocalFrame(*HOME)
+TOWER = (130.0, 80.0, 170.0, 120.0)  # ENU metres from home, 45 m tall: flown around at 40 m
+SHED = (40.0, 140.0, 60.0, 160.0)  # 8 m: overflown
+SURVEY = ["--footprint", "40", "30", "--side-overlap", "10", "--front-overlap", "20",
+          "--altitude", "40", "--home", f"{HOME[0]},{HOME[1]}"]  # fmt: skip
+
+
+def _ring(x0: float, y0: float, x1: float, y1: float) -> list[list[float]]:
+    lon, lat = FRAME.surface_to_geodetic(np.array([x0, x1, x1, x0, x0]),
+                                         np.array([y0, y0, y1, y1, y0]))  # fmt: skip
+    return [[float(a), float(b)] for a, b in zip(lon, lat)]
+
+
+def cli(*argv: str) -> tuple[int, str, str]:
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(list(argv))
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def city(tmp_path_factory) -> dict[str, Path]:
+    """A 300 × 200 m block with a 45 m tower in it, and the survey of it at 40 m."""
+    d = tmp_path_factory.mktemp("city")
+    aoi, buildings, plan = d / "aoi.geojson", d / "buildings.geojson", d / "survey.plan"
+    aoi.write_text(json.dumps({"type": "Polygon", "coordinates": [_ring(0, 0, 300, 200)]}))
+    features = [{"type": "Feature", "properties": {"name": name, "height": h},
+                 "geometry": {"type": "Polygon", "coordinates": [_ring(*xy)]}}
+                for name, h, xy in (("tower", 45.0, TOWER), ("shed", 8.0, SHED))]  # fmt: skip
+    buildings.write_text(json.dumps({"type": "FeatureCollection", "features": features}))
+    assert main(["plan", str(aoi), "--obstacles", str(buildings), *SURVEY, "-o", str(plan),
+                 "--quiet"]) == 0  # fmt: skip
+    return {"dir": d, "aoi": aoi, "buildings": buildings, "plan": plan}
+
+
+def checked(*argv: str) -> dict:
+    code, out, err = cli("check", *argv, "--json")
+    assert code == 0, err
+    return json.loads(out)
+
+
+def predicted_footprints(plan: Path, frame: LocalFrame) -> list[Polygon]:
+    """The photo footprints a plan predicts, from its items alone: along each sweep one photo on
+    the start line, one every trigger distance, one on the end line; across × along, oriented
+    with the sweep."""
+    mission = read_mission(plan)
+    across, along = mission.metadata["footprint_m"]
+    shapes = []
+    for piece in flight_pieces(mission):
+        if piece.kind != "sweep":
+            continue
+        pts = np.asarray(piece.points)
+        e, n, _ = frame.to_enu(pts[:, 1], pts[:, 0], 0.0)
+        a, b = np.array([e[0], n[0]]), np.array([e[-1], n[-1]])
+        length = float(np.hypot(*(b - a)))
+        u = (b - a) / length
+        v = np.array([-u[1], u[0]])
+        for s in photo_offsets(length, piece.trigger_distance):
+            c = a + s * u
+            corners = ((1, 1), (1, -1), (-1, -1), (-1, 1))
+            shapes.append(Polygon([c + du * along / 2 * u + dv * across / 2 * v
+                                   for du, dv in corners]))  # fmt: skip
+    return shapes
+
+
+def test_a_full_flight_reports_the_photos_in_its_log_and_no_gaps(city, tmp_path: Path) -> None:
+    mission = read_mission(city["plan"])
+    flight = simulated_flight(mission)
+    log = tmp_path / "full.tlog"
+    write_tlog(log, flight, autopilot="ardupilot")
+    data = checked(str(log), "--plan", str(city["plan"]))
+    assert data["photos"]["taken"] == len(flight.photos) > 20
+    planned = json.loads(cli("info", str(city["plan"]), "--json")[1])["photos"]
+    assert data["photos"]["planned"] == planned
+    assert data["logs"][0]["photo_message"] == "CAMERA_FEEDBACK"
+    assert data["logs"][0]["autopilot"] == "ardupilot"
+    assert data["coverage"]["ratio"] >= 0.999
+    assert data["gaps"] == []
+    code, out, _ = cli("check", str(log), "--plan", str(city["plan"]))
+    assert code == 0
+    assert f"{len(flight.photos)} taken (CAMERA_FEEDBACK), {planned} planned" in out
+    assert "gaps              none" in out
+
+
+def test_a_flight_stopped_halfway_has_gaps_that_the_refly_plan_covers(city, tmp_path) -> None:
+    mission = read_mission(city["plan"])
+    half = simulated_flight(mission, stop_at=0.5)
+    log, refly = tmp_path / "half.tlog", tmp_path / "refly.plan"
+    write_tlog(log, half, autopilot="px4", resend=True)  # each photo message sent twice
+    data = checked(str(log), "--plan", str(city["plan"]), "--obstacles",
+                   str(city["buildings"]), "-o", str(refly))  # fmt: skip
+    assert data["photos"]["taken"] == len(half.photos)
+    assert data["logs"][0]["photo_message"] == "CAMERA_IMAGE_CAPTURED"
+    cov = data["coverage"]
+    assert 0.3 < cov["ratio"] < 0.8
+    assert data["gaps"]
+    gaps = shapely.union_all([shape(g["geometry"]) for g in data["gaps"]])
+    gap_m2 = sum(g["area_m2"] for g in data["gaps"])
+    # The gaps are the uncovered ground (less slivers under 1 m wide).
+    uncovered = cov["target_m2"] - cov["covered_m2"]
+    assert gap_m2 == pytest.approx(data["gap_area_m2"], abs=1.0)
+    assert 0.98 * uncovered <= gap_m2 <= uncovered + 1.0
+    # The re-fly plan's predicted footprints cover the gaps.
+    local = FRAME.geometry_to_enu(gaps)
+    left = local.difference(shapely.union_all(predicted_footprints(refly, FRAME)))
+    assert left.area <= 0.002 * local.area, (left.area, local.area)
+    assert data["refly"]["file"] == str(refly) and data["refly"]["photos"] > 0
+    # Same camera, altitude and vehicle as the survey.
+    survey, again = read_mission(city["plan"]).metadata, read_mission(refly).metadata
+    for key in ("footprint_m", "altitude_m", "side_overlap_pct", "front_overlap_pct", "d_safe_m"):
+        assert again[key] == survey[key]
+    assert again["refly_of"] == city["plan"].name
+
+
+def test_the_half_flight_and_its_refly_together_cover_the_survey(city, tmp_path) -> None:
+    mission = read_mission(city["plan"])
+    half, refly = tmp_path / "half.tlog", tmp_path / "refly.plan"
+    write_tlog(half, simulated_flight(mission, stop_at=0.5))
+    checked(str(half), "--plan", str(city["plan"]), "--obstacles", str(city["buildings"]),
+            "-o", str(refly))  # fmt: skip
+    second = tmp_path / "refly.tlog"
+    write_tlog(second, simulated_flight(read_mission(refly)))
+    both = checked(str(half), str(second), "--plan", str(city["plan"]))
+    assert both["gaps"] == [] and both["coverage"]["ratio"] >= 0.999
+    # The re-fly keeps D_safe from the tower it flies round (its flown track, checked).
+    alone = checked(str(second), "--plan", str(refly), "--obstacles", str(city["buildings"]))
+    approach = alone["closest_approach"]
+    assert approach["building"] == "tower"
+    assert approach["distance_m"] >= alone["d_safe_m"] - 0.05
+    assert not approach["below_d_safe"]
+
+
+def test_a_dataflash_log_reads_as_its_telemetry_log(city, tmp_path: Path) -> None:
+    half = simulated_flight(read_mission(city["plan"]), stop_at=0.4)
+    tlog, dataflash = tmp_path / "f.tlog", tmp_path / "00000007.BIN"
+    write_tlog(tlog, half)
+    write_bin(dataflash, half)
+    a = checked(str(tlog), "--plan", str(city["plan"]))
+    b = checked(str(dataflash), "--plan", str(city["plan"]))
+    assert b["logs"][0]["kind"] == "bin" and b["logs"][0]["photo_message"] == "CAM"
+    assert b["photos"]["taken"] == a["photos"]["taken"] == len(half.photos)
+    assert b["coverage"]["ratio"] == pytest.approx(a["coverage"]["ratio"], abs=2e-4)
+    assert len(b["gaps"]) == len(a["gaps"])
+
+
+def test_closest_approach_to_a_building_above_the_vehicle(city, tmp_path: Path) -> None:
+    """A line north at x = 118 m, 30 m up, passes 12 m from the 45 m tower's west wall."""
+    flight = straight_flight(FRAME, (118.0, -20.0), (118.0, 220.0), alt=30.0, speed=5.0)
+    log = tmp_path / "pass.tlog"
+    write_tlog(log, flight)
+    data = checked(str(log), "--plan", str(city["plan"]), "--obstacles", str(city["buildings"]))
+    a = data["closest_approach"]
+    assert a["building"] == "tower" and a["building_height_m"] == 45.0
+    assert a["distance_m"] == pytest.approx(12.0, abs=0.05)
+    assert a["vehicle_alt_m"] == pytest.approx(30.0, abs=0.01)
+    # Level with the wall from y = 80 to 120 m: 100 to 140 m along the line, at 5 m/s (the
+    # vehicle's clock starts 30 s before the log).
+    assert 100 / 5 - 0.3 <= a["boot_s"] - 30.0 <= 140 / 5 + 0.3
+    assert a["time_utc"] is not None and not a["below_d_safe"]
+    code, out, _ = cli("check", str(log), "--plan", str(city["plan"]), "--obstacles",
+                       str(city["buildings"]))  # fmt: skip
+    assert "closest approach  12.00 m from tower (45 m tall) at 30.0 m above home" in out
+
+
+def test_a_building_below_the_vehicle_is_no_approach(city, tmp_path: Path) -> None:
+    """Straight over the 8 m shed at 30 m: the closest building above the vehicle is the tower,
+    80 m east."""
+    over = straight_flight(FRAME, (50.0, 100.0), (50.0, 200.0), alt=30.0)
+    log = tmp_path / "over.tlog"
+    write_tlog(log, over)
+    b = checked(str(log), "--plan", str(city["plan"]), "--obstacles", str(city["buildings"]))
+    assert b["closest_approach"]["building"] == "tower"
+    assert b["closest_approach"]["distance_m"] == pytest.approx(TOWER[0] - 50.0, abs=0.05)
+    high = straight_flight(FRAME, (118.0, -20.0), (118.0, 220.0), alt=60.0)  # above the tower
+    write_tlog(log, high)
+    c = checked(str(log), "--plan", str(city["plan"]), "--obstacles", str(city["buildings"]))
+    assert c["closest_approach"] is None
+
+
+def _without_camera(plan: Path, out: Path) -> Path:
+    data = json.loads(plan.read_text())
+    data.pop("mavplan")
+    out.write_text(json.dumps(data))
+    return out
+
+
+@pytest.mark.parametrize("case", ["text", "no-position", "ulog", "missing", "no-camera",
+                                  "waypoints"])  # fmt: skip
+def test_bad_input_is_one_error_line_and_no_refly_file(city, tmp_path, case) -> None:
+    mission = read_mission(city["plan"])
+    log, plan = tmp_path / "flight.tlog", city["plan"]
+    write_tlog(log, simulated_flight(mission, stop_at=0.5))
+    if case == "text":
+        log.write_text("not a log at all\n" * 50)
+    elif case == "no-position":
+        flight = simulated_flight(mission, stop_at=0.5)
+        write_tlog(log, flight, positions=False)
+    elif case == "ulog":
+        log = tmp_path / "flight.ulg"
+        log.write_bytes(b"ULog\x01\x12\x35")
+    elif case == "missing":
+        log = tmp_path / "nowhere.tlog"
+    elif case == "no-camera":
+        plan = _without_camera(plan, tmp_path / "bare.plan")
+    elif case == "waypoints":
+        plan = tmp_path / "survey.waypoints"
+        assert main(["plan", str(city["aoi"]), *SURVEY, "-o", str(plan), "--quiet"]) == 0
+    refly = tmp_path / "refly.plan"
+    code, out, err = cli("check", str(log), "--plan", str(plan), "-o", str(refly))
+    assert code == 2 and out == ""
+    assert err.startswith("mavplan: error: ") and err.count("\n") == 1, err
+    assert not refly.exists()
+
+
+def test_refly_of_a_plan_that_climbs_needs_the_buildings(tmp_path: Path) -> None:
+    """The Helsinki survey climbs over Hotelli Torni, which its geofence cannot hold."""
+    plan = tmp_path / "helsinki.plan"
+    assert main(["plan", *examples.HELSINKI, "-o", str(plan), "--quiet"]) == 0
+    log, refly = tmp_path / "h.tlog", tmp_path / "refly.plan"
+    write_tlog(log, simulated_flight(read_mission(plan), stop_at=0.1, rate_hz=1.0))
+    code, _, err = cli("check", str(log), "--plan", str(plan), "-o", str(refly))
+    assert code == 2 and "--obstacles" in err and not refly.exists()
+    code, out, _ = cli("check", str(log), "--plan", str(plan))  # the check itself needs none
+    assert code == 0 and "not checked (give the buildings with --obstacles)" in out
+
+
+def test_preview_draws_the_flown_track_and_real_footprints(city, tmp_path: Path) -> None:
+    half = simulated_flight(read_mission(city["plan"]), stop_at=0.5)
+    log = tmp_path / "half.tlog"
+    write_tlog(log, half)
+    png, page = tmp_path / "p.png", tmp_path / "p.html"
+    assert cli("preview", str(city["plan"]), "--track", str(log), "-o", str(png))[0] == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert cli("preview", str(city["plan"]), "--track", str(log), "-o", str(page))[0] == 0
+    html = page.read_text()
+    data = json.loads(html.split('id="mavplan-layers">')[1].split("</script>")[0])
+    assert len(data["footprints"]["features"]) == len(half.photos)
+    assert data["shots"]["features"][0]["properties"]["count"] == len(half.photos)
+    track = data["track"]["features"][0]["geometry"]["coordinates"]
+    assert len(track) > 100 and max(p[2] for p in track) == pytest.approx(40.0, abs=0.01)
+    assert 'id="layer-track"' in html and 'id="layer-footprints"' in html
+    # The footprints drawn are those the check measures: they cover what it says is covered.
+    drawn = shapely.union_all([shape(f["geometry"]) for f in data["footprints"]["features"]])
+    aoi = shape(json.loads(city["aoi"].read_text()))
+    ratio = checked(str(log), "--plan", str(city["plan"]))["coverage"]["ratio"]
+    assert FRAME.geometry_to_enu(aoi.intersection(drawn)).area / FRAME.geometry_to_enu(
+        aoi).area == pytest.approx(ratio, abs=0.03)
+
+
+def test_a_second_vehicle_on_the_link_is_not_counted(city, tmp_path: Path) -> None:
+    mission = read_mission(city["plan"])
+    mine, other = simulated_flight(mission, stop_at=0.6), simulated_flight(mission, stop_at=0.2)
+    a, b = tmp_path / "a.tlog", tmp_path / "b.tlog"
+    write_tlog(a, mine, system=1)
+    write_tlog(b, other, system=2)
+    both = tmp_path / "both.tlog"
+    both.write_bytes(a.read_bytes() + b.read_bytes())
+    data = checked(str(both), "--plan", str(city["plan"]))
+    assert data["logs"][0]["system_id"] == 1
+    assert data["photos"]["taken"] == len(mine.photos)
+
+
+def test_coverage_of_footprints_by_area_not_raster() -> None:
+    from mavplan.flightlog import ground_coverage
+
+    c = ground_coverage(box(0, 0, 100, 10), [box(0, 0, 50, 10), box(50.4, 0, 100, 10)])
+    assert c.ratio == pytest.approx(0.996)
+    assert c.gaps == ()  # a 0.4 m sliver is within GNSS accuracy: not a gap
