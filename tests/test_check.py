@@ -10,12 +10,15 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import os
+import time
 from pathlib import Path
 
 import examples
 import numpy as np
 import pytest
 import shapely
+from flight_recorder import Recorder, px4_build, px4_sih
 from flightlogs import simulated_flight, straight_flight, write_bin, write_tlog
 from shapely.geometry import Polygon, box, shape
 
@@ -294,3 +297,74 @@ def test_coverage_of_footprints_by_area_not_raster() -> None:
     c = ground_coverage(box(0, 0, 100, 10), [box(0, 0, 50, 10), box(50.4, 0, 100, 10)])
     assert c.ratio == pytest.approx(0.996)
     assert c.gaps == ()  # a 0.4 m sliver is within GNSS accuracy: not a gap
+
+
+PX4 = os.environ.get("MAVPLAN_SITL_PX4")
+PX4_INSTANCE = 5  # its own ports: GCS link UDP 18575, API link 14545
+PX4_HOME = (60.1655, 24.9385, 10.0)
+
+
+@pytest.mark.skipif(not PX4, reason="set MAVPLAN_SITL_PX4 (PX4 SIH build: directory, bin/px4 "
+                    "or its .tar.gz) to check a real SITL flight")  # fmt: skip
+def test_check_of_a_px4_sitl_flight_stopped_halfway(tmp_path: Path) -> None:
+    """PX4 SIH flies a small survey, is sent home halfway; its own telemetry, recorded as a GCS
+    records it, is checked: the photos it sent, the gaps, a re-fly plan covering them, which it
+    then flies."""
+    aoi, plan = tmp_path / "aoi.geojson", tmp_path / "survey.plan"
+    frame = LocalFrame(*PX4_HOME[:2])
+    lon, lat = frame.surface_to_geodetic(np.array([20.0, 180, 180, 20, 20]),
+                                         np.array([20.0, 20, 130, 130, 20]))  # fmt: skip
+    aoi.write_text(json.dumps({"type": "Polygon",
+                               "coordinates": [[[a, b] for a, b in zip(lon, lat)]]}))  # fmt: skip
+    assert main(["plan", str(aoi), "--footprint", "40", "30", "--side-overlap", "10",
+                 "--front-overlap", "20", "--altitude", "30", "--home",
+                 f"{PX4_HOME[0]},{PX4_HOME[1]}", "--home-alt", str(PX4_HOME[2]), "-o", str(plan),
+                 "--quiet"]) == 0  # fmt: skip
+    planned = json.loads(cli("info", str(plan), "--json")[1])["photos"]
+    build = px4_build(PX4, tmp_path)
+    half, second, refly = tmp_path / "half.tlog", tmp_path / "refly.tlog", tmp_path / "refly.plan"
+    with px4_sih(build, tmp_path / "px4", PX4_INSTANCE, PX4_HOME):
+        rec = Recorder(f"udpout:127.0.0.1:{18570 + PX4_INSTANCE}", half, 1 + PX4_INSTANCE)
+        try:
+            rec.start().quiet()
+            sent = _fly(rec, plan, stop_after_photos=planned // 2)
+            rec.record_to(tmp_path / "between.tlog")
+            data = checked(str(half), "--plan", str(plan), "-o", str(refly))
+            rec.record_to(second)
+            _fly(rec, refly)
+        finally:
+            rec.close()
+    assert data["photos"]["taken"] == sent and data["photos"]["planned"] == planned
+    assert data["gaps"] and data["coverage"]["ratio"] < 0.8
+    frame = LocalFrame(*PX4_HOME[:2])
+    gaps = frame.geometry_to_enu(shapely.union_all([shape(g["geometry"]) for g in data["gaps"]]))
+    left = gaps.difference(shapely.union_all(predicted_footprints(refly, frame)))
+    assert left.area <= 0.002 * gaps.area, (left.area, gaps.area)
+    both = checked(str(half), str(second), "--plan", str(plan))
+    # Together they image what the half flight missed; what is left is where the vehicle was
+    # still turning (yawing) while it took a sweep's first or last photo.
+    assert both["coverage"]["ratio"] >= 0.97
+    assert both["gap_area_m2"] <= 0.25 * data["gap_area_m2"]
+
+
+def _fly(rec: Recorder, plan: Path, stop_after_photos: int | None = None) -> int:
+    """Upload ``plan`` (mavplan upload on the API link), fly it in AUTO.MISSION, send the vehicle
+    home (RTL) after ``stop_after_photos`` photos; wait until it has landed and disarmed.
+    Returns the photos the vehicle reported."""
+    url = f"udpin://0.0.0.0:{14540 + PX4_INSTANCE}"
+    rec.wait(lambda: rec.home, 60, "a home position")
+    assert main(["upload", str(plan), "--connect", url, "--no-fence", "--timeout", "60",
+                 "--quiet"]) == 0  # fmt: skip
+    before = len(rec.photos)
+    deadline = time.monotonic() + 60
+    while not rec.armed and time.monotonic() < deadline:
+        rec.command(176, 1, 4, 4)  # MAV_CMD_DO_SET_MODE: custom, AUTO, MISSION
+        rec.command(400, 1)  # arm
+        time.sleep(1.0)
+    assert rec.armed, f"PX4 did not arm: {rec.texts[-5:]}"
+    if stop_after_photos is not None:
+        rec.wait(lambda: len(rec.photos) - before >= stop_after_photos, 240, "half the photos")
+        rec.command(20)  # MAV_CMD_NAV_RETURN_TO_LAUNCH
+    rec.wait(lambda: not rec.armed, 300, "landed and disarmed")
+    time.sleep(0.5)
+    return len(rec.photos) - before
