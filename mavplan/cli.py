@@ -41,14 +41,17 @@ PREVIEW_EXAMPLE = """examples:
   mavplan preview helsinki.plan \\
       --obstacles missions/helsinki_centre/buildings.geojson -o helsinki.png
   mavplan preview helsinki.plan -o helsinki.html   # SVG offline, OSM online
+  mavplan preview missions/flown_block/survey.plan \\
+      --track missions/flown_block/full.tlog -o flown.png   # and a flight
 """
 
 
 CHECK_EXAMPLE = """examples:
-  mavplan check flight.tlog --plan survey.plan
-  mavplan check flight.tlog --plan survey.plan \\
-      --obstacles missions/helsinki_centre/buildings.geojson -o refly.plan
-  mavplan check 00000042.BIN --plan survey.plan --json
+  mavplan check missions/flown_block/half.tlog \\
+      --plan missions/flown_block/survey.plan
+  mavplan check missions/flown_block/half.tlog \\
+      --plan missions/flown_block/survey.plan \\
+      --obstacles missions/flown_block/buildings.geojson -o refly.plan --json
 """
 
 
@@ -328,7 +331,8 @@ def build_parser() -> argparse.ArgumentParser:
         usage="%(prog)s FLIGHT.tlog|FLIGHT.bin --plan FILE.plan [options]",
         description="Photos taken vs planned, the ground the real photos cover, the gaps left "
         "(polygons with area), the closest approach to a building (with --obstacles), and with "
-        "-o a mission that images only the gaps.",
+        "-o a mission that images only the gaps. (The example: a real PX4 SITL flight sent "
+        "home halfway.)",
         epilog=CHECK_EXAMPLE,
         formatter_class=_HelpFormatter,
     )

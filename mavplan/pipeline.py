@@ -191,6 +191,10 @@ def survey_metadata(
         "trigger_distance_m": r(img.trigger_distance),
         "direction_deg": r(plan.direction_deg, 2),
         "d_safe_m": r(problem.vehicle.d_safe),
+        # The vehicle settings the items do not hold, for a re-plan with the same (mavplan check).
+        "turn_radius_m": r(problem.vehicle.turn_radius),
+        "h_min_m": r(problem.vehicle.h_min),
+        "h_max_m": r(problem.vehicle.h_max),
         "sweeps": metrics.sweeps,
         "photos": metrics.photos,
         "coverage_ratio": r(metrics.coverage_ratio or 0.0, 4),

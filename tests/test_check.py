@@ -138,8 +138,13 @@ def test_a_flight_stopped_halfway_has_gaps_that_the_refly_plan_covers(city, tmp_
     assert data["refly"]["file"] == str(refly) and data["refly"]["photos"] > 0
     # Same camera, altitude and vehicle as the survey.
     survey, again = read_mission(city["plan"]).metadata, read_mission(refly).metadata
-    for key in ("footprint_m", "altitude_m", "side_overlap_pct", "front_overlap_pct", "d_safe_m"):
+    for key in ("footprint_m", "altitude_m", "side_overlap_pct", "front_overlap_pct", "d_safe_m",
+                "turn_radius_m", "h_min_m", "h_max_m", "seed", "planner"):
         assert again[key] == survey[key]
+    a, b = read_mission(city["plan"]), read_mission(refly)
+    assert (b.firmware, b.vehicle_type, b.home) == (a.firmware, a.vehicle_type, a.home)
+    speed = [it.params[1] for it in a.items if it.command == 178]
+    assert [it.params[1] for it in b.items if it.command == 178] == speed[:1]
     assert again["refly_of"] == city["plan"].name
 
 

@@ -39,6 +39,7 @@ from ..model import Area, Obstacle
 from ..pipeline import local_problem
 from ..planning.free_space import extract_free_space
 from .analysis import (
+    AIRBORNE_M,
     Approach,
     Coverage,
     closest_approach,
@@ -146,10 +147,16 @@ def _log_dict(log: FlightLog, flown: FlownFootprints) -> dict:
         "positions": len(t),
         "photos": len(log.photos),
         "photo_message": log.photo_message,
-        "duration_s": round(float(t.boot_s[-1] - t.boot_s[0]), 1) if len(t) else 0.0,
+        "airborne_s": round(_airborne_s(t), 1),
         "track_length_m": round(_length(flown.track), 1),
         "max_alt_m": round(float(t.alt.max()), 1) if len(t) else 0.0,
     }
+
+
+def _airborne_s(track) -> float:
+    """Seconds (vehicle clock) from the first to the last position above AIRBORNE_M."""
+    up = np.flatnonzero(track.alt > AIRBORNE_M)
+    return float(track.boot_s[up[-1]] - track.boot_s[up[0]]) if len(up) else 0.0
 
 
 def _length(points: np.ndarray) -> float:
@@ -275,7 +282,7 @@ def check_table(check: FlightCheck) -> str:
     rows: list[tuple[str, str]] = []
     for log in logs:
         rows.append(("flight log", f"{Path(log['path']).name}: {log['autopilot']}, "
-                     f"{log['positions']} positions, {log['duration_s'] / 60:.1f} min, "
+                     f"{log['positions']} positions, {log['airborne_s'] / 60:.1f} min in the air, "
                      f"{log['track_length_m'] / 1000:.2f} km flown, max {log['max_alt_m']:.1f} m "
                      "above home"))  # fmt: skip
     taken, planned = data["photos"]["taken"], data["photos"]["planned"]
@@ -314,6 +321,7 @@ def _approach_text(data: dict) -> str:
         return "not checked (give the buildings with --obstacles)"
     when = f"{a['boot_s']:.1f} s after boot" + (f", {a['time_utc']}" if a["time_utc"] else "")
     warn = " — closer than D_safe" if a["below_d_safe"] else ""
-    return (f"{a['distance_m']:.2f} m from {a['building']} ({a['building_height_m']:g} m tall) "
-            f"at {a['vehicle_alt_m']:.1f} m above home, {when}; D_safe {data['d_safe_m']:g} m"
-            f"{warn}")  # fmt: skip
+    where = (f"through {a['building']}" if a["distance_m"] == 0
+             else f"{a['distance_m']:.2f} m from {a['building']}")  # fmt: skip
+    return (f"{where} ({a['building_height_m']:g} m tall) at {a['vehicle_alt_m']:.1f} m above "
+            f"home, {when}; D_safe {data['d_safe_m']:g} m{warn}")
