@@ -7,7 +7,7 @@
   ``ORGN``, ``CAM`` and ``TRIG`` (``libraries/AP_Logger/LogStructure.h``, ``AP_Camera``).
 
 :func:`simulated_flight` flies a mission's path (as its items give it,
-:func:`mavplan.preview.layers.flight_pieces`) at a steady speed, photographing where the camera
+:func:`mavplan.mission.flown.flight_pieces`) at a steady speed, photographing where the camera
 is on as the autopilot does (start line, every trigger distance, end line), optionally stopping
 at a share of the path and flying straight home: the vehicle's samples and photos.
 """
@@ -27,8 +27,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2  # noqa: E402
 
 from mavplan.geodesy import LocalFrame  # noqa: E402
 from mavplan.metrics import photo_offsets  # noqa: E402
+from mavplan.mission.flown import flight_pieces  # noqa: E402
 from mavplan.mission.items import Mission  # noqa: E402
-from mavplan.preview.layers import flight_pieces  # noqa: E402
 
 T0 = 1_766_390_400.0  # the log clock's start (UNIX s)
 

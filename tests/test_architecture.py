@@ -16,7 +16,8 @@ from its own layer and the ones below:
 4. ``mission`` — MAVLink items from a plan, and the path those items fly;
 5. ``formats`` — mission files: ``.plan``, ``.waypoints``, GeoJSON, KML;
 6. ``preview``, ``vehicle`` — pictures of a mission file, and uploading one;
-7. ``pipeline``, ``cli`` — the commands.
+7. ``pipeline``, ``flightlog``, ``cli`` — the commands (``flightlog``: a flown survey checked
+   against its plan, re-planned by the pipeline).
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ LAYERS = (
     ("mission",),
     ("formats",),
     ("preview", "vehicle"),
-    ("pipeline", "cli"),
+    ("pipeline", "flightlog", "cli"),
 )
 # Nothing in the planning stages speaks MAVLink, writes files or knows a vehicle link.
 PLANNING_MUST_NOT_IMPORT = ("pymavlink", "mavsdk", "mavplan.mission", "mavplan.formats",

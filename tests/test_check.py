@@ -26,7 +26,7 @@ from mavplan.cli import main
 from mavplan.formats import read_mission
 from mavplan.geodesy import LocalFrame
 from mavplan.metrics import photo_offsets
-from mavplan.preview.layers import flight_pieces
+from mavplan.mission.flown import flight_pieces
 
 HOME = (60.17, 24.94)
 FRAME = LocalFrame(*HOME)
