@@ -43,6 +43,35 @@ def px4_build(source: str, scratch: Path) -> Path:
 
 
 @contextlib.contextmanager
+def arducopter(binary: str, workdir: Path, instance: int, home: tuple[float, float, float],
+               speed: float = 10.0) -> Iterator[subprocess.Popen]:  # fmt: skip
+    """ArduCopter SITL (``+`` quad) in ``workdir`` (fresh: it keeps ``eeprom.bin`` and writes
+    ``logs/*.BIN`` there), with the ``copter.parm`` and ``camera.parm`` beside the binary (or
+    ``MAVPLAN_SITL_ARDUCOPTER_DEFAULTS``); MAVLink on TCP 5760 + 10·instance, where it waits
+    for a client before it boots. Stopped by its PID afterwards."""
+    given = os.environ.get("MAVPLAN_SITL_ARDUCOPTER_DEFAULTS")
+    here = Path(binary).resolve().parent
+    parms = (given.split(",") if given else
+             [str(here / n) for n in ("copter.parm", "camera.parm") if (here / n).is_file()])
+    workdir.mkdir(parents=True, exist_ok=True)
+    args = [binary, "--model", "+", "--speedup", str(speed), "--home",
+            ",".join(str(v) for v in home) + ",0", f"-I{instance}"]
+    if parms:
+        args += ["--defaults", ",".join(parms)]
+    with open(workdir / "sitl.log", "wb") as out:
+        proc = subprocess.Popen(args, cwd=workdir, stdout=out, stderr=subprocess.STDOUT)
+        try:
+            yield proc
+        finally:
+            proc.terminate()
+            try:
+                proc.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+
+
+@contextlib.contextmanager
 def px4_sih(build: Path, workdir: Path, instance: int, home: tuple[float, float, float],
             speed: float = 10.0) -> Iterator[subprocess.Popen]:  # fmt: skip
     """PX4 SIH running in ``workdir`` (fresh: it keeps parameters and missions there); stopped
@@ -84,6 +113,8 @@ class Recorder:
         self.armed = False
         self.home = False  # HOME_POSITION heard: the estimator has a position
         self.texts: list[str] = []
+        self._upload: list = []
+        self.upload_result: int | None = None
         self._stop = threading.Event()
         self._send = threading.Lock()  # one writer at a time on the link
         self._files = threading.Lock()
@@ -109,6 +140,11 @@ class Recorder:
         for msg_id, hz in _QUIET.items():
             self.command(511, msg_id, 1e6 / hz if hz else -1)
 
+    def stream(self, msg_id: int, hz: float) -> None:
+        """Ask for message ``msg_id`` at ``hz`` (ArduPilot sends GLOBAL_POSITION_INT only to a
+        GCS that asks for it)."""
+        self.command(511, msg_id, 1e6 / hz)
+
     def command(self, command: int, *params: float) -> None:
         p = list(params) + [0.0] * (7 - len(params))
         with self._send:
@@ -133,7 +169,11 @@ class Recorder:
             if msg.get_srcSystem() != self.system:
                 continue
             kind = msg.get_type()
-            if kind == "CAMERA_IMAGE_CAPTURED":
+            if kind in ("MISSION_REQUEST", "MISSION_REQUEST_INT") and self._upload:
+                self._send_item(msg.seq)
+            elif kind == "MISSION_ACK" and self._upload:
+                self.upload_result = msg.type
+            elif kind == "CAMERA_IMAGE_CAPTURED":
                 self.photos.add(msg.image_index)
             elif kind == "CAMERA_FEEDBACK":
                 self.feedback += 1
@@ -145,6 +185,30 @@ class Recorder:
                 self.home = True
             elif kind == "STATUSTEXT":
                 self.texts.append(msg.text)
+
+    def upload(self, items: list, timeout: float = 30.0) -> None:
+        """Upload mission ``items`` (:class:`mavplan.mission.items.MissionItem`, in the
+        vehicle's own dialect) with the MAVLink mission protocol: MISSION_COUNT, an item for
+        each request, until the MISSION_ACK; raise unless it is MAV_MISSION_ACCEPTED."""
+        self._upload, self.upload_result = list(items), None
+        with self._send:
+            self.link.mav.mission_count_send(self.system, 1, len(items), 0)
+        self.wait(lambda: self.upload_result is not None, timeout, "the mission ACK")
+        self._upload = []
+        if self.upload_result != 0:
+            raise RuntimeError(f"mission upload refused: MAV_MISSION_RESULT {self.upload_result}")
+
+    def _send_item(self, seq: int) -> None:
+        it = self._upload[seq]
+
+        def p(x: float) -> float:
+            return 0.0 if x != x else x  # NaN ("unset") as ArduPilot keeps it
+
+        with self._send:
+            self.link.mav.mission_item_int_send(
+                self.system, 1, seq, it.frame, it.command, 0, int(it.autocontinue),
+                *(p(v) for v in it.params), int(round(p(it.lat) * 1e7)),
+                int(round(p(it.lon) * 1e7)), p(it.alt), 0)
 
     def wait(self, condition, timeout: float, what: str) -> None:
         deadline = time.monotonic() + timeout

@@ -18,7 +18,7 @@ import examples
 import numpy as np
 import pytest
 import shapely
-from flight_recorder import Recorder, px4_build, px4_sih
+from flight_recorder import Recorder, arducopter, px4_build, px4_sih
 from flightlogs import simulated_flight, straight_flight, write_bin, write_tlog
 from shapely.geometry import Polygon, box, shape
 
@@ -26,6 +26,7 @@ from mavplan.cli import main
 from mavplan.formats import read_mission
 from mavplan.geodesy import LocalFrame
 from mavplan.metrics import photo_offsets
+from mavplan.mission.dialect import vehicle_items
 from mavplan.mission.flown import flight_pieces
 
 HOME = (60.17, 24.94)
@@ -316,11 +317,7 @@ def test_check_of_a_px4_sitl_flight_stopped_halfway(tmp_path: Path) -> None:
     records it, is checked: the photos it sent, the gaps, a re-fly plan covering them, which it
     then flies."""
     aoi, plan = tmp_path / "aoi.geojson", tmp_path / "survey.plan"
-    frame = LocalFrame(*PX4_HOME[:2])
-    lon, lat = frame.surface_to_geodetic(np.array([20.0, 180, 180, 20, 20]),
-                                         np.array([20.0, 20, 130, 130, 20]))  # fmt: skip
-    aoi.write_text(json.dumps({"type": "Polygon",
-                               "coordinates": [[[a, b] for a, b in zip(lon, lat)]]}))  # fmt: skip
+    _rectangle_aoi(aoi, PX4_HOME, (20.0, 20.0, 180.0, 130.0))
     assert main(["plan", str(aoi), "--footprint", "40", "30", "--side-overlap", "10",
                  "--front-overlap", "20", "--altitude", "30", "--home",
                  f"{PX4_HOME[0]},{PX4_HOME[1]}", "--home-alt", str(PX4_HOME[2]), "-o", str(plan),
@@ -373,3 +370,75 @@ def _fly(rec: Recorder, plan: Path, stop_after_photos: int | None = None) -> int
     rec.wait(lambda: not rec.armed, 300, "landed and disarmed")
     time.sleep(0.5)
     return len(rec.photos) - before
+
+
+COPTER = os.environ.get("MAVPLAN_SITL_ARDUCOPTER")
+COPTER_INSTANCE = 5  # -I5: MAVLink on TCP 5810
+
+
+@pytest.mark.skipif(not COPTER, reason="set MAVPLAN_SITL_ARDUCOPTER=/path/to/arducopter to check "
+                    "a real SITL flight")  # fmt: skip
+def test_check_of_an_arducopter_sitl_flight_stopped_halfway(tmp_path: Path) -> None:
+    """ArduCopter SITL flies a small survey and is sent home (RTL) after half its photos; its
+    telemetry log and its own dataflash log are checked: both count the photos it sent (the
+    camera goes on triggering by distance on the way home) and find the same gaps, and the
+    re-fly plan covers them."""
+    aoi, plan = tmp_path / "aoi.geojson", tmp_path / "survey.plan"
+    _rectangle_aoi(aoi, PX4_HOME, (20.0, 20.0, 180.0, 130.0))
+    assert main(["plan", str(aoi), "--footprint", "40", "30", "--side-overlap", "10",
+                 "--front-overlap", "20", "--altitude", "30", "--firmware", "ardupilot",
+                 "--home", f"{PX4_HOME[0]},{PX4_HOME[1]}", "--home-alt", str(PX4_HOME[2]),
+                 "-o", str(plan), "--quiet"]) == 0  # fmt: skip
+    planned = json.loads(cli("info", str(plan), "--json")[1])["photos"]
+    tlog, run = tmp_path / "flight.tlog", tmp_path / "copter"
+    with arducopter(COPTER, run, COPTER_INSTANCE, PX4_HOME):
+        rec = Recorder(f"tcp:127.0.0.1:{5760 + 10 * COPTER_INSTANCE}", tlog, 1)
+        try:
+            rec.start().stream(33, 5)  # GLOBAL_POSITION_INT at 5 Hz: ArduPilot sends on request
+            items = vehicle_items(read_mission(plan), "ardupilot")
+            deadline = time.monotonic() + 60
+            while True:  # MAV_MISSION_NO_SPACE until the vehicle has a home (item 0)
+                try:
+                    rec.upload(items)
+                    break
+                except RuntimeError:
+                    if time.monotonic() > deadline:
+                        raise
+                    time.sleep(1.0)
+            deadline = time.monotonic() + 120
+            while not rec.armed and time.monotonic() < deadline:  # EKF must settle first
+                rec.command(176, 1, 4)  # GUIDED
+                rec.command(400, 1)  # arm
+                time.sleep(1.0)
+            assert rec.armed, f"ArduCopter did not arm: {rec.texts[-5:]}"
+            rec.command(300)  # MAV_CMD_MISSION_START
+            rec.wait(lambda: rec.feedback >= planned // 2, 240, "half the photos")
+            rec.command(20)  # MAV_CMD_NAV_RETURN_TO_LAUNCH
+            rec.wait(lambda: not rec.armed, 240, "landed and disarmed")
+            time.sleep(1.0)
+            sent = rec.feedback
+        finally:
+            rec.close()
+    dataflash = sorted(run.glob("logs/*.BIN"))[-1]
+    refly = tmp_path / "refly.plan"
+    a = checked(str(tlog), "--plan", str(plan), "-o", str(refly))
+    b = checked(str(dataflash), "--plan", str(plan))
+    assert a["photos"]["taken"] == b["photos"]["taken"] == sent >= planned // 2
+    assert (a["logs"][0]["photo_message"], b["logs"][0]["photo_message"]) == ("CAMERA_FEEDBACK",
+                                                                              "CAM")  # fmt: skip
+    assert b["coverage"]["ratio"] == pytest.approx(a["coverage"]["ratio"], abs=0.01)
+    assert a["gaps"] and a["coverage"]["ratio"] < 0.9
+    frame = LocalFrame(*PX4_HOME[:2])
+    gaps = frame.geometry_to_enu(shapely.union_all([shape(g["geometry"]) for g in a["gaps"]]))
+    left = gaps.difference(shapely.union_all(predicted_footprints(refly, frame)))
+    assert left.area <= 0.002 * gaps.area, (left.area, gaps.area)
+
+
+def _rectangle_aoi(path: Path, home, box_m) -> None:
+    """A rectangle (x0, y0, x1, y1 metres east / north of ``home``) as a GeoJSON AOI."""
+    frame = LocalFrame(*home[:2])
+    x0, y0, x1, y1 = box_m
+    lon, lat = frame.surface_to_geodetic(np.array([x0, x1, x1, x0, x0]),
+                                         np.array([y0, y0, y1, y1, y0]))  # fmt: skip
+    path.write_text(json.dumps({"type": "Polygon",
+                                "coordinates": [[[a, b] for a, b in zip(lon, lat)]]}))  # fmt: skip
