@@ -170,9 +170,9 @@ _DF_TYPES = {
 }
 
 
-def write_bin(path: Path, flight: Flight) -> None:
+def write_bin(path: Path, flight: Flight, *, positions: bool = True) -> None:
     """Write ``flight`` as an ArduPilot dataflash log: FMT declarations, ORGN (home), POS per
-    sample, CAM per photo. Times are microseconds since boot."""
+    sample (unless not ``positions``), CAM per photo. Times are microseconds since boot."""
     lat0, lon0, alt0 = flight.home
     t0 = flight.samples[0, 0] - 30.0
     out = bytearray()
@@ -180,7 +180,7 @@ def write_bin(path: Path, flight: Flight) -> None:
     for name, (mid, fmt, letters, cols) in _DF_TYPES.items():
         out += _fmt(mid, 3 + struct.calcsize("<" + fmt), name, letters, cols)
     out += _df("ORGN", 0, 1, _e7(lat0), _e7(lon0), int(alt0 * 100))
-    for t, lat, lon, alt, _ in flight.samples:
+    for t, lat, lon, alt, _ in flight.samples if positions else ():
         out += _df("POS", int((t - t0) * 1e6), _e7(lat), _e7(lon), alt + alt0, alt, alt)
     for k, (t, lat, lon, alt, yaw) in enumerate(flight.photos):
         out += _df("CAM", int((t - t0) * 1e6), 0, k + 1, 0, 0, _e7(lat), _e7(lon),

@@ -222,7 +222,7 @@ def _without_camera(plan: Path, out: Path) -> Path:
 
 
 @pytest.mark.parametrize("case", ["text", "no-position", "ulog", "missing", "no-camera",
-                                  "waypoints"])  # fmt: skip
+                                  "waypoints", "bin-noise", "bin-no-position"])  # fmt: skip
 def test_bad_input_is_one_error_line_and_no_refly_file(city, tmp_path, case) -> None:
     mission = read_mission(city["plan"])
     log, plan = tmp_path / "flight.tlog", city["plan"]
@@ -237,6 +237,12 @@ def test_bad_input_is_one_error_line_and_no_refly_file(city, tmp_path, case) -> 
         log.write_bytes(b"ULog\x01\x12\x35")
     elif case == "missing":
         log = tmp_path / "nowhere.tlog"
+    elif case == "bin-noise":  # no dataflash log: DFReader would print a line per byte
+        log = tmp_path / "00000001.BIN"
+        log.write_bytes(np.random.default_rng(0).bytes(20_000))
+    elif case == "bin-no-position":
+        log = tmp_path / "00000001.BIN"
+        write_bin(log, simulated_flight(mission, stop_at=0.5), positions=False)
     elif case == "no-camera":
         plan = _without_camera(plan, tmp_path / "bare.plan")
     elif case == "waypoints":

@@ -26,6 +26,8 @@ Examples
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import os
 from dataclasses import dataclass
@@ -44,6 +46,8 @@ _AUTOPILOTS = {3: "ardupilot", 12: "px4"}
 _TLOG_TYPES = ["HEARTBEAT", "GLOBAL_POSITION_INT", "HOME_POSITION", "CAMERA_FEEDBACK",
                "CAMERA_IMAGE_CAPTURED"]  # fmt: skip
 _BIN_TYPES = ["POS", "GPS", "CAM", "TRIG", "ORGN"]
+# Every dataflash log begins with the FMT record that declares FMT (0xA3 0x95, type 0x80).
+DF_FORMAT_RECORD = b"\xa3\x95\x80"
 
 
 @dataclass(frozen=True)
@@ -250,21 +254,21 @@ def _photos(rows: list) -> Photos:
 def _read_bin(path: str | os.PathLike[str]) -> FlightLog:
     from pymavlink import DFReader
 
-    try:
-        log = DFReader.DFReader_binary(os.fspath(path))
-    except Exception as exc:  # DFReader raises whatever its parser meets in a foreign file
-        raise InputError(f"{path}: not an ArduPilot dataflash log ({exc}); give the .bin the "
-                         "autopilot wrote") from None  # fmt: skip
+    with open(path, "rb") as f:
+        head = f.read(3)
+    if head != DF_FORMAT_RECORD:
+        raise InputError(f"{path}: not an ArduPilot dataflash log (it does not begin with a "
+                         "format record); give the .bin the autopilot wrote")  # fmt: skip
     rows: dict[str, list] = {t: [] for t in _BIN_TYPES}
-    try:
-        while (msg := log.recv_match(type=_BIN_TYPES)) is not None:
-            rows[msg.get_type()].append((msg._timestamp, msg))
-    except Exception as exc:
-        raise InputError(f"{path}: cannot read the dataflash log ({exc}); give the .bin the "
-                         "autopilot wrote") from None  # fmt: skip
-    if not any(rows.values()) and not getattr(log, "formats", None):
-        raise InputError(f"{path}: not an ArduPilot dataflash log (no log messages found); "
-                         "give the .bin the autopilot wrote")  # fmt: skip
+    # DFReader prints a line for every byte it cannot parse (a damaged log): kept off stdout.
+    with contextlib.redirect_stdout(io.StringIO()):
+        try:
+            log = DFReader.DFReader_binary(os.fspath(path))
+            while (msg := log.recv_match(type=_BIN_TYPES)) is not None:
+                rows[msg.get_type()].append((msg._timestamp, msg))
+        except Exception as exc:  # DFReader raises whatever its parser meets in a bad file
+            raise InputError(f"{path}: cannot read the dataflash log ({exc}); give the .bin "
+                             "the autopilot wrote") from None  # fmt: skip
     home_amsl = _bin_home_altitude(rows["ORGN"])
     track = _bin_track(rows["POS"], home_amsl, "POS") or _bin_track(rows["GPS"], home_amsl, "GPS")
     if track is None:
