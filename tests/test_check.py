@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import math
 import os
 import time
 from pathlib import Path
@@ -212,6 +213,21 @@ def test_a_building_below_the_vehicle_is_no_approach(city, tmp_path: Path) -> No
     write_tlog(log, high)
     c = checked(str(log), "--plan", str(city["plan"]), "--obstacles", str(city["buildings"]))
     assert c["closest_approach"] is None
+
+
+def test_the_roof_home_is_on_is_no_approach(city, tmp_path: Path) -> None:
+    """Home on a 20 m roof (the Helsinki example's home is): the vehicle starts inside that
+    footprint, below its top (heights are above home); the closest approach is the tower's."""
+    data = json.loads(city["buildings"].read_text())
+    data["features"].append({"type": "Feature", "properties": {"name": "roof", "height": 20.0},
+                             "geometry": {"type": "Polygon",
+                                          "coordinates": [_ring(-10, -10, 10, 10)]}})  # fmt: skip
+    buildings, log = tmp_path / "buildings.geojson", tmp_path / "low.tlog"
+    buildings.write_text(json.dumps(data))
+    write_tlog(log, straight_flight(FRAME, (0.0, -5.0), (0.0, 60.0), alt=10.0))
+    a = checked(str(log), "--plan", str(city["plan"]), "--obstacles", str(buildings))
+    assert a["closest_approach"]["building"] == "tower"
+    assert a["closest_approach"]["distance_m"] == pytest.approx(math.hypot(130, 20), abs=0.05)
 
 
 def _without_camera(plan: Path, out: Path) -> Path:

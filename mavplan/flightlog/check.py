@@ -254,6 +254,9 @@ def check_flight(
     if buildings:
         fps = list(frame.geometry_to_enu(np.array([b.footprint for b in buildings], dtype=object)))
         heights = np.array([b.height for b in buildings], float)
+        # A building home is on is where the vehicle takes off (a roof): heights are above home.
+        home = shapely.Point(frame.to_enu(settings.home[1], settings.home[0], 0.0)[:2])
+        heights[shapely.covers(np.asarray(fps, dtype=object), home)] = -math.inf
         for k, (log, f) in enumerate(zip(logs, flown)):
             a = closest_approach(f.track, log.track.time_s, log.track.boot_s, fps, heights)
             if a is not None and (approach is None or a.distance_m < approach.distance_m):

@@ -160,21 +160,20 @@ def _read_tlog(path: str | os.PathLike[str]) -> FlightLog:
                          "ground station recorded") from None  # fmt: skip
     by_system: dict[int, dict[str, list]] = {}
     autopilot: dict[int, int] = {}
-    seen = 0
     try:
         while (msg := log.recv_match(type=_TLOG_TYPES)) is not None:
             if msg.get_type() == "BAD_DATA":
                 continue
-            seen += 1
             rows = by_system.setdefault(msg.get_srcSystem(), {t: [] for t in _TLOG_TYPES})
             if msg.get_type() == "HEARTBEAT":
                 if msg.autopilot in _AUTOPILOTS:
                     autopilot.setdefault(msg.get_srcSystem(), msg.autopilot)
                 continue
             rows[msg.get_type()].append((msg._timestamp, msg))
+        seen = bool(by_system) or _any_message(log)
     finally:
         log.close()
-    if seen == 0:
+    if not seen:
         raise InputError(f"{path}: not a MAVLink telemetry log (no MAVLink messages found); "
                          "give the .tlog the ground station recorded")  # fmt: skip
     with_position = {s: len(r["GLOBAL_POSITION_INT"]) for s, r in by_system.items()}
@@ -192,6 +191,19 @@ def _read_tlog(path: str | os.PathLike[str]) -> FlightLog:
     message = next((m for m in order if rows[m]), None)
     photos = readers[message](rows[message]) if message else _photos([])
     return FlightLog(os.fspath(path), "tlog", name, system, track, photos, message)
+
+
+def _any_message(log, records: int = 500) -> bool:
+    """Whether one of the log's first ``records`` parses as a MAVLink message (CRC checked):
+    a log of other messages than those read here is still a telemetry log."""
+    log.rewind()
+    for _ in range(records):
+        msg = log.recv_msg()
+        if msg is None:
+            return False
+        if msg.get_type() != "BAD_DATA":
+            return True
+    return False
 
 
 def _autopilot_name(code: int | None) -> str:
