@@ -110,12 +110,14 @@ def _geodetic(frame: LocalFrame, t, xyz, heading) -> np.ndarray:
 
 
 def write_tlog(path: Path, flight: Flight, *, autopilot: str = "ardupilot", system: int = 1,
-               resend: bool = False, positions: bool = True) -> None:  # fmt: skip
+               resend: bool = False, positions: bool = True,
+               photo_positions: bool = True) -> None:  # fmt: skip
     """Write ``flight`` as a ground station records it: the vehicle's HEARTBEAT (1 Hz),
     GLOBAL_POSITION_INT per sample (unless not ``positions``), one photo message per photo
     (CAMERA_FEEDBACK for ArduPilot, CAMERA_IMAGE_CAPTURED from the camera component for PX4;
     each twice with ``resend``, as a camera answers a GCS that asks again), and the GCS's own
-    heartbeats."""
+    heartbeats. Without ``photo_positions`` the photo messages say (0, 0), as a camera
+    without a position does."""
     vehicle = mavlink2.MAVLink(None, srcSystem=system, srcComponent=1)
     camera = mavlink2.MAVLink(None, srcSystem=system, srcComponent=100)
     gcs = mavlink2.MAVLink(None, srcSystem=255, srcComponent=190)
@@ -137,6 +139,8 @@ def write_tlog(path: Path, flight: Flight, *, autopilot: str = "ardupilot", syst
             int(heading * 100) % 36000)
         records.append((t, m.pack(vehicle)))
     for k, (t, lat, lon, alt, yaw) in enumerate(flight.photos):
+        if not photo_positions:
+            lat = lon = 0.0
         if autopilot == "ardupilot":
             m = mavlink2.MAVLink_camera_feedback_message(
                 int(t * 1e6), 0, 0, k + 1, _e7(lat), _e7(lon), alt + alt0, alt, 0.0, 0.0,

@@ -115,6 +115,17 @@ def test_a_full_flight_reports_the_photos_in_its_log_and_no_gaps(city, tmp_path:
     assert "gaps              none" in out
 
 
+def test_photos_without_a_position_are_placed_on_the_track(city, tmp_path: Path) -> None:
+    flight = simulated_flight(read_mission(city["plan"]), stop_at=0.6)
+    placed, blind = tmp_path / "placed.tlog", tmp_path / "blind.tlog"
+    write_tlog(placed, flight)
+    write_tlog(blind, flight, photo_positions=False)  # (0, 0) in every CAMERA_FEEDBACK
+    a = checked(str(placed), "--plan", str(city["plan"]))
+    b = checked(str(blind), "--plan", str(city["plan"]))
+    assert b["photos"]["taken"] == a["photos"]["taken"] == len(flight.photos)
+    assert b["coverage"]["ratio"] == pytest.approx(a["coverage"]["ratio"], abs=0.005)
+
+
 def test_a_flight_stopped_halfway_has_gaps_that_the_refly_plan_covers(city, tmp_path) -> None:
     mission = read_mission(city["plan"])
     half = simulated_flight(mission, stop_at=0.5)

@@ -190,7 +190,8 @@ def _read_tlog(path: str | os.PathLike[str]) -> FlightLog:
     order = sorted(readers, reverse=name == "px4")
     message = next((m for m in order if rows[m]), None)
     photos = readers[message](rows[message]) if message else _photos([])
-    return FlightLog(os.fspath(path), "tlog", name, system, track, photos, message)
+    return FlightLog(os.fspath(path), "tlog", name, system, track, _placed(photos, track),
+                     message)  # fmt: skip
 
 
 def _any_message(log, records: int = 500) -> bool:
@@ -247,6 +248,20 @@ def _yaw_of(q) -> float:
     return math.degrees(math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))) % 360.0
 
 
+def _placed(photos: Photos, track: Track) -> Photos:
+    """Photos reported without a position (0, 0: taken before a GNSS fix, or a camera that
+    does not know it) placed where the track was at that moment."""
+    missing = (photos.lat == 0) & (photos.lon == 0)
+    if not missing.any() or len(track) == 0:
+        return photos
+    at = photos.time_s[missing]
+    lat, lon, alt = photos.lat.copy(), photos.lon.copy(), photos.alt.copy()
+    lat[missing] = np.interp(at, track.time_s, track.lat)
+    lon[missing] = np.interp(at, track.time_s, track.lon)
+    alt[missing] = np.interp(at, track.time_s, track.alt)
+    return Photos(photos.time_s, lat, lon, alt, photos.yaw_deg, photos.index)
+
+
 def _photos(rows: list) -> Photos:
     """Photos from (time, lat, lon, alt, yaw, index, identity) rows: repeats of an identity (a
     message resent) dropped, time order."""
@@ -292,7 +307,8 @@ def _read_bin(path: str | os.PathLike[str]) -> FlightLog:
                        _field(m, "Img", default=-1),
                        (_field(m, "I", default=0), _field(m, "Img", default=-1), m.TimeUS))
                       for t, m in cam])  # fmt: skip
-    return FlightLog(os.fspath(path), "bin", "ardupilot", 1, track, photos, message)
+    return FlightLog(os.fspath(path), "bin", "ardupilot", 1, track, _placed(photos, track),
+                     message)  # fmt: skip
 
 
 def _field(msg, *names: str, default: float = math.nan) -> float:
