@@ -60,7 +60,7 @@ def main() -> None:
             plan = FootprintSweepPlanner(config).plan(p)
             elapsed = time.perf_counter() - t0
             m = plan_metrics(plan, speed=5.0, target=target, resolution=2.0)
-            out.append((m.path_length_m / lb, m.coverage_ratio, m.sweeps, m.turns, elapsed))
+            out.append((m.path_length_m / lb, m.free_space_coverage, m.sweeps, m.turns, elapsed))
         rows.append((
             name,
             f"{statistics.median(o[0] for o in out):.3f}",

@@ -36,6 +36,17 @@ density (12 %), hmax 300 m:
   450–800 m (seeded; many concave corners), with one 150 × 100 m rectangular hole (a no-fly
   courtyard) near its centre.
 
+**Perimeter-block maps** (:func:`perimeter_blocks`, :data:`PERIMETER_SIZES`): a European city
+district the planner was not tuned to. A street grid (streets 12–25 m wide) of rectangular blocks
+60–120 m on a side, each a closed ring of 4–12 buildings (walls 20–30 m tall, every side cut into
+1–3 buildings) round an inner courtyard 20–50 m on a side, at least 8 m of building on each
+side of it. A share of the blocks (``gate_share``, 25 %) has a gateway 4–8 m wide through one
+side (the courtyard's ground joins the street's, but a vehicle keeping D_safe cannot pass). The
+AOI is the district's rectangle, half a street beyond the outer blocks. Flown at
+:data:`PERIMETER_ALTITUDE_M` (30 m) with D_safe 10 m every wall is flown round and every closed
+courtyard is walled in; at 35 m only walls over 25 m are, and a ring of 4–12 buildings is
+rarely all that tall.
+
 Home (the start and end of every path) is 20 m outside the AOI's south-west corner of its
 bounding box: ``(minx - 20, miny - 20)`` (:func:`home_of`).
 """
@@ -216,3 +227,100 @@ def shape_map(
     300 m."""
     area = shape_aoi(shape, seed, scale)
     return area, urban_map(area, DENSITIES["medium"], 300.0, seed=seed)
+
+
+PERIMETER_SIZES: tuple[tuple[float, float], ...] = ((400.0, 300.0), (700.0, 500.0))
+PERIMETER_ALTITUDE_M = 30.0
+
+
+def _spans(rng: np.random.Generator, extent: float, block: tuple[float, float],
+           street: tuple[float, float]) -> list[tuple[float, float]]:  # fmt: skip
+    """(start, end) of the blocks along one axis: half a street, then block, street, block…
+    while a whole block and half a street still fit in ``extent``."""
+    spans, at = [], rng.uniform(*street) / 2
+    while True:
+        size = rng.uniform(*block)
+        if at + size + street[0] / 2 > extent:
+            return spans
+        spans.append((at, at + size))
+        at += size + rng.uniform(*street)
+
+
+def _cuts(rng: np.random.Generator, lo: float, hi: float, parts: int) -> np.ndarray:
+    """``parts`` + 1 cut positions from ``lo`` to ``hi``, pieces at least 8 m long."""
+    if parts <= 1 or hi - lo < 16.0 * parts:
+        return np.array([lo, hi])
+    inner = np.sort(rng.uniform(lo + 8.0, hi - 8.0, size=parts - 1))
+    keep = np.diff(np.concatenate([[lo], inner])) >= 8.0
+    inner = inner[keep & (hi - inner >= 8.0)]
+    return np.concatenate([[lo], inner, [hi]])
+
+
+def perimeter_block(
+    rng: np.random.Generator,
+    x0: float, y0: float, x1: float, y1: float,
+    *,
+    courtyard: tuple[float, float] = (20.0, 50.0),
+    heights: tuple[float, float] = (20.0, 30.0),
+    gate: bool = False,
+    min_depth: float = 8.0,
+) -> list[tuple[Polygon, float]]:  # fmt: skip
+    """One block's buildings (footprint, height): its four sides, each cut into 1–3 buildings,
+    round a courtyard; with ``gate`` a 4–8 m gateway through one side."""
+    cw = min(rng.uniform(*courtyard), x1 - x0 - 2 * min_depth)
+    ch = min(rng.uniform(*courtyard), y1 - y0 - 2 * min_depth)
+    cx = rng.uniform(x0 + min_depth, x1 - min_depth - cw)
+    cy = rng.uniform(y0 + min_depth, y1 - min_depth - ch)
+    sides = [  # (rectangle, along x?)
+        ((x0, y0, x1, cy), True), ((x0, cy + ch, x1, y1), True),
+        ((x0, cy, cx, cy + ch), False), ((cx + cw, cy, x1, cy + ch), False),
+    ]  # fmt: skip
+    gated = int(rng.integers(4)) if gate else -1
+    out = []
+    for k, ((a0, b0, a1, b1), along_x) in enumerate(sides):
+        lo, hi = (a0, a1) if along_x else (b0, b1)
+        cuts = _cuts(rng, lo, hi, int(rng.integers(1, 4)))
+        pieces = list(zip(cuts[:-1], cuts[1:]))
+        if k == gated:  # a gateway through this side, facing the courtyard's middle
+            mid, half = ((cx + cw / 2) if along_x else (cy + ch / 2)), rng.uniform(2.0, 4.0)
+            pieces = [(u, min(v, mid - half)) for u, v in pieces] + [
+                (max(u, mid + half), v) for u, v in pieces]  # fmt: skip
+        for u, v in pieces:
+            if v - u < 1.0:
+                continue
+            rect = box(u, b0, v, b1) if along_x else box(a0, u, a1, v)
+            out.append((rect, float(rng.uniform(*heights))))
+    return out
+
+
+def perimeter_blocks(
+    width: float,
+    height: float,
+    *,
+    seed: int = 0,
+    block: tuple[float, float] = (60.0, 120.0),
+    courtyard: tuple[float, float] = (20.0, 50.0),
+    heights: tuple[float, float] = (20.0, 30.0),
+    street: tuple[float, float] = (12.0, 25.0),
+    gate_share: float = 0.25,
+) -> tuple[Polygon, tuple[LocalObstacle, ...]]:
+    """A perimeter-block district in a ``width`` × ``height`` m AOI (see the module docstring).
+
+    Examples
+    --------
+    >>> area, buildings = perimeter_blocks(400, 300, seed=1)
+    >>> area.bounds, 30 <= len(buildings) <= 150
+    ((0.0, 0.0, 400.0, 300.0), True)
+    """
+    rng = np.random.default_rng(20_000 + seed)
+    area = box(0.0, 0.0, width, height)
+    xs, ys = _spans(rng, width, block, street), _spans(rng, height, block, street)
+    buildings: list[tuple[Polygon, float]] = []
+    for y0, y1 in ys:
+        for x0, x1 in xs:
+            gate = bool(rng.random() < gate_share)
+            buildings += perimeter_block(rng, x0, y0, x1, y1, courtyard=courtyard,
+                                         heights=heights, gate=gate)  # fmt: skip
+    return area, tuple(
+        LocalObstacle(b, z, f"pb{i}") for i, (b, z) in enumerate(buildings)
+    )

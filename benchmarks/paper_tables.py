@@ -14,9 +14,10 @@ width F_w = 20 m, footprint length F_l = 30 m, no overlap, at 60 m, D_safe 10 m.
 the map's seed and the planner's (ACO) seed.
 
 Per (map, planner), over the seeds: median planning time (wall clock of ``plan()``), mean path
-length, turns, path overlapping, sweeps, photos (docs/metrics.md), worst coverage ratio of the
-reachable free space (``plan_metrics(..., target=reachable, resolution=2.0)`` as
-route_quality.py), and the worst clearance breach (metres of path inside a D_safe zone,
+length, turns, path overlapping, sweeps, photos (docs/metrics.md), worst free-space coverage (of
+the reachable free space, ``plan_metrics(..., space=free space, resolution=2.0)``), worst ground
+coverage (of the AOI minus the footprints flown round, exact; ``benchmarks/ground_coverage.py``
+has its detail), and the worst clearance breach (metres of path inside a D_safe zone,
 ``path_violations`` with ``obstacle_set(problem_obstacles(problem), d_safe)``; must be 0).
 Ratios mavplan / baseline are per map, then averaged over maps. A planner that raises on a map is
 reported as failed with its error.
@@ -87,7 +88,8 @@ METRICS = (
     ("overlap", "overlap m", "mean", "{:,.0f}"),
     ("sweeps", "sweeps", "mean", "{:.0f}"),
     ("photos", "photos", "mean", "{:.0f}"),
-    ("coverage", "coverage (worst)", "min", "{:.4f}"),
+    ("coverage", "free-space coverage (worst)", "min", "{:.4f}"),
+    ("ground", "ground coverage (worst)", "min", "{:.4f}"),
     ("through", "through m (worst)", "max", "{:.1f}"),
 )
 
@@ -115,7 +117,7 @@ class MapCase:
     table: str  # "1" (Tables 1 and 2), "3" or "real"
     name: str
     problems: list[Problem]
-    targets: list = field(default_factory=list)
+    targets: list = field(default_factory=list)  # each problem's free space
     cells: dict[str, Cell] = field(default_factory=dict)
     example: dict[str, Plan] = field(default_factory=dict)  # seed 0's plan per planner
 
@@ -141,12 +143,12 @@ def helsinki_problem() -> Problem:
     return problem
 
 
-def run_one(planner: str, problem: Problem, target) -> tuple[dict, Plan]:
+def run_one(planner: str, problem: Problem, space) -> tuple[dict, Plan]:
     t0 = time.perf_counter()
     plan = get_planner(planner).plan(problem)
     elapsed = time.perf_counter() - t0
-    m = plan_metrics(plan, speed=problem.vehicle.cruise_speed, target=target,
-                     resolution=COVERAGE_RESOLUTION_M)  # fmt: skip
+    m = plan_metrics(plan, speed=problem.vehicle.cruise_speed, space=space,
+                     d_safe=problem.vehicle.d_safe, resolution=COVERAGE_RESOLUTION_M)  # fmt: skip
     rule = obstacle_set(problem_obstacles(problem), problem.vehicle.d_safe)
     bad = path_violations(rule, polyline(plan))
     return {
@@ -156,7 +158,8 @@ def run_one(planner: str, problem: Problem, target) -> tuple[dict, Plan]:
         "overlap": m.path_overlap_m,
         "sweeps": m.sweeps,
         "photos": m.photos,
-        "coverage": m.coverage_ratio,
+        "coverage": m.free_space_coverage,
+        "ground": m.ground.ground_coverage,
         "through": sum(v.length_m for v in bad),
         "timings": dict(plan.timings),
     }, plan
@@ -165,13 +168,13 @@ def run_one(planner: str, problem: Problem, target) -> tuple[dict, Plan]:
 def run_case(case: MapCase, planners: tuple[str, ...], paper_seeds: int) -> None:
     for planner in planners:
         case.cells[planner] = Cell()
-    for seed, (problem, target) in enumerate(zip(case.problems, case.targets)):
+    for seed, (problem, space) in enumerate(zip(case.problems, case.targets)):
         for planner in planners:
             if planner == "paper" and seed >= paper_seeds:
                 continue
             cell = case.cells[planner]
             try:
-                result, plan = run_one(planner, problem, target)
+                result, plan = run_one(planner, problem, space)
             except Exception as exc:  # noqa: BLE001 - a failing planner is a result
                 where = traceback.extract_tb(exc.__traceback__)[-1]
                 cell.errors.append(
@@ -212,7 +215,7 @@ def build_cases(args) -> list[MapCase]:
     if args.maps:
         cases = [c for c in cases if any(s in c.name for s in args.maps)]
     for c in cases:
-        c.targets = [extract_free_space(p).reachable for p in c.problems]
+        c.targets = [extract_free_space(p) for p in c.problems]
     return cases
 
 
@@ -265,7 +268,7 @@ def metric_table(cases: list[MapCase], planners: tuple[str, ...], keys: tuple[st
     return "\n".join(lines)
 
 
-RATIO_KEYS = ("time", "length", "turns", "overlap", "sweeps", "photos", "coverage")
+RATIO_KEYS = ("time", "length", "turns", "overlap", "sweeps", "photos", "coverage", "ground")
 
 
 def ratio_sections(label: str, cases: list[MapCase], bases: tuple[str, ...]):
@@ -375,7 +378,8 @@ def side_by_side(case: MapCase, planners, path: Path) -> None:
                 ax.plot(xy[:, 0], xy[:, 1], color="tab:red", lw=0.6, alpha=0.8)
         r = case.cells[planner].runs[0]
         ax.set_title(f"{planner}: {r['length'] / 1000:.1f} km, {r['turns']} turns,\n"
-                     f"{r['sweeps']} sweeps, coverage {r['coverage']:.4f}", fontsize=9)  # fmt: skip
+                     f"{r['sweeps']} sweeps, ground {r['ground']:.4f}, free space "
+                     f"{r['coverage']:.4f}", fontsize=9)  # fmt: skip
         ax.set_aspect("equal")
         ax.autoscale_view()
         ax.tick_params(labelsize=7)
@@ -516,7 +520,8 @@ def main() -> None:
     t1 = [c for c in cases if c.table == "1"]
     t3 = [c for c in cases if c.table == "3"]
     real = [c for c in cases if c.table == "real"]
-    all_keys = ("time", "length", "turns", "overlap", "sweeps", "photos", "coverage", "through")
+    all_keys = ("time", "length", "turns", "overlap", "sweeps", "photos", "coverage", "ground",
+                "through")
     sections: list[tuple[str, str]] = []
     if t1:
         sections.append(("Table 1 equivalent: rectangular AOIs × building density (time, length, "
@@ -546,7 +551,8 @@ def main() -> None:
     if t1 or t3:
         covs = [r["coverage"] for c in t1 + t3 for r in c.cells["mavplan"].runs]
         if covs:
-            summary.append(f"mavplan coverage, worst over all synthetic runs: {min(covs):.4f}")
+            summary.append(f"mavplan free-space coverage, worst over all synthetic runs: "
+                           f"{min(covs):.4f}")  # fmt: skip
     through = {p: max((r["through"] for c in cases for r in c.cells[p].runs), default=None)
                for p in planners}  # fmt: skip
     summary.append("clearance, worst metres of path inside a D_safe zone: "
@@ -632,7 +638,7 @@ def main() -> None:
         f"* host speed before: {speed_before}; after: {speed_after}",
         f"* seeds: {args.seeds} per synthetic map (paper variant: {min(paper_seeds, args.seeds)}); "
         f"Helsinki: 1 run",
-        "* aggregation over seeds: time median, coverage worst, clearance worst, the rest mean",
+        "* aggregation over seeds: time median, coverages worst, clearance worst, the rest mean",
         "",
         "Maps (seed 0):",
         "",

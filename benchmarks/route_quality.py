@@ -44,7 +44,7 @@ def run(planner: str, problem: Problem) -> dict:
     return {
         "time": elapsed,
         "length": m.path_length_m,
-        "coverage": m.coverage_ratio,
+        "coverage": m.free_space_coverage,
         "sweeps": m.sweeps,
         "turns": m.turns,
         "violation_m": sum(length for _, length in bad),

@@ -479,7 +479,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
         print(
             f"{args.output}: {flown.items} items, {flown.sweeps} sweeps, "
             f"{flown.path_length_m / 1000:.2f} km, {flown.photos} photos, "
-            f"~{flown.flight_time_s / 60:.1f} min, coverage {m.coverage_ratio:.3f}, "
+            f"~{flown.flight_time_s / 60:.1f} min, ground coverage {m.ground.ground_coverage:.3f} "
+            f"(attainable {m.ground.attainable:.3f}), free-space coverage "
+            f"{m.free_space_coverage:.3f}, "
             f"planned in {sum(survey.plan.timings.values()):.2f} s"
         )
     return 0
@@ -492,7 +494,8 @@ def cmd_info(args: argparse.Namespace) -> int:
     mission = read_mission(args.file)
     if args.json:
         data = summarize(mission).as_dict()
-        data["survey"] = mission.metadata
+        # The block's figures; the dark ground's polygons (for previews) are no summary.
+        data["survey"] = {k: v for k, v in mission.metadata.items() if k != "dark_ground"}
         print(json.dumps(data, indent=2, sort_keys=True))
         return 0
     print(info_table(mission, args.file))

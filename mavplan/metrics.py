@@ -8,8 +8,19 @@ Definitions (stable: benchmarks and the docs rely on them):
   :data:`TURN_THRESHOLD_DEG` (a detour corner counts like a sweep-end turn).
 * **photos** — along every sweep, one photo on its start line, one every trigger distance after it
   and one on its end line (DO_SET_CAM_TRIGG_DIST with param3 = 1 at start and at stop).
-* **coverage ratio** C_ratio — fraction of the cells of a raster of the target region (the
-  reachable free space) whose centre lies under at least one photo footprint.
+* **free-space coverage** (the paper's C_ratio) — fraction of the cells of a raster of the target
+  region (the reachable free space: the AOI outside every D_safe zone, within reach of where the
+  vehicle may fly) whose centre lies under at least one photo footprint. A planning figure: the
+  D_safe rings round tall buildings are not in it.
+* **ground coverage** — share of the *ground to image* (the AOI minus the footprints the plan
+  flies round: buildings too tall to overfly, no-fly zones, the AOI's holes; D_safe rings
+  included) under the union of the photo footprints, measured exactly (polygons, not a raster).
+  **attainable** is the share of that ground within half the footprint's shorter side of where
+  the vehicle may fly (the free space at flight level connected to home). The rest of the
+  ground, **dark**, is split by reason (:class:`GroundCoverage`): *unreachable pockets* (ground
+  out of reach in a courtyard enclosed by keep-out footprints, or in a piece that holds free
+  space not connected to home, within a D_safe ring of it), *beside walls* (within D_safe +
+  half the footprint's longer side of a keep-out footprint), *slivers* (the rest).
 * **path overlapping** — metres of sweep that re-image ground another sweep already images:
   (Σ area of each sweep's band − area of the union of the bands) / spacing, where a sweep's band is
   the strip one *spacing* wide centred on it, extended by half a footprint at each end. Adjacent
@@ -23,7 +34,8 @@ Definitions (stable: benchmarks and the docs rely on them):
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, field, fields
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
@@ -32,12 +44,27 @@ from shapely.geometry import LineString, box
 from shapely.geometry.base import BaseGeometry
 
 from .model import Plan, Sweep
+from .planning.problem import polygons_of
+
+if TYPE_CHECKING:
+    from .planning.free_space import FreeSpaceModel
 
 TURN_THRESHOLD_DEG = 10.0
 CLIMB_RATE_MPS = 2.5
 DESCENT_RATE_MPS = 1.5
 MULTIROTOR_ACCEL_MPS2 = 1.0
 FIXED_WING_ACCEL_MPS2 = 0.5
+# The reasons dark ground is told apart by (fields of DarkGround), and how they read.
+DARK_REASONS: dict[str, str] = {
+    "beside_walls": "beside walls",
+    "unreachable_pockets": "unreachable pockets",
+    "slivers": "slivers",
+}
+# A pocket's ground reaches this many D_safe from its free space: the far corner of the D_safe
+# ring round its walls (the ring is at most 1.1 D_safe wide, the corner √2 times that).
+POCKET_RING_FACTOR = 1.6
+# Tolerance the flight space is simplified by before it is grown by half a footprint (attainable).
+FLIGHT_SIMPLIFY_M = 0.1
 
 
 @dataclass(frozen=True)
@@ -50,11 +77,61 @@ class PlanMetrics:
     photos: int
     path_overlap_m: float
     overlap_ratio: float
-    coverage_ratio: float | None
+    free_space_coverage: float | None
     flight_time_s: float
+    ground: GroundCoverage | None = None
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        """Every figure, ground coverage's flattened in (no geometry)."""
+        data = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "ground"}
+        if self.ground is not None:
+            data |= self.ground.as_dict()
+        return data
+
+
+@dataclass(frozen=True)
+class DarkGround:
+    """The ground to image that no photo covers, by reason (ENU shapely geometries)."""
+
+    beside_walls: BaseGeometry
+    unreachable_pockets: BaseGeometry
+    slivers: BaseGeometry
+
+
+@dataclass(frozen=True)
+class GroundCoverage:
+    """How much of the ground to image the photos cover (see the module docstring).
+
+    Areas in m²: ``ground_m2`` the ground to image, ``covered_m2`` its part under a photo,
+    ``attainable_m2`` its part within reach of the flight space, and the dark rest by reason.
+    ``dark`` holds the dark ground's geometry (for previews); it is not a figure.
+    """
+
+    ground_m2: float
+    covered_m2: float
+    attainable_m2: float
+    dark_beside_walls_m2: float
+    dark_unreachable_pockets_m2: float
+    dark_slivers_m2: float
+    dark: DarkGround | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def ground_coverage(self) -> float:
+        """Share of the ground to image under a photo footprint."""
+        return self.covered_m2 / self.ground_m2 if self.ground_m2 > 0 else 1.0
+
+    @property
+    def attainable(self) -> float:
+        """Share of the ground to image within reach of where the vehicle may fly."""
+        return self.attainable_m2 / self.ground_m2 if self.ground_m2 > 0 else 1.0
+
+    @property
+    def dark_m2(self) -> float:
+        return self.dark_beside_walls_m2 + self.dark_unreachable_pockets_m2 + self.dark_slivers_m2
+
+    def as_dict(self) -> dict:
+        data = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "dark"}
+        return data | {"ground_coverage": self.ground_coverage, "attainable": self.attainable}
 
 
 def polyline(plan: Plan) -> np.ndarray:
@@ -195,6 +272,174 @@ def _imaged_by(
     return out
 
 
+def footprint_union(
+    sweeps: tuple[Sweep, ...], trigger_distance: float, footprint: tuple[float, float]
+) -> BaseGeometry:
+    """The ground under at least one photo: the union of every photo's footprint rectangle.
+
+    Photos of a sweep no farther apart than the footprint's length touch, so a run of them is one
+    rectangle; a sweep whose trigger distance is at most the footprint length (any front overlap
+    ≥ 0) is a single one, from half a footprint before its first photo to half after its last.
+
+    Parameters
+    ----------
+    sweeps : the sweeps as flown (camera on from ``a`` to ``b``).
+    trigger_distance : metres between photos (:func:`photo_offsets`).
+    footprint : (across, along) in metres.
+
+    Returns
+    -------
+    A (Multi)Polygon in the sweeps' frame.
+
+    Examples
+    --------
+    >>> s = Sweep((0.0, 0.0, 60.0), (100.0, 0.0, 60.0))
+    >>> footprint_union((s,), 30.0, (20.0, 30.0)).bounds
+    (-15.0, -10.0, 115.0, 10.0)
+    """
+    across, along = footprint
+    if not sweeps:
+        return shapely.Polygon()
+    ends = np.array([(s.a[0], s.a[1], s.b[0], s.b[1]) for s in sweeps], float)
+    a, d = ends[:, :2], ends[:, 2:] - ends[:, :2]
+    length = np.hypot(d[:, 0], d[:, 1])
+    u = np.where(length[:, None] > 0, d / np.maximum(length, 1e-12)[:, None], [1.0, 0.0])
+    # A sweep whose photos touch is one rectangle; the others (trigger distance longer than
+    # the footprint) are split where two photos leave a gap.
+    touching = (length <= along) | ((trigger_distance > 0) & (trigger_distance <= along + 1e-9))
+    k = np.flatnonzero(touching)
+    rows, lo, hi = [k], [np.full(len(k), -along / 2)], [length[k] + along / 2]
+    for i in np.flatnonzero(~touching):
+        offsets = photo_offsets(float(length[i]), trigger_distance)
+        cut = np.flatnonzero(np.diff(offsets) > along + 1e-9)
+        rows.append(np.full(len(cut) + 1, i))
+        lo.append(offsets[np.concatenate([[0], cut + 1])] - along / 2)
+        hi.append(offsets[np.concatenate([cut, [len(offsets) - 1]])] + along / 2)
+    row = np.concatenate(rows)
+    o, u = a[row], u[row]
+    lo, hi = np.concatenate(lo)[:, None], np.concatenate(hi)[:, None]
+    n = np.column_stack([-u[:, 1], u[:, 0]]) * (across / 2)
+    corners = np.stack([o + u * lo - n, o + u * hi - n, o + u * hi + n, o + u * lo + n], axis=1)
+    # In flight order the rectangles zigzag across the map; sorted west to east GEOS's cascaded
+    # union merges neighbours first, several times faster on a city of spot sweeps.
+    order = np.argsort(corners[:, :, 0].mean(axis=1), kind="stable")
+    return shapely.union_all(shapely.polygons(corners[order]))
+
+
+def ground_coverage(
+    sweeps: tuple[Sweep, ...],
+    trigger_distance: float,
+    footprint: tuple[float, float],
+    space: FreeSpaceModel,
+    d_safe: float,
+) -> GroundCoverage:
+    """Ground coverage, attainable ground and the dark ground by reason (module docstring).
+
+    Parameters
+    ----------
+    sweeps, trigger_distance, footprint : the photos, as :func:`footprint_union` takes them.
+    space : the problem's free space (:func:`mavplan.planning.free_space.extract_free_space`):
+        ``target`` is the ground to image, ``flight`` where the vehicle may fly, ``free_target``
+        the AOI outside every D_safe zone, ``keep_out`` the footprints flown round.
+    d_safe : the clearance, metres (the "beside walls" zone reaches D_safe + half the
+        footprint's longer side from a keep-out footprint).
+
+    Returns
+    -------
+    :class:`GroundCoverage`, its ``dark`` geometry included.
+
+    Examples
+    --------
+    One 20 × 20 m tall building in a 100 × 100 m square, flown round with D_safe 5 m; the two
+    sweeps beside it stop 15 m short of its walls, so a 5 m strip on either side stays dark:
+
+    >>> from mavplan.camera import footprint_imaging
+    >>> from mavplan.model import Vehicle
+    >>> from mavplan.planning.free_space import extract_free_space
+    >>> from mavplan.planning.problem import LocalObstacle, Problem
+    >>> tower = LocalObstacle(box(40, 40, 60, 60), 100.0)
+    >>> problem = Problem(box(0, 0, 100, 100), (tower,), (-10.0, -10.0),
+    ...                   footprint_imaging(20, 20, 60), Vehicle(d_safe=5.0))
+    >>> rows = [((0, y), (100, y)) for y in (10, 30, 70, 90)] + [((0, 50), (25, 50)),
+    ...                                                         ((75, 50), (100, 50))]
+    >>> sweeps = tuple(Sweep((*a, 60.0), (*b, 60.0)) for a, b in rows)
+    >>> g = ground_coverage(sweeps, 20.0, (20.0, 20.0), extract_free_space(problem), 5.0)
+    >>> round(g.ground_m2), round(g.dark_beside_walls_m2), round(g.ground_coverage, 4)
+    (9600, 200, 0.9792)
+    >>> g.attainable, g.dark_unreachable_pockets_m2, g.dark_slivers_m2
+    (1.0, 0.0, 0.0)
+    """
+    ground = space.target
+    if ground.is_empty:
+        empty = shapely.Polygon()
+        return GroundCoverage(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, DarkGround(empty, empty, empty))
+    photos = footprint_union(sweeps, trigger_distance, footprint)
+    dark = ground.difference(photos)
+    near, far = min(footprint) / 2, max(footprint) / 2
+    # Ground out of the camera's reach from the flight space. The flight space's boundary has
+    # centimetre-long segments (the closing of passages narrower than MIN_PASSAGE_M) that make
+    # growing it several times slower; simplified by FLIGHT_SIMPLIFY_M first, the attainable
+    # area moves by a few m² per km².
+    flight = shapely.simplify(space.flight, FLIGHT_SIMPLIFY_M)
+    out_of_reach = ground.difference(flight.buffer(near, quad_segs=4))
+    walls = shapely.union_all(space.keep_out) if space.keep_out else shapely.Polygon()
+    pockets = _pocket_ground(out_of_reach, space.free_target, walls, d_safe)
+    in_pockets, rest = _split(dark, pockets)
+    near_walls = walls.buffer(d_safe + far, quad_segs=4) if space.keep_out else walls
+    beside, slivers = _split(rest, near_walls)
+    return GroundCoverage(
+        ground_m2=ground.area,
+        covered_m2=ground.area - dark.area,
+        attainable_m2=ground.area - out_of_reach.area,
+        dark_beside_walls_m2=beside.area,
+        dark_unreachable_pockets_m2=in_pockets.area,
+        dark_slivers_m2=slivers.area,
+        dark=DarkGround(beside, in_pockets, slivers),
+    )
+
+
+def _pocket_ground(
+    out_of_reach: BaseGeometry, free_target: BaseGeometry, walls: BaseGeometry, d_safe: float
+) -> BaseGeometry:
+    """The ground of the pockets, out of the camera's reach: courtyards enclosed by the keep-out
+    footprints ``walls`` (holes of their union), and pieces of ``out_of_reach`` that hold free
+    space (which then is not connected to home: a courtyard behind a gateway too narrow to fly
+    through), within a D_safe ring's reach of that free space (which keeps the foot of the outer
+    wall out, where such a gateway joins it to the courtyard's ground)."""
+    yards = shapely.MultiPolygon([shapely.Polygon(ring) for part in polygons_of(walls)
+                                  for ring in part.interiors])  # fmt: skip
+    pieces = np.asarray(polygons_of(out_of_reach), dtype=object)
+    if not len(pieces):
+        return shapely.Polygon()
+    enclosed = out_of_reach.intersection(yards) if not yards.is_empty else shapely.Polygon()
+    walled = shapely.Polygon()
+    if not free_target.is_empty:
+        shapely.prepare(free_target)
+        walled = shapely.MultiPolygon(list(pieces[shapely.intersects(free_target, pieces)]))
+    if not walled.is_empty:
+        free = walled.intersection(shapely.clip_by_rect(free_target, *walled.bounds))
+        walled = walled.intersection(free.buffer(POCKET_RING_FACTOR * d_safe + 0.1, quad_segs=4))
+    return shapely.union_all([enclosed, walled])
+
+
+def _split(geom: BaseGeometry, region: BaseGeometry) -> tuple[BaseGeometry, BaseGeometry]:
+    """(``geom`` ∩ ``region``, ``geom`` − ``region``). Piece by piece: most pieces of dark ground
+    lie wholly inside or outside a region, and one overlay of the few that straddle it is much
+    cheaper than overlaying every piece."""
+    pieces = np.asarray(polygons_of(geom), dtype=object)
+    if region.is_empty or not len(pieces):
+        return shapely.Polygon(), geom
+    shapely.prepare(region)
+    inside = shapely.covers(region, pieces)
+    apart = ~shapely.intersects(region, pieces)
+    mixed = shapely.MultiPolygon(list(pieces[~(inside | apart)]))
+    # The pieces are disjoint: put together, not unioned.
+    return (
+        shapely.MultiPolygon([*pieces[inside], *polygons_of(mixed.intersection(region))]),
+        shapely.MultiPolygon([*pieces[apart], *polygons_of(mixed.difference(region))]),
+    )
+
+
 def path_overlap(plan: Plan) -> float:
     """Metres of redundant sweep (see module docstring)."""
     sweeps = plan.sweeps
@@ -231,7 +476,14 @@ def plan_metrics(
     fixed_wing: bool = False,
     target: BaseGeometry | None = None,
     resolution: float | None = None,
+    space: FreeSpaceModel | None = None,
+    d_safe: float = 0.0,
 ) -> PlanMetrics:
+    """The figures of ``plan``. ``target``: the region of the free-space coverage (raster of
+    ``resolution`` m); ``space`` (the problem's free space, with the clearance ``d_safe``):
+    ground coverage too, and ``target`` defaults to its reachable free space."""
+    if space is not None and target is None:
+        target = space.reachable
     pts = polyline(plan)
     sweep_len = sum(leg.length for leg in plan.legs if leg.kind == "sweep")
     total = path_length(pts)
@@ -245,6 +497,8 @@ def plan_metrics(
         photos=len(photo_positions(plan.sweeps, plan.trigger_distance)),
         path_overlap_m=overlap,
         overlap_ratio=overlap / sweep_len if sweep_len > 0 else 0.0,
-        coverage_ratio=None if target is None else coverage_ratio(plan, target, resolution),
+        free_space_coverage=None if target is None else coverage_ratio(plan, target, resolution),
         flight_time_s=flight_time(pts, speed, fixed_wing, plan.altitude),
-    )
+        ground=None if space is None else ground_coverage(
+            plan.sweeps, plan.trigger_distance, plan.footprint, space, d_safe),
+    )  # fmt: skip

@@ -21,14 +21,14 @@ from . import __version__
 from .camera import Imaging
 from .errors import InputError
 from .geodesy import LocalFrame, frame_at_centroid
-from .metrics import PlanMetrics, plan_metrics
+from .metrics import DARK_REASONS, PlanMetrics, plan_metrics
 from .mission.builder import EndAction, build_mission
 from .mission.items import Mission
 from .model import Area, Obstacle, Plan, Vehicle
 from .planners import get_planner
 from .planning.direction import minimum_width_direction, widths_for_directions
 from .planning.free_space import extract_free_space
-from .planning.problem import LocalObstacle, Problem
+from .planning.problem import LocalObstacle, Problem, polygons_of
 from .progress import Progress
 
 # A planning stage that runs longer than this shows a progress line (on a terminal).
@@ -37,6 +37,9 @@ STAGE_PROGRESS_AFTER_S = 1.0
 # Obstacles farther than this from the AOI cannot matter: the flight boundary is the AOI grown by
 # about one footprint, far less than this.
 NEARBY_OBSTACLE_M = 500.0
+# The dark ground a .plan carries for previews: simplified by this, pieces under this left out.
+DARK_SIMPLIFY_M = 0.1
+DARK_MIN_PIECE_M2 = 0.01
 
 
 @dataclass(frozen=True)
@@ -118,9 +121,10 @@ def plan_survey(
             plan,
             speed=vehicle.cruise_speed,
             fixed_wing=vehicle.is_fixed_wing,
-            target=extract_free_space(problem).reachable,
+            space=extract_free_space(problem),
+            d_safe=vehicle.d_safe,
         )
-    mission = replace(mission, metadata=survey_metadata(problem, plan, metrics, area))
+    mission = replace(mission, metadata=survey_metadata(problem, plan, metrics, area, frame))
     return Survey(frame, problem, plan, mission, metrics)
 
 
@@ -170,9 +174,17 @@ class StageProgress:
 
 
 def survey_metadata(
-    problem: Problem, plan: Plan, metrics: PlanMetrics, area: Area | None = None
+    problem: Problem,
+    plan: Plan,
+    metrics: PlanMetrics,
+    area: Area | None = None,
+    frame: LocalFrame | None = None,
 ) -> dict:
-    """What a mission file cannot say in MAVLink terms but a surveyor wants to see again."""
+    """What a mission file cannot say in MAVLink terms but a surveyor wants to see again.
+
+    With ground coverage in ``metrics``: its figures, and with ``frame`` (the plan's ENU frame)
+    the dark ground's polygons by reason (``dark_ground``, [lat, lon] rings, outer ring first)
+    for previews."""
     img = problem.imaging
 
     def r(x: float, nd: int = 3) -> float:
@@ -197,12 +209,22 @@ def survey_metadata(
         "h_max_m": r(problem.vehicle.h_max),
         "sweeps": metrics.sweeps,
         "photos": metrics.photos,
-        "coverage_ratio": r(metrics.coverage_ratio or 0.0, 4),
+        "free_space_coverage": r(metrics.free_space_coverage or 0.0, 4),
         "turns": metrics.turns,
         "path_overlap_m": r(metrics.path_overlap_m, 1),
         "planned_path_length_m": r(metrics.path_length_m, 1),
         "obstacles_blocking": len(problem.blocking_obstacles()),
     }
+    ground = metrics.ground
+    if ground is not None:
+        data["ground_coverage"] = r(ground.ground_coverage, 4)
+        data["attainable"] = r(ground.attainable, 4)
+        data["ground_m2"] = r(ground.ground_m2, 1)
+        data["dark_ground_m2"] = {reason: r(getattr(ground, f"dark_{reason}_m2"), 1)
+                                  for reason in DARK_REASONS}  # fmt: skip
+        if frame is not None and ground.dark is not None:
+            data["dark_ground"] = {reason: latlon_polygons(getattr(ground.dark, reason), frame)
+                                   for reason in DARK_REASONS}  # fmt: skip
     if area is not None:  # [lat, lon] like every polygon in a .plan; outer ring only
         data["aoi"] = [[round(lat, 8), round(lon, 8)] for lon, lat in area.polygon.exterior.coords]
     if img.gsd_cm is not None:
@@ -210,6 +232,20 @@ def survey_metadata(
     if img.camera is not None:
         data["camera"] = img.camera.name
     return data
+
+
+def latlon_polygons(geom, frame: LocalFrame) -> list[list[list[list[float]]]]:
+    """The polygons of an ENU geometry as [lat, lon] rings (outer ring, then holes), for a file.
+
+    Simplified by :data:`DARK_SIMPLIFY_M` and without pieces under :data:`DARK_MIN_PIECE_M2`
+    (float noise of the polygon operations): a drawing, not a measurement."""
+    parts = [p for p in polygons_of(shapely.simplify(geom, DARK_SIMPLIFY_M))
+             if p.area >= DARK_MIN_PIECE_M2]  # fmt: skip
+    out = []
+    for poly in polygons_of(frame.geometry_to_lonlat(shapely.MultiPolygon(parts))):
+        rings = [poly.exterior, *poly.interiors]
+        out.append([[[round(lat, 8), round(lon, 8)] for lon, lat in ring.coords] for ring in rings])
+    return out
 
 
 def _check_altitude(altitude: float, vehicle: Vehicle) -> None:

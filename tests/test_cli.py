@@ -33,7 +33,8 @@ def test_console_script_plans_the_readme_example(tmp_path: Path) -> None:
     proc = subprocess.run([str(exe), "plan", *HELSINKI, "-o", str(out)], capture_output=True,
                           text=True, timeout=120)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
-    assert "sweeps" in proc.stdout and "coverage 1.000" in proc.stdout
+    assert "sweeps" in proc.stdout and "ground coverage 1.000" in proc.stdout
+    assert "free-space coverage 1.000" in proc.stdout
     info = subprocess.run([str(exe), "info", str(out), "--json"], capture_output=True, text=True,
                           timeout=60)  # fmt: skip
     data = json.loads(info.stdout)
@@ -323,7 +324,14 @@ def test_info_is_a_table_grouped_mission_survey_vehicle_timings(tmp_path: Path, 
     assert rows["sweeps (camera on)"] == str(data["sweeps"])
     assert rows["photos"] == str(data["photos"])
     assert rows["path length"] == f"{data['path_length_m'] / 1000:.3f} km"
-    assert rows["coverage ratio"] == f"{data['survey']['coverage_ratio']:.4f}"
+    survey = data["survey"]
+    assert rows["free-space coverage"] == f"{survey['free_space_coverage']:.4f}"
+    assert rows["ground coverage"] == f"{survey['ground_coverage']:.4f}"
+    assert rows["attainable"] == f"{survey['attainable']:.4f}"
+    assert rows["ground to image"] == f"{survey['ground_m2']:,.0f} m²"
+    dark = survey["dark_ground_m2"]
+    assert rows["dark ground"].startswith(f"{sum(dark.values()):,.0f} m²: beside walls ")
+    assert "dark_ground" not in survey  # the polygons are for previews, not the summary
     assert rows["type"] == "multirotor" and rows["speed"] == "5.0 m/s"
     # --footprint 40 30 has no front overlap: a photo every 30 m, at 5 m/s every 6 s.
     assert rows["trigger distance"] == "30 m" and rows["photo interval"] == "6.0 s"

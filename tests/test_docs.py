@@ -11,11 +11,12 @@
   before it. Other lines (``pip``, ``arducopter``, ``cd`` …) are not run. A plain block right
   after a shell block is the output its last command prints: each line must appear, in order.
 * Synopsis blocks (plain ```): every ``--option`` written after ``mavplan SUBCOMMAND`` exists.
-* ``Expected …: 13 sweeps, 57 items, ~3.0 km, ~265 photos, coverage 1.000`` in a mission's README
-  is compared with ``mavplan info --json`` of the file its command plans (``~``: within 2 %); a
-  parenthesis naming other options (``(`--planner grid`: 12 sweeps, …)``) is planned and checked
-  too. ``km`` is the length of the mission as flown (``path_length_m``, takeoff climb
-  included), the figure ``mavplan plan`` prints.
+* ``Expected …: 13 sweeps, 57 items, ~3.0 km, ~265 photos, ground coverage 1.000, free-space
+  coverage 1.000`` (also ``attainable 0.99``) in a mission's README is compared with ``mavplan
+  info --json`` of the file its command plans (``~``: within 2 %); a parenthesis naming other
+  options (``(`--planner grid`: 12 sweeps, …)``) is planned and checked too. ``km`` is the
+  length of the mission as flown (``path_length_m``, takeoff climb included), the figure
+  ``mavplan plan`` prints.
 * ``docs/cli.md``'s reference section is generated from the argparse parser
   (``python tests/test_docs.py`` rewrites it) and must match it.
 * Every ``--help`` fits one screen (≤ 40 lines of ≤ 100 columns) and shows an example.
@@ -260,8 +261,12 @@ def test_every_option_a_synopsis_shows_exists() -> None:
 # Expected figures in missions/*/README.md.
 
 FIGURE = re.compile(
-    r"(~?)(\d[\d,]*(?:\.\d+)?)\s*(sweeps|items|km|photos)\b|coverage\s+(~?)(\d\.\d+)"
+    r"(~?)(\d[\d,]*(?:\.\d+)?)\s*(sweeps|items|km|photos)\b"
+    r"|(ground coverage|free-space coverage|attainable)\s+(~?)(\d\.\d+)"
 )
+# The survey figure (``mavplan`` block key) each named ratio of an Expected line is.
+RATIOS = {"ground coverage": "ground_coverage", "free-space coverage": "free_space_coverage",
+          "attainable": "attainable"}  # fmt: skip
 
 
 def figures(text: str) -> dict[str, tuple[float, bool, int]]:
@@ -269,7 +274,7 @@ def figures(text: str) -> dict[str, tuple[float, bool, int]]:
     found = {}
     for m in FIGURE.finditer(text):
         tilde, number, unit = (m.group(1), m.group(2), m.group(3)) if m.group(3) else (
-            m.group(4), m.group(5), "coverage")  # fmt: skip
+            m.group(5), m.group(6), m.group(4))  # fmt: skip
         decimals = len(number.partition(".")[2])
         found[unit] = (float(number.replace(",", "")), tilde == "~", decimals)
     return found
@@ -300,8 +305,8 @@ def expectations(readme: Path) -> list[tuple[Command, list[str], dict]]:
 def _actual(info: dict, unit: str) -> float:
     if unit == "km":
         return info["path_length_m"] / 1000
-    if unit == "coverage":
-        return info["survey"]["coverage_ratio"]
+    if unit in RATIOS:
+        return info["survey"][RATIOS[unit]]
     return info[unit]
 
 

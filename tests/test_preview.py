@@ -102,7 +102,9 @@ def test_layers_follow_the_mission_items(helsinki) -> None:
     meta = mission.metadata
     assert len(layers.sweeps) == meta["sweeps"]
     assert len(layers.photos) == meta["photos"]  # as mavplan.metrics counts them
-    assert layers.figures.coverage_ratio == meta["coverage_ratio"]
+    assert layers.figures.ground_coverage == meta["ground_coverage"]
+    assert layers.figures.attainable == meta["attainable"]
+    assert layers.figures.free_space_coverage == meta["free_space_coverage"]
     assert layers.survey_altitude == meta["altitude_m"]
     # Sweeps are flown at the survey altitude; only connections climb, and over 60 m.
     assert all(np.allclose(s[:, 2], 60.0) for s in layers.sweeps)

@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..geodesy import LocalFrame
-from ..metrics import CLIMB_RATE_MPS, DESCENT_RATE_MPS, flight_time
+from ..metrics import CLIMB_RATE_MPS, DARK_REASONS, DESCENT_RATE_MPS, flight_time
 from .items import (
     DO_CHANGE_SPEED,
     DO_SET_CAM_TRIGG_DIST,
@@ -112,6 +112,17 @@ def _append(points: list, cumulative: list, p: tuple[float, float, float]) -> No
     points.append(p)
 
 
+def dark_ground_text(areas: dict | None) -> str | None:
+    """``2,690 m²: beside walls 1,228 m², unreachable pockets 1,462 m², slivers 0 m²`` from the
+    ``mavplan`` block's ``dark_ground_m2`` (None without one)."""
+    if not isinstance(areas, dict):
+        return None
+    parts = [(label, areas[key]) for key, label in DARK_REASONS.items()
+             if isinstance(areas.get(key), (int, float))]  # fmt: skip
+    total = sum(v for _, v in parts)
+    return f"{total:,.0f} m²: " + ", ".join(f"{label} {v:,.0f} m²" for label, v in parts)
+
+
 def info_table(mission: Mission, file: str = "") -> str:
     """``mavplan info``'s text: aligned ``label  value`` rows in groups (mission, survey,
     vehicle, timings). The survey group comes from the ``mavplan`` block, so a mission mavplan
@@ -155,7 +166,11 @@ def info_table(mission: Mission, file: str = "") -> str:
             ("sweep spacing", m("spacing_m", "{:g} m")),
             ("trigger distance", m("trigger_distance_m", "{:g} m")),
             ("sweep heading", m("direction_deg", "{:g}° from north")),
-            ("coverage ratio", m("coverage_ratio", "{:.4f}")),
+            ("ground to image", m("ground_m2", "{:,.0f} m²")),
+            ("ground coverage", m("ground_coverage", "{:.4f}")),
+            ("attainable", m("attainable", "{:.4f}")),
+            ("dark ground", dark_ground_text(meta.get("dark_ground_m2"))),
+            ("free-space coverage", m("free_space_coverage", "{:.4f}")),
             ("turns", m("turns")),
             ("path overlapping", m("path_overlap_m", "{:g} m")),
             ("blocking obstacles", m("obstacles_blocking")),
@@ -191,7 +206,9 @@ class KeyFigures:
     photos: int
     flight_time_s: float
     sweeps: int
-    coverage_ratio: float | None = None
+    ground_coverage: float | None = None
+    attainable: float | None = None
+    free_space_coverage: float | None = None
     altitude_m: float | None = None
     gsd_cm: float | None = None
     camera: str | None = None
@@ -199,16 +216,21 @@ class KeyFigures:
     max_altitude_m: float = 0.0
 
     def line(self) -> str:
-        """One line, e.g. ``20.79 km · 1138 photos · ~72.9 min · coverage 1.000``."""
+        """One line, e.g. ``20.79 km · 1138 photos · ~72.9 min · ground coverage 0.974
+        (attainable 0.978) · free space 1.000 · 30 sweeps``."""
         parts = [
             f"{self.path_length_m / 1000:.2f} km",
             f"{self.photos} photos",
             f"~{self.flight_time_s / 60:.1f} min",
-            f"coverage {self.coverage_ratio:.3f}"
-            if self.coverage_ratio is not None
-            else "coverage n/a",
-            f"{self.sweeps} sweeps",
         ]
+        if self.ground_coverage is not None:
+            parts.append(f"ground coverage {self.ground_coverage:.3f}" + (
+                f" (attainable {self.attainable:.3f})" if self.attainable is not None else ""))
+        if self.free_space_coverage is not None:
+            parts.append(f"free space {self.free_space_coverage:.3f}")
+        if self.ground_coverage is None and self.free_space_coverage is None:
+            parts.append("coverage n/a")
+        parts.append(f"{self.sweeps} sweeps")
         return " · ".join(parts)
 
     def detail(self) -> str:
@@ -227,17 +249,23 @@ class KeyFigures:
 
 
 def key_figures(mission: Mission, altitude_m: float | None = None) -> KeyFigures:
-    """The mission's :class:`KeyFigures`: the flown figures of :func:`summarize`, the coverage,
-    GSD, camera and planner of its ``mavplan`` block when it has one."""
+    """The mission's :class:`KeyFigures`: the flown figures of :func:`summarize`, the ground and
+    free-space coverage, GSD, camera and planner of its ``mavplan`` block when it has one."""
     summary = summarize(mission)
     meta = mission.metadata or {}
-    coverage = meta.get("coverage_ratio")
+
+    def figure(key: str) -> float | None:
+        value = meta.get(key)
+        return float(value) if isinstance(value, (int, float)) else None
+
     return KeyFigures(
         path_length_m=summary.path_length_m,
         photos=summary.photos,
         flight_time_s=summary.flight_time_s,
         sweeps=summary.sweeps,
-        coverage_ratio=float(coverage) if isinstance(coverage, (int, float)) else None,
+        ground_coverage=figure("ground_coverage"),
+        attainable=figure("attainable"),
+        free_space_coverage=figure("free_space_coverage"),
         altitude_m=float(altitude_m) if altitude_m is not None else None,
         gsd_cm=meta.get("gsd_cm"),
         camera=meta.get("camera"),

@@ -16,6 +16,7 @@ import os
 import numpy as np
 
 from ..formats.atomic import write_text_atomic
+from ..metrics import DARK_REASONS
 from .layers import PreviewLayers
 from .style import COLORS, nice_length
 
@@ -31,6 +32,7 @@ COORD_DECIMALS = 7  # ~1 cm
 LAYERS = (
     ("aoi", "area of interest"),
     ("buildings", "buildings (shade = height)"),
+    *((f"dark_{reason}", f"dark ground: {label}") for reason, label in DARK_REASONS.items()),
     ("inclusions", "geofence (inclusion)"),
     ("exclusions", "keep-out (fence exclusion)"),
     ("connections", "connections (camera off)"),
@@ -63,11 +65,13 @@ def layers_geojson(layers: PreviewLayers) -> dict[str, dict]:
             for (a, b), z in zip(lonlat, np.asarray(points)[:, 2])
         ]
 
-    def ring(poly) -> list[list[list[float]]]:
-        lonlat = layers.to_lonlat(np.asarray(poly.exterior.coords)[:, :2])
+    def ring(poly, holes: bool = False) -> list[list[list[float]]]:
+        rings = (poly.exterior, *poly.interiors) if holes else (poly.exterior,)
         return [
-            [[round(float(a), COORD_DECIMALS), round(float(b), COORD_DECIMALS)] for a, b in lonlat]
-        ]
+            [[round(float(a), COORD_DECIMALS), round(float(b), COORD_DECIMALS)]
+             for a, b in layers.to_lonlat(np.asarray(r.coords)[:, :2])]
+            for r in rings
+        ]  # fmt: skip
 
     def collection(features) -> dict:
         return {"type": "FeatureCollection", "features": list(features)}
@@ -90,8 +94,15 @@ def layers_geojson(layers: PreviewLayers) -> dict[str, dict]:
         photos = [
             feature("MultiPoint", [c[:2] for c in line(layers.photos)], count=len(layers.photos))
         ]
+    dark = {
+        f"dark_{reason}": collection(
+            feature("Polygon", ring(p, holes=True), reason=DARK_REASONS[reason]) for p in polys
+        )
+        for reason, polys, _ in layers.dark
+    }
     return {
         "aoi": collection(feature("Polygon", ring(p)) for p in layers.aoi),
+        **dark,
         "buildings": collection(
             feature("Polygon", ring(p), height=round(h, 1), fill=building_color(h, top))
             for p, h in layers.buildings
@@ -137,6 +148,12 @@ def _points_attr(points: np.ndarray) -> str:
     return " ".join(f"{_fmt(e)},{_fmt(-n)}" for e, n in np.asarray(points)[:, :2])
 
 
+def _path_attr(poly) -> str:
+    """An SVG path of a polygon and its holes (drawn with fill-rule evenodd)."""
+    return " ".join(f"M {_points_attr(np.asarray(r.coords)[:-1])} Z"
+                    for r in (poly.exterior, *poly.interiors))  # fmt: skip
+
+
 def svg_drawing(layers: PreviewLayers) -> str:
     """The offline drawing: every layer as an SVG group ``id="layer-<name>"``, in metres."""
     minx, miny, maxx, maxy = layers.bounds()
@@ -172,6 +189,14 @@ def svg_drawing(layers: PreviewLayers) -> str:
             for p, h in layers.buildings
         ],
     )
+    for reason, polys, _ in layers.dark:
+        colour = c[f"dark_{reason}"]
+        group(
+            f"dark_{reason}",
+            f'fill="{colour}" fill-opacity="0.9" fill-rule="evenodd" stroke="none"',
+            [f'<path d="{_path_attr(p)}"><title>dark ground: {DARK_REASONS[reason]}</title>'
+             "</path>" for p in polys],
+        )  # fmt: skip
     group(
         "inclusions",
         f'fill="none" stroke="{c["inclusion"]}" stroke-width="1.2" stroke-dasharray="2 3"',
@@ -328,6 +353,9 @@ _LEAFLET_JS = """
   var line = function (color, weight, dash) {
     return function () { return { color: color, weight: weight, dashArray: dash, opacity: 0.95 }; };
   };
+  var dark = function (key) {
+    return { color: colors[key], weight: 0.5, fillColor: colors[key], fillOpacity: 0.75 };
+  };
   var overlays = {
     aoi: L.geoJSON(data.aoi, { style: { color: colors.aoi, weight: 3, fillOpacity: 0.08 } }),
     buildings: L.geoJSON(data.buildings, {
@@ -335,6 +363,10 @@ _LEAFLET_JS = """
                                      fillOpacity: 0.75 }; },
       onEachFeature: function (f, l) { l.bindTooltip("building " + f.properties.height + " m"); }
     }),
+    dark_beside_walls: L.geoJSON(data.dark_beside_walls, { style: dark("dark_beside_walls") }),
+    dark_unreachable_pockets: L.geoJSON(data.dark_unreachable_pockets,
+                                        { style: dark("dark_unreachable_pockets") }),
+    dark_slivers: L.geoJSON(data.dark_slivers, { style: dark("dark_slivers") }),
     inclusions: L.geoJSON(data.inclusions, { style: { color: colors.inclusion, weight: 1.5,
                                                       dashArray: "2 4", fill: false } }),
     exclusions: L.geoJSON(data.exclusions, { style: { color: colors.exclusion, weight: 2,
@@ -432,6 +464,7 @@ def render_html(layers: PreviewLayers) -> str:
         "aoi": f"background:{COLORS['aoi_fill']};border:2px solid {COLORS['aoi']}",
         "buildings": f"background:linear-gradient(90deg,{COLORS['building_low']},"
         f"{COLORS['building_high']})",
+        **{f"dark_{r}": f"background:{COLORS[f'dark_{r}']}" for r in DARK_REASONS},
         "inclusions": f"border:0;border-top:2px dotted {COLORS['inclusion']}",
         "exclusions": f"background:{COLORS['exclusion']}55;border-color:{COLORS['exclusion']}",
         "connections": f"border:0;border-top:2px dashed {COLORS['connection']}",
@@ -443,7 +476,10 @@ def render_html(layers: PreviewLayers) -> str:
         "shots": f"border-radius:50%;width:6px;height:6px;background:{COLORS['shot']}",
         "markers": f"background:{COLORS['home']};width:10px",
     }
+    dark_areas = {f"dark_{reason}": f"{area:,.0f} m²" for reason, _, area in layers.dark}
     counts = {
+        **{f"dark_{r}": 0 for r in DARK_REASONS},
+        **{f"dark_{reason}": len(polys) for reason, polys, _ in layers.dark},
         "aoi": len(layers.aoi),
         "buildings": len(layers.buildings),
         "inclusions": len(layers.inclusions),
@@ -460,7 +496,7 @@ def render_html(layers: PreviewLayers) -> str:
     boxes = "\n".join(
         f'<label><input type="checkbox" data-layer="{name}" checked>'
         f'<span class="swatch" style="{legend_style[name]}"></span>{esc(label)} '
-        f"({counts[name]})</label>"
+        f"({esc(dark_areas.get(name, str(counts[name])))})</label>"
         for name, label in reversed(LAYERS)
         if counts[name]
     )

@@ -23,7 +23,7 @@ from shapely.geometry import Point, Polygon
 from ..formats import read_mission
 from ..geodesy import LocalFrame
 from ..inputs import read_obstacles
-from ..metrics import photo_offsets
+from ..metrics import DARK_REASONS, photo_offsets
 from ..mission.flown import flight_pieces
 from ..mission.items import Mission
 from ..mission.summary import KeyFigures, key_figures
@@ -40,7 +40,9 @@ class PreviewLayers:
     """The drawable layers, ENU metres at home; polygons are shapely, paths (n, 3) arrays.
 
     ``climbs`` are the path segments flown above the survey altitude (over buildings, the paper's
-    "top" option, §3.6), drawn over the connections they belong to.
+    "top" option, §3.6), drawn over the connections they belong to. ``dark`` is the ground to
+    image no photo covers, by reason (:data:`mavplan.metrics.DARK_REASONS` order, reasons with
+    none left out): (reason, its polygons, its area in m²).
     """
 
     frame: LocalFrame
@@ -50,6 +52,7 @@ class PreviewLayers:
     buildings: tuple[tuple[Polygon, float], ...] = ()
     exclusions: tuple[Polygon, ...] = ()
     inclusions: tuple[Polygon, ...] = ()
+    dark: tuple[tuple[str, tuple[Polygon, ...], float], ...] = ()
     sweeps: tuple[np.ndarray, ...] = ()
     connections: tuple[np.ndarray, ...] = ()
     climbs: tuple[np.ndarray, ...] = ()
@@ -133,12 +136,15 @@ def mission_layers(
         e, n, _ = frame.to_enu(arr[:, 1], arr[:, 0], 0.0)
         return np.column_stack([e, n, arr[:, 2]])
 
-    def enu_polygon(latlon) -> Polygon | None:
+    def enu_ring(latlon) -> np.ndarray:
         arr = np.asarray(latlon, float).reshape(-1, 2)
-        if len(arr) < 3:
-            return None
         e, n, _ = frame.to_enu(arr[:, 1], arr[:, 0], 0.0)
-        return _valid_polygon(Polygon(np.column_stack([e, n])))
+        return np.column_stack([e, n])
+
+    def enu_polygon(latlon, holes=()) -> Polygon | None:
+        if len(latlon) < 3:
+            return None
+        return _valid_polygon(Polygon(enu_ring(latlon), [enu_ring(h) for h in holes]))
 
     pieces = flight_pieces(mission)
     sweeps = tuple(enu_points(p.points) for p in pieces if p.kind == "sweep")
@@ -183,6 +189,7 @@ def mission_layers(
         aoi=aoi,
         exclusions=tuple(exclusions),
         inclusions=tuple(inclusions),
+        dark=_dark_ground(meta, enu_polygon),
         sweeps=sweeps,
         connections=connections,
         climbs=climbs,
@@ -195,6 +202,29 @@ def mission_layers(
     if obstacles:
         layers = _with_buildings(layers, obstacles)
     return layers
+
+
+def _dark_ground(meta: dict, enu_polygon) -> tuple[tuple[str, tuple[Polygon, ...], float], ...]:
+    """The ``mavplan`` block's dark ground (``dark_ground``: per reason, polygons as [lat, lon]
+    rings, outer first; ``dark_ground_m2``: their areas) in the preview's frame."""
+    shapes, areas = meta.get("dark_ground"), meta.get("dark_ground_m2")
+    if not isinstance(shapes, dict):
+        return ()
+    out = []
+    for reason in DARK_REASONS:
+        polys = []
+        for rings in shapes.get(reason) or ():
+            try:
+                poly = enu_polygon(rings[0], rings[1:])
+            except (IndexError, KeyError, TypeError, ValueError):
+                continue  # an edited or damaged block: draw what can be drawn
+            if poly is not None:
+                polys.append(poly)
+        area = areas.get(reason) if isinstance(areas, dict) else None
+        if polys:
+            out.append((reason, tuple(polys), float(area) if area is not None else
+                        sum(p.area for p in polys)))  # fmt: skip
+    return tuple(out)
 
 
 def _details(mission: Mission, meta: dict) -> tuple[tuple[str, str], ...]:

@@ -13,14 +13,17 @@ from dataclasses import dataclass
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.collections import LineCollection, PolyCollection
+from matplotlib.collections import LineCollection, PathCollection, PolyCollection
 from matplotlib.colors import LinearSegmentedColormap, Normalize
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
+from matplotlib.path import Path
 from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
+from shapely.geometry.polygon import orient
 
 from ..formats.atomic import write_bytes_atomic
+from ..metrics import DARK_REASONS
 from .layers import PreviewLayers
 from .style import COLORS, nice_length
 
@@ -186,6 +189,13 @@ def _scalar_mappable(norm: Normalize):
     return ScalarMappable(norm=norm, cmap=BUILDING_CMAP)
 
 
+def _path(poly) -> Path:
+    """A polygon with its holes as one matplotlib path (holes left unfilled)."""
+    poly = orient(poly, 1.0)  # holes wound against the outer ring: left unfilled
+    return Path.make_compound_path(*[Path(np.asarray(ring.coords)[:, :2], closed=True)
+                                     for ring in (poly.exterior, *poly.interiors)])  # fmt: skip
+
+
 def _rings(polys) -> list[np.ndarray]:
     return [np.asarray(p.exterior.coords)[:, :2] for p in polys if not p.is_empty]
 
@@ -240,6 +250,13 @@ def _draw_layers(ax, layers: PreviewLayers) -> list:
                 label=f"buildings ({len(layers.buildings)}), shade = height",
             )
         )
+    for reason, polys, area in layers.dark:
+        colour = c[f"dark_{reason}"]
+        ax.add_collection(PathCollection([_path(p) for p in polys], facecolors=colour,
+                                         edgecolors=colour, linewidths=0.3, alpha=0.9,
+                                         zorder=1.2))  # fmt: skip
+        handles.append(Patch(facecolor=colour, edgecolor=colour,
+                             label=f"dark ground: {DARK_REASONS[reason]} ({area:,.0f} m²)"))
     if layers.inclusions:
         _lines(ax, handles, _rings(layers.inclusions), "geofence (inclusion)",
                color=c["inclusion"], width=1.0, style=(0, (1, 2)), zorder=2)  # fmt: skip

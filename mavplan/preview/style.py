@@ -20,6 +20,10 @@ COLORS = {
     "end": "#c62828",
     "track": "#d81b60",
     "shot": "#ff8f00",
+    # Dark ground (no photo covers it), one colour per reason (mavplan.metrics.DARK_REASONS).
+    "dark_beside_walls": "#fbc02d",
+    "dark_unreachable_pockets": "#9e9d24",
+    "dark_slivers": "#00acc1",
 }
 
 
