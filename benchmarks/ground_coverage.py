@@ -120,13 +120,13 @@ def real(folder: Path, altitude: float, home: tuple[float, float] | None):
 
 
 def cases(seeds: int, quick: bool) -> list[Case]:
-    sizes = TABLE1_SIZES[:2] if quick else TABLE1_SIZES
+    table1 = TABLE1_SIZES[:2] if quick else TABLE1_SIZES
     scale = 0.4 if quick else 1.0
     out = []
     for density in ("low", "medium", "high"):
-        out.append(Case(f"Table 1 {density} ({len(sizes)} sizes, 60 m)", lambda st, d=density: [
+        out.append(Case(f"Table 1 {density} ({len(table1)} sizes, 60 m)", lambda st, d=density: [
             local(*table1_map(w, h, hmax, d, s), st, PAPER_ALTITUDE_M, s)
-            for w, h, hmax in sizes for s in range(seeds)]))  # fmt: skip
+            for w, h, hmax in table1 for s in range(seeds)]))  # fmt: skip
     out.append(Case(f"Table 3 shapes ({len(SHAPES)}, 60 m)", lambda st: [
         local(*shape_map(shape, s, scale), st, PAPER_ALTITUDE_M, s)
         for shape in SHAPES for s in range(seeds)]))  # fmt: skip
