@@ -604,7 +604,7 @@ def cmd_check(args: argparse.Namespace) -> int:
             "file": args.output, "items": flown.items, "sweeps": flown.sweeps,
             "photos": flown.photos, "path_length_m": round(flown.path_length_m, 1),
             "flight_time_s": round(flown.flight_time_s, 1),
-            "gap_coverage": round(refly.metrics.coverage_ratio or 0.0, 4),
+            "gap_coverage": round(refly.metrics.free_space_coverage or 0.0, 4),
             "areas": len(refly.areas)})  # fmt: skip
     if refly is not None:
         write_mission(args.output, refly.mission)

@@ -261,7 +261,8 @@ def check_flight(
             a = closest_approach(f.track, log.track.time_s, log.track.boot_s, fps, heights)
             if a is not None and (approach is None or a.distance_m < approach.distance_m):
                 approach, which = a, k
-    planned = meta.get("coverage_ratio")
+    # Plans written before ground coverage existed call free-space coverage "coverage_ratio".
+    planned = meta.get("free_space_coverage", meta.get("coverage_ratio"))
     return FlightCheck(
         plan=plan,
         logs=tuple(logs),
