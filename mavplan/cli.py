@@ -152,6 +152,18 @@ def _lat_lon(text: str) -> tuple[float, float]:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``mavplan`` argument parser: one subcommand per task, each defined by its own function.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The parser :func:`main` runs; errors exit with status 2 and one line.
+
+    Examples
+    --------
+    >>> build_parser().parse_args(["info", "out.plan"]).command
+    'info'
+    """
     parser = _Parser(
         prog="mavplan",
         description="Camera survey missions for drones over cities.",
@@ -163,7 +175,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"mavplan {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for add in (_add_plan, _add_info, _add_upload, _add_download, _add_preview, _add_check,
+                _add_cameras):  # fmt: skip
+        add(sub)
+    return parser
 
+
+def _add_plan(sub) -> None:
     p = sub.add_parser(
         "plan",
         help="plan a survey of an area: .plan, .waypoints, .geojson or .kml",
@@ -173,10 +191,20 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=_HelpFormatter,
         add_help=False,
     )
+    _plan_area_options(p)
+    _plan_camera_options(p)
+    _plan_output_options(p)
+    _plan_rare_options(p)
+
+
+def _plan_area_options(p: argparse.ArgumentParser) -> None:
     area = p.add_argument_group("area and obstacles")
     area.add_argument("aoi", metavar="AOI", help="area: .geojson/.json, .kml or QGC .plan")
     area.add_argument("--obstacles", metavar="FILE", help="buildings: GeoJSON polygons with height")
     area.add_argument("--nfz", metavar="FILE", help="no-fly zones: GeoJSON polygons")
+
+
+def _plan_camera_options(p: argparse.ArgumentParser) -> None:
     cam = p.add_argument_group("CAMERA (one of --camera, --footprint, --sensor) and altitude")
     cam.add_argument(
         "--camera", metavar="NAME", help=f"preset: {', '.join(sorted(CAMERA_PRESETS))}"
@@ -205,6 +233,9 @@ def build_parser() -> argparse.ArgumentParser:
            help="(with --sensor)")  # fmt: skip
     _terse(cam, "--focal", type=_number("positive"), metavar="MM", help="(with --sensor)")
     _terse(cam, "--portrait", action="store_true", help="camera long side along the track")
+
+
+def _plan_output_options(p: argparse.ArgumentParser) -> None:
     out = p.add_argument_group("output")
     out.add_argument(
         "-o",
@@ -220,6 +251,9 @@ def build_parser() -> argparse.ArgumentParser:
     out.add_argument("--quiet", action="store_true",
                      help="print nothing on success (no progress either)")  # fmt: skip
     out.add_argument("-h", "--help", action="help", help="show this help and exit")
+
+
+def _plan_rare_options(p: argparse.ArgumentParser) -> None:
     rare = p.add_argument_group("rarely needed [default]")
     _terse(rare, "--vehicle", choices=("multirotor", "fixedwing"), default="multirotor",
            help="vehicle type [multirotor]")  # fmt: skip
@@ -250,6 +284,8 @@ def build_parser() -> argparse.ArgumentParser:
     _terse(rare, "--default-height", type=_number("nonnegative"), metavar="M",
            help="for obstacles without one [error]")  # fmt: skip
 
+
+def _add_info(sub) -> None:
     i = sub.add_parser(
         "info",
         help="summarise a mission file",
@@ -261,6 +297,8 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("file", metavar="FILE", help=".plan or .waypoints")
     i.add_argument("--json", action="store_true", help="machine-readable output")
 
+
+def _add_upload(sub) -> None:
     u = sub.add_parser(
         "upload",
         help="upload a mission file to a vehicle, verified",
@@ -291,6 +329,8 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--quiet", action="store_true",
                    help="print nothing on success (no progress bar either)")  # fmt: skip
 
+
+def _add_download(sub) -> None:
     d = sub.add_parser(
         "download",
         help="download a vehicle's mission, fence and rally points as a .plan",
@@ -305,6 +345,8 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--quiet", action="store_true",
                    help="print nothing on success (no progress bar either)")  # fmt: skip
 
+
+def _add_preview(sub) -> None:
     v = sub.add_parser(
         "preview",
         help="draw a mission file as a PNG picture or an HTML map",
@@ -325,6 +367,8 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--track", metavar="FLIGHT", action="append",
                    help="also draw a flight (.tlog/.bin): track, photo footprints")  # fmt: skip
 
+
+def _add_check(sub) -> None:
     c = sub.add_parser(
         "check",
         help="check a flight's log against its plan: photos, coverage, gaps, clearance",
@@ -348,10 +392,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="REFLY.plan or .waypoints: a mission imaging only the gaps")  # fmt: skip
     c.add_argument("--json", action="store_true", help="machine-readable output")
 
+
+def _add_cameras(sub) -> None:
     sub.add_parser("cameras", help="list camera presets", description="The camera presets "
                    "--camera takes: sensor, image size, focal length and their source.",
                    epilog="example:\n  mavplan cameras", formatter_class=_HelpFormatter)
-    return parser
 
 
 def _imaging(args: argparse.Namespace):

@@ -158,8 +158,19 @@ def decompose(region: BaseGeometry, angle: float) -> Decomposition:
     segs = np.concatenate([np.column_stack([r[:-1], r[1:]]) for r in rings])
     a = _rotate(segs[:, :2], angle)
     b = _rotate(segs[:, 2:], angle)
+    lv = _event_levels(a, b)
+    slab, xb, xt = _slab_crossings(a, b, lv)
+    cell_rows, adjacency = _sweep_slabs(lv, slab, xb, xt)
+    cells = []
+    for rows in cell_rows:
+        slabs = np.asarray(rows, float)
+        cells.append(Cell(_cell_polygon(slabs, angle), slabs))
+    return Decomposition(angle, tuple(cells), tuple(frozenset(s) for s in adjacency))
 
-    # Event heights: vertex heights, those closer than EVENT_EPS_M snapped to one.
+
+def _event_levels(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Event heights: the edges' end heights (rotated frame), those closer than EVENT_EPS_M
+    snapped to one."""
     ys = np.sort(np.concatenate([a[:, 1], b[:, 1]]))
     keep = np.concatenate([[True], np.diff(ys) > 0])
     ys = ys[keep]
@@ -167,7 +178,12 @@ def decompose(region: BaseGeometry, angle: float) -> Decomposition:
     for y in ys[1:]:
         if y - levels[-1] > EVENT_EPS_M:
             levels.append(float(y))
-    lv = np.asarray(levels)
+    return np.asarray(levels)
+
+
+def _slab_crossings(a: np.ndarray, b: np.ndarray, lv: np.ndarray):
+    """Where each slanted edge ``a``-``b`` crosses the slabs between the levels ``lv``: per
+    crossing its slab and its x at the slab's bottom and top, sorted by slab then by x."""
     ia = np.searchsorted(lv, a[:, 1], side="right") - 1
     ib = np.searchsorted(lv, b[:, 1], side="right") - 1
     slanted = ia != ib  # edges parallel to the sweeps never cross a slab
@@ -192,10 +208,13 @@ def decompose(region: BaseGeometry, angle: float) -> Decomposition:
     xb = x0 + (lv[slab] - y0e) * slope
     xt = x0 + (lv[slab + 1] - y0e) * slope
     order = np.lexsort((xb + xt, slab))
-    slab, xb, xt = slab[order], xb[order], xt[order]
-    bounds = np.searchsorted(slab, np.arange(len(lv)))
+    return slab[order], xb[order], xt[order]
 
-    # Sweep the slabs bottom-up; each trapezoid either continues the cell below or opens one.
+
+def _sweep_slabs(lv: np.ndarray, slab: np.ndarray, xb: np.ndarray, xt: np.ndarray):
+    """Sweep the slabs bottom-up; each trapezoid either continues the cell below or opens one.
+    Returns each cell's rows ``(y0, y1, xl0, xr0, xl1, xr1)`` and the cells' adjacency."""
+    bounds = np.searchsorted(slab, np.arange(len(lv)))
     cell_rows: list[list[tuple[float, ...]]] = []
     adjacency: list[set[int]] = []
     prev: list[tuple[float, float, int]] = []  # tops of the slab below: (xl1, xr1, cell)
@@ -225,12 +244,7 @@ def decompose(region: BaseGeometry, angle: float) -> Decomposition:
             cell_rows[cell].append((y0, y1, t[0], t[1], t[2], t[3]))
             cur.append((t[2], t[3], cell))
         prev = cur
-
-    cells = []
-    for rows in cell_rows:
-        slabs = np.asarray(rows, float)
-        cells.append(Cell(_cell_polygon(slabs, angle), slabs))
-    return Decomposition(angle, tuple(cells), tuple(frozenset(s) for s in adjacency))
+    return cell_rows, adjacency
 
 
 def _contacts(tops: list[tuple[float, float]], bottoms: list[tuple[float, float]]):

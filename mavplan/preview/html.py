@@ -154,33 +154,21 @@ def _path_attr(poly) -> str:
                     for r in (poly.exterior, *poly.interiors))  # fmt: skip
 
 
-def svg_drawing(layers: PreviewLayers) -> str:
-    """The offline drawing: every layer as an SVG group ``id="layer-<name>"``, in metres."""
-    minx, miny, maxx, maxy = layers.bounds()
-    dx, dy = maxx - minx, maxy - miny
-    span = max(dx, dy)
+def _group(name: str, attrs: str, body: list[str]) -> list[str]:
+    """One layer as an SVG group ``id="layer-<name>"``."""
+    return [f'<g id="layer-{name}" {attrs}>', *body, "</g>"]
+
+
+def _svg_areas(layers: PreviewLayers) -> list[str]:
+    """The polygon layers under the path: AOI, buildings, dark ground, fence."""
     c = COLORS
     top = max((h for _, h in layers.buildings), default=0.0)
-    out = [
-        f'<svg id="drawing-svg" xmlns="http://www.w3.org/2000/svg" role="img" '
-        f'viewBox="{_fmt(minx)} {_fmt(-maxy)} {_fmt(dx)} {_fmt(dy)}" '
-        f'preserveAspectRatio="xMidYMid meet">',
-        f"<title>{html.escape(layers.title)}: the plan in metres from home, north up</title>",
-        f'<rect x="{_fmt(minx)}" y="{_fmt(-maxy)}" width="{_fmt(dx)}" height="{_fmt(dy)}" '
-        'fill="#fafafa"/>',
-    ]
-
-    def group(name: str, attrs: str, body: list[str]) -> None:
-        out.append(f'<g id="layer-{name}" {attrs}>')
-        out.extend(body)
-        out.append("</g>")
-
-    group(
+    out = _group(
         "aoi",
         f'fill="{c["aoi_fill"]}" stroke="{c["aoi"]}" stroke-width="2.5"',
         [f'<polygon points="{_points_attr(p.exterior.coords)}"/>' for p in layers.aoi],
     )
-    group(
+    out += _group(
         "buildings",
         'stroke="#9e9e9e" stroke-width="0.4"',
         [
@@ -191,28 +179,34 @@ def svg_drawing(layers: PreviewLayers) -> str:
     )
     for reason, polys, _ in layers.dark:
         colour = c[f"dark_{reason}"]
-        group(
+        out += _group(
             f"dark_{reason}",
             f'fill="{colour}" fill-opacity="0.9" fill-rule="evenodd" stroke="none"',
             [f'<path d="{_path_attr(p)}"><title>dark ground: {DARK_REASONS[reason]}</title>'
              "</path>" for p in polys],
         )  # fmt: skip
-    group(
+    out += _group(
         "inclusions",
         f'fill="none" stroke="{c["inclusion"]}" stroke-width="1.2" stroke-dasharray="2 3"',
         [f'<polygon points="{_points_attr(p.exterior.coords)}"/>' for p in layers.inclusions],
     )
-    group(
+    out += _group(
         "exclusions",
         f'fill="{c["exclusion"]}" fill-opacity="0.25" stroke="{c["exclusion"]}" stroke-width="1.5"',
         [f'<polygon points="{_points_attr(p.exterior.coords)}"/>' for p in layers.exclusions],
     )
-    group(
+    return out
+
+
+def _svg_path(layers: PreviewLayers, r: float) -> list[str]:
+    """The planned path (connections, climbs, sweeps, photo centres; ``r`` the dot radius)."""
+    c = COLORS
+    out = _group(
         "connections",
         f'fill="none" stroke="{c["connection"]}" stroke-width="1.5" stroke-dasharray="6 4"',
         [f'<polyline class="connection" points="{_points_attr(p)}"/>' for p in layers.connections],
     )
-    group(
+    out += _group(
         "climbs",
         f'fill="none" stroke="{c["climb"]}" stroke-width="4" stroke-linecap="round"',
         [
@@ -221,7 +215,7 @@ def svg_drawing(layers: PreviewLayers) -> str:
             for p in layers.climbs
         ],
     )
-    group(
+    out += _group(
         "sweeps",
         f'fill="none" stroke="{c["sweep"]}" stroke-width="2"',
         [
@@ -230,27 +224,37 @@ def svg_drawing(layers: PreviewLayers) -> str:
             for i, p in enumerate(layers.sweeps)
         ],
     )
-    r = span / 450
-    group(
+    out += _group(
         "photos",
         f'fill="white" stroke="{c["photo"]}" stroke-width="0.8"',
         [f'<circle cx="{_fmt(e)}" cy="{_fmt(-n)}" r="{_fmt(r)}"/>' for e, n, _ in layers.photos],
     )
-    group(
+    return out
+
+
+def _svg_flight(layers: PreviewLayers, r: float) -> list[str]:
+    """A flight over the plan: real photo footprints, the track, the photos taken."""
+    c = COLORS
+    out = _group(
         "footprints",
         f'fill="{c["shot"]}" fill-opacity="0.15" stroke="{c["shot"]}" stroke-width="0.6"',
         [f'<polygon points="{_points_attr(p.exterior.coords)}"/>' for p in layers.shot_footprints],
     )
-    group(
+    out += _group(
         "track",
         f'fill="none" stroke="{c["track"]}" stroke-width="1.3"',
         [f'<polyline class="track" points="{_points_attr(p)}"/>' for p in layers.flown],
     )
-    group(
+    out += _group(
         "shots",
         f'fill="{c["shot"]}" stroke="none"',
         [f'<circle cx="{_fmt(e)}" cy="{_fmt(-n)}" r="{_fmt(r)}"/>' for e, n, _ in layers.shots],
     )
+    return out
+
+
+def _svg_markers(layers: PreviewLayers, span: float) -> list[str]:
+    """Survey start and end, and home on top."""
     marks = []
     for key, point, label in (
         ("start", layers.start, layers.start_label),
@@ -260,17 +264,23 @@ def svg_drawing(layers: PreviewLayers) -> str:
         if point is not None:
             marks.append(
                 f'<circle cx="{_fmt(point[0])}" cy="{_fmt(-point[1])}" '
-                f'r="{_fmt(span / 110)}" fill="{c[key]}" stroke="white" '
+                f'r="{_fmt(span / 110)}" fill="{COLORS[key]}" stroke="white" '
                 f'stroke-width="1.5"><title>{label}</title></circle>'
             )
-    group("markers", "", marks)
+    return _group("markers", "", marks)
 
-    # Scale bar (bottom left) and north arrow (top right), sized in metres like everything else.
+
+def _svg_furniture(bounds: tuple[float, float, float, float]) -> list[str]:
+    """Scale bar (bottom left) and north arrow (top right), sized in metres like everything
+    else."""
+    minx, miny, maxx, maxy = bounds
+    dx, dy = maxx - minx, maxy - miny
+    span = max(dx, dy)
     length = nice_length(dx)
     x0, y0 = minx + dx * 0.04, -(miny + dy * 0.035)
     label = f"{length / 1000:g} km" if length >= 1000 else f"{length:g} m"
     font = span / 45
-    out.append(
+    scale_bar = (
         f'<g id="scale-bar"><rect x="{_fmt(x0 - font * 0.5)}" y="{_fmt(y0 - font * 1.9)}" '
         f'width="{_fmt(length + font)}" height="{_fmt(font * 2.5)}" fill="white" '
         f'fill-opacity="0.85" stroke="#999"/>'
@@ -280,14 +290,51 @@ def svg_drawing(layers: PreviewLayers) -> str:
         f'text-anchor="middle" font-family="sans-serif">{label}</text></g>'
     )
     nx, ny, h = maxx - dx * 0.05, -(maxy - dy * 0.04), span / 14
-    out.append(
+    north = (
         f'<g id="north-arrow"><path d="M {_fmt(nx)} {_fmt(ny)} l {_fmt(h / 4)} {_fmt(h)} '
         f'l {_fmt(-h / 4)} {_fmt(-h / 4)} l {_fmt(-h / 4)} {_fmt(h / 4)} z" fill="black"/>'
         f'<text x="{_fmt(nx)}" y="{_fmt(ny + h + font * 1.2)}" font-size="{_fmt(font * 1.2)}" '
         f'text-anchor="middle" font-weight="bold" font-family="sans-serif">N</text></g>'
     )
-    out.append("</svg>")
-    return "\n".join(out)
+    return [scale_bar, north]
+
+
+def svg_drawing(layers: PreviewLayers) -> str:
+    """The offline drawing: every layer as an SVG group ``id="layer-<name>"``, in metres.
+
+    Parameters
+    ----------
+    layers : PreviewLayers
+        What to draw, in metres east / north of home.
+
+    Returns
+    -------
+    str
+        One ``<svg>`` element, y flipped (SVG's y grows downwards), north up.
+
+    Examples
+    --------
+    >>> svg_drawing(layers).startswith('<svg id="drawing-svg"')  # doctest: +SKIP
+    True
+    """
+    minx, miny, maxx, maxy = layers.bounds()
+    dx, dy = maxx - minx, maxy - miny
+    span = max(dx, dy)
+    r = span / 450
+    return "\n".join([
+        f'<svg id="drawing-svg" xmlns="http://www.w3.org/2000/svg" role="img" '
+        f'viewBox="{_fmt(minx)} {_fmt(-maxy)} {_fmt(dx)} {_fmt(dy)}" '
+        f'preserveAspectRatio="xMidYMid meet">',
+        f"<title>{html.escape(layers.title)}: the plan in metres from home, north up</title>",
+        f'<rect x="{_fmt(minx)}" y="{_fmt(-maxy)}" width="{_fmt(dx)}" height="{_fmt(dy)}" '
+        'fill="#fafafa"/>',
+        *_svg_areas(layers),
+        *_svg_path(layers, r),
+        *_svg_flight(layers, r),
+        *_svg_markers(layers, span),
+        *_svg_furniture((minx, miny, maxx, maxy)),
+        "</svg>",
+    ])  # fmt: skip
 
 
 _STYLE = """
@@ -456,10 +503,9 @@ def _script_json(data) -> str:
     return json.dumps(data, separators=(",", ":"), allow_nan=False).replace("</", "<\\/")
 
 
-def render_html(layers: PreviewLayers) -> str:
-    """The whole page as text (UTF-8)."""
+def _legend_boxes(layers: PreviewLayers) -> str:
+    """The legend: a check box per non-empty layer, top layer first, with its count or area."""
     esc = html.escape
-    figs = layers.figures
     legend_style = {
         "aoi": f"background:{COLORS['aoi_fill']};border:2px solid {COLORS['aoi']}",
         "buildings": f"background:linear-gradient(90deg,{COLORS['building_low']},"
@@ -493,13 +539,20 @@ def render_html(layers: PreviewLayers) -> str:
         "shots": len(layers.shots),
         "markers": 1 + (layers.start is not None) + (layers.end is not None),
     }
-    boxes = "\n".join(
+    return "\n".join(
         f'<label><input type="checkbox" data-layer="{name}" checked>'
         f'<span class="swatch" style="{legend_style[name]}"></span>{esc(label)} '
         f"({esc(dark_areas.get(name, str(counts[name])))})</label>"
         for name, label in reversed(LAYERS)
         if counts[name]
     )
+
+
+def render_html(layers: PreviewLayers) -> str:
+    """The whole page as text (UTF-8)."""
+    esc = html.escape
+    figs = layers.figures
+    boxes = _legend_boxes(layers)
     details = "\n".join(
         f"<tr><td>{esc(k)}</td><td>{esc(v)}</td></tr>"
         for k, v in (

@@ -70,15 +70,31 @@ def render_png(layers: PreviewLayers) -> tuple[bytes, RenderedPng]:
     ax.set_aspect("equal", adjustable="box")
 
     handles = _draw_layers(ax, layers)
-    norm = _building_norm(layers)
-
     ax.set_xlabel("east of home (m)")
     ax.set_ylabel("north of home (m)")
     ax.grid(True, color="#d0d0d0", linewidth=0.5, zorder=0)
     ax.tick_params(labelsize=8)
     _scale_bar(ax, dx)
     _north_arrow(ax)
+    _title_block(fig, layers, width_in, height_in)
+    _side_panel(fig, canvas, handles, layers, (left + MAP_WIDTH_IN + right_gap) / width_in,
+                (top, bottom, width_in, height_in))  # fmt: skip
+    canvas.draw()
+    box = None
+    if layers.aoi:
+        x0, y0, x1, y1 = layers.aoi[0].bounds
+        (px0, py0), (px1, py1) = ax.transData.transform([(x0, y0), (x1, y1)])
+        h_px = canvas.get_width_height()[1]
+        box = (float(px0), float(h_px - py1), float(px1), float(h_px - py0))
+    buf = io.BytesIO()
+    canvas.print_png(buf)
+    width_px, height_px = canvas.get_width_height()
+    info = RenderedPng(int(width_px), int(height_px), box)
+    return buf.getvalue(), info
 
+
+def _title_block(fig: Figure, layers: PreviewLayers, width_in: float, height_in: float) -> None:
+    """The title and the key numbers above the map."""
     figs = layers.figures
     fig.text(
         0.5 / width_in,
@@ -98,7 +114,14 @@ def render_png(layers: PreviewLayers) -> tuple[bytes, RenderedPng]:
         color="#444444",
     )
 
-    panel_x = (left + MAP_WIDTH_IN + right_gap) / width_in
+
+def _side_panel(fig: Figure, canvas, handles: list, layers: PreviewLayers, panel_x: float,
+                box: tuple[float, float, float, float]) -> None:  # fmt: skip
+    """Right of the map: the legend, the building height bar, the details table and home.
+
+    ``box`` is (top margin, bottom margin, figure width, figure height) in inches."""
+    top, bottom, width_in, height_in = box
+    norm = _building_norm(layers)
     panel_top = 1 - top / height_in
     legend = fig.legend(
         handles=handles,
@@ -155,19 +178,6 @@ def render_png(layers: PreviewLayers) -> tuple[bytes, RenderedPng]:
         va="bottom",
     )
 
-    canvas.draw()
-    box = None
-    if layers.aoi:
-        x0, y0, x1, y1 = layers.aoi[0].bounds
-        (px0, py0), (px1, py1) = ax.transData.transform([(x0, y0), (x1, y1)])
-        h_px = canvas.get_width_height()[1]
-        box = (float(px0), float(h_px - py1), float(px1), float(h_px - py0))
-    buf = io.BytesIO()
-    canvas.print_png(buf)
-    width_px, height_px = canvas.get_width_height()
-    info = RenderedPng(int(width_px), int(height_px), box)
-    return buf.getvalue(), info
-
 
 def write_png(path: str | os.PathLike[str], layers: PreviewLayers) -> RenderedPng:
     """Render and write the PNG atomically (rendered fully in memory first)."""
@@ -222,6 +232,15 @@ def _areas(ax, handles: list, rings, label: str, *, face: str, edge: str, width:
 def _draw_layers(ax, layers: PreviewLayers) -> list:
     """Every layer in drawing order; returns the legend handles."""
     handles: list = []
+    _draw_ground(ax, handles, layers)
+    _draw_path(ax, handles, layers)
+    _draw_flight(ax, handles, layers)
+    _draw_markers(ax, handles, layers)
+    return handles
+
+
+def _draw_ground(ax, handles: list, layers: PreviewLayers) -> None:
+    """The polygons under the path: AOI, buildings, dark ground, fence."""
     c = COLORS
     if layers.aoi:
         ax.add_collection(
@@ -267,6 +286,11 @@ def _draw_layers(ax, layers: PreviewLayers) -> list:
     if layers.aoi:  # its fill is drawn first, under everything
         _areas(ax, handles, _rings(layers.aoi), "area of interest", face="none",
                edge=c["aoi"], width=2.0, zorder=3, legend_face=c["aoi_fill"])  # fmt: skip
+
+
+def _draw_path(ax, handles: list, layers: PreviewLayers) -> None:
+    """The planned path: connections, climbs (labelled with their top), sweeps, photo centres."""
+    c = COLORS
     if layers.connections:
         _lines(ax, handles, [p[:, :2] for p in layers.connections], "connection (camera off)",
                color=c["connection"], width=1.3, style=(0, (4, 2.5)), zorder=4)  # fmt: skip
@@ -318,7 +342,11 @@ def _draw_layers(ax, layers: PreviewLayers) -> list:
                 label=f"photo centres ({len(layers.photos)})",
             )
         )
-    _draw_flight(ax, handles, layers)
+
+
+def _draw_markers(ax, handles: list, layers: PreviewLayers) -> None:
+    """Survey start and end, and home on top."""
+    c = COLORS
     for key, point, marker, label, size in (
         ("start", layers.start, "o", layers.start_label, 9),
         ("end", layers.end, "s", layers.end_label, 8),
@@ -349,7 +377,6 @@ def _draw_layers(ax, layers: PreviewLayers) -> list:
                 label=label,
             )
         )
-    return handles
 
 
 def _draw_flight(ax, handles: list, layers: PreviewLayers) -> None:
