@@ -68,7 +68,7 @@ def local_problem(
     _check_altitude(imaging.altitude, vehicle)
     frame = frame_at_centroid(area.polygon)
     local_area = frame.geometry_to_enu(area.polygon)
-    # One vectorised transform for all footprints (per-geometry calls cost ~1 ms each).
+    # One vectorised transform for all footprints (a call per geometry repeats its set-up).
     footprints = frame.geometry_to_enu(np.array([o.footprint for o in obstacles], dtype=object))
     near = shapely.intersects(footprints, local_area.buffer(NEARBY_OBSTACLE_M)) if obstacles else []
     local_obstacles = tuple(

@@ -25,8 +25,8 @@ from .problem import polygons_of
 XY = tuple[float, float]
 
 # Search window (see connect): first major axis = stretch · |ab| + slack; doubled per try. Most
-# detours of a city survey are a few metres longer than |ab| (1100-sweep city: median 2.5 m, 90 %
-# under 100 m), so a small first window is usually enough; a larger one only costs corners.
+# detours of a city survey are a few metres longer than |ab|, so a small first window is usually
+# enough; a larger one only costs corners.
 WINDOW_STRETCH = 1.5
 WINDOW_SLACK_M = 50.0
 WINDOW_TRIES = 5
@@ -40,10 +40,9 @@ _BOUND_SLACK_M = 1e-6
 # visibility graph precomputed when it has at most this many corners (pairs tested: n²/2).
 GRAPH_MAX_VERTICES = 600
 # A bend of a detour is flown as one corner (see merge_corners) when that adds at most this
-# fraction of D_safe to the route. Measured on Table 1 maps (seed 0; 1000 x 1200 m medium / high,
-# 1500 x 1500 m high): 0.3 D_safe cut mavplan's turns by 37 / 34 / 40 % for +0.6 / +0.9 / +1.3 %
-# length (bcd's by 17 / 21 / 21 %); 0.1-0.15 D_safe cut 30-35 % for +0.3-0.7 %; no limit cut
-# 37 % for +2.6 % on the medium map.
+# fraction of D_safe to the route: most of the turns an unlimited merge takes out, for a fraction
+# of its added length (the trade-off on the Table 1 maps: docs/algorithm.md, "One corner per
+# building corner").
 CORNER_MERGE_FRACTION = 0.3
 
 
@@ -132,7 +131,7 @@ def segments_free(space: FreeSpace, lines: np.ndarray) -> np.ndarray:
     elif len(space.holes) and ok.any():
         candidates = np.flatnonzero(ok)
         # Bounding boxes from the tree, then the exact test with the holes prepared (an STRtree
-        # predicate would prepare the lines instead, which costs ~100x more here).
+        # predicate would prepare the lines instead: many one-use preparations, not a few reused).
         line_idx, hole_idx = space.hole_tree.query(lines[candidates])
         if len(line_idx):
             hit = shapely.intersects(space.holes[hole_idx], lines[candidates][line_idx])
@@ -255,9 +254,8 @@ def connect(
     The search runs first in an elliptical window around a and b: every path from a to b no
     longer than L lies in the ellipse with foci a, b and major axis L, so a shortest path found in
     (free region ∩ a polygon containing that ellipse) that is no longer than L is the shortest in
-    the whole region. The window spares the search the thousands of corners far away (a city of
-    200 blocks: ~2 s → ~30 ms per detour); L doubles until the criterion holds, the whole region
-    being the last resort.
+    the whole region. The window spares the search the thousands of corners far away; L doubles
+    until the criterion holds, the whole region being the last resort.
 
     ``ends_free``: the caller knows both points lie in the region (its endpoint tests are
     skipped; a point outside it would still find no path, as nothing is visible from there).

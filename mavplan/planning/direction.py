@@ -64,7 +64,7 @@ def edge_orientations(geoms: list[BaseGeometry], top: int = 3) -> list[float]:
     each as the direction itself (the perpendicular is added by the caller).
     """
     # Every ring of every polygon part, exterior first, in order: one vectorised pass (a dense
-    # region has hundreds of holes, a ring-by-ring copy cost ~15 ms).
+    # region has hundreds of holes, each a Python-level copy when taken ring by ring).
     segments, _ = ring_segments_of([p for g in geoms for p in polygons_of(g)])
     if len(segments) == 0:
         return []

@@ -72,8 +72,8 @@ def fit_band_sweeps(
 
     centres = first + spacing * np.arange(n_bands)
     strips = shapely.box(minx - 1, centres - spacing / 2, maxx + 1, centres + spacing / 2)
-    # clip_by_rect is a linear pass per band, where a general intersection of a city-sized
-    # polygon with each strip costs ~3 ms; its output may be invalid (it says so), hence make_valid.
+    # clip_by_rect is a linear pass per band, far cheaper than a general intersection of a
+    # city-sized polygon with each strip; its output may be invalid (it says so), hence make_valid.
     pieces_per_band = [_clip(target_r, strip) for strip in strips]
     bands: list[list[tuple[XY, XY]]] = []
     free_lines = LineCutter(flight_r, x_lo, x_hi)
@@ -168,7 +168,7 @@ class EdgeGrid:
 
     Completion scans a line or two through a small window around each of hundreds of uncovered
     pieces. Clipping the region to each window (clip_by_rect, make_valid, the clip's rings) walks
-    every hole of the city each time: ~0.25 ms of a piece's ~0.35 ms on the densest 2 km map.
+    every hole of the city each time, most of a piece's work on a dense map.
     Here a window's edges are a few slices of arrays sorted by cell, and whether the line is
     inside the region is one point-in-polygon test (the region prepared).
     """
@@ -521,8 +521,7 @@ def _uncovered(target: BaseGeometry, strips: np.ndarray) -> BaseGeometry:
 def _uncovered_pieces(pieces: list[Polygon], strips: np.ndarray) -> BaseGeometry:
     """:func:`_uncovered` of the union of ``pieces``, which are disjoint: each piece less the
     strips that meet it (a completion round's strips are short, each meeting a piece or two),
-    instead of one difference of two unions of hundreds of parts (densest 2 km map: ~500
-    pieces and strips, 0.09 -> 0.03 s)."""
+    instead of one difference of two unions of hundreds of parts."""
     parts = np.asarray(pieces, dtype=object)
     if len(strips) == 0 or len(parts) == 0:
         return shapely.GeometryCollection(list(parts))
@@ -599,7 +598,7 @@ def complete_coverage(
         if not grid:  # built before the pieces are shared out: both processes use it
             grid.append(EdgeGrid(flight))
         # Each piece's sweeps depend on the piece alone: many pieces (a dense city's first
-        # round: ~500) are shared between two processes (.workers.parallel_map).
+        # round has hundreds) are shared between two processes (.workers.parallel_map).
         added = [s for found in parallel_map(sweeps_for, pieces, PARALLEL_PIECES) for s in found]
         # Two pieces can call for the same spot, and a piece no sweep can image comes back every
         # round: keep each sweep once.

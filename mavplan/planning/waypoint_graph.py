@@ -346,7 +346,7 @@ def _side_routes(hull: BaseGeometry, a2: XY, b2: XY) -> list[tuple[Option, list[
         return []
     corners = shapely.get_coordinates(hull.exterior)[:-1]
     # The hull of a line through the points is the hull of the points (GEOS takes the unique
-    # coordinates of any geometry), and a line is built ~10x faster than a multipoint.
+    # coordinates of any geometry), and a line is much cheaper to build than a multipoint.
     combined = shapely.convex_hull(shapely.linestrings(np.vstack([corners, [a2, b2]])))
     if not isinstance(combined, Polygon):
         return []
@@ -374,7 +374,7 @@ def _insert_on_ring(ring: list[XY], p: XY) -> int | None:
     on); None when p is not on the ring (inside the hull).
 
     Plain floats: a hull ring has a few dozen vertices, fewer than numpy's per-call overhead
-    pays for (2014 captured side routes: the same indices, 50 -> 33 us per call)."""
+    pays for."""
     try:  # a vertex of the ring (a and b are, where outside the hull and not on an edge)
         return ring.index(p)  # as the nearest-vertex search below would find it: at 0 m
     except ValueError:
@@ -444,9 +444,8 @@ def _around_cluster(ctx: GraphContext, k: int, a: Point3, b: Point3) -> tuple[Po
     path, when it lies in the free space, is the free space's shortest path too: the same length
     as :func:`_visibility_route` finds, from the corners of a few clusters instead of a window
     of the city's. The one-cluster regions are kept, with their tangent visibility graph
-    (:attr:`.connect.FreeSpace.tangent_graph`): clusters are met again and again (densest 2 km
-    map: 390 such connections around 70 clusters), and a query then tests visibility from its
-    two ends only (path search 1.19 -> 0.82 s there, the same paths).
+    (:attr:`.connect.FreeSpace.tangent_graph`): on a dense map the same clusters are met by
+    connection after connection, and a query then tests visibility from its two ends only.
     """
     around = [k]
     for _ in range(_AROUND_TRIES):
@@ -504,14 +503,12 @@ def prepare_cluster_spaces(
     until ``done()`` (checked before each). Returns how many were built.
 
     A connection is searched around a cluster when that cluster alone blocks it and it has no
-    side route, i.e. when an end lies deep in the cluster's hull: on the 5 densest 2 km maps the
-    clusters with such ends were exactly the ones searched around (68-71 of 166-192; counting
-    all ends within half a metre of a cluster ranked 5-8 needed ones below the top 70 and built
-    all ~190, ~0.33 s of work beside the visiting sequence's, which it slowed by ~15 %).
-    For the time the visiting sequence is computed in another process: built here, they are
-    inherited by both path-search processes instead of being built by each as it meets them
-    (path search 1.05 -> 0.84 s when introduced). The same spaces as built on demand, so the
-    same paths."""
+    side route, i.e. when an end lies deep in the cluster's hull: those clusters are the ones
+    searched around (a looser test, every end within half a metre of a cluster, ranks needed
+    clusters low and builds nearly all of them, competing with the visiting sequence for the
+    cores). For the time the visiting sequence is computed in another process: built here, they
+    are inherited by both path-search processes instead of being built by each as it meets
+    them. The same spaces as built on demand, so the same paths."""
     if len(ctx.clusters) == 0 or len(points) == 0:
         return 0
     missing = [k for k in range(len(ctx.clusters)) if k not in ctx.cores]

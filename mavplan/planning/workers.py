@@ -70,8 +70,8 @@ def parallel_map(
 
     The two processes claim ``chunk`` consecutive items at a time until none are left: a
     process whose items turn out cheaper takes more of them, so neither waits long for the
-    other (a fixed every-other-chunk split left the densest 2 km map's parent 0.05-0.09 s
-    behind its child in each shared stage). Which process computes an item does not change
+    other (as with a fixed every-other-chunk split, where one process's items can all be the
+    dear ones). Which process computes an item does not change
     its result."""
     n = len(items)
     if not _may_fork() or n < max(2, min_items):  # a bad MAVPLAN_WORKERS raises either way
@@ -230,15 +230,13 @@ def collector_paused() -> Iterator[None]:
     planners' entry points), then back as it was.
 
     Planning allocates millions of short-lived points, tuples and arrays and almost no reference
-    cycles (a whole densest 2 km plan leaves ~300 objects in cycles; the same peak memory either
-    way, 67 MB there and 179 MB at 5 x 5 km), yet the collector walks every live container
+    cycles (a whole plan of a dense city leaves a few hundred objects in cycles), yet the
+    collector walks every live container
     each time its allocation counters trip, and in a forked child (:func:`in_background`) that
     walk writes to every inherited object, copying pages the child would otherwise share with
-    this process (the effect gc.freeze's documentation describes).
-    Measured on the 5 densest 2 km maps (median of 5 per run, 13 alternating pairs of runs):
-    ratios 0.86-1.11, mean 0.98: within the host's noise, and the same peak memory.
-    Reference counting still frees all that is not in a cycle; the few cycles left are
-    collected once the collector is back."""
+    this process (the effect gc.freeze's documentation describes). Its effect on planning time
+    is within noise. Reference counting still frees all that is not in a cycle; the few cycles
+    left are collected once the collector is back."""
     was_enabled = gc.isenabled()
     gc.disable()
     try:
