@@ -167,3 +167,74 @@ def test_planning_imports_no_mavlink_files_or_vehicle(name: str) -> None:
         if target == banned or target.startswith(banned + ".")
     )
     assert bad == [], f"{name} imports {bad}"
+
+
+MAX_FUNCTION_LINES = 100
+MAX_MODULE_LINES = 1000
+# Known offenders, split on the branch that redesigns the sequence stage (issue 18: "one ant
+# colony", "none over 100 lines, a file well under 1,000"); the lead deletes each entry when that
+# branch lands (test_known_offenders_still_offend then asks for it). Nothing is to be added here.
+KNOWN_LONG_FUNCTIONS: frozenset[str] = frozenset({
+    "mavplan.planning.sequence._run_sparse_colony",  # issue 18
+})  # fmt: skip
+KNOWN_LONG_MODULES: frozenset[str] = frozenset({
+    "mavplan.planning.sequence",  # issue 18
+})  # fmt: skip
+
+
+def function_lengths(path: Path, name: str) -> dict[str, int]:
+    """``module.qualified.function`` → its lines, decorators and docstring included."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    found: dict[str, int] = {}
+
+    def visit(node: ast.AST, prefix: str) -> None:
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                qualified = f"{prefix}.{child.name}"
+                if not isinstance(child, ast.ClassDef):
+                    first = min([child.lineno, *(d.lineno for d in child.decorator_list)])
+                    found[qualified] = (child.end_lineno or child.lineno) - first + 1
+                visit(child, qualified)
+
+    visit(tree, name)
+    return found
+
+
+def test_function_lengths_are_counted_with_decorators_and_nesting(tmp_path: Path) -> None:
+    src = tmp_path / "m.py"
+    src.write_text("@dec\ndef f():\n    def g():\n        pass\n    return g\n\n"
+                   "class C:\n    def h(self):\n        pass\n")  # fmt: skip
+    assert function_lengths(src, "m") == {"m.f": 5, "m.f.g": 2, "m.C.h": 2}
+
+
+def test_no_function_over_100_lines() -> None:
+    long = {
+        f: n
+        for name, path in modules().items()
+        for f, n in function_lengths(path, name).items()
+        if n > MAX_FUNCTION_LINES and f not in KNOWN_LONG_FUNCTIONS
+    }
+    assert long == {}, f"functions over {MAX_FUNCTION_LINES} lines: {long}"
+
+
+def test_no_module_over_1000_lines() -> None:
+    long = {
+        name: n
+        for name, path in modules().items()
+        if (n := len(path.read_text(encoding="utf-8").splitlines())) > MAX_MODULE_LINES
+        and name not in KNOWN_LONG_MODULES
+    }
+    assert long == {}, f"modules over {MAX_MODULE_LINES} lines: {long}"
+
+
+def test_known_offenders_still_offend() -> None:
+    """An allowlist entry whose offender has been split is deleted, not kept as a loophole."""
+    lengths = {f: n for name, path in modules().items()
+               for f, n in function_lengths(path, name).items()}  # fmt: skip
+    fixed = sorted(f for f in KNOWN_LONG_FUNCTIONS if lengths.get(f, 0) <= MAX_FUNCTION_LINES)
+    fixed += sorted(
+        m for m in KNOWN_LONG_MODULES
+        if m not in modules()
+        or len(modules()[m].read_text(encoding="utf-8").splitlines()) <= MAX_MODULE_LINES
+    )  # fmt: skip
+    assert fixed == [], f"delete from the allowlists in {Path(__file__).name}: {fixed}"
