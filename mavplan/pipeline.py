@@ -98,11 +98,13 @@ def plan_survey(
     seed: int = 0,
     end_action: EndAction = "rtl",
     progress: Progress | None = None,
+    progress_after_s: float = STAGE_PROGRESS_AFTER_S,
 ) -> Survey:
     """Plan ``area`` and build its mission. ``progress(stage, done, total)`` (e.g. a
-    :class:`~mavplan.progress.TextProgress`) hears of the stages that run longer than a second
-    (:class:`StageProgress`): the planner is one stage, its inner steps report nothing."""
-    stages = StageProgress(progress, total=4)
+    :class:`~mavplan.progress.TextProgress`) hears of the stages that run longer than
+    ``progress_after_s`` (:class:`StageProgress`): the planner is one stage, its inner steps
+    report nothing."""
+    stages = StageProgress(progress, total=4, after_s=progress_after_s)
     t0 = time.perf_counter()
     with stages("reading inputs"):
         frame, problem = local_problem(area, obstacles, imaging, vehicle, home, seed)

@@ -345,20 +345,36 @@ class _Terminal(io.StringIO):
         return True
 
 
-def test_plan_shows_stage_progress_on_a_terminal_only(tmp_path, monkeypatch, capsys) -> None:
-    import mavplan.pipeline
+def test_plan_shows_progress_on_a_terminal_only(tmp_path, monkeypatch, capsys) -> None:
+    from mavplan.progress import TextProgress, terminal_progress
 
-    monkeypatch.setattr(mavplan.pipeline, "STAGE_PROGRESS_AFTER_S", 0.0)  # every stage is "long"
     args = ["plan", *CONCAVE, "-o", str(tmp_path / "u.plan")]
     assert main(args) == 0
     assert capsys.readouterr().err == ""  # stderr is not a terminal here
-    for quiet, expect in (([], True), (["--quiet"], False)):
-        monkeypatch.setattr(sys, "stderr", _Terminal())
-        assert main([*args, *quiet]) == 0
-        err = sys.stderr.getvalue()
-        monkeypatch.undo()
-        assert ("planning (mavplan) [" in err and err.endswith("4/4 100%\n")) is expect, err
-        assert expect or err == ""
+    monkeypatch.setattr(sys, "stderr", _Terminal())
+    assert main([*args, "--quiet"]) == 0
+    assert sys.stderr.getvalue() == ""  # --quiet: not even on a terminal
+    assert isinstance(terminal_progress(False, _Terminal()), TextProgress)
+    assert terminal_progress(True, _Terminal()) is None
+    assert terminal_progress(False, io.StringIO()) is None
+
+
+def test_plan_survey_draws_the_stages_longer_than_the_threshold() -> None:
+    from mavplan.camera import footprint_imaging
+    from mavplan.inputs import read_area
+    from mavplan.model import Vehicle
+    from mavplan.pipeline import plan_survey
+    from mavplan.progress import TextProgress
+
+    area = read_area(MISSIONS / "concave/aoi.geojson")
+    imaging = footprint_imaging(40, 30, 60, 0, 0)
+    for after_s, drawn in ((0.0, True), (60.0, False)):  # every stage "long", then none
+        terminal = _Terminal()
+        plan_survey(area, [], imaging, Vehicle(), progress=TextProgress(terminal),
+                    progress_after_s=after_s)  # fmt: skip
+        err = terminal.getvalue()
+        assert ("planning (mavplan) [" in err and err.endswith("4/4 100%\n")) is drawn, err
+        assert drawn or err == ""
 
 
 def test_only_stages_longer_than_the_threshold_are_drawn() -> None:
