@@ -36,6 +36,9 @@ _TOLERANCE_M = 1e-6
 # A windowed search ignores nodes whose A* estimate exceeds the window's reach by more than this:
 # a route that long would be rejected anyway (floating-point sums differ by far less).
 _BOUND_SLACK_M = 1e-6
+# A space queried again and again (one cluster's, see connect's ``reused``) gets its whole tangent
+# visibility graph precomputed when it has at most this many corners (pairs tested: n²/2).
+GRAPH_MAX_VERTICES = 600
 # A bend of a detour is flown as one corner (see merge_corners) when that adds at most this
 # fraction of D_safe to the route: most of the turns an unlimited merge takes out, for a fraction
 # of its added length (the trade-off on the Table 1 maps: docs/algorithm.md, "One corner per
@@ -62,6 +65,41 @@ class FreeSpace:
     # along a line that touches the boundary there (see _tangent); NaN where a point is a vertex
     # of several rings (no filter).
     neighbours: np.ndarray = field(default_factory=lambda: np.empty((0, 2, 2)))
+    _visibility: dict = field(default_factory=dict, compare=False, repr=False)
+
+    @cached_property
+    def ring_edges(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each vertex's two ring edges as vectors from it, (n, 2, 2), and their lengths (n, 2):
+        what :func:`_taut` looks at (NaN where a point is a vertex of several rings)."""
+        edges = self.neighbours - self.vertices[:, None, :]
+        return edges, np.hypot(edges[:, :, 0], edges[:, :, 1])
+
+    @cached_property
+    def tangent_graph(self) -> list[list[tuple[int, float]]]:
+        """The tangent visibility graph over :attr:`vertices`: every pair that sees the other and
+        whose line touches the boundary at both ends without cutting into it (see
+        :func:`_taut`). Row v lists (2 + w, |vw|) per neighbour w, ascending: the node numbers
+        of a search, where a and b are nodes 0 and 1. Computed on first use, in one vectorised
+        pass over the n²/2 pairs; lists, because a search walks a handful of neighbours per
+        node, fewer than numpy's per-call overhead pays for."""
+        n = len(self.vertices)
+        i, j = np.triu_indices(n, 1)
+        d = self.vertices[j] - self.vertices[i]
+        dist = np.hypot(d[:, 0], d[:, 1])
+        edges, lengths = self.ring_edges
+        keep = _taut_pairs(d, dist, edges[i], lengths[i], edges[j], lengths[j])
+        i, j, dist = i[keep], j[keep], dist[keep]
+        if len(i):
+            ends = np.stack([self.vertices[i], self.vertices[j]], axis=1)
+            seen = segments_free(self, shapely.linestrings(ends))
+            i, j, dist = i[seen], j[seen], dist[seen]
+        rows = np.concatenate([i, j])
+        cols = np.concatenate([j, i])
+        lens = np.concatenate([dist, dist])
+        order = np.lexsort((cols, rows))
+        pairs = list(zip((cols[order] + 2).tolist(), lens[order].tolist()))
+        starts = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n))]).tolist()
+        return [pairs[starts[v] : starts[v + 1]] for v in range(n)]
 
     @cached_property
     def tolerant(self) -> BaseGeometry:
@@ -159,7 +197,7 @@ def _taut(
     each of its segments touches the boundary at both ends (the tangent visibility graph): a
     segment that crosses the boundary's corner at v would have to turn back into the obstacle
     to bend there. Skipping the other segments leaves every shortest path in the graph and
-    spares their visibility tests (most pairs of a large cluster's corners).
+    spares their visibility tests (a 7900-corner cluster: from hours of tests to seconds).
     The side of a neighbour w of v is the sign of d × (w − u) = d × (w − v). NaN edges (no
     ring known) pass.
     """
@@ -202,12 +240,16 @@ def connect(
     b: XY,
     window: bool = True,
     bound: float = math.inf,
+    reused: bool = False,
     ends_free: bool = False,
 ) -> list[XY]:
     """Shortest polyline from ``a`` to ``b`` inside the free region, endpoints included.
 
     ``window=False`` searches the whole region at once: the choice for a small region. ``bound``
     (the length of some path known to be free) lets that search skip corners farther than it.
+    ``reused`` (with ``window=False``: a space kept and queried again, such as one cluster's)
+    searches the space's precomputed :attr:`FreeSpace.tangent_graph` when it has at most
+    :data:`GRAPH_MAX_VERTICES` corners: a query then tests visibility from a and b only.
 
     The search runs first in an elliptical window around a and b: every path from a to b no
     longer than L lies in the ellipse with foci a, b and major axis L, so a shortest path found in
@@ -229,12 +271,19 @@ def connect(
                 "D_safe zone or outside the flight area; move home or reduce --dsafe"
             )
     if not window:
+        graph = reused and len(space.vertices) <= GRAPH_MAX_VERTICES
+
+        def search(limit: float = math.inf) -> list[XY]:
+            if graph:
+                return _search_graph(space, a, b, bound=limit, a_sees_b=False)
+            return _search(space, a, b, lazy=True, bound=limit)
+
         if math.isfinite(bound):
             try:
-                return _search(space, a, b, bound=bound + _BOUND_SLACK_M)
+                return search(bound + _BOUND_SLACK_M)
             except PlanningError:
                 pass  # the bound was not a free path's length after all: search unbounded
-        return _search(space, a, b)
+        return search()
     reach = WINDOW_STRETCH * math.dist(a, b) + WINDOW_SLACK_M
     for _ in range(WINDOW_TRIES):
         window = ellipse_cover(a, b, reach)
@@ -243,7 +292,7 @@ def connect(
         near = shapely.clip_by_rect(space.region, *window.bounds)
         local = free_space(shapely.make_valid(near).intersection(window))
         try:
-            found = _search(local, a, b, bound=reach + _BOUND_SLACK_M)
+            found = _search(local, a, b, lazy=True, bound=reach + _BOUND_SLACK_M)
         except PlanningError:
             found = None
         if found is not None and _length(found) <= reach:
@@ -364,16 +413,17 @@ def _length(route: list[XY]) -> float:
     return float(sum(math.dist(p, q) for p, q in zip(route, route[1:])))
 
 
-def _search(space: FreeSpace, a: XY, b: XY, bound: float = math.inf) -> list[XY]:
-    """A* over the reflex vertices of ``space`` from ``a`` to ``b`` (both known to be free).
+def _search(
+    space: FreeSpace, a: XY, b: XY, lazy: bool = False, bound: float = math.inf
+) -> list[XY]:
+    """A* over the reflex vertices of ``space`` (both endpoints known to be free).
 
-    Expanding u relaxes the nodes it could improve (open, reached more cheaply through u, with
-    an estimate g + h within ``bound``) along a taut line (:func:`_taut`) that it sees: the
-    visibility test, the dear part, runs for those candidates only, in one vectorised call.
-    Nodes whose estimate exceeds ``bound`` would be popped after the goal whenever the shortest
-    path is no longer than ``bound``, so that path is returned unchanged; when it is longer the
-    search raises :class:`PlanningError` (no path within the bound). Nodes are relaxed in index
-    order (a, b, then the vertices), which settles ties.
+    ``lazy`` (for a throw-away space): test visibility only towards the nodes an expansion could
+    improve (open, and reached more cheaply through u), instead of all vertices for the cache of a
+    space queried again; the nodes relaxed, and so the path, are the same. With ``bound`` too,
+    nodes whose estimate g + h exceeds it are not relaxed: they would be popped after the goal
+    whenever the shortest path is no longer than ``bound``, so that path is returned unchanged,
+    and when it is longer the search raises :class:`PlanningError` (no path within the bound).
     """
     nodes = np.vstack([np.asarray([a, b], float), space.vertices])
     around = np.concatenate([np.full((2, 2, 2), np.nan), space.neighbours])
@@ -382,9 +432,85 @@ def _search(space: FreeSpace, a: XY, b: XY, bound: float = math.inf) -> list[XY]
     edges = around - nodes[:, None, :]  # ring edges as vectors from each vertex
     lengths = np.hypot(edges[:, :, 0], edges[:, :, 1])
     goal = nodes[1]
-    h = np.hypot(nodes[:, 0] - goal[0], nodes[:, 1] - goal[1])
+    dist_to_goal = np.hypot(nodes[:, 0] - goal[0], nodes[:, 1] - goal[1])
     best = np.full(len(nodes), math.inf)
     closed = np.zeros(len(nodes), bool)
+
+    def relax(u: int) -> list[tuple[int, float]]:
+        steps = np.hypot(nodes[:, 0] - nodes[u, 0], nodes[:, 1] - nodes[u, 1])
+        candidate = best[u] + steps
+        if lazy:
+            improve = np.flatnonzero(
+                ~closed & (candidate < best - 1e-9) & (candidate + dist_to_goal <= bound)
+            )
+            if len(improve):
+                improve = improve[_taut(nodes[improve] - nodes[u], steps[improve],
+                                        edges[improve], lengths[improve], edges[u], lengths[u])]
+            if len(improve):
+                improve = improve[_visible_mask(space, nodes[u], nodes[improve])]
+        else:
+            visible = _visible_from(space, nodes, u)
+            improve = np.flatnonzero(visible & ~closed & (candidate < best - 1e-9))
+            if len(improve):
+                improve = improve[_taut(nodes[improve] - nodes[u], steps[improve],
+                                        edges[improve], lengths[improve], edges[u], lengths[u])]
+        return [(int(v), candidate[v]) for v in improve]
+
+    return _astar(a, b, nodes, dist_to_goal, best, closed, relax)
+
+
+def _search_graph(
+    space: FreeSpace, a: XY, b: XY, bound: float = math.inf, a_sees_b: bool | None = None
+) -> list[XY]:
+    """:func:`_search` (lazy) over the space's precomputed :attr:`FreeSpace.tangent_graph`: the
+    same nodes relaxed in the same order, so the same path, with visibility tested from a and b
+    only (``a_sees_b``: whether a sees b, if the caller has tested it)."""
+    nodes = np.vstack([np.asarray([a, b], float), space.vertices])
+    edges, ring_lengths = space.ring_edges
+    n = len(space.vertices)
+    # Segments from a to each vertex and from each vertex to b: visible, and taut at the vertex
+    # (a and b are not on a ring, so nothing to test at their end).
+    ends = {}
+    for end in (0, 1):
+        d = space.vertices - nodes[end] if end == 0 else nodes[1] - space.vertices
+        dist = np.hypot(d[:, 0], d[:, 1])
+        ok = ~_cuts(d[:, None, 0] * edges[:, :, 1] - d[:, None, 1] * edges[:, :, 0],
+                    1e-9 * dist[:, None] * ring_lengths)  # fmt: skip
+        rows = np.flatnonzero(ok)
+        ok[rows] = _visible_mask(space, nodes[end], space.vertices[rows])
+        ends[end] = (ok, dist)
+    rows = space.tangent_graph
+    sees_b = ends[1][0].tolist()
+    to_b = ends[1][1].tolist()
+    from_a = [(int(v) + 2, float(ends[0][1][v])) for v in np.flatnonzero(ends[0][0])]
+    if is_free(space, a, b) if a_sees_b is None else a_sees_b:
+        from_a.insert(0, (1, float(np.hypot(*(nodes[1] - nodes[0])))))
+    # np.hypot as in _search, whose sums and so ties this search repeats bit for bit.
+    h = np.hypot(*(nodes - nodes[1]).T).tolist()
+    best = [math.inf] * (n + 2)
+    closed = [False] * (n + 2)
+
+    def relax(u: int):
+        if u == 0:
+            out = from_a
+        else:  # b first, as the all-nodes search takes them in index order
+            out = rows[u - 2]
+            if sees_b[u - 2]:
+                out = [(1, to_b[u - 2]), *out]
+        here = best[u]
+        for v, step in out:
+            c = here + step
+            if not closed[v] and c < best[v] - 1e-9 and c + h[v] <= bound:
+                yield v, c
+
+    return _astar(a, b, nodes, h, best, closed, relax)
+
+
+def _astar(a: XY, b: XY, nodes: np.ndarray, h, best, closed, relax) -> list[XY]:
+    """The A* loop of both searches, from node 0 (a) to node 1 (b) of ``nodes``: ``h`` the
+    estimates, ``best`` and ``closed`` the caller's tables (numpy arrays for the vectorised
+    search, lists for the graph search), ``relax(u)`` the (node, cost) pairs an expansion of u
+    improves, read lazily (each is recorded before the next is asked for)."""
     parent = np.full(len(nodes), -1)
     best[0] = 0.0
     heap = [(h[0], 0)]
@@ -395,18 +521,10 @@ def _search(space: FreeSpace, a: XY, b: XY, bound: float = math.inf) -> list[XY]
         if u == 1:
             return _unwind(nodes, parent)
         closed[u] = True
-        steps = np.hypot(nodes[:, 0] - nodes[u, 0], nodes[:, 1] - nodes[u, 1])
-        candidate = best[u] + steps
-        improve = np.flatnonzero(~closed & (candidate < best - 1e-9) & (candidate + h <= bound))
-        if len(improve):
-            improve = improve[_taut(nodes[improve] - nodes[u], steps[improve],
-                                    edges[improve], lengths[improve], edges[u], lengths[u])]
-        if len(improve):
-            improve = improve[_visible_mask(space, nodes[u], nodes[improve])]
-        best[improve] = candidate[improve]
-        parent[improve] = u
-        for v in improve.tolist():
-            heapq.heappush(heap, (candidate[v] + h[v], v))
+        for v, c in relax(u):
+            best[v] = c
+            parent[v] = u
+            heapq.heappush(heap, (c + h[v], v))
     raise _no_path(a, b)
 
 
@@ -415,6 +533,24 @@ def _no_path(a: XY, b: XY) -> PlanningError:
         f"no collision-free connection from ({a[0]:.1f}, {a[1]:.1f}) to ({b[0]:.1f}, {b[1]:.1f}) m:"
         " the free space is split by obstacles; enlarge the area or reduce --dsafe"
     )
+
+
+def _visible_from(space: FreeSpace, nodes: np.ndarray, u: int) -> np.ndarray:
+    """Boolean mask of nodes visible from node ``u`` (vertex rows are cached across queries)."""
+    key = tuple(nodes[u])
+    n_vertices = len(space.vertices)
+    cached = space._visibility.get(key) if u >= 2 else None
+    if cached is None:
+        targets = nodes[2:]
+        cached = _visible_mask(space, nodes[u], targets)
+        if u >= 2:
+            space._visibility[key] = cached
+    ends = _visible_mask(space, nodes[u], nodes[:2])
+    mask = np.empty(len(nodes), bool)
+    mask[:2] = ends
+    mask[2:] = cached[:n_vertices]
+    mask[u] = False
+    return mask
 
 
 def _visible_mask(space: FreeSpace, origin: np.ndarray, targets: np.ndarray) -> np.ndarray:

@@ -49,6 +49,7 @@ from ..errors import PlanningError
 from ..model import Leg, Point3, Sweep
 from .clearance import ObstacleSet, altitude_clear, is_clear, segments_clear
 from .connect import (
+    GRAPH_MAX_VERTICES,
     FreeSpace,
     connect,
     free_space,
@@ -463,7 +464,8 @@ def _around_cluster(ctx: GraphContext, k: int, a: Point3, b: Point3) -> tuple[Po
         try:
             # No endpoint tests: the region contains the free space, where a and b are (from
             # a point in an obstacle, nothing is visible: no path, as with the tests).
-            route = connect(space, a[:2], b[:2], window=False, bound=bound, ends_free=True)
+            route = connect(space, a[:2], b[:2], window=False, bound=bound, reused=True,
+                            ends_free=True)  # fmt: skip
         except PlanningError:
             return None
         points = _lift(route, a[2], b[2])
@@ -521,7 +523,9 @@ def prepare_cluster_spaces(
             break
         if k in ctx.cluster_spaces:
             continue
-        _cluster_space(ctx, k)
+        space = _cluster_space(ctx, k)
+        if len(space.vertices) <= GRAPH_MAX_VERTICES:
+            space.tangent_graph  # noqa: B018 - computed now, cached on the space
         built += 1
     return built
 
