@@ -591,7 +591,9 @@ def test_is_clear_agrees_with_path_violations_near_obstacles():
 
 
 def test_windowed_visibility_search_matches_the_unbounded_one():
-    """The bounded, lazy A* of a connect window returns the unbounded search's path."""
+    """The bounded A* of a connect window returns the whole region's shortest path; so do a
+    search given a bound, right or wrong (a wrong one: searched again without it), and a reused
+    space's precomputed tangent graph."""
     from mavplan.planning import connect as C
 
     blocks = [
@@ -599,18 +601,19 @@ def test_windowed_visibility_search_matches_the_unbounded_one():
     ]
     region = box(0, 0, 600, 400).difference(shapely.union_all(blocks))
     a, b = (20.0, 200.0), (580.0, 180.0)
-    exact = C._search(C.free_space(region), a, b)
-    length = C._length(exact)
-    assert C._search(C.free_space(region), a, b, lazy=True, bound=length + 1e-6) == exact
-    assert C._search(C.free_space(region), a, b, lazy=True) == exact
-    with pytest.raises(PlanningError):
-        C._search(C.free_space(region), a, b, lazy=True, bound=length - 1.0)
-    assert C.connect(C.free_space(region), a, b) == exact
-    # A reused space's precomputed tangent graph: the same path, bounded or not.
+    space = C.free_space(region)
+    exact = C.connect(space, a, b, window=False)
+    length = LineString(exact).length
+    assert len(exact) > 2 and length > math.dist(a, b) + 1.0  # a detour round the blocks
+    assert C.connect(space, a, b) == exact
+    for bound in (length, length + 50.0, length - 1.0):
+        assert C.connect(space, a, b, window=False, bound=bound) == exact
     reused = C.free_space(region)
     for _ in range(2):
         assert C.connect(reused, a, b, window=False, reused=True) == exact
         assert C.connect(reused, a, b, window=False, bound=length, reused=True) == exact
+    with pytest.raises(PlanningError, match="no collision-free connection"):
+        C.connect(C.free_space(box(0, 0, 600, 400).difference(box(290, -1, 310, 401))), a, b)
 
 
 @settings(max_examples=25, deadline=None)
@@ -636,23 +639,24 @@ def test_tangent_filter_keeps_the_shortest_path(seed, n):
         blocks.append(affinity.rotate(shape, rng.uniform(0, 90)))
     region = box(0, 0, 600, 400).difference(shapely.union_all(blocks).buffer(3, quad_segs=2))
     space = C.free_space(region)
-    unfiltered = replace(space, neighbours=np.full_like(space.neighbours, np.nan), _visibility={})
+    unfiltered = replace(space, neighbours=np.full_like(space.neighbours, np.nan))
     for _ in range(4):
         a, b = (tuple(rng.uniform((0, 0), (600, 400))) for _ in range(2))
         if not (C.is_free(space, a, a) and C.is_free(space, b, b)):
             continue
         try:
-            every = C._length(C._search(unfiltered, a, b, lazy=True))
+            every = LineString(C.connect(unfiltered, a, b, window=False)).length
         except PlanningError:
             with pytest.raises(PlanningError):
-                C._search(space, a, b, lazy=True)
+                C.connect(space, a, b, window=False)
             with pytest.raises(PlanningError):
-                C._search_graph(space, a, b)
+                C.connect(space, a, b, window=False, reused=True)
             continue
-        lazy = C._search(space, a, b, lazy=True)
-        assert C._length(lazy) == pytest.approx(every, abs=1e-6)
-        assert C._length(C._search(space, a, b)) == pytest.approx(every, abs=1e-6)
-        assert C._search_graph(space, a, b) == lazy  # precomputed graph: the very same path
+        whole = C.connect(space, a, b, window=False)
+        assert LineString(whole).length == pytest.approx(every, abs=1e-6)
+        assert LineString(C.connect(space, a, b)).length == pytest.approx(every, abs=1e-6)
+        # precomputed graph: the very same path
+        assert C.connect(space, a, b, window=False, reused=True) == whole
 
 
 def test_a_path_through_a_building_never_becomes_a_plan():

@@ -65,7 +65,6 @@ class FreeSpace:
     # along a line that touches the boundary there (see _tangent); NaN where a point is a vertex
     # of several rings (no filter).
     neighbours: np.ndarray = field(default_factory=lambda: np.empty((0, 2, 2)))
-    _visibility: dict = field(default_factory=dict, compare=False, repr=False)
 
     @cached_property
     def ring_edges(self) -> tuple[np.ndarray, np.ndarray]:
@@ -197,7 +196,7 @@ def _taut(
     each of its segments touches the boundary at both ends (the tangent visibility graph): a
     segment that crosses the boundary's corner at v would have to turn back into the obstacle
     to bend there. Skipping the other segments leaves every shortest path in the graph and
-    spares their visibility tests (a 7900-corner cluster: from hours of tests to seconds).
+    spares their visibility tests (most pairs of a large cluster's corners).
     The side of a neighbour w of v is the sign of d × (w − u) = d × (w − v). NaN edges (no
     ring known) pass.
     """
@@ -276,7 +275,7 @@ def connect(
         def search(limit: float = math.inf) -> list[XY]:
             if graph:
                 return _search_graph(space, a, b, bound=limit, a_sees_b=False)
-            return _search(space, a, b, lazy=True, bound=limit)
+            return _search(space, a, b, bound=limit)
 
         if math.isfinite(bound):
             try:
@@ -292,7 +291,7 @@ def connect(
         near = shapely.clip_by_rect(space.region, *window.bounds)
         local = free_space(shapely.make_valid(near).intersection(window))
         try:
-            found = _search(local, a, b, lazy=True, bound=reach + _BOUND_SLACK_M)
+            found = _search(local, a, b, bound=reach + _BOUND_SLACK_M)
         except PlanningError:
             found = None
         if found is not None and _length(found) <= reach:
@@ -413,17 +412,15 @@ def _length(route: list[XY]) -> float:
     return float(sum(math.dist(p, q) for p, q in zip(route, route[1:])))
 
 
-def _search(
-    space: FreeSpace, a: XY, b: XY, lazy: bool = False, bound: float = math.inf
-) -> list[XY]:
+def _search(space: FreeSpace, a: XY, b: XY, bound: float = math.inf) -> list[XY]:
     """A* over the reflex vertices of ``space`` (both endpoints known to be free).
 
-    ``lazy`` (for a throw-away space): test visibility only towards the nodes an expansion could
-    improve (open, and reached more cheaply through u), instead of all vertices for the cache of a
-    space queried again; the nodes relaxed, and so the path, are the same. With ``bound`` too,
-    nodes whose estimate g + h exceeds it are not relaxed: they would be popped after the goal
-    whenever the shortest path is no longer than ``bound``, so that path is returned unchanged,
-    and when it is longer the search raises :class:`PlanningError` (no path within the bound).
+    Expanding u relaxes the nodes it could improve (open, reached more cheaply through u) along
+    a taut line (:func:`_taut`) that it sees: visibility, the dear test, is asked for those
+    candidates only. With ``bound``, nodes whose estimate g + h exceeds it are not relaxed: they
+    would be popped after the goal whenever the shortest path is no longer than ``bound``, so
+    that path is returned unchanged, and when it is longer the search raises
+    :class:`PlanningError` (no path within the bound).
     """
     nodes = np.vstack([np.asarray([a, b], float), space.vertices])
     around = np.concatenate([np.full((2, 2, 2), np.nan), space.neighbours])
@@ -439,21 +436,14 @@ def _search(
     def relax(u: int) -> list[tuple[int, float]]:
         steps = np.hypot(nodes[:, 0] - nodes[u, 0], nodes[:, 1] - nodes[u, 1])
         candidate = best[u] + steps
-        if lazy:
-            improve = np.flatnonzero(
-                ~closed & (candidate < best - 1e-9) & (candidate + dist_to_goal <= bound)
-            )
-            if len(improve):
-                improve = improve[_taut(nodes[improve] - nodes[u], steps[improve],
-                                        edges[improve], lengths[improve], edges[u], lengths[u])]
-            if len(improve):
-                improve = improve[_visible_mask(space, nodes[u], nodes[improve])]
-        else:
-            visible = _visible_from(space, nodes, u)
-            improve = np.flatnonzero(visible & ~closed & (candidate < best - 1e-9))
-            if len(improve):
-                improve = improve[_taut(nodes[improve] - nodes[u], steps[improve],
-                                        edges[improve], lengths[improve], edges[u], lengths[u])]
+        improve = np.flatnonzero(
+            ~closed & (candidate < best - 1e-9) & (candidate + dist_to_goal <= bound)
+        )
+        if len(improve):
+            improve = improve[_taut(nodes[improve] - nodes[u], steps[improve],
+                                    edges[improve], lengths[improve], edges[u], lengths[u])]
+        if len(improve):
+            improve = improve[_visible_mask(space, nodes[u], nodes[improve])]
         return [(int(v), candidate[v]) for v in improve]
 
     return _astar(a, b, nodes, dist_to_goal, best, closed, relax)
@@ -462,7 +452,7 @@ def _search(
 def _search_graph(
     space: FreeSpace, a: XY, b: XY, bound: float = math.inf, a_sees_b: bool | None = None
 ) -> list[XY]:
-    """:func:`_search` (lazy) over the space's precomputed :attr:`FreeSpace.tangent_graph`: the
+    """:func:`_search` over the space's precomputed :attr:`FreeSpace.tangent_graph`: the
     same nodes relaxed in the same order, so the same path, with visibility tested from a and b
     only (``a_sees_b``: whether a sees b, if the caller has tested it)."""
     nodes = np.vstack([np.asarray([a, b], float), space.vertices])
@@ -533,24 +523,6 @@ def _no_path(a: XY, b: XY) -> PlanningError:
         f"no collision-free connection from ({a[0]:.1f}, {a[1]:.1f}) to ({b[0]:.1f}, {b[1]:.1f}) m:"
         " the free space is split by obstacles; enlarge the area or reduce --dsafe"
     )
-
-
-def _visible_from(space: FreeSpace, nodes: np.ndarray, u: int) -> np.ndarray:
-    """Boolean mask of nodes visible from node ``u`` (vertex rows are cached across queries)."""
-    key = tuple(nodes[u])
-    n_vertices = len(space.vertices)
-    cached = space._visibility.get(key) if u >= 2 else None
-    if cached is None:
-        targets = nodes[2:]
-        cached = _visible_mask(space, nodes[u], targets)
-        if u >= 2:
-            space._visibility[key] = cached
-    ends = _visible_mask(space, nodes[u], nodes[:2])
-    mask = np.empty(len(nodes), bool)
-    mask[:2] = ends
-    mask[2:] = cached[:n_vertices]
-    mask[u] = False
-    return mask
 
 
 def _visible_mask(space: FreeSpace, origin: np.ndarray, targets: np.ndarray) -> np.ndarray:
