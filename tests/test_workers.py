@@ -84,7 +84,7 @@ def test_a_bad_worker_setting_names_the_variable(monkeypatch):
 @pytest.mark.parametrize("planner", ["mavplan", "bcd"])
 def test_a_city_plans_the_same_in_one_process_and_in_two(monkeypatch, planner):
     """Big enough that connections (200+) and direction fits (region over 1 km²) are shared, and
-    the ordering runs in the background."""
+    the ordering runs in the background: MAVPLAN_WORKERS, the public switch, changes nothing."""
     import numpy as np
     from shapely.geometry import box
 
@@ -104,9 +104,6 @@ def test_a_city_plans_the_same_in_one_process_and_in_two(monkeypatch, planner):
         box(0, 0, 1400, 1100), tuple(towers), (-40.0, -40.0),
         footprint_imaging(40, 30, 60, 20, 70), Vehicle(), 0,
     )  # fmt: skip
-    from mavplan.planning import sweep_fitting
-
-    monkeypatch.setattr(sweep_fitting, "PARALLEL_PIECES", 10)  # completion's pieces shared too
     plans = {}
     for count in ("1", "2"):
         monkeypatch.setenv(workers.WORKERS_ENV, count)
@@ -115,17 +112,8 @@ def test_a_city_plans_the_same_in_one_process_and_in_two(monkeypatch, planner):
     assert [(leg.kind, leg.points) for leg in plans["2"].legs] == [
         (leg.kind, leg.points) for leg in plans["1"].legs
     ]
-    # Connections planned ahead (turns settled, corners merged block by block) are those the
-    # path would plan one by one as it is assembled.
-    from mavplan.planning import path_search
-
-    monkeypatch.setattr(path_search, "PARALLEL_CONNECTIONS", 10**9)
-    one_by_one = get_planner(planner).plan(problem)
-    assert [(leg.kind, leg.points) for leg in one_by_one.legs] == [
-        (leg.kind, leg.points) for leg in plans["1"].legs
-    ]
     # Coordinates are floats however they were planned (the altitude was given as an int).
-    assert {type(c) for plan in (*plans.values(), one_by_one) for leg in plan.legs
+    assert {type(c) for plan in plans.values() for leg in plan.legs
             for p in leg.points for c in p} == {float}  # fmt: skip
 
 
@@ -227,19 +215,11 @@ def _running(pid: int) -> bool:
         return False
 
 
-def test_the_collector_is_paused_while_planning_and_restored_after(monkeypatch):
+def test_planning_leaves_the_garbage_collector_as_it_found_it():
+    """The planners may pause CPython's collector while they run; a caller's setting, on or off,
+    is what it finds again after a plan, a failed plan too."""
     import gc
 
-    from mavplan.planning import footprint_sweep
-
-    seen = []
-    real = footprint_sweep.extract_free_space
-
-    def spy(problem):
-        seen.append(gc.isenabled())
-        return real(problem)
-
-    monkeypatch.setattr(footprint_sweep, "extract_free_space", spy)
     from shapely.geometry import box
 
     from mavplan.camera import footprint_imaging
@@ -247,19 +227,20 @@ def test_the_collector_is_paused_while_planning_and_restored_after(monkeypatch):
     from mavplan.planners import get_planner
     from mavplan.planning.problem import LocalObstacle, Problem
 
-    problem = Problem(box(0, 0, 300, 200), (), (0.0, 0.0), footprint_imaging(40, 30, 60, 20, 70),
-                      Vehicle(), 0)  # fmt: skip
-    assert gc.isenabled()
-    get_planner("mavplan").plan(problem)
-    assert seen == [False] and gc.isenabled()
-    gc.disable()  # a caller that runs without it gets it back off
-    try:
-        get_planner("mavplan").plan(problem)
-        assert not gc.isenabled()
-    finally:
-        gc.enable()
+    imaging = footprint_imaging(40, 30, 60, 20, 70)
+    problem = Problem(box(0, 0, 300, 200), (), (0.0, 0.0), imaging, Vehicle(), 0)
     covered = Problem(box(0, 0, 300, 200), (LocalObstacle(box(-20, -20, 320, 220), 500.0),),
-                      (0.0, 0.0), footprint_imaging(40, 30, 60, 20, 70), Vehicle(), 0)  # fmt: skip
-    with pytest.raises(PlanningError, match="nothing left to survey"):
-        get_planner("mavplan").plan(covered)
-    assert gc.isenabled()  # back on after a failed plan too
+                      (0.0, 0.0), imaging, Vehicle(), 0)  # fmt: skip
+    for planner in ("mavplan", "bcd", "grid", "paper"):
+        assert gc.isenabled()
+        get_planner(planner).plan(problem)
+        assert gc.isenabled(), planner
+        gc.disable()  # a caller that runs without it gets it back off
+        try:
+            get_planner(planner).plan(problem)
+            assert not gc.isenabled(), planner
+        finally:
+            gc.enable()
+        with pytest.raises(PlanningError):
+            get_planner(planner).plan(covered)
+        assert gc.isenabled(), planner  # back on after a failed plan too

@@ -49,7 +49,6 @@ from ..planning.path_search import (
 )
 from ..planning.problem import Problem, polygons_of
 from ..planning.sweep_fitting import MIN_SWEEP_M, LineCutter, complete_coverage, sweep_key
-from ..planning.workers import collector_paused
 
 XY = tuple[float, float]
 Segment = tuple[XY, XY]
@@ -456,7 +455,6 @@ class BcdPlanner:
         return plan_bcd(problem, complete=self.complete)
 
 
-@collector_paused()
 def plan_bcd(problem: Problem, complete: bool = False) -> Plan:
     """The BCD baseline's plan for ``problem`` (see the module docstring)."""
     timings, lap = stage_clock()

@@ -22,7 +22,6 @@ from ..planning.path_search import assemble_plan, build_path, edge_reach, stage_
 from ..planning.problem import Problem
 from ..planning.sequence import serpentine
 from ..planning.sweep_fitting import fit_band_sweeps
-from ..planning.workers import collector_paused
 
 XY = tuple[float, float]
 
@@ -36,7 +35,6 @@ class GridPlanner:
         return plan_grid(problem)
 
 
-@collector_paused()
 def plan_grid(problem: Problem) -> Plan:
     timings, lap = stage_clock()
     fs = extract_free_space(problem)

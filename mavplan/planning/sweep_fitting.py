@@ -25,7 +25,6 @@ from shapely.geometry.base import BaseGeometry
 from shapely.ops import nearest_points
 
 from .problem import polygons_of
-from .workers import parallel_map
 
 XY = tuple[float, float]
 Interval = tuple[float, float]
@@ -33,8 +32,6 @@ Interval = tuple[float, float]
 
 # Shortest sweep: even a sliver gets a real segment (a direction for its photo footprints).
 MIN_SWEEP_M = 1.0
-# Uncovered pieces from which completion shares them between two processes.
-PARALLEL_PIECES = 200
 
 
 def fit_band_sweeps(
@@ -568,7 +565,7 @@ def complete_coverage(
     extra: list[tuple[XY, XY]] = []
     turnable: list[bool] = []  # per sweep of extra
     seen = {sweep_key(s) for s in sweeps}
-    inner: list[BaseGeometry] = []  # the flight space shrunk for spot sweeps, once per process
+    inner: list[BaseGeometry] = []  # the flight space shrunk for spot sweeps, when first needed
 
     def sweeps_for(piece: Polygon) -> list[tuple[XY, XY]]:
         angle, width = _long_axis(piece)
@@ -595,11 +592,9 @@ def complete_coverage(
         pieces = _thick_pieces(rest, 0.5)
         if not pieces:
             break
-        if not grid:  # built before the pieces are shared out: both processes use it
+        if not grid:
             grid.append(EdgeGrid(flight))
-        # Each piece's sweeps depend on the piece alone: many pieces (a dense city's first
-        # round has hundreds) are shared between two processes (.workers.parallel_map).
-        added = [s for found in parallel_map(sweeps_for, pieces, PARALLEL_PIECES) for s in found]
+        added = [s for piece in pieces for s in sweeps_for(piece)]
         # Two pieces can call for the same spot, and a piece no sweep can image comes back every
         # round: keep each sweep once.
         unique = []
