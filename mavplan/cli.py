@@ -133,6 +133,23 @@ def _number(kind: str):
     return parse
 
 
+def _percent(text: str) -> float:
+    value = _number("any")(text)
+    if not 0 <= value < 100:
+        raise argparse.ArgumentTypeError(f"must be in [0, 100), got {text}")
+    return value
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a whole number") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive whole number, got {text}")
+    return value
+
+
 def _lat_lon(text: str) -> tuple[float, float]:
     parts = text.replace(" ", "").split(",")
     try:
@@ -251,6 +268,13 @@ def _plan_output_options(p: argparse.ArgumentParser) -> None:
     out.add_argument("--quiet", action="store_true",
                      help="print nothing on success (no progress either)")  # fmt: skip
     out.add_argument("-h", "--help", action="help", help="show this help and exit")
+    bat = p.add_argument_group("sorties: a survey too long for one battery or autopilot, "
+                               "cut into OUT-1 … OUT-k")  # fmt: skip
+    _terse(bat, "--endurance", type=_number("positive"), metavar="MIN",
+           help="flight time per battery")  # fmt: skip
+    _terse(bat, "--reserve", type=_percent, default=20.0, metavar="PCT",
+           help="of it kept [20]")  # fmt: skip
+    _terse(bat, "--max-items", type=_count, metavar="N", help="mission items per file")
 
 
 def _plan_rare_options(p: argparse.ArgumentParser) -> None:
@@ -468,6 +492,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
         preview_kind(args.preview)  # a bad name fails before planning, not after
     imaging = _imaging(args)
+    limits = _sortie_limits(args, kind)
     speed = args.speed or DEFAULT_SPEED[args.vehicle]
     turn = args.turn_radius if args.turn_radius is not None else DEFAULT_TURN_RADIUS[args.vehicle]
     vehicle = Vehicle(
@@ -493,6 +518,15 @@ def cmd_plan(args: argparse.Namespace) -> int:
             end_action=args.end,
             progress=bar,
         )
+        if limits.limited:
+            from .pipeline import survey_sorties
+
+            with StageProgress(bar, total=1)("sorties"):
+                sorties = survey_sorties(survey, limits, home_alt_amsl=args.home_alt,
+                                         end_action=args.end)  # fmt: skip
+            if len(sorties) > 1:
+                _write_sorties(args, kind, survey, sorties, obstacles, bar)
+                return 0
         if kind == ".geojson":
             write_geojson(args.output, survey.plan, survey.frame)
         else:
@@ -530,6 +564,75 @@ def cmd_plan(args: argparse.Namespace) -> int:
             f"planned in {sum(survey.plan.timings.values()):.2f} s"
         )
     return 0
+
+
+def _sortie_limits(args: argparse.Namespace, kind: str):
+    """The sortie limits of ``plan``'s options (none without --endurance or --max-items)."""
+    from .mission.sorties import SortieLimits, check_limits
+
+    home = int(kind == ".waypoints" or args.firmware == "ardupilot")  # a home item counts
+    limits = SortieLimits(args.endurance * 60 if args.endurance else None, args.reserve / 100,
+                          args.max_items, home)  # fmt: skip
+    check_limits(limits)
+    return limits
+
+
+def sortie_paths(output: str, count: int) -> list[str]:
+    """``OUT-1.plan`` … ``OUT-k.plan`` for ``-o OUT.plan`` (any suffix)."""
+    path = Path(output)
+    return [str(path.with_name(f"{path.stem}-{k}{path.suffix}")) for k in range(1, count + 1)]
+
+
+def _write_sorties(args, kind, survey, sorties, obstacles, bar) -> None:
+    """Write the sorties' files (all or none), their previews, and a line per sortie."""
+    from .formats import write_mission
+    from .formats.atomic import write_all_atomic
+    from .formats.geojson_out import write_geojson
+    from .mission.summary import summarize
+    from .pipeline import StageProgress
+
+    if args.upload:
+        raise InputError(f"the survey needs {len(sorties)} sorties and --upload takes one "
+                         "mission; leave out --upload and upload each file before its flight "
+                         "with 'mavplan upload FILE --connect URL'")  # fmt: skip
+    paths = sortie_paths(args.output, len(sorties))
+
+    def writer(sortie):
+        if kind == ".geojson":
+            return lambda p: write_geojson(p, sortie.plan, survey.frame)
+        return lambda p: write_mission(p, sortie.mission)
+
+    write_all_atomic([(p, writer(s)) for p, s in zip(paths, sorties)])
+    if args.preview:
+        from .preview import write_preview
+        from .preview.layers import mission_layers
+
+        for path, picture, sortie in zip(paths, sortie_paths(args.preview, len(sorties)),
+                                         sorties):  # fmt: skip
+            with StageProgress(bar, total=1)("drawing preview"):
+                write_preview(picture, mission_layers(sortie.mission, obstacles=obstacles,
+                                                      title=Path(path).name))  # fmt: skip
+    if bar:
+        bar.close()
+    if args.quiet:
+        return
+    for k, (path, sortie) in enumerate(zip(paths, sorties), start=1):
+        f = summarize(sortie.mission)
+        print(f"{path}: sortie {k}/{len(sorties)}: {f.items} items, {f.sweeps} sweeps, "
+              f"{f.path_length_m / 1000:.2f} km, {f.photos} photos, "
+              f"~{f.flight_time_s / 60:.1f} min")
+    m = survey.metrics
+    limit = []
+    if args.endurance:
+        limit.append(f"{args.endurance * (1 - args.reserve / 100):.1f} min ({args.endurance:g} "
+                     f"min less {args.reserve:g} % reserve)")  # fmt: skip
+    if args.max_items:
+        limit.append(f"{args.max_items} items")
+    total = sum(s.flight_time_s for s in sorties) / 60
+    print(f"{len(sorties)} sorties, ~{total:.1f} min in all, each within {' and '.join(limit)}; "
+          f"ground coverage {m.ground.ground_coverage:.3f} (attainable {m.ground.attainable:.3f})"
+          f", free-space coverage {m.free_space_coverage:.3f}, "
+          f"planned in {sum(survey.plan.timings.values()):.2f} s")
 
 
 def cmd_info(args: argparse.Namespace) -> int:

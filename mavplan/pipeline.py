@@ -24,6 +24,7 @@ from .geodesy import LocalFrame, frame_at_centroid
 from .metrics import DARK_REASONS, PlanMetrics, plan_metrics
 from .mission.builder import EndAction, build_mission
 from .mission.items import Mission
+from .mission.sorties import Sortie, SortieLimits, plan_sorties
 from .model import Area, Obstacle, Plan, Vehicle
 from .planners import get_planner
 from .planning.direction import minimum_width_direction, widths_for_directions
@@ -128,6 +129,32 @@ def plan_survey(
         )
     mission = replace(mission, metadata=survey_metadata(problem, plan, metrics, area, frame))
     return Survey(frame, problem, plan, mission, metrics)
+
+
+# The figures of a survey's block that describe the whole survey, not one of its sorties.
+WHOLE_SURVEY_KEYS = ("sweeps", "photos", "free_space_coverage", "turns", "path_overlap_m",
+                     "planned_path_length_m", "ground_coverage", "attainable", "ground_m2",
+                     "dark_ground_m2", "dark_ground")  # fmt: skip
+
+
+def survey_sorties(
+    survey: Survey,
+    limits: SortieLimits,
+    *,
+    home_alt_amsl: float = 0.0,
+    end_action: EndAction = "rtl",
+) -> list[Sortie]:
+    """``survey`` cut into sorties within ``limits``
+    (:func:`mavplan.mission.sorties.plan_sorties`); one sortie, the survey's own mission, when
+    it fits. Each sortie's ``mavplan`` block is the survey's, with ``sortie`` [k, of n] and
+    without the figures of the whole survey (coverage, photos, dark ground)."""
+    sorties = plan_sorties(survey.problem, survey.plan, survey.frame, survey.mission, limits,
+                           home_alt_amsl=home_alt_amsl, end_action=end_action)  # fmt: skip
+    if len(sorties) == 1:
+        return [replace(sorties[0], mission=survey.mission)]
+    base = {k: v for k, v in survey.mission.metadata.items() if k not in WHOLE_SURVEY_KEYS}
+    return [replace(s, mission=replace(s.mission, metadata={**base, "sortie": [k, len(sorties)]}))
+            for k, s in enumerate(sorties, start=1)]  # fmt: skip
 
 
 class StageProgress:

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 import tempfile
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 # The process umask, read once at import (reading it means setting it, which is not thread-safe,
@@ -57,3 +59,50 @@ def _fsync_directory(directory: Path) -> None:
         os.fsync(dir_fd)
     finally:
         os.close(dir_fd)
+
+
+def write_all_atomic(
+    outputs: Sequence[tuple[str | os.PathLike[str], Callable[[Path], None]]],
+) -> None:
+    """Write several files so that all of them appear, or none.
+
+    Each ``(path, write)`` pair's ``write`` is called with a path of the same name in a
+    temporary directory beside the targets; once every one has succeeded, the files are moved
+    into place. On any exception nothing new is left behind (files already moved are removed)
+    and the exception is re-raised.
+
+    Parameters
+    ----------
+    outputs : the target paths, each with the function that writes its file.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> d = Path(tempfile.mkdtemp())
+    >>> write_all_atomic([(d / n, lambda p: p.write_text("x")) for n in ("a-1.plan", "a-2.plan")])
+    >>> sorted(p.name for p in d.iterdir())
+    ['a-1.plan', 'a-2.plan']
+    """
+    targets = [Path(path) for path, _ in outputs]
+    if not targets:
+        return
+    parents = {t.resolve().parent for t in targets}
+    staging = Path(tempfile.mkdtemp(prefix=".mavplan-", dir=targets[0].resolve().parent))
+    moved: list[Path] = []
+    try:
+        staged = []
+        for target, (_, write) in zip(targets, outputs):
+            write(staging / target.name)
+            staged.append((staging / target.name, target))
+        for source, target in staged:
+            os.replace(source, target)
+            moved.append(target)
+    except BaseException:
+        for target in moved:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(target)
+        raise
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    for parent in parents:
+        _fsync_directory(parent)

@@ -143,6 +143,8 @@ def info_table(mission: Mission, file: str = "") -> str:
     groups: list[tuple[str, list[tuple[str, str | None]]]] = [
         ("mission", [
             ("file", file or None),
+            ("sortie", f"{meta['sortie'][0]} of {meta['sortie'][1]}"
+             if isinstance(meta.get("sortie"), list) and len(meta["sortie"]) == 2 else None),
             ("firmware", s.firmware),
             ("mission items", str(s.items)),
             ("waypoints", str(s.waypoints)),
