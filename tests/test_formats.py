@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 from examples import SAMPLES
+from qgc_rules import assert_qgc_plan
 
 from mavplan.errors import InputError
 from mavplan.formats import read_mission, write_mission
@@ -235,13 +236,11 @@ def test_read_plan_polygons() -> None:
 
 
 def test_dumps_plan_follows_qgc_rules() -> None:
-    plan = json.loads(dumps_plan(sample_mission()))
-    assert (plan["fileType"], plan["version"], plan["groundStation"]) == ("Plan", 1, "mavplan")
+    plan = assert_qgc_plan(dumps_plan(sample_mission()), sample_mission())
     m = plan["mission"]
     assert (m["version"], m["firmwareType"], m["vehicleType"]) == (2, 12, 2)
     assert (m["cruiseSpeed"], m["hoverSpeed"], m["globalPlanAltitudeMode"]) == (12.5, 4, 1)
     assert m["plannedHomePosition"] == [47.397742, 8.545594, 488.123]
-    assert plan["geoFence"]["version"] == 2 and plan["rallyPoints"]["version"] == 2
     assert plan["geoFence"]["polygons"][1] == {
         "version": 1,
         "inclusion": False,
@@ -251,16 +250,6 @@ def test_dumps_plan_follows_qgc_rules() -> None:
         {"version": 1, "inclusion": False, "circle": {"center": [47.3978, 8.5457], "radius": 25}}
     ]
     assert plan["rallyPoints"]["points"] == [[47.3981, 8.5452, 20]]
-    alt_keys = {"AltitudeMode", "Altitude", "AMSLAltAboveTerrain"}
-    for seq, (item, src) in enumerate(zip(m["items"], sample_mission().items), start=1):
-        assert item["type"] == "SimpleItem" and item["doJumpId"] == seq
-        assert len(item["params"]) == 7
-        if src.is_positional and src.frame == 3:
-            assert item["AltitudeMode"] == 1
-            assert item["Altitude"] == item["AMSLAltAboveTerrain"] == item["params"][6]
-            assert isinstance(item["AMSLAltAboveTerrain"], (int, float))
-        else:
-            assert not alt_keys & item.keys()
     assert m["items"][0]["params"] == [0, 0, 0, None, 47.397742, 8.545594, 30]
     assert m["items"][4]["params"][4:6] == [47.39812346, -8.12345679]  # 8 decimals
     assert m["items"][8]["params"][4:] == [None, None, None]
