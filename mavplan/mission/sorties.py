@@ -745,7 +745,8 @@ def _no_fit(table: RouteTable, ends: Ends, fixed: Fixed, limits: SortieLimits) -
         return InputError(
             f"--endurance {end:g} min leaves {limits.usable_s / 60:.1f} min per sortie with the "
             f"{limits.reserve * 100:g} % reserve, but the flight from home to the farthest part "
-            f"of the survey and back takes {need:.1f} min; raise --endurance to at least "
+            f"of the survey and back takes {math.ceil(need * 10) / 10:.1f} min; raise --endurance "
+            f"to at least "
             f"{math.ceil(10 * need / (1 - limits.reserve)) / 10:g} min or lower --reserve")
     need_n = int(items.max())
     home = " and the home item" if limits.home_items else ""
