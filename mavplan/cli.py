@@ -271,9 +271,9 @@ def _plan_output_options(p: argparse.ArgumentParser) -> None:
     bat = p.add_argument_group("sorties: a survey too long for one battery or autopilot, "
                                "cut into OUT-1 … OUT-k")  # fmt: skip
     _terse(bat, "--endurance", type=_number("positive"), metavar="MIN",
-           help="flight time per battery")  # fmt: skip
+           help="flight time per battery, minutes")  # fmt: skip
     _terse(bat, "--reserve", type=_percent, default=20.0, metavar="PCT",
-           help="of it kept [20]")  # fmt: skip
+           help="% of it kept back [20]")  # fmt: skip
     _terse(bat, "--max-items", type=_count, metavar="N", help="mission items per file")
 
 
