@@ -259,22 +259,19 @@ def _plan_output_options(p: argparse.ArgumentParser) -> None:
         "--output",
         required=True,
         metavar="OUT",
-        help="OUT.plan, OUT.waypoints, OUT.geojson or OUT.kml (Google Earth)",
+        help="OUT.plan, .waypoints, .geojson or .kml (Google Earth)",
     )
     out.add_argument("--preview", metavar="PNG_OR_HTML",
                      help="also draw the plan: PREVIEW.png or MAP.html")  # fmt: skip
     out.add_argument("--upload", metavar="URL",
-                     help="also upload the mission to the vehicle at URL, verified")  # fmt: skip
+                     help="also upload the mission to URL, verified")  # fmt: skip
     out.add_argument("--quiet", action="store_true",
                      help="print nothing on success (no progress either)")  # fmt: skip
-    out.add_argument("-h", "--help", action="help", help="show this help and exit")
-    bat = p.add_argument_group("sorties: a survey too long for one battery or autopilot, "
-                               "cut into OUT-1 … OUT-k")  # fmt: skip
-    _terse(bat, "--endurance", type=_number("positive"), metavar="MIN",
-           help="flight time per battery, minutes")  # fmt: skip
-    _terse(bat, "--reserve", type=_percent, default=20.0, metavar="PCT",
-           help="% of it kept back [20]")  # fmt: skip
-    _terse(bat, "--max-items", type=_count, metavar="N", help="mission items per file")
+    _terse(out, "-h", "--help", action="help", help="this help")
+    # A survey too long for one battery or autopilot: sorties written as OUT-1 … OUT-k.
+    _terse(out, "--endurance", type=_number("positive"), metavar="MIN",
+           help="per battery: sorties")  # fmt: skip
+    _terse(out, "--max-items", type=_count, metavar="N", help="per sortie")
 
 
 def _plan_rare_options(p: argparse.ArgumentParser) -> None:
@@ -307,6 +304,8 @@ def _plan_rare_options(p: argparse.ArgumentParser) -> None:
            help="obstacle height property [height]")  # fmt: skip
     _terse(rare, "--default-height", type=_number("nonnegative"), metavar="M",
            help="for obstacles without one [error]")  # fmt: skip
+    _terse(rare, "--reserve", type=_percent, default=20.0, metavar="PCT",
+           help="of --endurance [20]")  # fmt: skip
 
 
 def _add_info(sub) -> None:
