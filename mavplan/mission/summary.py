@@ -107,7 +107,14 @@ def summarize(mission: Mission) -> MissionSummary:
     )
 
 
+# Points closer than this are one: a waypoint at home and the RTL that follows it differ by the
+# rounding of the home position (8 decimals, ~1 mm), and that millimetre would count as a turn.
+SAME_POINT_M = 0.01
+
+
 def _append(points: list, cumulative: list, p: tuple[float, float, float]) -> None:
+    if math.dist(points[-1], p) < SAME_POINT_M:
+        return
     cumulative.append(cumulative[-1] + math.dist(points[-1], p))
     points.append(p)
 
