@@ -267,11 +267,12 @@ def _plan_output_options(p: argparse.ArgumentParser) -> None:
                      help="also upload the mission to URL, verified")  # fmt: skip
     out.add_argument("--quiet", action="store_true",
                      help="print nothing on success (no progress either)")  # fmt: skip
-    _terse(out, "-h", "--help", action="help", help="this help")
+    _terse(out, "-h", "--help", action="help", help="")
     # A survey too long for one battery or autopilot: sorties written as OUT-1 … OUT-k.
     _terse(out, "--endurance", type=_number("positive"), metavar="MIN",
-           help="per battery: sorties")  # fmt: skip
+           help="per battery")  # fmt: skip
     _terse(out, "--max-items", type=_count, metavar="N", help="per sortie")
+    _terse(out, "--vehicles", type=_count, default=1, metavar="K", help="at once")
 
 
 def _plan_rare_options(p: argparse.ArgumentParser) -> None:
@@ -517,14 +518,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
             end_action=args.end,
             progress=bar,
         )
-        if limits.limited:
-            from .pipeline import survey_sorties
-
+        if limits.limited or args.vehicles > 1:
             with StageProgress(bar, total=1)("sorties"):
-                sorties = survey_sorties(survey, limits, home_alt_amsl=args.home_alt,
-                                         end_action=args.end)  # fmt: skip
-            if len(sorties) > 1:
-                _write_sorties(args, kind, survey, sorties, obstacles, bar)
+                entries = _sortie_entries(args, survey, limits)
+            if len(entries) > 1:
+                _write_sorties(args, kind, survey, entries, obstacles, bar)
                 return 0
         if kind == ".geojson":
             write_geojson(args.output, survey.plan, survey.frame)
@@ -576,13 +574,33 @@ def _sortie_limits(args: argparse.Namespace, kind: str):
     return limits
 
 
-def sortie_paths(output: str, count: int) -> list[str]:
-    """``OUT-1.plan`` … ``OUT-k.plan`` for ``-o OUT.plan`` (any suffix)."""
+def sortie_path(output: str, sortie: int, vehicle: int | None = None) -> str:
+    """``OUT-2.plan`` (sortie 2) or ``OUT-v1-2.plan`` (vehicle 1's sortie 2) for ``OUT.plan``.
+
+    Examples
+    --------
+    >>> sortie_path("out/h.plan", 2), sortie_path("h.kml", 1, vehicle=3)
+    ('out/h-2.plan', 'h-v3-1.kml')
+    """
     path = Path(output)
-    return [str(path.with_name(f"{path.stem}-{k}{path.suffix}")) for k in range(1, count + 1)]
+    tag = f"v{vehicle}-{sortie}" if vehicle is not None else f"{sortie}"
+    return str(path.with_name(f"{path.stem}-{tag}{path.suffix}"))
 
 
-def _write_sorties(args, kind, survey, sorties, obstacles, bar) -> None:
+def _sortie_entries(args, survey, limits) -> list[tuple[str | None, int, int, object]]:
+    """(label for the preview name, vehicle or None, sortie, Sortie) per file to write."""
+    from .pipeline import survey_fleet, survey_sorties
+
+    if args.vehicles > 1:
+        fleet = survey_fleet(survey, limits, args.vehicles, home_alt_amsl=args.home_alt,
+                             end_action=args.end)  # fmt: skip
+        return [(f"vehicle {v}, sortie {k}/{len(own)}", v, k, s)
+                for v, own in enumerate(fleet, 1) for k, s in enumerate(own, 1)]  # fmt: skip
+    sorties = survey_sorties(survey, limits, home_alt_amsl=args.home_alt, end_action=args.end)
+    return [(f"sortie {k}/{len(sorties)}", None, k, s) for k, s in enumerate(sorties, 1)]
+
+
+def _write_sorties(args, kind, survey, entries, obstacles, bar) -> None:
     """Write the sorties' files (all or none), their previews, and a line per sortie."""
     from .formats import write_mission
     from .formats.atomic import write_all_atomic
@@ -591,10 +609,11 @@ def _write_sorties(args, kind, survey, sorties, obstacles, bar) -> None:
     from .pipeline import StageProgress
 
     if args.upload:
-        raise InputError(f"the survey needs {len(sorties)} sorties and --upload takes one "
+        raise InputError(f"the survey needs {len(entries)} sorties and --upload takes one "
                          "mission; leave out --upload and upload each file before its flight "
                          "with 'mavplan upload FILE --connect URL'")  # fmt: skip
-    paths = sortie_paths(args.output, len(sorties))
+    paths = [sortie_path(args.output, k, v) for _, v, k, _ in entries]
+    sorties = [s for *_, s in entries]
 
     def writer(sortie):
         if kind == ".geojson":
@@ -606,8 +625,8 @@ def _write_sorties(args, kind, survey, sorties, obstacles, bar) -> None:
         from .preview import write_preview
         from .preview.layers import mission_layers
 
-        for path, picture, sortie in zip(paths, sortie_paths(args.preview, len(sorties)),
-                                         sorties):  # fmt: skip
+        pictures = [sortie_path(args.preview, k, v) for _, v, k, _ in entries]
+        for path, picture, sortie in zip(paths, pictures, sorties):
             with StageProgress(bar, total=1)("drawing preview"):
                 write_preview(picture, mission_layers(sortie.mission, obstacles=obstacles,
                                                       title=Path(path).name))  # fmt: skip
@@ -615,9 +634,9 @@ def _write_sorties(args, kind, survey, sorties, obstacles, bar) -> None:
         bar.close()
     if args.quiet:
         return
-    for k, (path, sortie) in enumerate(zip(paths, sorties), start=1):
+    for path, (label, *_, sortie) in zip(paths, entries):
         f = summarize(sortie.mission)
-        print(f"{path}: sortie {k}/{len(sorties)}: {f.items} items, {f.sweeps} sweeps, "
+        print(f"{path}: {label}: {f.items} items, {f.sweeps} sweeps, "
               f"{f.path_length_m / 1000:.2f} km, {f.photos} photos, "
               f"~{f.flight_time_s / 60:.1f} min")
     m = survey.metrics
@@ -628,7 +647,13 @@ def _write_sorties(args, kind, survey, sorties, obstacles, bar) -> None:
     if args.max_items:
         limit.append(f"{args.max_items} items")
     total = sum(s.flight_time_s for s in sorties) / 60
-    print(f"{len(sorties)} sorties, ~{total:.1f} min in all, each within {' and '.join(limit)}; "
+    fleet = ""
+    if args.vehicles > 1:
+        spans = [sum(s.flight_time_s for _, v, _, s in entries if v == u)
+                 for u in range(1, args.vehicles + 1)]  # fmt: skip
+        fleet = (f"{args.vehicles} vehicles (the last lands after ~{max(spans) / 60:.1f} min), ")
+    within = f", each within {' and '.join(limit)}" if limit else ""
+    print(f"{fleet}{len(sorties)} sorties, ~{total:.1f} min in all{within}; "
           f"ground coverage {m.ground.ground_coverage:.3f} (attainable {m.ground.attainable:.3f})"
           f", free-space coverage {m.free_space_coverage:.3f}, "
           f"planned in {sum(survey.plan.timings.values()):.2f} s")

@@ -23,6 +23,7 @@ from .errors import InputError
 from .geodesy import LocalFrame, frame_at_centroid
 from .metrics import DARK_REASONS, PlanMetrics, plan_metrics
 from .mission.builder import EndAction, build_mission
+from .mission.fleet import plan_fleet
 from .mission.items import Mission
 from .mission.sorties import Sortie, SortieLimits, plan_sorties
 from .model import Area, Obstacle, Plan, Vehicle
@@ -152,9 +153,30 @@ def survey_sorties(
                            home_alt_amsl=home_alt_amsl, end_action=end_action)  # fmt: skip
     if len(sorties) == 1:
         return [replace(sorties[0], mission=survey.mission)]
+    return [_labelled(survey, s, sortie=[k, len(sorties)]) for k, s in enumerate(sorties, 1)]
+
+
+def survey_fleet(
+    survey: Survey,
+    limits: SortieLimits,
+    vehicles: int,
+    *,
+    home_alt_amsl: float = 0.0,
+    end_action: EndAction = "rtl",
+) -> list[list[Sortie]]:
+    """``survey`` shared among ``vehicles`` flying at once (:func:`mavplan.mission.fleet.
+    plan_fleet`): per vehicle its sorties, each with ``vehicle`` [v, of K] and ``sortie``
+    [k, of that vehicle's n] in its block (as :func:`survey_sorties` writes it)."""
+    fleet = plan_fleet(survey.problem, survey.plan, survey.frame, survey.mission, limits,
+                       vehicles, home_alt_amsl=home_alt_amsl, end_action=end_action)  # fmt: skip
+    return [[_labelled(survey, s, vehicle=[v, len(fleet)], sortie=[k, len(own)])
+             for k, s in enumerate(own, 1)] for v, own in enumerate(fleet, 1)]  # fmt: skip
+
+
+def _labelled(survey: Survey, one: Sortie, **labels: list[int]) -> Sortie:
+    """``one`` with the survey's block, less its whole-survey figures, plus ``labels``."""
     base = {k: v for k, v in survey.mission.metadata.items() if k not in WHOLE_SURVEY_KEYS}
-    return [replace(s, mission=replace(s.mission, metadata={**base, "sortie": [k, len(sorties)]}))
-            for k, s in enumerate(sorties, start=1)]  # fmt: skip
+    return replace(one, mission=replace(one.mission, metadata={**base, **labels}))
 
 
 class StageProgress:
