@@ -28,6 +28,7 @@ from mavplan.formats import read_mission
 from mavplan.geodesy import LocalFrame
 from mavplan.inputs import read_area, read_obstacles
 from mavplan.metrics import ground_coverage
+from mavplan.mission.fleet import assign_sorties
 from mavplan.mission.flown import flight_pieces
 from mavplan.mission.summary import summarize
 from mavplan.model import Sweep, Vehicle
@@ -226,3 +227,53 @@ def test_the_square_needs_several_sorties_and_each_file_reads_back(tmp_path, cap
         assert summarize(mission).flight_time_s <= 10 * 60 * 0.8
         assert main(["info", str(file), "--json"]) == 0
         assert json.loads(capsys.readouterr().out)["items"] == len(mission.items)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_sorties_shared_among_vehicles_land_the_last_one_earliest(seed):
+    """Against every assignment (brute force) of random sortie times."""
+    import itertools
+
+    rng = np.random.default_rng(seed)
+    times = list(rng.uniform(5.0, 25.0, size=int(rng.integers(3, 9))))
+    vehicles = int(rng.integers(2, 4))
+    shares = assign_sorties(times, vehicles)
+    assert sorted(k for share in shares for k in share) == list(range(len(times)))
+    assert all(share == sorted(share) for share in shares)  # each in route order
+    span = max(sum(times[k] for k in share) for share in shares)
+    best = min(max(sum(t for t, v in zip(times, pick) if v == u) for u in range(vehicles))
+               for pick in itertools.product(range(vehicles), repeat=len(times)))  # fmt: skip
+    assert span == pytest.approx(best)
+
+
+def test_three_vehicles_share_the_95_minute_survey(tmp_path):
+    code, out, err = plan_cli(tmp_path, "h.plan", *LONG, "--endurance", "25", "--vehicles", "3")
+    assert code == 0, err
+    files = sorted(tmp_path.glob("h-v*-*.plan"))
+    by_vehicle: dict[int, list[Path]] = {}
+    for p in files:
+        v, k = (int(x) for x in p.stem.removeprefix("h-v").split("-"))
+        by_vehicle.setdefault(v, []).append(p)
+    assert sorted(by_vehicle) == [1, 2, 3] and not (tmp_path / "h.plan").exists()
+    spans, times = [], []
+    for v, own in by_vehicle.items():
+        own.sort(key=lambda p: int(p.stem.split("-")[-1]))
+        figures = [summarize(read_mission(p)) for p in own]
+        assert all(f.flight_time_s <= 25 * 60 * 0.8 for f in figures)
+        assert [read_mission(p).metadata["vehicle"] for p in own] == [[v, 3]] * len(own)
+        spans.append(sum(f.flight_time_s for f in figures))
+        times += [f.flight_time_s for f in figures]
+    assert f"the last lands after ~{max(spans) / 60:.1f} min" in out
+    # No better share of these sorties exists than the one written.
+    best = max(sum(times[k] for k in share) for share in assign_sorties(times, 3))
+    assert max(spans) == pytest.approx(best, abs=1e-6)
+
+    frame, problem = helsinki_problem(60.0, 77.0, Vehicle())
+    sweeps = [s for p in files for s in flown(p, frame)[1]]
+    code, _, err = plan_cli(tmp_path, "single.plan", *LONG)
+    _, whole, trigger = flown(tmp_path / "single.plan", frame)
+    space = extract_free_space(problem)
+    footprint = (problem.imaging.footprint_across, problem.imaging.footprint_along)
+    one = ground_coverage(tuple(whole), trigger, footprint, space, problem.vehicle.d_safe)
+    union = ground_coverage(tuple(sweeps), trigger, footprint, space, problem.vehicle.d_safe)
+    assert union.ground_coverage == pytest.approx(one.ground_coverage, abs=0.002)
