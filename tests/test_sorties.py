@@ -35,6 +35,7 @@ from mavplan.model import Sweep, Vehicle
 from mavplan.pipeline import local_problem
 from mavplan.planning.clearance import obstacle_set, path_violations, problem_obstacles
 from mavplan.planning.free_space import extract_free_space
+from mavplan.preview.style import VEHICLE_COLORS
 
 HELSINKI = examples.MISSIONS / "helsinki_centre"
 HOME = (60.1655, 24.9385)
@@ -267,6 +268,13 @@ def test_three_vehicles_share_the_95_minute_survey(tmp_path):
     # No better share of these sorties exists than the one written.
     best = max(sum(times[k] for k in share) for share in assign_sorties(times, 3))
     assert max(spans) == pytest.approx(best, abs=1e-6)
+
+    # Each vehicle's sweeps in its own colour in the preview of its files.
+    for v in (1, 2):
+        assert main(["preview", str(by_vehicle[v][0]), "-o", str(tmp_path / f"v{v}.html")]) == 0
+        svg = (tmp_path / f"v{v}.html").read_text()
+        assert f'stroke="{VEHICLE_COLORS[v - 1]}" stroke-width="2"' in svg
+        assert f'stroke="{VEHICLE_COLORS[2 - v]}" stroke-width="2"' not in svg
 
     frame, problem = helsinki_problem(60.0, 77.0, Vehicle())
     sweeps = [s for p in files for s in flown(p, frame)[1]]

@@ -18,7 +18,7 @@ import numpy as np
 from ..formats.atomic import write_text_atomic
 from ..metrics import DARK_REASONS
 from .layers import PreviewLayers
-from .style import COLORS, nice_length
+from .style import COLORS, nice_length, palette
 
 LEAFLET_VERSION = "1.9.4"
 LEAFLET_JS = f"https://unpkg.com/leaflet@{LEAFLET_VERSION}/dist/leaflet.js"
@@ -200,7 +200,7 @@ def _svg_areas(layers: PreviewLayers) -> list[str]:
 
 def _svg_path(layers: PreviewLayers, r: float) -> list[str]:
     """The planned path (connections, climbs, sweeps, photo centres; ``r`` the dot radius)."""
-    c = COLORS
+    c = palette(layers.vehicle)
     out = _group(
         "connections",
         f'fill="none" stroke="{c["connection"]}" stroke-width="1.5" stroke-dasharray="6 4"',

@@ -67,6 +67,9 @@ class PreviewLayers:
     flown: tuple[np.ndarray, ...] = ()
     shots: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     shot_footprints: tuple[Polygon, ...] = ()
+    # The vehicle a sortie file is for (``mavplan plan --vehicles``, 1-based): its sweeps are
+    # drawn in that vehicle's colour (:func:`.style.palette`).
+    vehicle: int | None = None
 
     def bounds(self) -> tuple[float, float, float, float]:
         """(min e, min n, max e, max n) of everything but the buildings, with margins."""
@@ -198,6 +201,7 @@ def mission_layers(
         end=end,
         survey_altitude=float(survey_alt) if survey_alt is not None else None,
         details=_details(mission, meta),
+        vehicle=_vehicle(meta),
     )
     if obstacles:
         layers = _with_buildings(layers, obstacles)
@@ -250,6 +254,14 @@ def _details(mission: Mission, meta: dict) -> tuple[tuple[str, str], ...]:
         elif isinstance(value, (int, float)):
             rows.append((label, f"{value:,.1f}{unit}" if key == "area_m2" else f"{value:g}{unit}"))
     return tuple(rows)
+
+
+def _vehicle(meta: dict) -> int | None:
+    """The vehicle of the block's ``vehicle`` [v, K], when it has one."""
+    value = meta.get("vehicle")
+    if isinstance(value, list) and value and isinstance(value[0], int) and value[0] >= 1:
+        return value[0]
+    return None
 
 
 def _valid_polygon(poly: Polygon) -> Polygon | None:

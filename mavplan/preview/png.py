@@ -25,7 +25,7 @@ from shapely.geometry.polygon import orient
 from ..formats.atomic import write_bytes_atomic
 from ..metrics import DARK_REASONS
 from .layers import PreviewLayers
-from .style import COLORS, nice_length
+from .style import COLORS, nice_length, palette
 
 BUILDING_CMAP = LinearSegmentedColormap.from_list(
     "buildings", [COLORS["building_low"], COLORS["building_high"]]
@@ -290,7 +290,7 @@ def _draw_ground(ax, handles: list, layers: PreviewLayers) -> None:
 
 def _draw_path(ax, handles: list, layers: PreviewLayers) -> None:
     """The planned path: connections, climbs (labelled with their top), sweeps, photo centres."""
-    c = COLORS
+    c = palette(layers.vehicle)
     if layers.connections:
         _lines(ax, handles, [p[:, :2] for p in layers.connections], "connection (camera off)",
                color=c["connection"], width=1.3, style=(0, (4, 2.5)), zorder=4)  # fmt: skip
@@ -413,7 +413,7 @@ def _sweep_arrows(ax, layers: PreviewLayers) -> None:
             xytext=tuple(mid - step),
             arrowprops={
                 "arrowstyle": "-|>,head_length=0.6,head_width=0.3",
-                "color": COLORS["sweep"],
+                "color": palette(layers.vehicle)["sweep"],
                 "linewidth": 0,
             },
             zorder=4.6,

@@ -26,6 +26,23 @@ COLORS = {
     "dark_slivers": "#00acc1",
 }
 
+# The sweeps of each vehicle's sorties (``mavplan plan --vehicles``): vehicle 1 in the usual sweep
+# blue, the others in colours no other layer uses; cycled beyond six vehicles.
+VEHICLE_COLORS = ("#1565c0", "#00897b", "#6d4c41", "#c0ca33", "#546e7a", "#f06292")
+
+
+def palette(vehicle: int | None = None) -> dict[str, str]:
+    """:data:`COLORS`, with the sweeps in vehicle ``vehicle``'s colour (1-based) when given.
+
+    Examples
+    --------
+    >>> palette(2)["sweep"], palette()["sweep"]
+    ('#00897b', '#1565c0')
+    """
+    if vehicle is None:
+        return COLORS
+    return {**COLORS, "sweep": VEHICLE_COLORS[(vehicle - 1) % len(VEHICLE_COLORS)]}
+
 
 def nice_length(span: float) -> float:
     """A round scale-bar length (1, 2 or 5 × 10^k) of at most a fifth of ``span`` metres."""
