@@ -17,6 +17,10 @@ items), and a benchmark map: the Table 1 1000 × 1200 m rectangle at medium dens
 60 m (the paper's). Times are the estimate ``mavplan info`` prints (path at the survey speed,
 turns, climb and descent).
 
+For several vehicles (``--vehicles K``, :func:`mavplan.mission.fleet.plan_fleet`) on the
+Helsinki multirotor surveys: when the last vehicle lands, against max(total / K, longest
+sortie).
+
 Unless ``--no-docs``, the table goes into ``docs/benchmarks.md`` between the ``sorties`` markers.
 """
 
@@ -42,6 +46,7 @@ from mavplan.errors import InputError  # noqa: E402
 from mavplan.geodesy import LocalFrame  # noqa: E402
 from mavplan.inputs import read_area, read_obstacles  # noqa: E402
 from mavplan.mission.builder import build_mission  # noqa: E402
+from mavplan.mission.fleet import plan_fleet  # noqa: E402
 from mavplan.mission.sorties import SortieLimits, plan_sorties  # noqa: E402
 from mavplan.mission.summary import summarize  # noqa: E402
 from mavplan.model import Vehicle  # noqa: E402
@@ -136,12 +141,37 @@ def rows_of(name: str, survey) -> list[list[str]]:
     return rows
 
 
+VEHICLES = (2, 3)
+FLEET_HEADER = ["map", "limit", "vehicles", "sorties", "last lands (min)",
+                "lower bound (min)", "ratio", "sharing (s)"]  # fmt: skip
+
+
+def fleet_rows_of(name: str, survey) -> list[list[str]]:
+    """Per number of vehicles: when the last lands against max(total / K, longest sortie)."""
+    problem, plan, frame, mission = survey
+    rows = []
+    for endurance in (None, 20.0):
+        limit = SortieLimits(endurance * 60 if endurance else None, RESERVE)
+        for k in VEHICLES:
+            t0 = time.perf_counter()
+            fleet = plan_fleet(problem, plan, frame, mission, limit, k)
+            took = time.perf_counter() - t0
+            times = [s.flight_time_s for own in fleet for s in own]
+            span = max(sum(s.flight_time_s for s in own) for own in fleet)
+            bound = max(sum(times) / k, max(times))
+            rows.append([name, f"{endurance:g} min" if endurance else "none", str(k),
+                         str(len(times)), f"{span / 60:.1f}", f"{bound / 60:.1f}",
+                         f"{span / bound:.3f}", f"{took:.2f}"])  # fmt: skip
+            print(" | ".join(rows[-1]), flush=True)
+    return rows
+
+
 HEADER = ["map", "T (min)", "items", "limit", "lower bound", "sorties", "total (min)",
           "total / T", "longest (min)", "most items", "cutting (s)"]  # fmt: skip
 
 
-def table(rows: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
+def table(rows: list[list[str]], header: list[str] = HEADER) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])
 
 
@@ -153,9 +183,16 @@ def main() -> None:
     command = "python benchmarks/sorties.py " + shlex.join(sys.argv[1:])
     started, load_before = dt.datetime.now(dt.timezone.utc), uptime()
     t0 = time.perf_counter()
-    rows = [row for name, build in cases(args.quick) for row in rows_of(name, build())]
+    rows, fleet = [], []
+    for name, build in cases(args.quick):
+        survey = build()
+        rows += rows_of(name, survey)
+        if name.startswith("helsinki_centre, 60 m"):
+            fleet += fleet_rows_of(name, survey)
     wall = time.perf_counter() - t0
-    text = table(rows)
+    text = table(rows) + "\n\nSeveral vehicles flying at once (`--vehicles K`): when the last " \
+        "lands, against the lower bound max(total / K, longest sortie) of the same sorties " \
+        "(without a limit: of K sorties cut for it).\n\n" + table(fleet, FLEET_HEADER)
     print(text)
     if args.no_docs:
         return
