@@ -147,7 +147,8 @@ FLEET_HEADER = ["map", "limit", "vehicles", "sorties", "last lands (min)",
 
 
 def fleet_rows_of(name: str, survey) -> list[list[str]]:
-    """Per number of vehicles: when the last lands against max(total / K, longest sortie)."""
+    """Per number of vehicles: when the last lands against max(total / K, longest sortie), or
+    without a limit T / K."""
     problem, plan, frame, mission = survey
     rows = []
     for endurance in (None, 20.0):
@@ -158,7 +159,9 @@ def fleet_rows_of(name: str, survey) -> list[list[str]]:
             took = time.perf_counter() - t0
             times = [s.flight_time_s for own in fleet for s in own]
             span = max(sum(s.flight_time_s for s in own) for own in fleet)
-            bound = max(sum(times) / k, max(times))
+            # With a limit: of these sorties; without: the single mission shared K ways.
+            bound = (max(sum(times) / k, max(times)) if endurance
+                     else summarize(mission).flight_time_s / k)  # fmt: skip
             rows.append([name, f"{endurance:g} min" if endurance else "none", str(k),
                          str(len(times)), f"{span / 60:.1f}", f"{bound / 60:.1f}",
                          f"{span / bound:.3f}", f"{took:.2f}"])  # fmt: skip
@@ -192,7 +195,7 @@ def main() -> None:
     wall = time.perf_counter() - t0
     text = table(rows) + "\n\nSeveral vehicles flying at once (`--vehicles K`): when the last " \
         "lands, against the lower bound max(total / K, longest sortie) of the same sorties " \
-        "(without a limit: of K sorties cut for it).\n\n" + table(fleet, FLEET_HEADER)
+        "(without a limit: T / K, the single mission shared K ways with no flight home and back).\n\n" + table(fleet, FLEET_HEADER)
     print(text)
     if args.no_docs:
         return
