@@ -193,9 +193,12 @@ def main() -> None:
         if name.startswith("helsinki_centre, 60 m"):
             fleet += fleet_rows_of(name, survey)
     wall = time.perf_counter() - t0
-    text = table(rows) + "\n\nSeveral vehicles flying at once (`--vehicles K`): when the last " \
-        "lands, against the lower bound max(total / K, longest sortie) of the same sorties " \
-        "(without a limit: T / K, the single mission shared K ways with no flight home and back).\n\n" + table(fleet, FLEET_HEADER)
+    text = "\n\n".join([
+        table(rows),
+        "Several vehicles flying at once (`--vehicles K`): when the last lands, against the lower "
+        "bound max(total / K, longest sortie) of the same sorties (without a limit: T / K, the "
+        "single mission shared K ways with no flight home and back).",
+        table(fleet, FLEET_HEADER)])  # fmt: skip
     print(text)
     if args.no_docs:
         return
