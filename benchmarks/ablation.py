@@ -29,6 +29,7 @@ from mavplan.model import Vehicle  # noqa: E402
 from mavplan.planning.footprint_sweep import DEFAULT, PAPER, FootprintSweepPlanner  # noqa: E402
 from mavplan.planning.free_space import extract_free_space  # noqa: E402
 from mavplan.planning.problem import Problem  # noqa: E402
+from mavplan.planning.sequence import DefaultOrderer  # noqa: E402
 
 VARIANTS = {
     "mavplan (default)": DEFAULT,
@@ -36,7 +37,7 @@ VARIANTS = {
     "span direction (§3.3 paper)": replace(DEFAULT, direction="span", per_region=False),
     "no coverage completion": replace(DEFAULT, complete_coverage=False),
     "zone-crossing ordering costs": replace(DEFAULT, obstacle_aware_order=True),
-    "no 2-opt/or-opt polish": replace(DEFAULT, polish=False),
+    "no 2-opt/or-opt polish": replace(DEFAULT, sequence=DefaultOrderer(polish=None)),
     "paper (all of the above)": PAPER,
 }
 

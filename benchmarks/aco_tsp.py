@@ -1,4 +1,4 @@
-"""Benchmark of the visiting-sequence stage (paper §3.5): ACO against 2-opt and nearest neighbour.
+"""Benchmark of the visiting-sequence stage (paper §3.5): ACO against the polished greedy route.
 
 Run from the repository root::
 
@@ -9,16 +9,16 @@ Run from the repository root::
 Instances are seeded, so the lengths are reproducible; the times are wall-clock seconds of this
 process. Columns:
 
-* ``aco s`` / ``aco`` — :func:`aco_tour` (or :func:`order_sweeps` without polish), time and length;
-* ``+pol s`` / ``aco+pol`` — polishing that tour (2-opt + or-opt), time and length;
-* ``2opt s`` / ``2opt(nn)`` — 2-opt (TSP) or sweep 2-opt + or-opt (sweeps) from the
-  nearest-neighbour tour, time and length;
+* ``aco s`` / ``aco`` — :class:`AntColony` without polish, time and connection length;
+* ``+pol s`` / ``aco+pol`` — polishing that route (2-opt + or-opt), time and length;
+* ``2opt s`` / ``2opt(nn)`` — 2-opt + or-opt from the nearest-neighbour route, time and length;
 * ``aco/2opt``, ``pol/2opt`` — the ACO and the polished ACO lengths over the 2-opt(NN) length;
-* ``nn`` — the nearest-neighbour tour length.
+* ``nn`` — the nearest-neighbour route length.
 
-Sweep instances count connection lengths only: "random" sweeps are 20–100 m segments in random
-directions in a 1 km square, "bands" are parallel sweeps 20 m apart, each band cut by 0–2 random
-gaps (obstacles), the home point at a corner.
+Lengths count connections only. "points" are cities in a 1 km square (sweeps of length 0, the
+route from the first to the first: a closed tour); "random" sweeps are 20–100 m segments in
+random directions in a 1 km square; "bands" are parallel sweeps 20 m apart, each band cut by
+0–2 random gaps (obstacles), the home point at a corner.
 """
 
 from __future__ import annotations
@@ -30,21 +30,18 @@ import numpy as np
 
 from mavplan.planning.sequence import (
     AcoParams,
-    aco_tour,
-    greedy_sweeps,
-    nearest_neighbour_tour,
-    order_sweeps,
-    polish_sweeps,
-    polish_tour,
-    sweep_connection_length,
-    tour_length,
-    two_opt,
+    AntColony,
+    LocalSearchParams,
+    NearestNeighbour,
+    SequenceProblem,
+    connection_length,
+    polish,
 )
 
 
-def cities(n: int, seed: int) -> np.ndarray:
+def cities(n: int, seed: int) -> SequenceProblem:
     p = np.random.default_rng(seed).random((n, 2)) * 1000.0
-    return np.sqrt(((p[:, None, :] - p[None, :, :]) ** 2).sum(axis=-1))
+    return SequenceProblem(np.stack([p, p], axis=1), p[0], p[0])
 
 
 def random_sweeps(n: int, seed: int) -> np.ndarray:
@@ -93,63 +90,41 @@ def timed(fn, *args, **kwargs):
     return out, time.perf_counter() - t0
 
 
-def tsp_row(n: int, seed: int, params: AcoParams) -> str:
-    d = cities(n, seed)
-    tour, t_aco = timed(aco_tour, d, params)
-    polished, t_pol = timed(polish_tour, tour, d)
-    nn = nearest_neighbour_tour(d)
-    ref, t_ref = timed(two_opt, nn, d)
-    return row(
-        "tsp",
-        n,
-        t_aco,
-        tour_length(tour, d),
-        t_pol,
-        tour_length(polished, d),
-        t_ref,
-        tour_length(ref, d),
-        tour_length(nn, d),
-    )
+def problem_of(kind: str, n: int, seed: int) -> SequenceProblem:
+    if kind == "points":
+        return cities(n, seed)
+    ends = random_sweeps(n, seed) if kind == "random" else band_sweeps(n, seed)
+    home = np.array([500.0, -50.0]) if kind == "random" else np.array([-30.0, -30.0])
+    return SequenceProblem(ends, home, home)
 
 
 def sweep_row(kind: str, n: int, seed: int, params: AcoParams) -> str:
-    ends = random_sweeps(n, seed) if kind == "random" else band_sweeps(n, seed)
-    home = np.array([500.0, -50.0]) if kind == "random" else np.array([-30.0, -30.0])
+    problem = problem_of(kind, n, seed)
 
     def length(order):
-        return sweep_connection_length(order, ends, home, home)
+        return connection_length(order, problem)
 
-    order, t_aco = timed(order_sweeps, ends, home, home, params, polish=False)
-    polished, t_pol = timed(polish_sweeps, order, ends, home, home)
-    nn = greedy_sweeps(ends, home, home)
-    ref, t_ref = timed(polish_sweeps, nn, ends, home, home)
+    order, t_aco = timed(AntColony(params).order, problem)
+    polished, t_pol = timed(polish, order, problem)
+    nn = NearestNeighbour(polish=None).order(problem)
+    ref, t_ref = timed(polish, nn, problem)
     return row(
         kind, n, t_aco, length(order), t_pol, length(polished), t_ref, length(ref), length(nn)
     )
 
 
 def large_rows(n: int, seed: int) -> None:
-    """Polish of a long route (past ``_DENSE_TWO_OPT`` items): the neighbour-list 2-opt the
-    planner uses (past ``_SPARSE_SWEEPS`` sweeps on costs computed on demand, no dense matrix)
-    against the all-moves 2-opt over the dense matrix, from the same 5-iteration ACO route."""
-    from mavplan.planning import sequence
-
+    """Polish of a long route: over the default neighbour lists (24 nearest) against lists of
+    every node (every 2-opt move), from the same 5-iteration ACO route."""
     print(f"\n{'problem':<8}{'n':>6}{'aco':>10}{'nbr s':>8}{'nbr':>10}{'all s':>8}{'all':>10}")
     for kind in ("random", "bands"):
-        ends = random_sweeps(n, seed) if kind == "random" else band_sweeps(n, seed)
-        home = np.array([500.0, -50.0]) if kind == "random" else np.array([-30.0, -30.0])
-        order = order_sweeps(ends, home, home, AcoParams(iterations=5), polish=False)
+        problem = problem_of(kind, n, seed)
+        order = AntColony(AcoParams(iterations=5)).order(problem)
         cells = []
-        dense, lazy = sequence._DENSE_TWO_OPT, sequence._SPARSE_SWEEPS
-        for limit in (None, 10**9):
-            if limit is not None:  # all moves need the rows of the dense matrix
-                sequence._DENSE_TWO_OPT = sequence._SPARSE_SWEEPS = limit
-            try:
-                polished, t = timed(polish_sweeps, order, ends, home, home)
-            finally:
-                sequence._DENSE_TWO_OPT, sequence._SPARSE_SWEEPS = dense, lazy
-            cells.append(f"{t:>8.3f}{sweep_connection_length(polished, ends, home, home):>10.0f}")
-        aco = sweep_connection_length(order, ends, home, home)
+        for params in (LocalSearchParams(), LocalSearchParams(neighbours=10**9)):
+            polished, t = timed(polish, order, problem, params)
+            cells.append(f"{t:>8.3f}{connection_length(polished, problem):>10.0f}")
+        aco = connection_length(order, problem)
         print(f"{kind:<8}{n:>6}{aco:>10.0f}" + "".join(cells), flush=True)
 
 
@@ -169,11 +144,11 @@ def compare(sizes: list[int], seeds: int) -> None:
         for n in sizes:
             raw, pol = [], []
             for seed in range(seeds):
-                d = cities(n, 1000 + seed)
-                ref = tour_length(two_opt(nearest_neighbour_tour(d), d), d)
-                tour = aco_tour(d, params)
-                raw.append(tour_length(tour, d) / ref)
-                pol.append(tour_length(polish_tour(tour, d), d) / ref)
+                problem = cities(n, 1000 + seed)
+                ref = connection_length(NearestNeighbour().order(problem), problem)
+                order = AntColony(params).order(problem)
+                raw.append(connection_length(order, problem) / ref)
+                pol.append(connection_length(polish(order, problem), problem) / ref)
             cells.append(f"{np.mean(raw):>8.3f}{np.mean(pol):>8.3f}")
         print(f"{name:<22}" + "".join(cells))
 
@@ -195,9 +170,7 @@ def main() -> None:
         f"elitist=l candidates={params.candidates} seed={params.seed}"
     )
     print(HEADER)
-    for n in args.sizes:
-        print(tsp_row(n, args.seed + n, params), flush=True)
-    for kind in ("random", "bands"):
+    for kind in ("points", "random", "bands"):
         for n in args.sizes:
             print(sweep_row(kind, n, args.seed + n, params), flush=True)
     if args.large:

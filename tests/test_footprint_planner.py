@@ -101,13 +101,14 @@ def test_a_large_survey_is_ordered_from_the_nearest_neighbour_route():
     from dataclasses import replace
 
     from mavplan.planning import footprint_sweep as fsw
+    from mavplan.planning.sequence import DefaultOrderer
 
     area = box(0, 0, 600, 500)
     towers = tuple(LocalObstacle(box(x, y, x + 40, y + 30), 120.0)
                    for x, y in [(100, 80), (300, 260), (450, 100), (200, 380)])  # fmt: skip
     problem = Problem(area, towers, (-20.0, -20.0), footprint_imaging(40, 30, 60, 20, 70),
                       MULTIROTOR, 0)  # fmt: skip
-    large = replace(fsw.DEFAULT, aco_max_sweeps=20)
+    large = replace(fsw.DEFAULT, sequence=DefaultOrderer(aco_max_sweeps=20))
     colony = FootprintSweepPlanner().plan(problem)
     nearest = FootprintSweepPlanner(large).plan(problem)
     assert sum(leg.kind == "sweep" for leg in nearest.legs) > 20

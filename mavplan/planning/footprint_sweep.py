@@ -8,7 +8,7 @@ stage per module:
 §3.2 free space        D_safe enlargement, clustering, H_min        :mod:`.free_space`
 §3.3 direction         spans H_s/V_s, free-space tendency, cost     :mod:`.direction`, here
 §3.4 sweep fitting     footprint-wide sweeps, coverage completion   :mod:`.sweep_fitting`
-§3.5 visiting order    TSP over sweeps by ant colony optimisation   :mod:`.sequence`
+§3.5 visiting order    TSP over sweeps by ant colony optimisation   :mod:`.sequence` (package)
 §3.6 waypoint graph    left / right / top avoidance (Eq. 7–8)       :mod:`.waypoint_graph`
 §3.7 path search       p → sweeps → q, lead-ins for fixed-wing      :mod:`.path_search`
 =====================  ==========================================  ===========================
@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from functools import partial
 from typing import Literal
 
@@ -49,11 +49,14 @@ from .path_search import (
 )
 from .problem import Problem, polygons_of
 from .sequence import (
-    AcoParams,
-    greedy_polished_sweeps,
-    order_sweeps,
+    AntColony,
+    DefaultOrderer,
+    SequenceProblem,
+    SweepOrder,
+    SweepOrderer,
+    Zamboni,
     serpentine,
-    zamboni_order,
+    zamboni_gap,
 )
 from .sweep_fitting import (
     complete_coverage,
@@ -82,8 +85,6 @@ SHORTLIST = 2
 # Regions at least this large fit their shortlisted directions in two processes (a fork costs
 # ~10 ms; a fit of a 1 km² region with 200 buildings about 30 ms).
 PARALLEL_FIT_M2 = 1_000_000.0
-# Fewest ACO iterations however many sweeps (see SweepPlannerConfig.aco_budget).
-MIN_ACO_ITERATIONS = 3
 
 
 @dataclass(frozen=True)
@@ -94,21 +95,11 @@ class SweepPlannerConfig:
     direction: Literal["span", "best"] = "best"
     per_region: bool = True
     complete_coverage: bool = True
-    polish: bool = True
-    # Measured (benchmarks/ablation.py): the zone-crossing penalty made tours 0.8 % longer than
-    # plain Euclidean costs, so it is off by default; kept to compare.
+    # The visiting-sequence stage (§3.5) of a multirotor; a fixed wing flies the gap pattern.
+    sequence: SweepOrderer = field(default_factory=DefaultOrderer)
+    # The zone-crossing penalty made routes longer than plain Euclidean costs
+    # (benchmarks/ablation.py), so it is off by default; kept to compare.
     obstacle_aware_order: bool = False
-    aco: AcoParams = field(default_factory=AcoParams)
-    # Cap on ACO iterations × sweeps (0 = the paper's fixed iteration count), at least
-    # MIN_ACO_ITERATIONS.
-    aco_budget: int = 3200
-    # Past this many sweeps (0 = never) the order starts from the nearest-neighbour route instead
-    # of the colony's best, then is polished the same way. There the budget leaves the colony 3
-    # iterations, and its polished routes were no shorter: over 8 maps of 1027-1865 sweeps the
-    # nearest-neighbour start gave connections 0.9 % shorter on average (-4.1 % to +1.5 %) in
-    # about half the time (densest 2 km map 1.45 -> 0.79 s); at 530-770 sweeps (4-6
-    # iterations) the colony's were 1-13 % shorter.
-    aco_max_sweeps: int = 1000
 
 
 DEFAULT = SweepPlannerConfig()
@@ -117,10 +108,8 @@ PAPER = SweepPlannerConfig(
     direction="span",
     per_region=False,
     complete_coverage=False,
-    polish=False,
+    sequence=AntColony(),
     obstacle_aware_order=False,
-    aco_budget=0,
-    aco_max_sweeps=0,
 )
 
 
@@ -189,10 +178,12 @@ def plan_footprint_sweeps(
     else:
         graph()
     lap("waypoint_graph_setup")
-    ordered, picked = _visiting_sequence(problem, config, bands, sweeps, fs, meanwhile)
+    order = _visiting_sequence(problem, config, bands, sweeps, fs, meanwhile)
+    ordered = order.apply(sweeps)
     ctx = built[0]
     space = ctx.space
-    turnable_in_order = [turnable[i] for i in picked]
+    # A fixed wing flies its gap pattern as ordered: it turns no sweep.
+    turnable_in_order = [] if problem.vehicle.is_fixed_wing else [turnable[i] for i in order.index]
     lap("sequence")
 
     z = problem.altitude
@@ -308,42 +299,27 @@ def _visiting_sequence(
     sweeps: list[Segment],
     fs: FreeSpaceModel,
     meanwhile: Callable[[Callable[[], bool]], object] | None = None,
-) -> tuple[list[Segment], list[int]]:
-    """Order and direction of the sweeps (§3.5); fixed-wing: Zamboni with gap g (§3.6, Fig. 7b).
+) -> SweepOrder:
+    """Order and direction of the sweeps (§3.5): ``config.sequence`` for a multirotor, the
+    Zamboni gap pattern with g = ⌈2R / spacing⌉ for a fixed wing (§3.6, Fig. 7b).
 
     With ``meanwhile`` the order is computed in a second process (:func:`.workers.in_background`)
     while this one runs ``meanwhile(ready)``, work for a later stage that stops once ``ready()``
-    (the order is known). The order is the same either way. Returns the sweeps in order and
-    which of ``sweeps`` each is (multirotor; none for the fixed-wing order, which turns no
-    sweep)."""
-    if problem.vehicle.is_fixed_wing:
-        return _zamboni(problem, bands, sweeps), []
-    ends = np.asarray(sweeps, float)
+    (the order is known). The order is the same either way: the stage itself is a plain
+    function of its input."""
     near = max(200.0, 10 * problem.imaging.spacing)
     cost = _obstacle_aware_cost(fs, near) if config.obstacle_aware_order else None
-    home = np.asarray(problem.home, float)
-    if config.polish and config.aco_max_sweeps and len(sweeps) > config.aco_max_sweeps:
-        # A large survey: the nearest-neighbour route, polished (see aco_max_sweeps).
-        ordering = partial(greedy_polished_sweeps, ends, home, home, cost=cost)
-    else:
-        params = config.aco
-        if config.aco_budget and params.iterations * len(sweeps) > config.aco_budget:
-            # ACO's cost grows with ants × iterations × n; past a few hundred sweeps the polish
-            # recovers what fewer iterations lose. Measured after polish (3 seeds each): 1500 m
-            # city (~600 sweeps) 10 vs 5 iterations +0.06 % length; 2000 m city (~1100 sweeps) 5
-            # vs 3 iterations −0.35 % length for 0.2 s more.
-            iterations = max(MIN_ACO_ITERATIONS, config.aco_budget // len(sweeps))
-            params = replace(params, iterations=iterations)
-        ordering = partial(order_sweeps, ends, home, home, params, cost=cost,
-                           polish=config.polish)  # fmt: skip
+    sizes = tuple(len(band) for band in bands)
+    stage = SequenceProblem(np.asarray(sweeps, float), problem.home, problem.home, cost, sizes)
+    orderer: SweepOrderer = config.sequence
+    if problem.vehicle.is_fixed_wing:
+        orderer = Zamboni(zamboni_gap(problem.vehicle.turn_radius, problem.imaging.spacing))
+    ordering = partial(orderer.order, stage)
     if meanwhile is None:
-        order = ordering()
-    else:
-        with in_background(ordering) as job:
-            meanwhile(job.ready)
-            order = job.result()
-    ordered = [(sweeps[i][1], sweeps[i][0]) if flipped else sweeps[i] for i, flipped in order]
-    return ordered, [i for i, _ in order]
+        return ordering()
+    with in_background(ordering) as job:
+        meanwhile(job.ready)
+        return job.result()
 
 
 def _obstacle_aware_cost(fs: FreeSpaceModel, near_m: float):
@@ -373,18 +349,3 @@ def _obstacle_aware_cost(fs: FreeSpaceModel, near_m: float):
         return out
 
     return cost
-
-
-def _zamboni(problem: Problem, bands: list[list[Segment]], sweeps: list[Segment]) -> list[Segment]:
-    """Fixed-wing order: within each run of bands, connect sweep i to i+g so that no turn is
-    tighter than the turn radius (g = ⌈2R / spacing⌉); completion sweeps follow in band order."""
-    gap = max(1, math.ceil(2 * problem.vehicle.turn_radius / problem.imaging.spacing))
-    main = [band[0] for band in bands if band]  # one sweep per band line keeps bands parallel
-    rest = [s for band in bands for s in band[1:]] + sweeps[sum(len(b) for b in bands) :]
-    ordered: list[Segment] = []
-    for k, i in enumerate(zamboni_order(len(main), gap)):
-        a, b = main[i]
-        ordered.append((a, b) if k % 2 == 0 else (b, a))
-    for k, (a, b) in enumerate(rest):
-        ordered.append((a, b) if k % 2 == 0 else (b, a))
-    return ordered
