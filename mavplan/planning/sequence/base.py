@@ -85,6 +85,11 @@ class SweepOrder:
     """The visiting sequence: ``index[k]`` is the k-th sweep flown, from ``ends[i, 1]`` to
     ``ends[i, 0]`` when ``reversed[k]`` (the paper's set S, with the direction of each sweep).
 
+    Parameters
+    ----------
+    index : the sweeps in flight order.
+    reversed : per position, whether that sweep is flown from its end 1 to its end 0.
+
     Examples
     --------
     >>> order = SweepOrder.from_pairs([(1, False), (0, True)])

@@ -2,9 +2,9 @@
 
 The ant colony's candidate lists and the local searches' neighbour lists are the k nearest
 nodes of every node. A bucket grid gives them exactly, ties by index, so they do not depend on
-how the search is organised. scipy's ``cKDTree`` answers the same query 2–5× faster, but
-importing ``scipy.spatial`` costs more than the whole query on the largest benchmark maps and
-breaks ties differently (the numbers are in docs/benchmarks.md), so the grid stays.
+how the search is organised. scipy's ``cKDTree`` answers the query faster, but importing
+``scipy.spatial`` takes longer than the whole query on the largest benchmark maps, and it
+breaks ties differently (docs/benchmarks.md has the measurement), so the grid stays.
 """
 
 from __future__ import annotations
