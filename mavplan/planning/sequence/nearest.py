@@ -2,9 +2,9 @@
 
 The ant colony's candidate lists and the local searches' neighbour lists are the k nearest
 nodes of every node. A bucket grid gives them exactly, ties by index, so they do not depend on
-how the search is organised. scipy's ``cKDTree`` answers the query faster, but importing
-``scipy.spatial`` takes longer than the whole query on the largest benchmark maps, and it
-breaks ties differently (docs/benchmarks.md has the measurement), so the grid stays.
+how the search is organised. It is kept over scipy's ``cKDTree``, which gives the same lists
+once re-ranked but costs a new dependency and its import in every planning process
+(docs/benchmarks.md compares the two on the benchmark maps).
 """
 
 from __future__ import annotations
