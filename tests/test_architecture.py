@@ -171,15 +171,10 @@ def test_planning_imports_no_mavlink_files_or_vehicle(name: str) -> None:
 
 MAX_FUNCTION_LINES = 100
 MAX_MODULE_LINES = 1000
-# Known offenders, split on the branch that redesigns the sequence stage (issue 18: "one ant
-# colony", "none over 100 lines, a file well under 1,000"); the lead deletes each entry when that
-# branch lands (test_known_offenders_still_offend then asks for it). Nothing is to be added here.
-KNOWN_LONG_FUNCTIONS: frozenset[str] = frozenset({
-    "mavplan.planning.sequence._run_sparse_colony",  # issue 18
-})  # fmt: skip
-KNOWN_LONG_MODULES: frozenset[str] = frozenset({
-    "mavplan.planning.sequence",  # issue 18
-})  # fmt: skip
+# Known offenders: none left (the sequence stage's were split on issue 18's branch). An entry
+# that no longer offends fails test_known_offenders_still_offend. Nothing is to be added here.
+KNOWN_LONG_FUNCTIONS: frozenset[str] = frozenset()
+KNOWN_LONG_MODULES: frozenset[str] = frozenset()
 
 
 def function_lengths(path: Path, name: str) -> dict[str, int]:

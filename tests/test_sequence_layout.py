@@ -1,9 +1,8 @@
-"""The visiting-sequence package stays readable: short functions, modules well under 1,000 lines,
-and no comment logging a measured time (measurements live in docs/benchmarks.md)."""
+"""The visiting-sequence package: its modules, and no comment logging a measured time
+(measurements live in docs/benchmarks.md; function and module lengths: test_architecture.py)."""
 
 from __future__ import annotations
 
-import ast
 import re
 from pathlib import Path
 
@@ -18,19 +17,6 @@ TIMING = re.compile(r"#.*(\d\s*(ms|s|sec|seconds)\b|\d\s*(->|→)\s*\d)")
 def test_the_package_has_its_modules() -> None:
     names = {p.stem for p in MODULES}
     assert {"base", "costs", "aco", "local_search", "greedy", "default", "zamboni"} <= names
-
-
-@pytest.mark.parametrize("module", MODULES, ids=lambda p: p.name)
-def test_functions_are_at_most_100_lines_and_modules_under_1000(module: Path) -> None:
-    source = module.read_text()
-    assert source.count("\n") < 1000
-    long = [
-        (node.name, node.end_lineno - node.lineno + 1)
-        for node in ast.walk(ast.parse(source))
-        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))
-        and node.end_lineno - node.lineno + 1 > 100
-    ]
-    assert long == []
 
 
 @pytest.mark.parametrize("module", MODULES, ids=lambda p: p.name)
