@@ -219,6 +219,10 @@ def _plan_area_options(p: argparse.ArgumentParser) -> None:
     area.add_argument("aoi", metavar="AOI", help="area: .geojson/.json, .kml or QGC .plan")
     area.add_argument("--obstacles", metavar="FILE", help="buildings: GeoJSON polygons with height")
     area.add_argument("--nfz", metavar="FILE", help="no-fly zones: GeoJSON polygons")
+    area.add_argument("--terrain", metavar="DEM",
+                      help="follow the ground of this DEM (GeoTIFF, .hgt, any CRS)")  # fmt: skip
+    _terse(area, "--terrain-tolerance", type=_number("nonnegative"), default=5.0, metavar="M",
+           help="height above ground within M of --altitude [5]")  # fmt: skip
 
 
 def _plan_camera_options(p: argparse.ArgumentParser) -> None:
@@ -235,7 +239,8 @@ def _plan_camera_options(p: argparse.ArgumentParser) -> None:
     )
     height = cam.add_mutually_exclusive_group(required=True)
     height.add_argument(
-        "--altitude", type=_number("positive"), metavar="M", help="survey altitude above home"
+        "--altitude", type=_number("positive"), metavar="M",
+        help="survey altitude above home (with --terrain: above the ground)",
     )
     height.add_argument(
         "--gsd", type=_number("positive"), metavar="CM", help="target GSD in cm/px (sets altitude)"
@@ -289,8 +294,8 @@ def _plan_rare_options(p: argparse.ArgumentParser) -> None:
            help="autopilot [px4]")
     _terse(rare, "--home", type=_lat_lon, metavar="LAT,LON",
            help="takeoff point [AOI's first vertex]")  # fmt: skip
-    _terse(rare, "--home-alt", type=_number("any"), default=0.0, metavar="M",
-           help="home AMSL [0]")  # fmt: skip
+    _terse(rare, "--home-alt", type=_number("any"), metavar="M",
+           help="home AMSL [0; --terrain: the DEM's]")  # fmt: skip
     _terse(rare, "--dsafe", type=_number("nonnegative"), default=10.0, metavar="M",
            help="obstacle clearance D_safe [10]")  # fmt: skip
     _terse(rare, "--hmin", type=_number("nonnegative"), default=25.0, metavar="M",
@@ -504,6 +509,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
         obstacles += read_obstacles(args.obstacles, args.height_key, args.default_height)
     if args.nfz:
         obstacles += read_no_fly_zones(args.nfz)
+    dem = None
+    if args.terrain:
+        from .inputs.terrain import open_dem
+
+        dem = open_dem(args.terrain)
     bar = terminal_progress(args.quiet)  # None off a terminal or with --quiet
     try:
         survey = plan_survey(
@@ -517,6 +527,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
             seed=args.seed,
             end_action=args.end,
             progress=bar,
+            dem=dem,
+            terrain_tolerance=args.terrain_tolerance,
         )
         if limits.limited or args.vehicles > 1:
             with StageProgress(bar, total=1)("sorties"):
@@ -560,6 +572,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
             f"{m.free_space_coverage:.3f}, "
             f"planned in {sum(survey.plan.timings.values()):.2f} s"
         )
+        if survey.terrain is not None:
+            print(terrain_line(survey.mission.metadata["terrain"]))
     return 0
 
 
@@ -657,6 +671,15 @@ def _write_sorties(args, kind, survey, entries, obstacles, bar) -> None:
           f"ground coverage {m.ground.ground_coverage:.3f} (attainable {m.ground.attainable:.3f})"
           f", free-space coverage {m.free_space_coverage:.3f}, "
           f"planned in {sum(survey.plan.timings.values()):.2f} s")
+
+
+def terrain_line(t: dict) -> str:
+    """The terrain figures of a plan, on one line (``plan`` prints it after the summary)."""
+    g, h, d = t["ground_amsl_m"], t["sweep_height_above_ground_m"], t["trigger_distance_m"]
+    return (f"terrain {t['dem']}: ground {g[0]:.0f}-{g[1]:.0f} m AMSL, sweeps {h[0]:.1f}-"
+            f"{h[1]:.1f} m above ground, path >= {t['path_height_above_ground_min_m']:.1f} m, "
+            f"{t['waypoints_added']} waypoints added, trigger {d[0]:.2f}-{d[1]:.2f} m, "
+            f"home {t['home_ground_amsl_m']:.1f} m AMSL")  # fmt: skip
 
 
 def cmd_info(args: argparse.Namespace) -> int:

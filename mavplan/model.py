@@ -19,6 +19,7 @@ Point3 = tuple[float, float, float]
 VehicleKind = Literal["multirotor", "fixedwing"]
 Firmware = Literal["px4", "ardupilot"]
 LegKind = Literal["sweep", "connection", "lead_in", "overshoot"]
+AltitudeFrame = Literal["home", "amsl"]
 
 
 @dataclass(frozen=True)
@@ -117,6 +118,11 @@ class Plan:
     geofence's inclusion polygon must contain) and ``keep_out`` the raw footprints the vehicle must
     not enter at flight level (buildings above it, no-fly zones, holes of the AOI), all in ENU.
     ``direction_deg`` is the sweep heading, degrees clockwise from north.
+    ``altitude_frame`` says what z is: ``"home"`` (height above home, the planner's own frame on
+    flat ground) or ``"amsl"`` (a plan draped on a DEM, :mod:`mavplan.planning.terrain`; then
+    ``altitude`` is the survey height above the ground). ``sweep_triggers``, when given, is
+    each sweep's own trigger distance (in flight order), else every sweep uses
+    ``trigger_distance``.
     """
 
     legs: tuple[Leg, ...]
@@ -130,6 +136,8 @@ class Plan:
     direction_deg: float
     boundary: Polygon
     keep_out: tuple[Polygon, ...] = ()
+    altitude_frame: AltitudeFrame = "home"
+    sweep_triggers: tuple[float, ...] = ()
     timings: dict[str, float] = field(default_factory=dict, compare=False)
 
     @property

@@ -21,6 +21,7 @@ from . import __version__
 from .camera import Imaging
 from .errors import InputError
 from .geodesy import LocalFrame, frame_at_centroid
+from .inputs.terrain import Dem
 from .metrics import DARK_REASONS, PlanMetrics, plan_metrics
 from .mission.builder import EndAction, build_mission
 from .mission.fleet import plan_fleet
@@ -29,8 +30,17 @@ from .mission.sorties import Sortie, SortieLimits, plan_sorties
 from .model import Area, Obstacle, Plan, Vehicle
 from .planners import get_planner
 from .planning.direction import minimum_width_direction, widths_for_directions
-from .planning.free_space import extract_free_space
+from .planning.free_space import extract_free_space, flight_boundary, flight_margin
 from .planning.problem import LocalObstacle, Problem, polygons_of
+from .planning.terrain import (
+    GroundModel,
+    StandingObstacles,
+    TerrainReport,
+    follow_terrain,
+    slope_limits,
+    standing_obstacles,
+    terrain_imaging,
+)
 from .progress import Progress
 
 # A planning stage that runs longer than this shows a progress line (on a terminal).
@@ -53,6 +63,19 @@ class Survey:
     plan: Plan
     mission: Mission
     metrics: PlanMetrics
+    terrain: TerrainSurvey | None = None
+
+
+@dataclass(frozen=True)
+class TerrainSurvey:
+    """What terrain following used and did: the ground, the obstacles standing on it (their
+    tops AMSL), the draping report, home's ground height and the tolerance."""
+
+    ground: GroundModel
+    obstacles: StandingObstacles
+    report: TerrainReport
+    home_ground: float
+    tolerance: float
 
 
 def local_problem(
@@ -95,29 +118,48 @@ def plan_survey(
     vehicle: Vehicle,
     *,
     home: tuple[float, float] | None = None,
-    home_alt_amsl: float = 0.0,
+    home_alt_amsl: float | None = None,
     planner: str = "mavplan",
     seed: int = 0,
     end_action: EndAction = "rtl",
     progress: Progress | None = None,
     progress_after_s: float = STAGE_PROGRESS_AFTER_S,
+    dem: Dem | None = None,
+    terrain_tolerance: float = 5.0,
 ) -> Survey:
     """Plan ``area`` and build its mission. ``progress(stage, done, total)`` (e.g. a
     :class:`~mavplan.progress.TextProgress`) hears of the stages that run longer than
     ``progress_after_s`` (:class:`StageProgress`): the planner is one stage, its inner steps
-    report nothing."""
+    report nothing.
+
+    With a ``dem`` (:func:`mavplan.inputs.terrain.open_dem`) the altitude is above the ground:
+    the plan follows the terrain within ``terrain_tolerance`` metres and the mission is written
+    in AMSL, home at the DEM's height there unless ``home_alt_amsl`` is given (default 0 without
+    a DEM)."""
     stages = StageProgress(progress, total=4, after_s=progress_after_s)
     t0 = time.perf_counter()
     with stages("reading inputs"):
-        frame, problem = local_problem(area, obstacles, imaging, vehicle, home, seed)
+        if dem is None:
+            frame, problem = local_problem(area, obstacles, imaging, vehicle, home, seed)
+        else:
+            frame, problem, ground, standing = terrain_problem(
+                area, obstacles, imaging, vehicle, home, seed, dem, terrain_tolerance
+            )
     setup = time.perf_counter() - t0
     with stages(f"planning ({planner})"):
         plan = get_planner(planner).plan(problem)
     plan.timings["inputs"] = setup
+    terrain = None
+    if dem is not None:
+        t0 = time.perf_counter()
+        plan, terrain = drape_plan(plan, problem, imaging, ground, standing, terrain_tolerance)
+        plan.timings["terrain"] = time.perf_counter() - t0
+        if home_alt_amsl is None:
+            home_alt_amsl = terrain.home_ground
     t0 = time.perf_counter()
     with stages("mission items"):
         mission = build_mission(
-            plan, frame, vehicle, home_alt_amsl=home_alt_amsl, end_action=end_action
+            plan, frame, vehicle, home_alt_amsl=home_alt_amsl or 0.0, end_action=end_action
         )
     plan.timings["mission"] = time.perf_counter() - t0
     with stages("coverage check"):
@@ -128,8 +170,79 @@ def plan_survey(
             space=extract_free_space(problem),
             d_safe=vehicle.d_safe,
         )
-    mission = replace(mission, metadata=survey_metadata(problem, plan, metrics, area, frame))
-    return Survey(frame, problem, plan, mission, metrics)
+    metadata = survey_metadata(problem, plan, metrics, area, frame)
+    if terrain is not None:
+        metadata["terrain"] = terrain_metadata(terrain, dem)
+    mission = replace(mission, metadata=metadata)
+    return Survey(frame, problem, plan, mission, metrics, terrain)
+
+
+def terrain_problem(
+    area: Area,
+    obstacles: list[Obstacle],
+    imaging: Imaging,
+    vehicle: Vehicle,
+    home: tuple[float, float] | None,
+    seed: int,
+    dem: Dem,
+    tolerance: float,
+) -> tuple[LocalFrame, Problem, GroundModel, StandingObstacles]:
+    """The problem in height above ground: the footprint at the lowest height a sweep may fly,
+    the ground read from ``dem`` over the flight region (+ D_safe), the obstacles standing on
+    it (:mod:`mavplan.planning.terrain`)."""
+    from .inputs.terrain import prepare_ground
+
+    low = terrain_imaging(imaging, tolerance, vehicle.h_min)
+    frame, problem = local_problem(area, obstacles, low, vehicle, home, seed)
+    margin = flight_margin(problem) + vehicle.d_safe + 1.0
+    region = flight_boundary(problem).buffer(vehicle.d_safe + 1.0, quad_segs=4)
+    what = f"the AOI plus a {margin:.0f} m margin" + (" and the way to home" if home else "")
+    ground = prepare_ground(dem, frame, region, what)
+    standing = standing_obstacles(problem.obstacles, ground, vehicle.d_safe, tolerance)
+    return frame, replace(problem, obstacles=standing.planning), ground, standing
+
+
+def drape_plan(
+    plan: Plan,
+    problem: Problem,
+    imaging: Imaging,
+    ground: GroundModel,
+    standing: StandingObstacles,
+    tolerance: float,
+) -> tuple[Plan, TerrainSurvey]:
+    """``plan`` (height above ground) draped on ``ground`` (AMSL), checked against the
+    obstacles' real tops; ``imaging`` is the camera at the survey altitude (trigger distances)."""
+    vehicle = problem.vehicle
+    draped, report = follow_terrain(
+        plan, ground, tolerance=tolerance, h_min=vehicle.h_min,
+        along_per_m=imaging.footprint_along / imaging.altitude,
+        front_overlap=imaging.front_overlap, limits=slope_limits(vehicle),
+        tops=standing.tops + tuple(LocalObstacle(Polygon(r), math.inf, "aoi hole")
+                                   for r in problem.area.interiors),
+        d_safe=vehicle.d_safe,
+    )  # fmt: skip
+    home_ground = float(ground.heights(np.array([problem.home[0]]), np.array([problem.home[1]]))[0])
+    return draped, TerrainSurvey(ground, standing, report, home_ground, tolerance)
+
+
+def terrain_metadata(terrain: TerrainSurvey, dem: Dem) -> dict:
+    """The terrain figures a ``.plan`` keeps in its ``mavplan`` block (``terrain`` key)."""
+    rep = terrain.report
+
+    def pair(values: tuple[float, float]) -> list[float]:
+        return [round(float(v), 2) for v in values]
+
+    triggers = rep.sweep_triggers or (0.0,)
+    return {
+        "dem": dem.name,
+        "tolerance_m": round(terrain.tolerance, 3),
+        "home_ground_amsl_m": round(terrain.home_ground, 2),
+        "ground_amsl_m": pair(rep.ground_range),
+        "sweep_height_above_ground_m": pair(rep.sweep_hag),
+        "path_height_above_ground_min_m": round(rep.path_hag_min, 2),
+        "waypoints_added": rep.waypoints_added,
+        "trigger_distance_m": pair((min(triggers), max(triggers))),
+    }
 
 
 # The figures of a survey's block that describe the whole survey, not one of its sorties.

@@ -26,6 +26,7 @@ from ..model import Plan, Point3, Vehicle
 from .items import (
     DO_CHANGE_SPEED,
     DO_SET_CAM_TRIGG_DIST,
+    FRAME_GLOBAL,
     FRAME_GLOBAL_RELATIVE_ALT,
     FRAME_MISSION,
     MAV_TYPE_FIXED_WING,
@@ -61,13 +62,22 @@ def build_mission(
     end_action: EndAction = "rtl",
     with_fence: bool = True,
 ) -> Mission:
-    """Mission items, fence and planned home for ``plan`` flown by ``vehicle``."""
+    """Mission items, fence and planned home for ``plan`` flown by ``vehicle``.
+
+    A plan draped on terrain (``plan.altitude_frame == "amsl"``) is written in
+    ``MAV_FRAME_GLOBAL`` (AMSL) throughout: the takeoff climbs to ``home_alt_amsl`` + the
+    takeoff height, every waypoint keeps its draped altitude; otherwise altitudes are above
+    home (``MAV_FRAME_GLOBAL_RELATIVE_ALT``). Each sweep's trigger distance is
+    ``plan.sweep_triggers[k]`` when the plan has them."""
     home_lon, home_lat = _lonlat(frame, [plan.start])[0]
-    takeoff_alt = vehicle.takeoff_altitude or plan.altitude
+    amsl = plan.altitude_frame == "amsl"
+    nav_frame = FRAME_GLOBAL if amsl else FRAME_GLOBAL_RELATIVE_ALT
+    base = home_alt_amsl if amsl else 0.0
+    takeoff_alt = base + (vehicle.takeoff_altitude or plan.altitude)
     items: list[MissionItem] = [
         MissionItem(
             NAV_TAKEOFF,
-            FRAME_GLOBAL_RELATIVE_ALT,
+            nav_frame,
             (FIXED_WING_TAKEOFF_PITCH_DEG if vehicle.is_fixed_wing else 0.0, 0.0, 0.0, NAN),
             home_lat,
             home_lon,
@@ -78,7 +88,7 @@ def build_mission(
             (0.0 if vehicle.is_fixed_wing else 1.0, vehicle.cruise_speed, -1.0, 0.0),
         ),
     ]
-    last: Point3 | None = None if takeoff_alt != plan.altitude else plan.start
+    last: Point3 | None = None if takeoff_alt != plan.start[2] else plan.start
 
     def waypoint(p: Point3) -> None:
         nonlocal last
@@ -86,22 +96,22 @@ def build_mission(
             return
         lon, lat = _lonlat(frame, [p])[0]
         items.append(
-            MissionItem(
-                NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, NAN), lat, lon, p[2]
-            )
+            MissionItem(NAV_WAYPOINT, nav_frame, (0.0, 0.0, 0.0, NAN), lat, lon, p[2])
         )
         last = p
 
     if last is None:
         waypoint(plan.start)
     camera_on = False
+    triggers = iter(plan.sweep_triggers)
     for leg in plan.legs:
         if camera_on and leg.kind != "overshoot":
             items.append(_command(DO_SET_CAM_TRIGG_DIST, CAMERA_STOP))
             camera_on = False
         if leg.kind == "sweep":
             waypoint(leg.start)
-            items.append(_command(DO_SET_CAM_TRIGG_DIST, (plan.trigger_distance, 0.0, 1.0, 0.0)))
+            distance = next(triggers, plan.trigger_distance)
+            items.append(_command(DO_SET_CAM_TRIGG_DIST, (distance, 0.0, 1.0, 0.0)))
             camera_on = True
         for p in leg.points[1:]:
             waypoint(p)
@@ -109,9 +119,7 @@ def build_mission(
         items.append(_command(DO_SET_CAM_TRIGG_DIST, CAMERA_STOP))
     if end_action == "land":
         items.append(
-            MissionItem(
-                NAV_LAND, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, NAN), home_lat, home_lon, 0.0
-            )
+            MissionItem(NAV_LAND, nav_frame, (0.0, 0.0, 0.0, NAN), home_lat, home_lon, base)
         )
     else:
         items.append(_command(NAV_RETURN_TO_LAUNCH, (0.0, 0.0, 0.0, 0.0)))
