@@ -251,7 +251,8 @@ def _check_extent(dem: Dem, frame: LocalFrame, region: Polygon, lonlat: Polygon,
     where = shapely.Point(gone.representative_point())
     share = gone_enu.area / max(region.area, 1e-9)
     raise InputError(
-        f"DEM '{dem.name}' does not cover {what}: it stops short on the {COMPASS[sector]} side "
+        f"DEM '{dem.name}' does not cover {what}: it stops short on the {COMPASS[sector]} "
+        f"{'corner' if sector % 2 else 'side'} "
         f"({share:.0%} of it uncovered, e.g. at lat {where.y:.5f}, lon {where.x:.5f}); give a "
         f"DEM that covers {need}"
     )
@@ -262,7 +263,8 @@ def _check_holes(dem: Dem, ground: Ground, affine, in_dem: Polygon, what: str) -
     rows, cols = np.nonzero(np.isnan(ground.z))
     if not len(rows):
         return
-    X, Y = affine * (cols + 0.5, rows + 0.5)
+    X = affine.a * (cols + 0.5) + affine.b * (rows + 0.5) + affine.c
+    Y = affine.d * (cols + 0.5) + affine.e * (rows + 0.5) + affine.f
     reach = 1.5 * max(abs(affine.a), abs(affine.e), abs(affine.b), abs(affine.d))
     near = shapely.dwithin(in_dem, shapely.points(np.asarray(X), np.asarray(Y)), reach)
     if not near.any():

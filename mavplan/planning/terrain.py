@@ -47,7 +47,8 @@ MAX_SAMPLE_STEP_M = 1.0
 # Ground under a building's footprint and within D_safe of it: sampled on a grid this fine at
 # most (and a DEM cell at least, when the cells are coarser than that).
 FOOTPRINT_SAMPLE_M = 2.0
-EARTH_RADIUS_M = 6_371_000.0
+# At most this many samples replace one interval where the ground is steep (a cliff).
+MAX_REFINE = 64
 
 
 class GroundModel(Protocol):
@@ -307,7 +308,7 @@ def follow_terrain(
     band = tolerance - margin
     vertices, leg_of_segment = _polyline(plan)
     step = min(MAX_SAMPLE_STEP_M, ground.resolution_m / 4)
-    smp = _sample(vertices, ground, step)
+    smp = _sample(vertices, ground, step, margin)
     bad = ~np.isfinite(smp.g)
     if bad.any():
         raise PlanningError(
@@ -320,13 +321,17 @@ def follow_terrain(
     z = np.empty_like(target)
     breaks = np.zeros(len(z), bool)
     for a, b in smp.runs:
-        idx, zb = _fit_profile(smp.s[a:b], lo[a:b], hi[a:b], target[a:b], limits)
+        idx, zb = _fit_profile(smp.s[a:b], lo[a:b], hi[a:b], target[a:b], limits,
+                               smp.vertex[a:b])  # fmt: skip
         z[a:b] = np.interp(smp.s[a:b], smp.s[a:b][idx], zb)
         breaks[a + idx] = True
     draped_legs = _draped_legs(plan, smp, z, breaks, leg_of_segment)
     hag = z - smp.g
     low, high = _sweep_extremes(plan, smp, hag, leg_of_segment)
-    triggers = tuple(math.floor(along_per_m * h * (100 - front_overlap)) / 100 for h in low)
+    # The ground between samples may be up to margin / 2 nearer (see _sample).
+    triggers = tuple(
+        math.floor(along_per_m * (h - margin / 2) * (100 - front_overlap)) / 100 for h in low
+    )
     report = TerrainReport(
         sweep_hag=(float(low.min()), float(high.max())) if len(low) else (math.nan, math.nan),
         path_hag_min=float(hag.min()),
@@ -355,44 +360,74 @@ def _polyline(plan: Plan) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(pts, float), np.asarray(owner, int)
 
 
-def _sample(vertices: np.ndarray, ground: GroundModel, step: float) -> _Samples:
+def _sample(vertices: np.ndarray, ground: GroundModel, step: float, margin: float) -> _Samples:
     """Samples every ``step`` metres (at most) of each segment, its first vertex included, and
-    the last vertex; a vertical segment (no horizontal length) ends a run."""
+    the last vertex; a vertical segment (no horizontal length) ends a run.
+
+    Between samples the profile is straight and the ground may not be (a cliff in the DEM is a
+    ramp one cell wide, with a kink at each end): where the ground changes by more than
+    ``2 · margin`` from one sample to the next, that interval is sampled finer, so that the
+    ground between samples strays less than ``margin / 2`` from the straight line through them.
+    """
     d = np.hypot(*np.diff(vertices[:, :2], axis=0).T)
     counts = np.where(d > 1e-9, np.maximum(1, np.ceil(d / step)).astype(int), 1)
     segment = np.repeat(np.arange(len(d)), counts)
     first = np.concatenate([[0], np.cumsum(counts)[:-1]])
     t = (np.arange(len(segment)) - first[segment]) / counts[segment]
+    g = _ground_at(vertices, segment, t, ground)
+    # Intervals to refine: each sample to the next (the next segment's start counts as t = 1).
+    t_next = np.where(np.r_[segment[1:] == segment[:-1], False], np.r_[t[1:], 1.0], 1.0)
+    g_next = np.r_[g[1:], ground.heights(vertices[-1:, 0], vertices[-1:, 1])]
+    rise = np.nan_to_num(np.abs(g_next - g))
+    unit = 2 * max(margin, 0.1)
+    extra = np.where(d[segment] > 1e-9, np.clip(np.ceil(rise / unit), 1, MAX_REFINE), 1)
+    extra = extra.astype(int)
+    if (extra > 1).any():
+        rep = np.repeat(np.arange(len(t)), extra)
+        j = np.arange(len(rep)) - np.repeat(np.cumsum(extra) - extra, extra)
+        t = t[rep] + (t_next[rep] - t[rep]) * j / extra[rep]
+        segment = segment[rep]
+        g_new = _ground_at(vertices, segment, t, ground)
+        g = np.where(j == 0, g[rep], g_new)
     p, q = vertices[segment], vertices[segment + 1]
-    xyz = p + (q - p) * t[:, None]
-    xyz = np.vstack([xyz, vertices[-1]])
-    segment = np.concatenate([segment, [len(d) - 1]])
-    vertex = np.zeros(len(xyz), bool)
-    vertex[first] = True
-    vertex[-1] = True
+    xyz = np.vstack([p + (q - p) * t[:, None], vertices[-1]])
+    g = np.r_[g, g_next[-1]]
+    vertex = np.r_[t == 0, True]
+    segment = np.r_[segment, len(d) - 1]
     s_seg = np.concatenate([[0.0], np.cumsum(d)])
-    s = np.concatenate([s_seg[segment[:-1]] + d[segment[:-1]] * t, [s_seg[-1]]])
+    s = np.r_[s_seg[segment[:-1]] + d[segment[:-1]] * t, s_seg[-1]]
     # Vertical segments: the sample at their start ends a run, the next run begins at their end.
-    vertical = np.flatnonzero(d <= 1e-9)
-    cuts = sorted({int(first[v]) + 1 for v in vertical})
+    starts = np.flatnonzero(vertex)
+    cuts = sorted({int(starts[v]) + 1 for v in np.flatnonzero(d <= 1e-9)})
     bounds = [0, *cuts, len(xyz)]
     runs = tuple((a, b) for a, b in zip(bounds, bounds[1:]) if b > a)
-    g = ground.heights(xyz[:, 0], xyz[:, 1])
-    return _Samples(s, xyz[:, 0], xyz[:, 1], xyz[:, 2], np.asarray(g, float), segment, vertex,
-                    runs)  # fmt: skip
+    return _Samples(s, xyz[:, 0], xyz[:, 1], xyz[:, 2], g, segment, vertex, runs)
+
+
+def _ground_at(vertices: np.ndarray, segment: np.ndarray, t: np.ndarray, ground) -> np.ndarray:
+    p, q = vertices[segment], vertices[segment + 1]
+    xy = p[:, :2] + (q[:, :2] - p[:, :2]) * t[:, None]
+    return np.asarray(ground.heights(xy[:, 0], xy[:, 1]), float)
 
 
 def _fit_profile(
-    s: np.ndarray, lo: np.ndarray, hi: np.ndarray, target: np.ndarray, limits: SlopeLimits
+    s: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    target: np.ndarray,
+    limits: SlopeLimits,
+    vertex: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The fewest-pieces (greedy) piecewise-linear z(s) with lo ≤ z ≤ hi at every sample.
 
     From an anchor, a straight piece is extended while some slope keeps it in every sample's
-    band so far (the feasible slopes narrow to an interval); where the next sample would empty
-    the interval, the piece ends at the last sample with the slope nearest the target's, and a
-    new piece starts there. With slope limits the bands are first narrowed to what the vehicle
-    can fly (a climb starts early enough before rising ground); where even that cannot stay in
-    the band, staying above its floor wins. Returns the break samples' indices and z there.
+    band so far (the feasible slopes narrow to an interval). Where the next sample would empty
+    the interval, the piece ends — at the path's last vertex in it when it has one (a waypoint
+    there anyway: no waypoint added, and a straight sweep stays one piece), else at the last
+    sample — with the slope nearest the target's, and the next piece starts there. With slope
+    limits the bands are first narrowed to what the vehicle can fly (a climb starts early
+    enough before rising ground); where even that cannot stay in the band, staying above its
+    floor wins. Returns the break samples' indices and z there.
     """
     lo, hi = _slope_limited(s, lo, hi, limits)
     s_min = -limits.sink if limits.sink is not None else -math.inf
@@ -401,6 +436,9 @@ def _fit_profile(
     za = float(np.clip(target[0], lo[0], hi[0]))
     idx, zs = [0], [za]
     a, mlo, mhi = 0, s_min, s_max
+    last_vertex = -1  # the latest vertex sample in the current piece (after its anchor)
+    # Feasible slope interval of the piece up to each sample, to end it at a vertex.
+    history: list[tuple[float, float]] = []
     j = 1
     while j < n:
         ds = s[j] - s[a]
@@ -408,21 +446,26 @@ def _fit_profile(
         nhi = min(mhi, (hi[j] - za) / ds)
         if nlo <= nhi:
             mlo, mhi = nlo, nhi
+            history.append((mlo, mhi))
+            if vertex[j]:
+                last_vertex = j
             j += 1
             continue
-        k = j - 1
+        k = last_vertex if last_vertex > a else j - 1
         if k == a:  # rounding at a one-sample piece: take the sample's band as it is
             za = float(np.clip(za, lo[j], hi[j]))
-            a, mlo, mhi = j, s_min, s_max
+            a, mlo, mhi, history, last_vertex = j, s_min, s_max, [], -1
             idx.append(j)
             zs.append(za)
             j += 1
             continue
-        slope = float(np.clip((target[k] - za) / (s[k] - s[a]), mlo, mhi))
+        klo, khi = history[k - a - 1]
+        slope = float(np.clip((target[k] - za) / (s[k] - s[a]), klo, khi))
         za = za + slope * (s[k] - s[a])
-        a, mlo, mhi = k, s_min, s_max
+        a, mlo, mhi, history, last_vertex = k, s_min, s_max, [], -1
         idx.append(k)
         zs.append(za)
+        j = k + 1
     if idx[-1] != n - 1:
         slope = float(np.clip((target[-1] - za) / (s[-1] - s[a]), mlo, mhi))
         idx.append(n - 1)
