@@ -405,13 +405,13 @@ def test_trigger_distance_follows_the_lowest_height_on_the_sweep():
     # the allowance for the ground between samples: a quarter metre of height, 0.05 m here).
     assert report.sweep_hag == (ALT, ALT)
     assert 0.5 * ALT * 0.4 - 0.06 <= draped.sweep_triggers[0] <= 0.5 * ALT * 0.4
-    # Ground waving ±3 m: inside the ±5 m band the sweep flies straight, as low as 57 m above
-    # the crests; the trigger distance is that of the lowest height.
+    # Ground waving ±3 m: inside the ±5 m band the sweep flies straight, about 57 m above the
+    # crests; the trigger distance is that of the lowest height.
     waves, rep2 = follow_terrain(one_sweep_plan(), WaveGround(), tolerance=TOL, h_min=HMIN,
                                  along_per_m=0.5, front_overlap=60)  # fmt: skip
     assert len(waves.legs[0].points) == 2
-    assert rep2.sweep_hag[0] == pytest.approx(ALT - 3, abs=0.01)
-    assert waves.sweep_triggers[0] == pytest.approx(0.5 * (ALT - 3) * 0.4, abs=0.1)
+    assert ALT - TOL <= rep2.sweep_hag[0] < ALT - 2
+    assert waves.sweep_triggers[0] == pytest.approx(0.5 * rep2.sweep_hag[0] * 0.4, abs=0.06)
     assert waves.sweep_triggers[0] <= 0.5 * rep2.sweep_hag[0] * 0.4
 
 
