@@ -395,6 +395,8 @@ def _add_preview(sub) -> None:
 
     v.add_argument("--track", metavar="FLIGHT", action="append",
                    help="also draw a flight (.tlog/.bin): track, photo footprints")  # fmt: skip
+    v.add_argument("--terrain", metavar="DEM",
+                   help="shade this DEM's ground and draw the altitude profile")  # fmt: skip
 
 
 def _add_check(sub) -> None:
@@ -547,6 +549,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
             with StageProgress(bar, total=1)("drawing preview"):
                 layers = mission_layers(survey.mission, obstacles=obstacles,
                                         title=Path(args.output).name)  # fmt: skip
+                if dem is not None:
+                    from .preview.terrain import with_terrain
+
+                    layers = with_terrain(layers, survey.mission, dem, obstacles)
                 write_preview(args.preview, layers)
         if args.upload:
             from .vehicle.upload import upload_verified
@@ -761,6 +767,15 @@ def cmd_preview(args: argparse.Namespace) -> int:
 
         logs = [read_flight_log(path) for path in args.track]
         layers = with_flights(layers, logs, read_mission(args.file))
+    if args.terrain:
+        from .formats import read_mission
+        from .inputs import read_obstacles
+        from .inputs.terrain import open_dem
+        from .preview.terrain import with_terrain
+
+        buildings = (read_obstacles(args.obstacles, args.height_key, args.default_height)
+                     if args.obstacles else [])  # fmt: skip
+        layers = with_terrain(layers, read_mission(args.file), open_dem(args.terrain), buildings)
     write_preview(args.output, layers)
     f = layers.figures
     print(f"{args.output}: {f.line()}")

@@ -159,6 +159,15 @@ def _group(name: str, attrs: str, body: list[str]) -> list[str]:
     return [f'<g id="layer-{name}" {attrs}>', *body, "</g>"]
 
 
+def _svg_terrain(layers: PreviewLayers) -> list[str]:
+    """The hillshade under every layer (with a DEM: preview --terrain), else nothing."""
+    if layers.terrain is None:
+        return []
+    from .terrain import shade_svg
+
+    return [shade_svg(layers.terrain)]
+
+
 def _svg_areas(layers: PreviewLayers) -> list[str]:
     """The polygon layers under the path: AOI, buildings, dark ground, fence."""
     c = COLORS
@@ -328,6 +337,7 @@ def svg_drawing(layers: PreviewLayers) -> str:
         f"<title>{html.escape(layers.title)}: the plan in metres from home, north up</title>",
         f'<rect x="{_fmt(minx)}" y="{_fmt(-maxy)}" width="{_fmt(dx)}" height="{_fmt(dy)}" '
         'fill="#fafafa"/>',
+        *_svg_terrain(layers),
         *_svg_areas(layers),
         *_svg_path(layers, r),
         *_svg_flight(layers, r),
@@ -586,6 +596,7 @@ shows an OpenStreetMap map).</p>
 <figure id="drawing" style="margin:0">
 {svg_drawing(layers)}
 </figure>
+{_profile_html(layers)}
 </div>
 <aside>
 <strong>Layers</strong>
@@ -601,6 +612,15 @@ shows an OpenStreetMap map).</p>
 </body>
 </html>
 """
+
+
+def _profile_html(layers: PreviewLayers) -> str:
+    """The altitude profile (with a DEM) as an inline PNG under the map, else nothing."""
+    if layers.terrain is None:
+        return ""
+    from .terrain import profile_img
+
+    return profile_img(layers.terrain)
 
 
 def write_html(path: str | os.PathLike[str], layers: PreviewLayers) -> None:

@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
@@ -27,6 +28,9 @@ from ..metrics import DARK_REASONS, photo_offsets
 from ..mission.flown import flight_pieces
 from ..mission.items import Mission
 from ..mission.summary import KeyFigures, key_figures
+
+if TYPE_CHECKING:
+    from .terrain import TerrainLayers
 
 # A leg counts as a climb when it is flown this much above the survey altitude (altimeter-level
 # differences are not climbs).
@@ -70,6 +74,8 @@ class PreviewLayers:
     # The vehicle a sortie file is for (``mavplan plan --vehicles``, 1-based): its sweeps are
     # drawn in that vehicle's colour (:func:`.style.palette`).
     vehicle: int | None = None
+    # The ground under the plan and its altitude profile (with a DEM: preview --terrain).
+    terrain: TerrainLayers | None = None
 
     def bounds(self) -> tuple[float, float, float, float]:
         """(min e, min n, max e, max n) of everything but the buildings, with margins."""
@@ -158,7 +164,10 @@ def mission_layers(
     survey_alt = meta.get("altitude_m")
     if not isinstance(survey_alt, (int, float)) and sweeps:
         survey_alt = float(np.median(np.concatenate([s[:, 2] for s in sweeps])))
-    climbs = tuple(_climbs(connections, survey_alt)) if survey_alt is not None else ()
+    # A terrain-following plan's altitudes follow the ground, not one level: its climbs show in
+    # the altitude profile (preview --terrain), not as legs above the survey altitude.
+    level = survey_alt if "terrain" not in meta else None
+    climbs = tuple(_climbs(connections, level)) if level is not None else ()
 
     # The survey area; a re-fly plan (`mavplan check -o`) has one per part in survey_areas.
     rings = meta.get("survey_areas") if isinstance(meta.get("survey_areas"), list) else None

@@ -54,6 +54,10 @@ def render_png(layers: PreviewLayers) -> tuple[bytes, RenderedPng]:
     dx, dy = maxx - minx, maxy - miny
     map_h = min(11.0, max(4.5, MAP_WIDTH_IN * dy / dx))
     left, right_gap, right, top, bottom = 0.85, 0.35, 0.2, 1.05, 0.65
+    if layers.terrain is not None:  # the altitude profile goes under the map
+        from .terrain import PROFILE_HEIGHT_IN
+
+        bottom += PROFILE_HEIGHT_IN
     width_in = left + MAP_WIDTH_IN + right_gap + PANEL_WIDTH_IN + right
     height_in = top + map_h + bottom
     fig = Figure(figsize=(width_in, height_in), dpi=DPI, facecolor="white")
@@ -70,6 +74,15 @@ def render_png(layers: PreviewLayers) -> tuple[bytes, RenderedPng]:
     ax.set_aspect("equal", adjustable="box")
 
     handles = _draw_layers(ax, layers)
+    if layers.terrain is not None:
+        from .terrain import PROFILE_HEIGHT_IN, draw_profile, draw_shade, legend_entry
+
+        draw_shade(ax, layers.terrain)
+        handles.append(legend_entry(layers.terrain))
+        box = (left, 0.5, MAP_WIDTH_IN, PROFILE_HEIGHT_IN - 0.85)  # inches
+        scale_in = (width_in, height_in, width_in, height_in)
+        draw_profile(fig.add_axes(tuple(v / s for v, s in zip(box, scale_in))), layers.terrain)
+
     ax.set_xlabel("east of home (m)")
     ax.set_ylabel("north of home (m)")
     ax.grid(True, color="#d0d0d0", linewidth=0.5, zorder=0)
