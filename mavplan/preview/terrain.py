@@ -104,11 +104,16 @@ def terrain_layers(
     obstacles: list,
 ) -> TerrainLayers:
     """The hillshade over ``bounds`` and the profile of ``mission``'s path (see the module)."""
-    x, y, flight, camera = _path_samples(mission, frame)
+    x, y, above_home, camera = _path_samples(mission, frame)
     path = shapely.MultiPoint(np.column_stack([x, y])).convex_hull.buffer(5.0)
     ground = prepare_ground(dem, frame, path, "the mission's path")
     g = ground.heights(x, y)
     meta = mission.metadata or {}
+    home_amsl = mission.home[2]
+    if home_amsl == 0.0 and "terrain" not in meta:
+        # A plan made without terrain and without --home-alt: home taken on the DEM's ground.
+        home_amsl = float(ground.heights(np.zeros(1), np.zeros(1))[0])
+    flight = home_amsl + above_home
     near = float(meta.get("d_safe_m", DEFAULT_NEAR_M))
     tops = _tops_along(x, y, obstacles, frame, ground, near)
     band = None
@@ -121,15 +126,14 @@ def terrain_layers(
 
 def _path_samples(mission: Mission, frame: LocalFrame):
     """The flown path (from takeoff to landing) every PROFILE_STEP_M (or coarser, for a long
-    path): ENU x, y, AMSL altitude, and whether the camera is on."""
-    home_amsl = mission.home[2]
+    path): ENU x, y, altitude above home, and whether the camera is on."""
     xs, ys, zs, cam = [], [], [], []
     for piece in flight_pieces(mission):
         p = np.asarray(piece.points, float)
         e, n, _ = frame.to_enu(p[:, 1], p[:, 0], 0.0)
         xs.append(np.asarray(e))
         ys.append(np.asarray(n))
-        zs.append(home_amsl + p[:, 2])
+        zs.append(p[:, 2])
         cam.append(np.full(len(p), piece.kind == "sweep"))
     x, y, z, c = (np.concatenate(a) for a in (xs, ys, zs, cam))
     d = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
