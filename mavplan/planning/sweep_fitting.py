@@ -730,7 +730,12 @@ def _spot_sweeps(
         if x1 - x0 >= 2 * half_x or y1 - y0 >= 2 * half_y:
             continue
         centres = affinity.rotate(centres, deg, origin=(0, 0))
-        spots = centres.intersection(shapely.clip_by_rect(flight_inner, *centres.bounds))
+        rect = centres.bounds
+        if rect[0] >= rect[2] or rect[1] >= rect[3]:
+            # A piece exactly one strip wide leaves a box of centres of no width: GEOS refuses
+            # to clip by it, so clip by a nanometre more.
+            rect = (rect[0] - 1e-9, rect[1] - 1e-9, rect[2] + 1e-9, rect[3] + 1e-9)
+        spots = centres.intersection(shapely.clip_by_rect(flight_inner, *rect))
         if spots.is_empty:
             continue
         c = nearest_points(spots, piece.centroid)[0]
