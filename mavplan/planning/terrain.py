@@ -188,8 +188,9 @@ def standing_obstacles(
     """
     finite = [i for i, o in enumerate(obstacles) if math.isfinite(o.height)]
     under = _sampled(ground, [obstacles[i].footprint for i in finite], np.nanmedian)
-    near = _sampled(ground, [obstacles[i].footprint.buffer(d_safe, quad_segs=4) for i in finite],
-                    np.nanmin)  # fmt: skip
+    grown = shapely.buffer(np.asarray([obstacles[i].footprint for i in finite], dtype=object),
+                           d_safe, quad_segs=4)  # fmt: skip
+    near = _sampled(ground, list(grown), np.nanmin)
     planning, tops, grounds = list(obstacles), list(obstacles), [0.0] * len(obstacles)
     for k, i in enumerate(finite):
         o = obstacles[i]
@@ -204,31 +205,30 @@ def standing_obstacles(
 
 
 def _sampled(ground: GroundModel, polygons: list[Polygon], reduce) -> list[float]:
-    """``reduce`` (nanmedian / nanmin) of the ground at a grid of points in each polygon and at
-    its vertices; NaN where none is known."""
+    """``reduce`` (nanmedian / nanmin) of the ground at a grid of points in each polygon, its
+    vertices and its centroid; NaN where none is known. One ground query for all polygons."""
     if not polygons:
         return []
-    step = max(FOOTPRINT_SAMPLE_M, min(ground.resolution_m, 10.0)) if math.isfinite(
-        ground.resolution_m) else FOOTPRINT_SAMPLE_M  # fmt: skip
-    xs, ys, owner = [], [], []
-    for k, poly in enumerate(polygons):
-        x0, y0, x1, y1 = poly.bounds
-        gx, gy = np.meshgrid(np.arange(x0 + step / 2, x1, step), np.arange(y0 + step / 2, y1, step))
-        gx, gy = gx.ravel(), gy.ravel()
-        inside = shapely.contains_xy(poly, gx, gy)
-        ring = np.asarray(poly.exterior.coords)[:-1]
-        px = np.concatenate([gx[inside], ring[:, 0], [poly.centroid.x]])
-        py = np.concatenate([gy[inside], ring[:, 1], [poly.centroid.y]])
-        xs.append(px)
-        ys.append(py)
-        owner.append(np.full(len(px), k))
-    z = ground.heights(np.concatenate(xs), np.concatenate(ys))
-    owner_all = np.concatenate(owner)
-    out = []
-    for k in range(len(polygons)):
-        values = z[owner_all == k]
-        out.append(float(reduce(values)) if np.isfinite(values).any() else math.nan)
-    return out
+    res = ground.resolution_m
+    step = max(FOOTPRINT_SAMPLE_M, min(res, 10.0)) if math.isfinite(res) else FOOTPRINT_SAMPLE_M
+    geoms = np.asarray(polygons, dtype=object)
+    bounds = shapely.bounds(geoms)
+    nx = np.maximum(1, np.ceil((bounds[:, 2] - bounds[:, 0]) / step)).astype(int)
+    ny = np.maximum(1, np.ceil((bounds[:, 3] - bounds[:, 1]) / step)).astype(int)
+    owner = np.repeat(np.arange(len(geoms)), nx * ny)
+    local = np.arange(len(owner)) - np.repeat(np.cumsum(nx * ny) - nx * ny, nx * ny)
+    gx = bounds[owner, 0] + step * (local % nx[owner] + 0.5)
+    gy = bounds[owner, 1] + step * (local // nx[owner] + 0.5)
+    inside = shapely.contains_xy(geoms[owner], gx, gy)
+    ring, ring_owner = shapely.get_coordinates(shapely.get_exterior_ring(geoms), return_index=True)
+    centre = shapely.get_coordinates(shapely.centroid(geoms))
+    xs = np.concatenate([gx[inside], ring[:, 0], centre[:, 0]])
+    ys = np.concatenate([gy[inside], ring[:, 1], centre[:, 1]])
+    who = np.concatenate([owner[inside], ring_owner, np.arange(len(geoms))])
+    order = np.argsort(who, kind="stable")
+    z = np.asarray(ground.heights(xs[order], ys[order]), float)
+    groups = np.split(z, np.cumsum(np.bincount(who, minlength=len(geoms)))[:-1])
+    return [float(reduce(v)) if np.isfinite(v).any() else math.nan for v in groups]
 
 
 @dataclass(frozen=True)
