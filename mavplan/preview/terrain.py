@@ -144,16 +144,16 @@ def _path_samples(mission: Mission, frame: LocalFrame):
     order = np.searchsorted(d, s, side="left")
     xi = np.interp(s, d, x)
     yi = np.interp(s, d, y)
-    zi = _interp_last(s, d, z)
+    zi = _interp_steps(s, d, z)
     ci = c[np.clip(order, 0, len(c) - 1)]
     return xi, yi, zi, ci
 
 
-def _interp_last(s: np.ndarray, d: np.ndarray, z: np.ndarray) -> np.ndarray:
-    """``z`` along distance ``d`` at ``s``; where ``d`` repeats (a vertical climb), the altitude
-    after the climb (np.interp would take either)."""
-    keep = np.r_[d[1:] != d[:-1], True]
-    return np.interp(s, d[keep], z[keep])
+def _interp_steps(s: np.ndarray, d: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """``z`` along distance ``d`` at ``s``, where ``d`` may repeat (a climb or descent in place,
+    takeoff and landing): each repeat is moved a micrometre on, so that just before it the
+    altitude is the one before the climb and just after it the one after."""
+    return np.interp(s, d + 1e-6 * np.arange(len(d)), z)
 
 
 def _tops_along(x, y, obstacles: list, frame: LocalFrame, ground, near: float) -> np.ndarray:
