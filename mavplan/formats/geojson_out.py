@@ -1,7 +1,8 @@
 """GeoJSON export of a plan for any GIS: the flight path, the sweeps, the photo positions.
 
-RFC 7946: coordinates are [lon, lat, alt] with alt in metres above home (the ``altitude_ref``
-property says so, since GeoJSON has no vertical datum of its own).
+RFC 7946: coordinates are [lon, lat, alt] with alt in metres above home, or AMSL for a plan
+that follows terrain (the ``altitude_ref`` property says which, since GeoJSON has no vertical
+datum of its own).
 """
 
 from __future__ import annotations
@@ -25,14 +26,18 @@ def _coords(frame: LocalFrame, points) -> list[list[float]]:
     ]
 
 
+_ALTITUDE_REF = {"home": "relative to home", "amsl": "AMSL"}
+
+
 def plan_geojson(plan: Plan, frame: LocalFrame) -> dict:
     features = []
     path = [plan.start] + [p for leg in plan.legs for p in leg.points]
+    ref = _ALTITUDE_REF[plan.altitude_frame]
     features.append(
         _feature(
             "LineString",
             _coords(frame, path),
-            {"layer": "path", "planner": plan.planner, "altitude_ref": "relative to home"},
+            {"layer": "path", "planner": plan.planner, "altitude_ref": ref},
         )
     )
     for i, leg in enumerate(plan.legs):
