@@ -188,9 +188,14 @@ def written_path(plan: Path, dem: Path, step: float = 2.0):
     return mission, frame, out
 
 
-def test_hill_sweeps_within_tolerance_and_never_below_hmin(tmp_path, aoi, buildings):
+@pytest.mark.parametrize("vehicle", ["multirotor", "fixedwing"])
+def test_hill_sweeps_within_tolerance_and_never_below_hmin(tmp_path, aoi, buildings, vehicle):
+    """The acceptance test: on the hill every sweep (fixed-wing: its overshoot too, the camera
+    being on) is within the tolerance of --altitude above the DEM, no point of the written path
+    below H_min above it, sampled every 2 m of every leg."""
     dem = write_dem(tmp_path / "hill.tif", hill)
-    code, out = plan_cli(tmp_path, aoi, "--obstacles", str(buildings), "--terrain", str(dem))
+    code, out = plan_cli(tmp_path, aoi, "--obstacles", str(buildings), "--terrain", str(dem),
+                         "--vehicle", vehicle)  # fmt: skip
     assert code == 0
     mission, frame, pieces = written_path(out, dem)
     sweeps = [hag for piece, *_, z, g in pieces for hag in [z - g] if piece.kind == "sweep"]
@@ -300,6 +305,64 @@ def test_without_terrain_the_plan_is_unchanged(tmp_path, aoi, buildings):
     assert {i.frame for i in wa} == {FRAME_GLOBAL_RELATIVE_ALT}
     assert [(i.command, i.lat, i.lon) for i in wa] == [(i.command, i.lat, i.lon) for i in wb]
     assert [i.alt for i in wa] == pytest.approx([i.alt for i in wb], abs=1e-6)
+
+
+def test_ardupilot_waypoints_are_amsl_with_home_on_the_dem(tmp_path, aoi):
+    dem = write_dem(tmp_path / "hill.tif", hill)
+    code, out = plan_cli(tmp_path, aoi, "--terrain", str(dem), "--firmware", "ardupilot",
+                         name="out.waypoints")  # fmt: skip
+    assert code == 0
+    mission = read_mission(out)
+    assert {i.frame for i in mission.items if i.is_positional} == {FRAME_GLOBAL}
+    lat, lon, alt = mission.home
+    assert alt == pytest.approx(float(DemFile(dem).at(lon, lat)), abs=0.05)
+    takeoff = mission.items[0]
+    assert takeoff.alt == pytest.approx(alt + ALT, abs=1e-3)  # home AMSL + the takeoff height
+
+
+def test_home_alt_given_overrides_the_dem(tmp_path, aoi):
+    dem = write_dem(tmp_path / "hill.tif", hill)
+    code, out = plan_cli(tmp_path, aoi, "--terrain", str(dem), "--home-alt", "70")
+    assert code == 0
+    mission = read_mission(out)
+    assert mission.home[2] == 70.0
+    assert mission.items[0].alt == pytest.approx(70.0 + ALT)
+
+
+def test_preview_shades_the_ground_and_draws_the_profile(tmp_path, aoi, buildings):
+    """A flat plan previewed over the hill: its profile goes below the ground; the terrain plan's
+    profile stays above H_min. The PNG gets the profile panel (taller), the HTML map the
+    hillshade layer and the profile."""
+    from mavplan.inputs import read_obstacles
+    from mavplan.inputs.terrain import open_dem
+    from mavplan.preview.layers import read_layers
+    from mavplan.preview.terrain import terrain_layers
+
+    dem = write_dem(tmp_path / "hill.tif", hill)
+    assert plan_cli(tmp_path, aoi, "--obstacles", str(buildings), name="flat.plan")[0] == 0
+    code, draped = plan_cli(tmp_path, aoi, "--obstacles", str(buildings), "--terrain", str(dem),
+                            "--preview", str(tmp_path / "draped.png"))  # fmt: skip
+    assert code == 0 and (tmp_path / "draped.png").is_file()
+    lowest = {}
+    for name in ("flat.plan", "out.plan"):
+        layers = read_layers(tmp_path / name)
+        t = terrain_layers(read_mission(tmp_path / name), layers.frame, layers.bounds(),
+                           open_dem(str(dem)), read_obstacles(str(buildings)))  # fmt: skip
+        airborne = (t.distance > 0) & (t.distance < t.distance[-1])
+        lowest[name] = float((t.flight - t.ground)[airborne].min())
+        assert np.isfinite(t.tops).any()  # the path passes beside or over buildings
+    assert lowest["flat.plan"] < 0 < HMIN <= lowest["out.plan"]
+    sizes = {}
+    for terrain in ((), ("--terrain", str(dem))):
+        png = tmp_path / f"p{len(terrain)}.png"
+        assert main(["preview", str(tmp_path / "flat.plan"), *terrain, "-o", str(png)]) == 0
+        with rasterio.open(png) as img:  # any raster GDAL reads: a PNG too
+            sizes[len(terrain)] = img.height
+    assert sizes[2] > sizes[0]
+    html = tmp_path / "map.html"
+    assert main(["preview", str(draped), "--terrain", str(dem), "-o", str(html)]) == 0
+    text = html.read_text()
+    assert 'id="layer-terrain"' in text and 'id="profile"' in text
 
 
 def error_of(capsys, code: int) -> str:
