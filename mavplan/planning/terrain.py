@@ -47,6 +47,9 @@ MAX_SAMPLE_STEP_M = 1.0
 # Ground under a building's footprint and within D_safe of it: sampled on a grid this fine at
 # most (and a DEM cell at least, when the cells are coarser than that).
 FOOTPRINT_SAMPLE_M = 2.0
+# Grid points inside one footprint at most (a large one is sampled coarser inside; its
+# boundary keeps the fine step).
+MAX_FOOTPRINT_SAMPLES = 100
 # At most this many samples replace one interval where the ground is steep (a cliff).
 MAX_REFINE = 64
 
@@ -205,22 +208,27 @@ def standing_obstacles(
 
 
 def _sampled(ground: GroundModel, polygons: list[Polygon], reduce) -> list[float]:
-    """``reduce`` (nanmedian / nanmin) of the ground at a grid of points in each polygon, its
-    vertices and its centroid; NaN where none is known. One ground query for all polygons."""
+    """``reduce`` (nanmedian / nanmin) of the ground in each polygon: at its boundary (every
+    grid step: the lowest ground of a slope or a hilltop's flank is there), its centroid and a
+    grid of at most :data:`MAX_FOOTPRINT_SAMPLES` points inside (a hollow); NaN where none is
+    known. One ground query for all polygons."""
     if not polygons:
         return []
     res = ground.resolution_m
     step = max(FOOTPRINT_SAMPLE_M, min(res, 10.0)) if math.isfinite(res) else FOOTPRINT_SAMPLE_M
     geoms = np.asarray(polygons, dtype=object)
     bounds = shapely.bounds(geoms)
-    nx = np.maximum(1, np.ceil((bounds[:, 2] - bounds[:, 0]) / step)).astype(int)
-    ny = np.maximum(1, np.ceil((bounds[:, 3] - bounds[:, 1]) / step)).astype(int)
+    w, h = bounds[:, 2] - bounds[:, 0], bounds[:, 3] - bounds[:, 1]
+    steps = np.maximum(step, np.sqrt(w * h / MAX_FOOTPRINT_SAMPLES))
+    nx = np.maximum(1, np.ceil(w / steps)).astype(int)
+    ny = np.maximum(1, np.ceil(h / steps)).astype(int)
     owner = np.repeat(np.arange(len(geoms)), nx * ny)
     local = np.arange(len(owner)) - np.repeat(np.cumsum(nx * ny) - nx * ny, nx * ny)
-    gx = bounds[owner, 0] + step * (local % nx[owner] + 0.5)
-    gy = bounds[owner, 1] + step * (local // nx[owner] + 0.5)
+    gx = bounds[owner, 0] + steps[owner] * (local % nx[owner] + 0.5)
+    gy = bounds[owner, 1] + steps[owner] * (local // nx[owner] + 0.5)
     inside = shapely.contains_xy(geoms[owner], gx, gy)
-    ring, ring_owner = shapely.get_coordinates(shapely.get_exterior_ring(geoms), return_index=True)
+    rings = shapely.segmentize(shapely.get_exterior_ring(geoms), step)
+    ring, ring_owner = shapely.get_coordinates(rings, return_index=True)
     centre = shapely.get_coordinates(shapely.centroid(geoms))
     xs = np.concatenate([gx[inside], ring[:, 0], centre[:, 0]])
     ys = np.concatenate([gy[inside], ring[:, 1], centre[:, 1]])
@@ -429,47 +437,54 @@ def _fit_profile(
     enough before rising ground); where even that cannot stay in the band, staying above its
     floor wins. Returns the break samples' indices and z there.
     """
-    lo, hi = _slope_limited(s, lo, hi, limits)
+    lo_a, hi_a = _slope_limited(s, lo, hi, limits)
     s_min = -limits.sink if limits.sink is not None else -math.inf
     s_max = limits.climb if limits.climb is not None else math.inf
-    n = len(s)
-    za = float(np.clip(target[0], lo[0], hi[0]))
+    # Plain lists: this loop visits every sample, and list indexing is several times faster
+    # than numpy scalar indexing.
+    S, LO, HI, T, V = (a.tolist() for a in (s, lo_a, hi_a, target, vertex))
+    n = len(S)
+    za = min(max(T[0], LO[0]), HI[0])
     idx, zs = [0], [za]
     a, mlo, mhi = 0, s_min, s_max
-    last_vertex = -1  # the latest vertex sample in the current piece (after its anchor)
-    # Feasible slope interval of the piece up to each sample, to end it at a vertex.
-    history: list[tuple[float, float]] = []
+    # The latest vertex sample in the current piece and the feasible slopes up to it.
+    vk, vlo, vhi = -1, s_min, s_max
     j = 1
     while j < n:
-        ds = s[j] - s[a]
-        nlo = max(mlo, (lo[j] - za) / ds)
-        nhi = min(mhi, (hi[j] - za) / ds)
+        ds = S[j] - S[a]
+        nlo = (LO[j] - za) / ds
+        nhi = (HI[j] - za) / ds
+        if nlo < mlo:
+            nlo = mlo
+        if nhi > mhi:
+            nhi = mhi
         if nlo <= nhi:
             mlo, mhi = nlo, nhi
-            history.append((mlo, mhi))
-            if vertex[j]:
-                last_vertex = j
+            if V[j]:
+                vk, vlo, vhi = j, mlo, mhi
             j += 1
             continue
-        k = last_vertex if last_vertex > a else j - 1
+        if vk > a:
+            k, klo, khi = vk, vlo, vhi
+        else:
+            k, klo, khi = j - 1, mlo, mhi
         if k == a:  # rounding at a one-sample piece: take the sample's band as it is
-            za = float(np.clip(za, lo[j], hi[j]))
-            a, mlo, mhi, history, last_vertex = j, s_min, s_max, [], -1
+            za = min(max(za, LO[j]), HI[j])
+            a, mlo, mhi, vk = j, s_min, s_max, -1
             idx.append(j)
             zs.append(za)
             j += 1
             continue
-        klo, khi = history[k - a - 1]
-        slope = float(np.clip((target[k] - za) / (s[k] - s[a]), klo, khi))
-        za = za + slope * (s[k] - s[a])
-        a, mlo, mhi, history, last_vertex = k, s_min, s_max, [], -1
+        slope = min(max((T[k] - za) / (S[k] - S[a]), klo), khi)
+        za = za + slope * (S[k] - S[a])
+        a, mlo, mhi, vk = k, s_min, s_max, -1
         idx.append(k)
         zs.append(za)
         j = k + 1
     if idx[-1] != n - 1:
-        slope = float(np.clip((target[-1] - za) / (s[-1] - s[a]), mlo, mhi))
+        slope = min(max((T[-1] - za) / (S[-1] - S[a]), mlo), mhi)
         idx.append(n - 1)
-        zs.append(za + slope * (s[-1] - s[a]))
+        zs.append(za + slope * (S[-1] - S[a]))
     return np.asarray(idx), np.asarray(zs)
 
 
