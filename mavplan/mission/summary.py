@@ -130,6 +130,20 @@ def dark_ground_text(areas: dict | None) -> str | None:
     return f"{total:,.0f} m²: " + ", ".join(f"{label} {v:,.0f} m²" for label, v in parts)
 
 
+def terrain_text(terrain) -> str | None:
+    """The ``terrain`` object of a ``mavplan`` block (a plan that follows a DEM), on one line."""
+    if not isinstance(terrain, dict):
+        return None
+    try:
+        h, g, d = (terrain[k] for k in ("sweep_height_above_ground_m", "ground_amsl_m",
+                                        "trigger_distance_m"))  # fmt: skip
+        return (f"{terrain['dem']} ± {terrain['tolerance_m']:g} m: sweeps {h[0]:.1f}-{h[1]:.1f} m "
+                f"above ground, ground {g[0]:.0f}-{g[1]:.0f} m AMSL, "
+                f"{terrain['waypoints_added']} waypoints added, trigger {d[0]:g}-{d[1]:g} m")
+    except (KeyError, TypeError, IndexError, ValueError):
+        return "(unreadable)"
+
+
 def info_table(mission: Mission, file: str = "") -> str:
     """``mavplan info``'s text: aligned ``label  value`` rows in groups (mission, survey,
     vehicle, timings). The survey group comes from the ``mavplan`` block, so a mission mavplan
@@ -166,7 +180,9 @@ def info_table(mission: Mission, file: str = "") -> str:
             ("planner", m("planner")),
             ("camera", m("camera")),
             ("area", m("area_m2", "{:,.0f} m²")),
-            ("altitude", m("altitude_m", "{:g} m above home")),
+            ("altitude", m("altitude_m", "{:g} m above " + ("ground" if "terrain" in meta
+                                                              else "home"))),
+            ("terrain", terrain_text(meta.get("terrain"))),
             ("GSD", m("gsd_cm", "{:g} cm/px")),
             ("footprint", (m("footprint_m", "{:g}") or "") + " m (across x along)"
              if "footprint_m" in meta else None),
