@@ -320,13 +320,24 @@ def test_ardupilot_waypoints_are_amsl_with_home_on_the_dem(tmp_path, aoi):
     assert takeoff.alt == pytest.approx(alt + ALT, abs=1e-3)  # home AMSL + the takeoff height
 
 
-def test_home_alt_given_overrides_the_dem(tmp_path, aoi):
+def test_home_alt_given_overrides_the_dem(tmp_path, aoi, capsys):
     dem = write_dem(tmp_path / "hill.tif", hill)
     code, out = plan_cli(tmp_path, aoi, "--terrain", str(dem), "--home-alt", "70")
     assert code == 0
     mission = read_mission(out)
     assert mission.home[2] == 70.0
     assert mission.items[0].alt == pytest.approx(70.0 + ALT)
+    capsys.readouterr()
+    assert main(["info", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert f"{ALT:g} m above ground" in text and "hill.tif" in text
+
+
+def test_tolerance_not_below_the_altitude(tmp_path, aoi, capsys):
+    dem = write_dem(tmp_path / "hill.tif", hill)
+    code, out = plan_cli(tmp_path, aoi, "--terrain", str(dem), "--terrain-tolerance", str(ALT))
+    assert "--terrain-tolerance" in error_of(capsys, code)
+    assert not out.exists()
 
 
 def test_preview_shades_the_ground_and_draws_the_profile(tmp_path, aoi, buildings):
