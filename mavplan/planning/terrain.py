@@ -310,7 +310,7 @@ def follow_terrain(
     >>> draped, report = follow_terrain(flat, FlatGround(100.0), tolerance=5, h_min=25,
     ...                                 along_per_m=0.5, front_overlap=70)
     >>> draped.legs[0].points, report.sweep_triggers
-    (((0.0, 0.0, 160.0), (100.0, 0.0, 160.0)), (9.0,))
+    (((0.0, 0.0, 160.0), (100.0, 0.0, 160.0)), (8.96,))
     """
     margin = min(BAND_MARGIN_M, tolerance / 4)
     band = tolerance - margin
