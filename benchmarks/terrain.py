@@ -13,9 +13,10 @@ The DEM is generated (seeded): 14 Gaussian hills of 20–90 m and 150–600 m ra
 rising 1 m per 100 m east, in ETRS-TM35FIN (EPSG:3067), with ``--cells`` metres per cell (2 m:
 a national lidar DEM; 10 m; 30 m: SRTM), covering the AOI + 1 km, written to a temporary
 GeoTIFF. Each repeat plans every map without terrain and with each DEM, alternating, so the
-ratios compare runs minutes apart on the same host; reported are medians of the wall clock of
-``plan_survey`` (with its stages: reading inputs and the DEM, planning, draping, mission and
-coverage check), the items and the waypoints draping added.
+ratios compare runs minutes apart on the same host; reported is the best of the repeats (the
+least disturbed by other load on the host) of the wall clock of ``plan_survey`` and of its
+stages (reading inputs and the DEM, planning, draping, mission items), the items and the
+waypoints draping added, and the host's load average before and after.
 
 Unless ``--no-docs``, the table goes into ``docs/benchmarks.md`` between the ``terrain`` markers.
 """
@@ -25,7 +26,7 @@ from __future__ import annotations
 import argparse
 import datetime as dt
 import json
-import statistics
+import os
 import sys
 import tempfile
 import time
@@ -40,6 +41,7 @@ sys.path.insert(0, str(ROOT))
 
 DOCS = ROOT / "docs" / "benchmarks.md"
 BEGIN, END = "<!-- terrain:begin -->", "<!-- terrain:end -->"
+STAGES = ("wall_s", "inputs_s", "planning_s", "terrain_s", "mission_s")
 
 
 def hill_dem(path: Path, bounds_lonlat, cell: float, seed: int = 0) -> Path:
@@ -125,6 +127,7 @@ def run_once(inputs, dem_path) -> dict:
         "inputs_s": t.get("inputs", 0.0),
         "terrain_s": t.get("terrain", 0.0),
         "mission_s": t.get("mission", 0.0),
+        "planning_s": sum(v for k, v in t.items() if k not in ("inputs", "terrain", "mission")),
         "items": len(survey.mission.items),
         "sweeps": survey.metrics.sweeps,
         "length_km": survey.metrics.path_length_m / 1000,
@@ -144,6 +147,7 @@ def main() -> None:
     ap.add_argument("--maps", nargs="+", default=list(MAPS), choices=list(MAPS))
     ap.add_argument("--no-docs", action="store_true")
     args = ap.parse_args()
+    load_before = os.getloadavg()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.maps:
@@ -157,40 +161,41 @@ def main() -> None:
                 for label, path in variants:
                     runs[label].append(run_once(inputs, path))
                     print(name, label, json.dumps(runs[label][-1], default=float), flush=True)
-            flat = statistics.median(r["wall_s"] for r in runs["flat"])
+            flat = min(r["wall_s"] for r in runs["flat"])
             for label, _ in variants:
                 rs = runs[label]
-                med = {k: statistics.median(r[k] for r in rs)
-                       for k in ("wall_s", "inputs_s", "terrain_s", "mission_s")}  # fmt: skip
-                rows.append((name, label, med, rs[0], med["wall_s"] / flat))
-    table = md_table(rows, args.repeats)
+                best = {k: min(r[k] for r in rs) for k in STAGES}
+                rows.append((name, label, best, rs[0], best["wall_s"] / flat))
+    table = md_table(rows, args.repeats, (load_before, os.getloadavg()))
     print(table)
     if not args.no_docs:
         write_docs(table)
 
 
-def md_table(rows, repeats: int) -> str:
+def md_table(rows, repeats: int, load) -> str:
     when = dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     lines = [
-        f"Run {when}, median of {repeats} (`python benchmarks/terrain.py --repeats {repeats}`); "
-        "wall = `plan_survey` end to end; inputs = reading the inputs (with the DEM: reading "
-        "and checking its window, standing the buildings on it); drape = following the "
-        "terrain (sampling, profile, clearance check against the real roofs).",
+        f"Run {when}, best of {repeats} (`python benchmarks/terrain.py --repeats {repeats}`; "
+        f"host load average {load[0][0]:.1f} before, {load[1][0]:.1f} after, on 2 cores). wall "
+        "= `plan_survey` end to end, × flat its ratio to the same map without terrain; inputs = "
+        "reading the inputs (with a DEM: reading and checking its window, standing the buildings "
+        "on it); planning = the planner; drape = following the terrain (sampling, profile, "
+        "clearance check against the real roofs); mission = the items.",
         "",
-        "| map | ground | wall (s) | × flat | inputs (s) | drape (s) | mission (s) | sweeps "
-        "| items | waypoints added | relief (m) | sweep height above ground (m) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| map | ground | wall (s) | × flat | inputs (s) | planning (s) | drape (s) | mission (s) "
+        "| sweeps | items | waypoints added | relief (m) | sweep height above ground (m) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for name, label, med, first, ratio in rows:
+    for name, label, best, first, ratio in rows:
         terrain = "relief" in first
-        drape = f"{med['terrain_s']:.2f}" if terrain else "–"
+        drape = f"{best['terrain_s']:.2f}" if terrain else "–"
         added = str(first["added"]) if terrain else "–"
         relief = f"{first['relief']:.0f}" if terrain else "–"
         hag = f"{first['hag'][0]:.1f}–{first['hag'][1]:.1f}" if terrain else "–"
         lines.append(
-            f"| {name} | {label} | {med['wall_s']:.2f} | {ratio:.2f} | {med['inputs_s']:.2f} | "
-            f"{drape} | {med['mission_s']:.2f} | {first['sweeps']} | {first['items']} | "
-            f"{added} | {relief} | {hag} |"
+            f"| {name} | {label} | {best['wall_s']:.2f} | {ratio:.2f} | {best['inputs_s']:.2f} | "
+            f"{best['planning_s']:.2f} | {drape} | {best['mission_s']:.2f} | {first['sweeps']} | "
+            f"{first['items']} | {added} | {relief} | {hag} |"
         )
     return "\n".join(lines)
 
