@@ -40,9 +40,10 @@ LAYERS = (
     ("preview", "vehicle"),
     ("pipeline", "flightlog", "cli"),
 )
-# Nothing in the planning stages speaks MAVLink, writes files or knows a vehicle link.
-PLANNING_MUST_NOT_IMPORT = ("pymavlink", "mavsdk", "mavplan.mission", "mavplan.formats",
-                            "mavplan.vehicle")  # fmt: skip
+# Nothing in the planning stages speaks MAVLink, writes or reads files (a DEM reaches them as a
+# GroundModel from mavplan.inputs.terrain) or knows a vehicle link.
+PLANNING_MUST_NOT_IMPORT = ("pymavlink", "mavsdk", "rasterio", "mavplan.mission", "mavplan.formats",
+                            "mavplan.vehicle", "mavplan.inputs.terrain")  # fmt: skip
 
 
 def module_name(path: Path) -> str:
