@@ -6,7 +6,7 @@ Maps (both through :func:`mavplan.pipeline.plan_survey`, the path the CLI takes)
 
 * **helsinki**: ``missions/helsinki_centre`` (446 OSM buildings, ~0.8 km²), sony-a6000-16mm at
   60 m, 70 % / 70 % overlap, home 60.1655, 24.9385;
-* **table1-2000**: the Table 1 map 2000 × 2000 m at medium density (seed 0, ~280 buildings,
+* **table1-2000**: the Table 1 map 2000 × 2000 m at medium density (seed 0, 206 buildings,
   hmax 400 m; ``benchmarks/maps.py``), 20 × 30 m footprint at 60 m, placed at 60.2 N, 24.9 E.
 
 The DEM is generated (seeded): 14 Gaussian hills of 20–90 m and 150–600 m radius on a plain
