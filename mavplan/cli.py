@@ -515,6 +515,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if args.terrain:
         from .inputs.terrain import open_dem
 
+        if limits.limited or args.vehicles > 1:
+            raise InputError(TERRAIN_SORTIES)
         dem = open_dem(args.terrain)
     bar = terminal_progress(args.quiet)  # None off a terminal or with --quiet
     try:
@@ -612,11 +614,12 @@ def _sortie_entries(args, survey, limits) -> list[tuple[str | None, int, int, ob
     from .pipeline import survey_fleet, survey_sorties
 
     if args.vehicles > 1:
-        fleet = survey_fleet(survey, limits, args.vehicles, home_alt_amsl=args.home_alt,
+        fleet = survey_fleet(survey, limits, args.vehicles, home_alt_amsl=survey.mission.home[2],
                              end_action=args.end)  # fmt: skip
         return [(f"vehicle {v}, sortie {k}/{len(own)}", v, k, s)
                 for v, own in enumerate(fleet, 1) for k, s in enumerate(own, 1)]  # fmt: skip
-    sorties = survey_sorties(survey, limits, home_alt_amsl=args.home_alt, end_action=args.end)
+    sorties = survey_sorties(survey, limits, home_alt_amsl=survey.mission.home[2],
+                             end_action=args.end)  # fmt: skip
     return [(f"sortie {k}/{len(sorties)}", None, k, s) for k, s in enumerate(sorties, 1)]
 
 
@@ -677,6 +680,13 @@ def _write_sorties(args, kind, survey, entries, obstacles, bar) -> None:
           f"ground coverage {m.ground.ground_coverage:.3f} (attainable {m.ground.attainable:.3f})"
           f", free-space coverage {m.free_space_coverage:.3f}, "
           f"planned in {sum(survey.plan.timings.values()):.2f} s")
+
+
+TERRAIN_SORTIES = (
+    "--terrain cannot be combined with --endurance, --max-items or --vehicles yet (sorties' "
+    "transits are planned at the altitude above home, not above the ground); plan the terrain "
+    "survey as one mission, or split the AOI into parts that each fit"
+)
 
 
 def terrain_line(t: dict) -> str:

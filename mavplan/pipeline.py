@@ -262,6 +262,9 @@ def survey_sorties(
     (:func:`mavplan.mission.sorties.plan_sorties`); one sortie, the survey's own mission, when
     it fits. Each sortie's ``mavplan`` block is the survey's, with ``sortie`` [k, of n] and
     without the figures of the whole survey (coverage, photos, dark ground)."""
+    if survey.terrain is not None:
+        raise InputError("a terrain-following survey cannot be cut into sorties yet; plan it "
+                         "as one mission or split the AOI")  # fmt: skip
     sorties = plan_sorties(survey.problem, survey.plan, survey.frame, survey.mission, limits,
                            home_alt_amsl=home_alt_amsl, end_action=end_action)  # fmt: skip
     if len(sorties) == 1:
@@ -280,6 +283,9 @@ def survey_fleet(
     """``survey`` shared among ``vehicles`` flying at once (:func:`mavplan.mission.fleet.
     plan_fleet`): per vehicle its sorties, each with ``vehicle`` [v, of K] and ``sortie``
     [k, of that vehicle's n] in its block (as :func:`survey_sorties` writes it)."""
+    if survey.terrain is not None:
+        raise InputError("a terrain-following survey cannot be cut into sorties yet; plan it "
+                         "as one mission or split the AOI")  # fmt: skip
     fleet = plan_fleet(survey.problem, survey.plan, survey.frame, survey.mission, limits,
                        vehicles, home_alt_amsl=home_alt_amsl, end_action=end_action)  # fmt: skip
     return [[_labelled(survey, s, vehicle=[v, len(fleet)], sortie=[k, len(own)])

@@ -333,6 +333,15 @@ def test_home_alt_given_overrides_the_dem(tmp_path, aoi, capsys):
     assert f"{ALT:g} m above ground" in text and "hill.tif" in text
 
 
+def test_terrain_with_sorties_is_refused_until_their_transits_follow_the_ground(tmp_path, aoi,
+                                                                               capsys):  # fmt: skip
+    dem = write_dem(tmp_path / "hill.tif", hill)
+    code, out = plan_cli(tmp_path, aoi, "--terrain", str(dem), "--endurance", "5")
+    err = error_of(capsys, code)
+    assert "--terrain" in err and "--endurance" in err
+    assert not out.exists() and not list(tmp_path.glob("out-*.plan"))
+
+
 def test_tolerance_not_below_the_altitude(tmp_path, aoi, capsys):
     dem = write_dem(tmp_path / "hill.tif", hill)
     code, out = plan_cli(tmp_path, aoi, "--terrain", str(dem), "--terrain-tolerance", str(ALT))
