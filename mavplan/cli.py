@@ -217,12 +217,12 @@ def _add_plan(sub) -> None:
 def _plan_area_options(p: argparse.ArgumentParser) -> None:
     area = p.add_argument_group("area and obstacles")
     area.add_argument("aoi", metavar="AOI", help="area: .geojson/.json, .kml or QGC .plan")
-    area.add_argument("--obstacles", metavar="FILE", help="buildings: GeoJSON polygons with height")
-    area.add_argument("--nfz", metavar="FILE", help="no-fly zones: GeoJSON polygons")
-    area.add_argument("--terrain", metavar="DEM",
-                      help="follow the ground of this DEM (GeoTIFF, .hgt, any CRS)")  # fmt: skip
+    # Packed (terse) so that the terrain options still leave --help on one screen.
+    _terse(area, "--obstacles", metavar="FILE", help="buildings: GeoJSON with heights")
+    _terse(area, "--nfz", metavar="FILE", help="no-fly zones: GeoJSON polygons")
+    _terse(area, "--terrain", metavar="DEM", help="follow its ground (any CRS)")
     _terse(area, "--terrain-tolerance", type=_number("nonnegative"), default=5.0, metavar="M",
-           help="height above ground within M of --altitude [5]")  # fmt: skip
+           help="±M above it [5]")  # fmt: skip
 
 
 def _plan_camera_options(p: argparse.ArgumentParser) -> None:
@@ -240,7 +240,7 @@ def _plan_camera_options(p: argparse.ArgumentParser) -> None:
     height = cam.add_mutually_exclusive_group(required=True)
     height.add_argument(
         "--altitude", type=_number("positive"), metavar="M",
-        help="survey altitude above home (with --terrain: above the ground)",
+        help="survey altitude above home (--terrain: ground)",
     )
     height.add_argument(
         "--gsd", type=_number("positive"), metavar="CM", help="target GSD in cm/px (sets altitude)"
@@ -295,7 +295,7 @@ def _plan_rare_options(p: argparse.ArgumentParser) -> None:
     _terse(rare, "--home", type=_lat_lon, metavar="LAT,LON",
            help="takeoff point [AOI's first vertex]")  # fmt: skip
     _terse(rare, "--home-alt", type=_number("any"), metavar="M",
-           help="home AMSL [0; --terrain: the DEM's]")  # fmt: skip
+           help="home AMSL [0, or the DEM]")  # fmt: skip
     _terse(rare, "--dsafe", type=_number("nonnegative"), default=10.0, metavar="M",
            help="obstacle clearance D_safe [10]")  # fmt: skip
     _terse(rare, "--hmin", type=_number("nonnegative"), default=25.0, metavar="M",
