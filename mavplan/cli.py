@@ -690,7 +690,24 @@ TERRAIN_SORTIES = (
 
 
 def terrain_line(t: dict) -> str:
-    """The terrain figures of a plan, on one line (``plan`` prints it after the summary)."""
+    """The terrain figures of a plan, on one line (``plan`` prints it after the summary).
+
+    Parameters
+    ----------
+    t : the ``terrain`` object of a ``mavplan`` block.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> line = terrain_line({"dem": "d.tif", "ground_amsl_m": [31, 130], "waypoints_added": 16,
+    ...     "sweep_height_above_ground_m": [55.5, 64.5], "home_ground_amsl_m": 30.7,
+    ...     "trigger_distance_m": [16.22, 17.55], "path_height_above_ground_min_m": 55.5})
+    >>> line.split(", ")[:2]
+    ['terrain d.tif: ground 31-130 m AMSL', 'sweeps 55.5-64.5 m above ground']
+    """
     g, h, d = t["ground_amsl_m"], t["sweep_height_above_ground_m"], t["trigger_distance_m"]
     return (f"terrain {t['dem']}: ground {g[0]:.0f}-{g[1]:.0f} m AMSL, sweeps {h[0]:.1f}-"
             f"{h[1]:.1f} m above ground, path >= {t['path_height_above_ground_min_m']:.1f} m, "

@@ -189,7 +189,21 @@ def terrain_problem(
 ) -> tuple[LocalFrame, Problem, GroundModel, StandingObstacles]:
     """The problem in height above ground: the footprint at the lowest height a sweep may fly,
     the ground read from ``dem`` over the flight region (+ D_safe), the obstacles standing on
-    it (:mod:`mavplan.planning.terrain`)."""
+    it (:mod:`mavplan.planning.terrain`).
+
+    Parameters
+    ----------
+    area, obstacles, imaging, vehicle, home, seed : as for :func:`plan_survey`.
+    dem : the opened DEM. tolerance : the terrain tolerance (m).
+
+    Returns
+    -------
+    (frame, problem in HAG space, ground, obstacles standing on it)
+
+    Examples
+    --------
+    ``tests/test_terrain.py`` (through ``plan_survey`` and the CLI).
+    """
     from .inputs.terrain import prepare_ground
 
     low = terrain_imaging(imaging, tolerance, vehicle.h_min)
@@ -211,7 +225,22 @@ def drape_plan(
     tolerance: float,
 ) -> tuple[Plan, TerrainSurvey]:
     """``plan`` (height above ground) draped on ``ground`` (AMSL), checked against the
-    obstacles' real tops; ``imaging`` is the camera at the survey altitude (trigger distances)."""
+    obstacles' real tops; ``imaging`` is the camera at the survey altitude (trigger distances).
+
+    Parameters
+    ----------
+    plan, problem : the planner's plan and the HAG problem it solved.
+    imaging : the camera at the survey altitude. ground, standing : from
+        :func:`terrain_problem`. tolerance : the terrain tolerance (m).
+
+    Returns
+    -------
+    (draped plan, TerrainSurvey)
+
+    Examples
+    --------
+    ``tests/test_terrain.py`` (through ``plan_survey`` and the CLI).
+    """
     vehicle = problem.vehicle
     draped, report = follow_terrain(
         plan, ground, tolerance=tolerance, h_min=vehicle.h_min,
@@ -226,7 +255,20 @@ def drape_plan(
 
 
 def terrain_metadata(terrain: TerrainSurvey, dem: Dem) -> dict:
-    """The terrain figures a ``.plan`` keeps in its ``mavplan`` block (``terrain`` key)."""
+    """The terrain figures a ``.plan`` keeps in its ``mavplan`` block (``terrain`` key).
+
+    Parameters
+    ----------
+    terrain : what draping did. dem : the DEM it used.
+
+    Returns
+    -------
+    dict (see ``docs/formats.md``, terrain following).
+
+    Examples
+    --------
+    ``mavplan info FILE --json`` shows it under ``survey.terrain``.
+    """
     rep = terrain.report
 
     def pair(values: tuple[float, float]) -> list[float]:

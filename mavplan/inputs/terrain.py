@@ -141,13 +141,23 @@ class Ground:
         return self.heights_lonlat(lon, lat)
 
     def lonlat(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """WGS84 (lon, lat) of ENU surface points (the tangent plane's drop put back)."""
+        """WGS84 (lon, lat) of ENU surface points (the tangent plane's drop put back).
+
+        Examples
+        --------
+        See ``tests/test_terrain.py`` (a Ground comes from a DEM file).
+        """
         up = -(x**2 + y**2) / (2 * 6_371_000.0)
         lon, lat, _ = self.frame.to_geodetic(x, y, up)
         return lon, lat
 
     def heights_lonlat(self, lon: np.ndarray, lat: np.ndarray) -> np.ndarray:
-        """Ground heights at WGS84 (lon, lat), bilinear between cell centres."""
+        """Ground heights at WGS84 (lon, lat), bilinear between cell centres; NaN outside.
+
+        Examples
+        --------
+        See ``tests/test_terrain.py`` (a Ground comes from a DEM file).
+        """
         lon, lat = np.asarray(lon, float), np.asarray(lat, float)
         if lon.size == 0:
             return np.zeros(lon.shape)
@@ -160,7 +170,22 @@ class Ground:
 
 def bilinear(z: np.ndarray, col: np.ndarray, row: np.ndarray) -> np.ndarray:
     """``z`` interpolated at fractional (col, row) of cell centres; within half a cell of the
-    edge the edge value is used, beyond it (and next to no data) NaN."""
+    edge the edge value is used, beyond it (and next to no data) NaN.
+
+    Parameters
+    ----------
+    z : (rows, cols) heights, NaN = no data.
+    col, row : fractional indices of cell centres (0 = the first centre).
+
+    Returns
+    -------
+    np.ndarray of heights, the shape of ``col``.
+
+    Examples
+    --------
+    >>> bilinear(np.array([[0.0, 10.0], [20.0, 30.0]]), np.array([0.5]), np.array([0.5]))
+    array([15.])
+    """
     rows, cols = z.shape
     inside = (col >= -0.5) & (col <= cols - 0.5) & (row >= -0.5) & (row <= rows - 0.5)
     cc = np.clip(col, 0, cols - 1)

@@ -131,7 +131,21 @@ def dark_ground_text(areas: dict | None) -> str | None:
 
 
 def terrain_text(terrain) -> str | None:
-    """The ``terrain`` object of a ``mavplan`` block (a plan that follows a DEM), on one line."""
+    """The ``terrain`` object of a ``mavplan`` block (a plan that follows a DEM), on one line.
+
+    Parameters
+    ----------
+    terrain : the block's ``terrain`` value (or None).
+
+    Returns
+    -------
+    str, or None when the plan does not follow terrain.
+
+    Examples
+    --------
+    >>> terrain_text(None) is None
+    True
+    """
     if not isinstance(terrain, dict):
         return None
     try:

@@ -103,7 +103,24 @@ def terrain_layers(
     dem: Dem,
     obstacles: list,
 ) -> TerrainLayers:
-    """The hillshade over ``bounds`` and the profile of ``mission``'s path (see the module)."""
+    """The hillshade over ``bounds`` and the profile of ``mission``'s path (see the module).
+
+    Parameters
+    ----------
+    mission : the mission file's contents (its items give the path, its block the band).
+    frame : the preview's ENU frame (at home).
+    bounds : (min e, min n, max e, max n) of the map, metres.
+    dem : the opened DEM.
+    obstacles : buildings (geodetic, height above their ground) for the tops in the profile.
+
+    Returns
+    -------
+    TerrainLayers
+
+    Examples
+    --------
+    ``tests/test_terrain.py::test_preview_shades_the_ground_and_draws_the_profile``.
+    """
     x, y, above_home, camera = _path_samples(mission, frame)
     path = shapely.MultiPoint(np.column_stack([x, y])).convex_hull.buffer(5.0)
     ground = prepare_ground(dem, frame, path, "the mission's path")
@@ -197,13 +214,39 @@ def _hillshade(ground, bounds):
 
 
 def draw_shade(ax, terrain: TerrainLayers) -> None:
-    """The hillshade on the map axes, over the AOI's fill and under the buildings."""
+    """The hillshade on the map axes ``ax``, over the AOI's fill and under the buildings.
+
+    Parameters
+    ----------
+    ax : matplotlib axes in ENU metres. terrain : from :func:`terrain_layers`.
+
+    Returns
+    -------
+    None
+
+    Examples
+    --------
+    Called by :func:`mavplan.preview.png.render_png` when the layers carry terrain.
+    """
     ax.imshow(terrain.shade, extent=terrain.extent, origin="upper", alpha=0.6, zorder=0.6,
               interpolation="bilinear")  # fmt: skip
 
 
 def draw_profile(ax, terrain: TerrainLayers) -> None:
-    """The altitude profile on ``ax``: ground, tolerance band, building tops, flight."""
+    """The altitude profile on ``ax``: ground, tolerance band, building tops, flight.
+
+    Parameters
+    ----------
+    ax : matplotlib axes (x: distance along the path, y: m AMSL). terrain : the profile.
+
+    Returns
+    -------
+    None
+
+    Examples
+    --------
+    Called by :func:`mavplan.preview.png.render_png` and :func:`profile_img`.
+    """
     d, g, z = terrain.distance, terrain.ground, terrain.flight
     unit, scale = ("km", 1000.0) if d[-1] > 5000 else ("m", 1.0)
     x = d / scale
@@ -237,7 +280,20 @@ def draw_profile(ax, terrain: TerrainLayers) -> None:
 
 
 def legend_entry(terrain: TerrainLayers):
-    """The map legend's entry for the hillshade."""
+    """The map legend's entry for the hillshade.
+
+    Parameters
+    ----------
+    terrain : from :func:`terrain_layers`.
+
+    Returns
+    -------
+    matplotlib Patch labelled with the DEM and its height range under the map.
+
+    Examples
+    --------
+    ``legend_entry(terrain).get_label()`` → ``"ground (dem.tif, 31-130 m AMSL)"``.
+    """
     from matplotlib.patches import Patch
 
     lo, hi = terrain.ground_range
@@ -246,7 +302,21 @@ def legend_entry(terrain: TerrainLayers):
 
 
 def png_bytes(draw, terrain: TerrainLayers, size: tuple[float, float], dpi: int = 110) -> bytes:
-    """``draw(ax, terrain)`` alone on a figure of ``size`` inches, as PNG bytes (for HTML)."""
+    """``draw(ax, terrain)`` alone on a figure of ``size`` inches, as PNG bytes (for HTML).
+
+    Parameters
+    ----------
+    draw : a drawing function such as :func:`draw_profile`. terrain : what it draws.
+    size : (width, height) in inches. dpi : resolution.
+
+    Returns
+    -------
+    bytes of a PNG file.
+
+    Examples
+    --------
+    ``png_bytes(draw_profile, terrain, (9.0, 2.6))[:4] == b"\\x89PNG"``.
+    """
     fig = Figure(figsize=size, dpi=dpi, facecolor="white")
     canvas = FigureCanvasAgg(fig)
     ax = fig.add_axes((0.08, 0.18, 0.9, 0.7))
@@ -257,7 +327,20 @@ def png_bytes(draw, terrain: TerrainLayers, size: tuple[float, float], dpi: int 
 
 
 def shade_svg(terrain: TerrainLayers) -> str:
-    """The hillshade as an SVG ``<image>`` (inline PNG) in the drawing's metres (y = −north)."""
+    """The hillshade as an SVG ``<image>`` (inline PNG) in the drawing's metres (y = −north).
+
+    Parameters
+    ----------
+    terrain : from :func:`terrain_layers`.
+
+    Returns
+    -------
+    str: one ``<g id="layer-terrain">`` element.
+
+    Examples
+    --------
+    ``shade_svg(terrain).startswith('<g id="layer-terrain"')``.
+    """
     from matplotlib.image import imsave
 
     buf = io.BytesIO()
@@ -270,7 +353,20 @@ def shade_svg(terrain: TerrainLayers) -> str:
 
 
 def profile_img(terrain: TerrainLayers) -> str:
-    """The altitude profile as an inline PNG ``<img>`` (for the HTML map page)."""
+    """The altitude profile as an inline PNG ``<img>`` (for the HTML map page).
+
+    Parameters
+    ----------
+    terrain : from :func:`terrain_layers`.
+
+    Returns
+    -------
+    str: a ``<figure id="profile">`` element.
+
+    Examples
+    --------
+    ``profile_img(terrain).startswith('<figure id="profile"')``.
+    """
     data = base64.b64encode(png_bytes(draw_profile, terrain, (9.0, 2.6))).decode("ascii")
     return (f'<figure id="profile" style="margin:0"><img alt="altitude profile along the path" '
             f'style="max-width:100%" src="data:image/png;base64,{data}"></figure>')  # fmt: skip
