@@ -403,7 +403,7 @@ def _add_check(sub) -> None:
     c = sub.add_parser(
         "check",
         help="check a flight's log against its plan: photos, coverage, gaps, clearance",
-        usage="%(prog)s FLIGHT.tlog|FLIGHT.bin --plan FILE.plan [options]",
+        usage="%(prog)s FLIGHT.tlog|FLIGHT.bin ... --plan FILE.plan ... [options]",
         description="Photos taken vs planned, the ground the real photos cover, the gaps left "
         "(polygons with area), the closest approach to a building (with --obstacles), and with "
         "-o a mission that images only the gaps. (The example: a real PX4 SITL flight sent "
@@ -413,7 +413,10 @@ def _add_check(sub) -> None:
     )
     c.add_argument("logs", nargs="+", metavar="FLIGHT",
                    help=".tlog (telemetry) or .bin (ArduPilot); photos of all add up")  # fmt: skip
-    c.add_argument("--plan", required=True, metavar="FILE", help="the .plan mavplan wrote for it")
+    c.add_argument("--plan", required=True, nargs="+", metavar="FILE",
+                   help="the .plan mavplan wrote for it; of a survey flown in sorties, one "
+                   "sortie's file (its share of the ground) or several (all: the whole "
+                   "survey)")  # fmt: skip
     c.add_argument("--obstacles", metavar="FILE", help="buildings: GeoJSON polygons with height")
     c.add_argument("--height-key", default="height", metavar="KEY",
                    help="obstacle height property (default: height)")  # fmt: skip
@@ -810,7 +813,7 @@ def cmd_preview(args: argparse.Namespace) -> int:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from .flightlog import check_flight, check_table, read_flight_log, refly_survey
+    from .flightlog import LABEL_KEYS, check_flights, check_table, read_flight_log, refly_survey
     from .formats import read_mission, write_mission
     from .inputs import read_obstacles
     from .mission.summary import summarize
@@ -822,17 +825,18 @@ def cmd_check(args: argparse.Namespace) -> int:
         parent = Path(args.output).resolve().parent
         if not parent.is_dir():
             raise InputError(f"cannot write '{args.output}': directory {parent} does not exist")
-    mission = read_mission(args.plan)
+    plans = [(path, read_mission(path)) for path in dict.fromkeys(args.plan)]
     logs = [read_flight_log(path) for path in args.logs]
     buildings = (read_obstacles(args.obstacles, args.height_key, args.default_height)
                  if args.obstacles else None)  # fmt: skip
-    check = check_flight(logs, mission, args.plan, buildings)
+    check = check_flights(logs, plans, buildings)
     refly = None
     if args.output and check.coverage.gaps:
         if check.settings.climbs and buildings is None:
-            raise InputError(f"{args.plan} climbs over buildings its geofence does not hold; "
+            raise InputError(f"{plans[0][0]} climbs over buildings its geofence does not hold; "
                              "give them with --obstacles FILE so that the re-fly avoids them")
-        meta = dict(mission.metadata, refly_of=Path(args.plan).name)
+        meta = {k: v for k, v in plans[0][1].metadata.items() if k not in LABEL_KEYS}
+        meta["refly_of"] = ", ".join(Path(path).name for path, _ in plans)
         refly = refly_survey(check.coverage.gaps, check.frame, check.settings,
                              check.settings.fence_obstacles() + list(buildings or []),
                              metadata=meta)  # fmt: skip

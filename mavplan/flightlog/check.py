@@ -13,6 +13,12 @@ JSON (:meth:`FlightCheck.as_dict`).
 * the gaps, as polygons with their area (:mod:`.analysis`);
 * with buildings: the closest approach of the flown track to a building at flight level.
 
+A survey flown in sorties (:mod:`.shares`) is checked the same way against its sortie files:
+one sortie file alone against its own planned photos and its share of the ground (what that
+battery was to image, not the whole survey), every sortie file of the survey (:func:`check_flights`)
+against the whole survey's planned photos and target, with each sortie's share covered by the
+photos of all the logs given.
+
 Examples
 --------
 >>> check = check_flight([read_flight_log("f.tlog")], mission, "survey.plan")  # doctest: +SKIP
@@ -24,6 +30,7 @@ from __future__ import annotations
 
 import datetime as dt
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -48,6 +55,7 @@ from .analysis import (
     track_headings,
 )
 from .logs import FlightLog
+from .shares import SortieLabel, planned_footprints, sortie_set
 from .survey import SurveySettings, survey_settings
 
 # Log clocks before this are not wall-clock times (a dataflash log without GPS time).
@@ -65,8 +73,26 @@ class FlownFootprints:
 
 
 @dataclass(frozen=True)
+class SortieShare:
+    """One sortie file's part of a check: its planned photos, its share of the ground (m²) and
+    how much of that share the photos of all the logs checked cover."""
+
+    plan: str
+    label: SortieLabel
+    photos_planned: int
+    share_m2: float
+    covered_m2: float
+
+    @property
+    def ratio(self) -> float:
+        return self.covered_m2 / self.share_m2 if self.share_m2 > 0 else 1.0
+
+
+@dataclass(frozen=True)
 class FlightCheck:
-    """The figures of a post-flight check (ENU in ``frame``)."""
+    """The figures of a post-flight check (ENU in ``frame``). ``scope``: what ``target`` is —
+    ``plan`` (a whole survey's plan), ``sortie`` (one sortie file's share), ``survey`` (every
+    sortie file of a survey: the whole target) or ``sorties`` (some of them: their shares)."""
 
     plan: str
     logs: tuple[FlightLog, ...]
@@ -81,6 +107,9 @@ class FlightCheck:
     approach_log: int = 0
     buildings: tuple[Obstacle, ...] | None = None
     refly: dict | None = field(default=None)
+    plans: tuple[str, ...] = ()
+    scope: str = "plan"
+    sorties: tuple[SortieShare, ...] = ()
 
     @property
     def photos_taken(self) -> int:
@@ -95,6 +124,9 @@ class FlightCheck:
         d_safe = self.settings.vehicle.d_safe
         return {
             "plan": self.plan,
+            "plans": list(self.plans or (self.plan,)),
+            "scope": self.scope,
+            "sorties": [_share_dict(s) for s in self.sorties],
             "logs": [_log_dict(log, f) for log, f in zip(self.logs, self.flown)],
             "photos": {"taken": self.photos_taken, "planned": self.photos_planned},
             "coverage": {
@@ -135,6 +167,14 @@ class FlightCheck:
             "time_utc": _utc(a.time_s),
             "below_d_safe": a.distance_m < self.settings.vehicle.d_safe,
         }
+
+
+def _share_dict(share: SortieShare) -> dict:
+    lab = share.label
+    return {"plan": share.plan, "sortie": [lab.sortie, lab.of],
+            "vehicle": [lab.vehicle, lab.vehicles] if lab.vehicle is not None else None,
+            "photos_planned": share.photos_planned, "share_m2": round(share.share_m2, 1),
+            "covered_m2": round(share.covered_m2, 1), "ratio": round(share.ratio, 4)}  # fmt: skip
 
 
 def _log_dict(log: FlightLog, flown: FlownFootprints) -> dict:
@@ -228,7 +268,8 @@ def check_flight(
     logs
         One or more logs of flights of the mission (their photos count together).
     mission
-        The mission flown, from a ``.plan`` mavplan wrote (it needs the camera information).
+        The mission flown, from a ``.plan`` mavplan wrote (it needs the camera information); a
+        sortie file is checked against its own share (:func:`check_flights`).
     plan
         The plan file's name, for messages and the report.
     buildings
@@ -243,13 +284,105 @@ def check_flight(
     InputError
         The plan has no camera information or survey area.
     """
-    settings = survey_settings(mission, plan)
+    return check_flights(logs, [(plan, mission)], buildings)
+
+
+def check_flights(
+    logs: list[FlightLog],
+    plans: Sequence[tuple[str, Mission]],
+    buildings: list[Obstacle] | None = None,
+) -> FlightCheck:
+    """Check the flights in ``logs`` against one plan, or against sortie files of one survey.
+
+    Parameters
+    ----------
+    logs
+        The logs of the flights (their photos count together).
+    plans
+        (file name, mission) of each plan: one plan (a whole survey: against its target; one
+        sortie: against its share), or several sortie files of one survey (every sortie: the
+        whole survey's target; some: the union of their shares).
+    buildings
+        Buildings with heights; None: no closest approach, keep-out from the geofence only.
+
+    Returns
+    -------
+    FlightCheck
+        ``photos_planned`` those of the plans given; ``sorties`` each sortie's share and how
+        much of it the photos of all the logs cover.
+
+    Raises
+    ------
+    InputError
+        A plan without camera information or survey area; several plans that are not sortie
+        files of one survey, or one sortie given twice.
+
+    Examples
+    --------
+    >>> check = check_flights([a, b], [("h-1.plan", m1), ("h-2.plan", m2)])    # doctest: +SKIP
+    >>> check.scope, round(check.coverage.ratio, 3)                            # doctest: +SKIP
+    ('survey', 0.991)
+    """
+    name, mission = plans[0]
+    settings = survey_settings(mission, name)
+    for other, m in plans[1:]:
+        survey_settings(m, other)
+    labels, complete = sortie_set(plans)
     frame, target = coverage_target(settings, buildings)
     meta = mission.metadata or {}
     direction = float(meta.get("direction_deg", 0.0) or 0.0)
     flown = tuple(flown_footprints(log, frame, settings, direction) for log in logs)
-    footprints = [fp for f in flown for fp in f.footprints]
+    footprints = [fp for f in flown for fp in f.footprints if fp is not None]
+    # Plans written before ground coverage existed call free-space coverage "coverage_ratio".
+    planned = meta.get("free_space_coverage", meta.get("coverage_ratio"))
+    planned = float(planned) if isinstance(planned, (int, float)) else None
+    scope, shares = "plan", ()
+    if labels is not None:
+        scope, target, planned, shares = _sortie_scope(plans, labels, complete, frame, settings,
+                                                       target, footprints)  # fmt: skip
     coverage = ground_coverage(target, footprints)
+    approach, which = _closest(logs, flown, frame, settings, buildings)
+    return FlightCheck(
+        plan=", ".join(n for n, _ in plans),
+        logs=tuple(logs),
+        settings=settings,
+        frame=frame,
+        photos_planned=sum(summarize(m).photos for _, m in plans),
+        planned_coverage=planned,
+        target=target,
+        coverage=coverage,
+        flown=flown,
+        approach=approach,
+        approach_log=which,
+        buildings=tuple(buildings) if buildings is not None else None,
+        plans=tuple(n for n, _ in plans),
+        scope=scope,
+        sorties=shares,
+    )
+
+
+def _sortie_scope(plans, labels, complete, frame, settings, target, footprints):
+    """(scope, target, planned ratio, shares) of a check against sortie files: every sortie —
+    the whole target, planned the share of it under all their planned photos; some — the
+    union of their shares (all planned: no planned ratio)."""
+    taken = shapely.union_all(footprints) if footprints else shapely.Polygon()
+    shares = []
+    planned_ground = []
+    for (name, mission), label in zip(plans, labels):
+        fps = planned_footprints(mission, frame, settings)
+        share = shapely.intersection(target, shapely.union_all(fps)) if fps else shapely.Polygon()
+        planned_ground.append(share)
+        shares.append(SortieShare(name, label, summarize(mission).photos, float(share.area),
+                                  float(shapely.intersection(share, taken).area)))  # fmt: skip
+    if complete and len(plans) > 1:
+        ratio = shapely.union_all(planned_ground).area / target.area if target.area > 0 else 1.0
+        return "survey", target, round(float(ratio), 4), tuple(shares)
+    scope = "sortie" if len(plans) == 1 else "sorties"
+    return scope, shapely.union_all(planned_ground), None, tuple(shares)
+
+
+def _closest(logs, flown, frame, settings, buildings) -> tuple[Approach | None, int]:
+    """The closest approach of any log's track to a building, and that log's index."""
     approach, which = None, 0
     if buildings:
         fps = list(frame.geometry_to_enu(np.array([b.footprint for b in buildings], dtype=object)))
@@ -261,22 +394,7 @@ def check_flight(
             a = closest_approach(f.track, log.track.time_s, log.track.boot_s, fps, heights)
             if a is not None and (approach is None or a.distance_m < approach.distance_m):
                 approach, which = a, k
-    # Plans written before ground coverage existed call free-space coverage "coverage_ratio".
-    planned = meta.get("free_space_coverage", meta.get("coverage_ratio"))
-    return FlightCheck(
-        plan=plan,
-        logs=tuple(logs),
-        settings=settings,
-        frame=frame,
-        photos_planned=summarize(mission).photos,
-        planned_coverage=float(planned) if isinstance(planned, (int, float)) else None,
-        target=target,
-        coverage=coverage,
-        flown=flown,
-        approach=approach,
-        approach_log=which,
-        buildings=tuple(buildings) if buildings is not None else None,
-    )
+    return approach, which
 
 
 def check_table(check: FlightCheck) -> str:
@@ -296,8 +414,16 @@ def check_table(check: FlightCheck) -> str:
                  f"{planned} planned{share}"))  # fmt: skip
     cov = data["coverage"]
     planned_ratio = cov["planned_ratio"]
+    notes = [_scope_text(check)] if check.scope != "plan" else []
+    if planned_ratio is not None:
+        notes.append(f"planned {planned_ratio:.3f}")
     rows.append(("ground covered", f"{cov['ratio']:.3f} of {cov['target_m2']:,.0f} m²"
-                 + (f" (planned {planned_ratio:.3f})" if planned_ratio is not None else "")))
+                 + (f" ({'; '.join(notes)})" if notes else "")))
+    if len(check.sorties) > 1:
+        for share in check.sorties:
+            rows.append((share.label.text(), f"{Path(share.plan).name}: {share.photos_planned} "
+                         f"photos planned, {share.ratio:.3f} of its {share.share_m2:,.0f} m² "
+                         "covered"))  # fmt: skip
     gaps = data["gaps"]
     if gaps:
         big = gaps[0]
@@ -315,6 +441,15 @@ def check_table(check: FlightCheck) -> str:
                      "the gaps"))  # fmt: skip
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
+
+
+def _scope_text(check: FlightCheck) -> str:
+    """What the ground covered is measured over, for a check against sortie files."""
+    if check.scope == "sortie":
+        return f"{check.sorties[0].label.text()}: its share of the survey"
+    if check.scope == "survey":
+        return f"the whole survey, {len(check.sorties)} sorties"
+    return f"the shares of {len(check.sorties)} sorties"
 
 
 def _approach_text(data: dict) -> str:

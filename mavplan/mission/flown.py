@@ -13,6 +13,9 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
+import numpy as np
+
+from ..metrics import photo_offsets
 from .items import (
     DO_SET_CAM_TRIGG_DIST,
     FRAME_GLOBAL,
@@ -96,4 +99,19 @@ def flight_pieces(mission: Mission) -> list[PathPiece]:
     return pieces
 
 
-__all__ = ["LatLonAlt", "PathPiece", "PieceKind", "flight_pieces"]
+def photo_centres(points: np.ndarray, trigger_distance: float) -> np.ndarray:
+    """Photo positions along one sweep polyline (n, 3): start, every trigger distance, end
+    (:func:`mavplan.metrics.photo_offsets`, as the autopilot takes them).
+
+    Examples
+    --------
+    >>> photo_centres(np.array([[0.0, 0, 30], [25.0, 0, 30]]), 10.0)[:, 0].tolist()
+    [0.0, 10.0, 20.0, 25.0]
+    """
+    steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    cumulative = np.concatenate([[0.0], np.cumsum(steps)])
+    along = photo_offsets(float(cumulative[-1]), trigger_distance)
+    return np.column_stack([np.interp(along, cumulative, points[:, k]) for k in range(3)])
+
+
+__all__ = ["LatLonAlt", "PathPiece", "PieceKind", "flight_pieces", "photo_centres"]

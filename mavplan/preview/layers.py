@@ -24,8 +24,8 @@ from shapely.geometry import Point, Polygon
 from ..formats import read_mission
 from ..geodesy import LocalFrame
 from ..inputs import read_obstacles
-from ..metrics import DARK_REASONS, photo_offsets
-from ..mission.flown import flight_pieces
+from ..metrics import DARK_REASONS
+from ..mission.flown import flight_pieces, photo_centres
 from ..mission.items import Mission
 from ..mission.summary import KeyFigures, key_figures
 
@@ -115,14 +115,6 @@ class PreviewLayers:
         pts = np.asarray(points, float).reshape(-1, np.shape(points)[-1])
         lon, lat = self.frame.surface_to_geodetic(pts[:, 0], pts[:, 1])
         return np.column_stack([np.atleast_1d(lon), np.atleast_1d(lat)])
-
-
-def photo_centres(points: np.ndarray, trigger_distance: float) -> np.ndarray:
-    """Photo positions along one sweep polyline (n, 3): start, every trigger distance, end."""
-    steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
-    cumulative = np.concatenate([[0.0], np.cumsum(steps)])
-    along = photo_offsets(float(cumulative[-1]), trigger_distance)
-    return np.column_stack([np.interp(along, cumulative, points[:, k]) for k in range(3)])
 
 
 def mission_layers(
