@@ -22,6 +22,7 @@ import shapely
 from flight_recorder import Recorder, arducopter, px4_build, px4_sih
 from flightlogs import simulated_flight, straight_flight, write_bin, write_tlog
 from shapely.geometry import Polygon, box, shape
+from shapely.geometry.base import BaseGeometry
 
 from mavplan.cli import main
 from mavplan.formats import read_mission
@@ -336,6 +337,150 @@ def test_coverage_of_footprints_by_area_not_raster() -> None:
     c = ground_coverage(box(0, 0, 100, 10), [box(0, 0, 50, 10), box(50.4, 0, 100, 10)])
     assert c.ratio == pytest.approx(0.996)
     assert c.gaps == ()  # a 0.4 m sliver is within GNSS accuracy: not a gap
+
+
+# --- A survey flown in sorties: `plan --endurance` cuts the city survey into three batteries.
+SORTIES = ["--endurance", "4", "--reserve", "0"]
+
+
+@pytest.fixture(scope="module")
+def sorties(city) -> dict:
+    """The city survey as three sortie files (and as two vehicles' three), and a full flight
+    of each sortie."""
+    d = city["dir"] / "sorties"
+    d.mkdir()
+    out = d / "s.plan"
+    common = [str(city["aoi"]), "--obstacles", str(city["buildings"]), *SURVEY, *SORTIES]
+    assert main(["plan", *common, "-o", str(out), "--quiet"]) == 0
+    files = sorted(d.glob("s-*.plan"))
+    assert len(files) == 3, files
+    assert main(["plan", *common, "--vehicles", "2", "-o", str(d / "v.plan"), "--quiet"]) == 0
+    fleet = sorted(d.glob("v-v*-*.plan"))
+    full = []
+    for k, plan in enumerate(files, 1):
+        full.append(d / f"full-{k}.tlog")
+        write_tlog(full[-1], simulated_flight(read_mission(plan)))
+    return {"dir": d, "plans": files, "fleet": fleet, "full": full}
+
+
+def _enu_gaps(data: dict) -> BaseGeometry:
+    return FRAME.geometry_to_enu(shapely.union_all([shape(g["geometry"]) for g in data["gaps"]]))
+
+
+def test_one_sortie_is_checked_against_its_share_not_the_whole_survey(city, sorties) -> None:
+    plan, log = sorties["plans"][1], sorties["full"][1]
+    data = checked(str(log), "--plan", str(plan))
+    planned = json.loads(cli("info", str(plan), "--json")[1])["photos"]
+    assert data["scope"] == "sortie"
+    assert data["photos"]["planned"] == planned == data["photos"]["taken"]
+    assert data["coverage"]["ratio"] >= 0.999 and data["gaps"] == []
+    # Its share: the survey's ground under its own planned photos, a part of the whole.
+    whole = checked(str(log), "--plan", str(city["plan"]))
+    assert whole["scope"] == "plan" and whole["coverage"]["ratio"] < 0.6
+    aoi = FRAME.geometry_to_enu(shape(json.loads(city["aoi"].read_text())))
+    under = aoi.intersection(shapely.union_all(predicted_footprints(plan, FRAME)))
+    share = data["coverage"]["target_m2"]
+    keep_out = aoi.area - whole["coverage"]["target_m2"]  # the tower's D_safe zone
+    assert under.area - keep_out - 1.0 <= share <= under.area + 1.0
+    assert share < 0.6 * whole["coverage"]["target_m2"]
+    assert data["sorties"][0]["sortie"] == [2, 3] and data["sorties"][0]["share_m2"] == share
+    code, out, _ = cli("check", str(log), "--plan", str(plan))
+    assert code == 0 and "(sortie 2 of 3: its share of the survey)" in out
+
+
+def test_a_half_flown_sortie_refly_images_only_its_own_gaps(city, sorties, tmp_path) -> None:
+    plan = sorties["plans"][1]
+    log, refly, refly_all = tmp_path / "half.tlog", tmp_path / "r.plan", tmp_path / "all.plan"
+    write_tlog(log, simulated_flight(read_mission(plan), stop_at=0.5))
+    data = checked(str(log), "--plan", str(plan), "-o", str(refly))
+    assert 0.2 < data["coverage"]["ratio"] < 0.8
+    gaps = _enu_gaps(data)
+    own = shapely.union_all(predicted_footprints(plan, FRAME))
+    assert gaps.difference(own).area <= 0.001 * gaps.area
+    left = gaps.difference(shapely.union_all(predicted_footprints(refly, FRAME)))
+    assert left.area <= 0.002 * gaps.area, (left.area, gaps.area)
+    block = read_mission(refly).metadata
+    assert "sortie" not in block and block["refly_of"] == plan.name
+    # Against the whole plan, the other sorties' ground (not flown yet) would be re-flown too.
+    whole = checked(str(log), "--plan", str(city["plan"]), "-o", str(refly_all))
+    assert whole["gap_area_m2"] > 3 * data["gap_area_m2"]
+    assert 0 < data["refly"]["photos"] < 0.5 * whole["refly"]["photos"]
+
+
+def test_every_sortie_file_checks_the_whole_survey_from_all_photos(city, sorties, tmp_path):
+    plans, full = sorties["plans"], sorties["full"]
+    half, refly = tmp_path / "half-2.tlog", tmp_path / "refly.plan"
+    write_tlog(half, simulated_flight(read_mission(plans[1]), stop_at=0.5))
+    logs = [str(full[0]), str(half), str(full[2])]
+    data = checked(*logs, "--plan", *map(str, plans), "-o", str(refly))
+    again = checked(*logs, "--plan", *map(str, reversed(plans)))
+    whole = checked(*logs, "--plan", str(city["plan"]))
+    assert data["scope"] == again["scope"] == "survey"
+    # The same target and ground covered as the unsplit plan's check of the same photos.
+    for key in ("target_m2", "covered_m2"):
+        assert data["coverage"][key] == pytest.approx(whole["coverage"][key], abs=1.0)
+        assert again["coverage"][key] == data["coverage"][key]
+    assert data["photos"]["planned"] == whole["photos"]["planned"]
+    assert data["coverage"]["planned_ratio"] >= 0.999
+    # Each sortie's share, covered by the photos of all the logs.
+    ratios = [s["ratio"] for s in data["sorties"]]
+    assert [s["sortie"] for s in data["sorties"]] == [[1, 3], [2, 3], [3, 3]]
+    assert ratios[0] >= 0.999 and ratios[2] >= 0.999 and ratios[1] < 0.9
+    assert _enu_gaps(data).area == pytest.approx(_enu_gaps(whole).area, rel=0.01)
+    # The re-fly's flight with the three: the survey is covered.
+    second = tmp_path / "refly.tlog"
+    write_tlog(second, simulated_flight(read_mission(refly)))
+    done = checked(*logs, str(second), "--plan", *map(str, plans))
+    assert done["gaps"] == [] and done["coverage"]["ratio"] >= 0.999
+    code, out, _ = cli("check", *logs, "--plan", *map(str, plans))
+    assert code == 0 and "(the whole survey, 3 sorties; planned 1.000)" in out
+    assert "sortie 2 of 3     s-2.plan: " in out
+
+
+def test_some_sortie_files_are_checked_against_their_shares(sorties) -> None:
+    plans, full = sorties["plans"], sorties["full"]
+    one = [checked(str(log), "--plan", str(p)) for p, log in zip(plans[:2], full[:2])]
+    both = checked(*map(str, full[:2]), "--plan", *map(str, plans[:2]))
+    assert both["scope"] == "sorties"
+    shares = [d["coverage"]["target_m2"] for d in one]
+    assert max(shares) < both["coverage"]["target_m2"] <= sum(shares)
+    assert both["coverage"]["ratio"] >= 0.999
+    assert both["photos"]["planned"] == sum(d["photos"]["planned"] for d in one)
+
+
+def test_a_fleet_s_sortie_files_make_up_its_survey(sorties) -> None:
+    fleet = [str(p) for p in sorties["fleet"]]
+    assert [Path(p).name for p in fleet] == ["v-v1-1.plan", "v-v2-1.plan", "v-v2-2.plan"]
+    logs = []
+    for plan in fleet:
+        logs.append(str(sorties["dir"] / (Path(plan).stem + ".tlog")))
+        write_tlog(Path(logs[-1]), simulated_flight(read_mission(plan)))
+    assert checked(*logs, "--plan", *fleet)["scope"] == "survey"
+    assert checked(*logs[1:], "--plan", *fleet[1:])["scope"] == "sorties"
+    code, out, _ = cli("check", logs[0], "--plan", fleet[0])
+    assert code == 0 and "(vehicle 1, sortie 1 of 1: its share of the survey)" in out
+
+
+@pytest.mark.parametrize("case", ["twice", "whole plan", "other survey", "two cuts"])
+def test_sortie_files_of_no_one_survey_are_one_error_line(city, sorties, tmp_path, case):
+    plans = [str(p) for p in sorties["plans"]]
+    if case == "twice":
+        copy = tmp_path / "copy.plan"
+        copy.write_text(Path(plans[1]).read_text())
+        plans.append(str(copy))
+    elif case == "whole plan":
+        plans.append(str(city["plan"]))
+    elif case == "other survey":
+        args = [str(city["aoi"]), *SURVEY[:-4], "--altitude", "50", *SURVEY[-2:], *SORTIES]
+        assert main(["plan", *args, "-o", str(tmp_path / "o.plan"), "--quiet"]) == 0
+        plans.append(str(tmp_path / "o-1.plan"))
+    else:
+        plans.append(str(sorties["fleet"][1]))
+    refly = tmp_path / "refly.plan"
+    code, out, err = cli("check", str(sorties["full"][0]), "--plan", *plans, "-o", str(refly))
+    assert code == 2 and out == ""
+    assert err.startswith("mavplan: error: ") and err.count("\n") == 1, err
+    assert not refly.exists()
 
 
 PX4 = os.environ.get("MAVPLAN_SITL_PX4")

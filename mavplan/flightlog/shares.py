@@ -113,17 +113,33 @@ def sortie_set(plans: Sequence[tuple[str, Mission]]) -> tuple[list[SortieLabel] 
     seen: dict[SortieLabel, str] = {}
     for (name, mission), label in zip(plans, labels):
         if label is None:
-            raise InputError(f"{name} is no sortie file (no 'sortie' of several in its 'mavplan' "
-                             f"block); check a whole plan on its own: --plan {name}")  # fmt: skip
+            raise InputError(f"{name} is not a sortie file (no 'sortie' of several in its "
+                             f"'mavplan' block); check a whole plan on its own: --plan "
+                             f"{name}")  # fmt: skip
         if _survey_block(mission) != survey or mission.home != first.home:
-            raise InputError(f"{name} is no sortie of the survey {first_name} is a sortie of "
+            raise InputError(f"{name} is not a sortie of the survey {first_name} is a sortie of "
                              "(their 'mavplan' blocks differ); check each survey's sorties "
                              "on their own")  # fmt: skip
         if label in seen:
             raise InputError(f"{seen[label]} and {name} are both {label.text()}; give each "
                              "sortie file once")  # fmt: skip
         seen[label] = name
+    _one_cut(plans, labels)
     return labels, _complete(labels)
+
+
+def _one_cut(plans: Sequence[tuple[str, Mission]], labels: list[SortieLabel]) -> None:
+    """Raise :class:`InputError` for sortie files of two cuts of one survey (sortie 1 of 3 and
+    sortie 2 of 5; one vehicle's and a fleet's): their shares are not one survey's."""
+    seen: dict[int | None, tuple[str, SortieLabel]] = {}
+    for (name, _), label in zip(plans, labels):
+        other, was = seen.setdefault(label.vehicle, (name, label))
+        if label.vehicles != labels[0].vehicles or label.of != was.of:
+            if label.vehicles != labels[0].vehicles:
+                other, was = plans[0][0], labels[0]
+            raise InputError(f"{other} is {was.text()} and {name} is {label.text()}: the "
+                             "survey cut two ways; give the sortie files of one `mavplan plan` "
+                             "run")  # fmt: skip
 
 
 def _survey_block(mission: Mission) -> dict:
