@@ -8,8 +8,12 @@
   ``--preview``) must exist afterwards. Commands that need a vehicle (``upload``, ``download``,
   ``plan --upload``) go to MAVSDK's ``mission_raw_server`` (``tests/mavsdk_harness.py``) on a
   loopback port instead of the URL written; a ``download`` must give back the mission uploaded
-  before it. Other lines (``pip``, ``arducopter``, ``cd`` …) are not run. A plain block right
-  after a shell block is the output its last command prints: each line must appear, in order.
+  before it. A ``plan`` with ``--endurance`` / ``--max-items`` / ``--vehicles`` that needs k > 1
+  sorties promises ``OUT-1 … OUT-k`` (``OUT-v1-1 …`` for a fleet) for each file it names and no
+  ``OUT``: each ``.plan`` of them must say which sortie it is, and the sortie count it prints
+  must be the files'. Other lines (``pip``, ``arducopter``, ``cd`` …) are not run. A plain
+  block right after a shell block is the output its last command prints: each line must
+  appear, in order.
 * Synopsis blocks (plain ```): every ``--option`` written after ``mavplan SUBCOMMAND`` exists.
 * ``Expected …: 13 sweeps, 57 items, ~3.0 km, ~265 photos, ground coverage 1.000, free-space
   coverage 1.000`` (also ``attainable 0.99``) in a mission's README is compared with ``mavplan
@@ -36,7 +40,7 @@ from pathlib import Path
 
 import pytest
 
-from mavplan.cli import build_parser, main, option_synopsis
+from mavplan.cli import build_parser, main, option_synopsis, sortie_path
 from mavplan.formats import read_mission
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -47,6 +51,8 @@ SHELL_LANGS = {"sh", "bash", "shell", "console"}
 FENCE = re.compile(r"^```([\w-]*)[^\n]*\n(.*?)^```", re.S | re.M)
 OUTPUT_OPTIONS = ("-o", "--output", "--preview")
 URL_OPTIONS = {"upload": "--connect", "download": "--connect", "plan": "--upload"}
+# `plan` options that may cut the survey into sorties, one file each.
+SORTIE_OPTIONS = ("--endurance", "--max-items", "--vehicles")
 CLI_BEGIN = "<!-- begin: generated from mavplan/cli.py by `python tests/test_docs.py` -->"
 CLI_END = "<!-- end: generated -->"
 
@@ -160,6 +166,51 @@ def promised_files(argv: tuple[str, ...]) -> list[str]:
             if a in OUTPUT_OPTIONS and "--help" not in argv]  # fmt: skip
 
 
+def written_files(command: Command, where: Path, out: str) -> list[str]:
+    """The files ``command`` promises (:func:`promised_files`), a sortie set's files in place of
+    each name when the ``plan`` it is wrote one (checked: one set per name, each of the same
+    sorties, no file under the name itself, labels and the printed count those of the set)."""
+    argv = command.argv
+    names = promised_files(argv)
+    if argv[:1] != ("plan",) or not any(o in argv for o in SORTIE_OPTIONS):
+        return names
+    fleet = "--vehicles" in argv and int(argv[argv.index("--vehicles") + 1]) > 1
+    sets = {name: sortie_set_files(name, where, fleet) for name in names}
+    tags = {name: [tag for tag, _ in files] for name, files in sets.items()}
+    main_tags = tags[output_of(argv)]
+    if not main_tags:
+        assert not re.search(r"^\d+ sorties, ", out, re.M), f"{command}\n  no sortie files"
+        return names
+    for name in names:
+        assert tags[name] == main_tags, f"{command}\n  {name}: sorties {tags[name]}"
+        assert not (where / name).exists(), f"{command}\n  wrote {name} as well as its sorties"
+        if name.endswith(".plan"):
+            for tag, path in sets[name]:
+                block = read_mission(where / path).metadata
+                assert [block.get("vehicle"), block.get("sortie")] == tag, f"{command}\n  {path}"
+    printed = re.search(r"(\d+) sorties, ", out)
+    assert printed is None or int(printed.group(1)) == len(main_tags), f"{command}\n  {out}"
+    return [path for files in sets.values() for _, path in files]
+
+
+def sortie_set_files(name: str, where: Path, fleet: bool) -> list[tuple[list, str]]:
+    """([vehicle label, sortie label], file) of each file of the sortie set ``plan`` writes
+    for ``name`` in ``where`` (``OUT-1`` …, or ``OUT-v1-1`` … for a fleet); [] for none."""
+    found: list[tuple[list, str]] = []
+    vehicles = [None]
+    if fleet:
+        vehicles = []
+        while (where / sortie_path(name, 1, len(vehicles) + 1)).exists():
+            vehicles.append(len(vehicles) + 1)
+    for v in vehicles:
+        count = 0
+        while (where / sortie_path(name, count + 1, v)).exists():
+            count += 1
+        label = [v, len(vehicles)] if fleet else None
+        found += [([label, [k, count]], sortie_path(name, k, v)) for k in range(1, count + 1)]
+    return found if fleet or len(found) > 1 else []
+
+
 def output_of(argv: tuple[str, ...]) -> str:
     """The value of ``-o`` / ``--output``."""
     return next(argv[k + 1] for k, a in enumerate(argv[:-1]) if a in ("-o", "--output"))
@@ -184,6 +235,8 @@ def test_the_docs_show_commands_to_run() -> None:
     assert {"plan", "preview", "info", "upload", "download"} <= set(tutorial)
     shown = {c.argv[0] for c in found["docs/tutorial.md"] if c.shown_output}
     assert {"plan", "info"} <= shown  # the outputs the tutorial shows are compared
+    assert any(set(c.argv) & set(SORTIE_OPTIONS) and c.shown_output
+               for c in found["docs/tutorial.md"])  # a sortie set, its files and lines  # fmt: skip
     for mission in (ROOT / "missions").glob("*/README.md"):
         assert any(c.argv[0] == "plan" for c in found[mission.relative_to(ROOT).as_posix()])
     assert any(c.argv[:1] == ("plan",) for c in found["README.md"])  # after `pip install … &&`
@@ -206,7 +259,7 @@ def test_every_command_in_the_docs_runs(doc: Path, tmp_path: Path, monkeypatch) 
             argv = localised(command.argv, url)
             code, out, err = run_cli(argv)
             assert code == 0, f"{command}\n  exit {code}: {err.strip() or out.strip()}"
-            for name in promised_files(command.argv):
+            for name in written_files(command, tmp_path, out):
                 assert (tmp_path / name).is_file(), f"{command}\n  did not write {name}"
             assert_output_shown(command, out)
             if command.argv[0] == "upload":
