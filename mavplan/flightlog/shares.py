@@ -102,8 +102,14 @@ def sortie_set(plans: Sequence[tuple[str, Mission]]) -> tuple[list[SortieLabel] 
     Raises
     ------
     InputError
-        Several plans of which one is no sortie file, or of different surveys, or a sortie given
-        twice.
+        Several plans of which one is no sortie file, or of different surveys or cuts, or a
+        sortie given twice.
+
+    Examples
+    --------
+    >>> labels, complete = sortie_set([("h-1.plan", m1), ("h-3.plan", m3)])   # doctest: +SKIP
+    >>> [lab.text() for lab in labels], complete                             # doctest: +SKIP
+    (['sortie 1 of 3', 'sortie 3 of 3'], False)
     """
     labels = [sortie_label(mission) for _, mission in plans]
     if len(plans) == 1:
@@ -181,6 +187,12 @@ def planned_footprints(
         One per planned photo, its along side on the sweep's direction there, scaled by the
         photo's planned height over the survey altitude as a real photo's is
         (:func:`mavplan.flightlog.analysis.photo_footprints`).
+
+    Examples
+    --------
+    >>> mission = read_mission("h-2.plan")                                   # doctest: +SKIP
+    >>> len(planned_footprints(mission, frame, survey_settings(mission)))    # doctest: +SKIP
+    226
     """
     img = settings.imaging
     shapes: list[Polygon] = []
