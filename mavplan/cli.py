@@ -283,15 +283,15 @@ def _plan_output_options(p: argparse.ArgumentParser) -> None:
 def _plan_rare_options(p: argparse.ArgumentParser) -> None:
     rare = p.add_argument_group("rarely needed [default]")
     _terse(rare, "--vehicle", choices=("multirotor", "fixedwing"), default="multirotor",
-           help="vehicle type [multirotor]")  # fmt: skip
+           help="[multirotor]")  # fmt: skip
     _terse(rare, "--speed", type=_number("positive"), metavar="MPS",
            help="survey speed [5, fixed-wing 15]")  # fmt: skip
     _terse(rare, "--turn-radius", type=_number("nonnegative"), metavar="M",
-           help="turn radius [fixed-wing 50]")  # fmt: skip
+           help="[fixed-wing 50]")  # fmt: skip
     _terse(rare, "--takeoff-alt", type=_number("positive"), metavar="M",
-           help="takeoff height [survey altitude]")  # fmt: skip
+           help="[survey altitude]")  # fmt: skip
     _terse(rare, "--firmware", choices=("px4", "ardupilot"), default="px4",
-           help="autopilot [px4]")
+           help="[px4]")
     _terse(rare, "--home", type=_lat_lon, metavar="LAT,LON",
            help="takeoff point [AOI's first vertex]")  # fmt: skip
     _terse(rare, "--home-alt", type=_number("any"), metavar="M",
@@ -299,19 +299,25 @@ def _plan_rare_options(p: argparse.ArgumentParser) -> None:
     _terse(rare, "--dsafe", type=_number("nonnegative"), default=10.0, metavar="M",
            help="obstacle clearance D_safe [10]")  # fmt: skip
     _terse(rare, "--hmin", type=_number("nonnegative"), default=25.0, metavar="M",
-           help="H_min [25]")  # fmt: skip
+           help="[25]")  # fmt: skip
     _terse(rare, "--hmax", type=_number("positive"), default=150.0, metavar="M",
-           help="H_max [150]")  # fmt: skip
+           help="[150]")  # fmt: skip
     _terse(rare, "--planner", default="mavplan", choices=("mavplan", "paper", "bcd", "grid"),
-           help="algorithm [mavplan]")  # fmt: skip
-    _terse(rare, "--seed", type=int, default=0, metavar="N", help="random seed [0]")
-    _terse(rare, "--end", choices=("rtl", "land"), default="rtl", help="end action [rtl]")
+           help="[mavplan]")  # fmt: skip
+    _terse(rare, "--seed", type=int, default=0, metavar="N", help="[0]")
+    _terse(rare, "--end", choices=("rtl", "land"), default="rtl", help="[rtl]")
     _terse(rare, "--height-key", default="height", metavar="KEY",
-           help="obstacle height property [height]")  # fmt: skip
+           help="height property [height]")  # fmt: skip
     _terse(rare, "--default-height", type=_number("nonnegative"), metavar="M",
-           help="for obstacles without one [error]")  # fmt: skip
+           help="where none [error]")  # fmt: skip
     _terse(rare, "--reserve", type=_percent, default=20.0, metavar="PCT",
            help="of --endurance [20]")  # fmt: skip
+    _terse(rare, "--acceptance-radius", type=_number("positive"), metavar="M",
+           help="[autopilot]")  # fmt: skip
+    _terse(rare, "--climb-rate", type=_number("positive"), metavar="MPS",
+           help="[autopilot]")  # fmt: skip
+    _terse(rare, "--sink-rate", type=_number("positive"), metavar="MPS",
+           help="[autopilot]")  # fmt: skip
 
 
 def _add_info(sub) -> None:
@@ -506,8 +512,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
     speed = args.speed or DEFAULT_SPEED[args.vehicle]
     turn = args.turn_radius if args.turn_radius is not None else DEFAULT_TURN_RADIUS[args.vehicle]
     vehicle = Vehicle(
-        args.vehicle, speed, turn, args.takeoff_alt, args.hmin, args.hmax, args.dsafe, args.firmware
-    )
+        args.vehicle, speed, turn, args.takeoff_alt, args.hmin, args.hmax, args.dsafe,
+        args.firmware, acceptance_radius=args.acceptance_radius, climb_rate=args.climb_rate,
+        sink_rate=args.sink_rate,
+    )  # fmt: skip
     area = read_area(args.aoi)
     obstacles = []
     if args.obstacles:

@@ -9,7 +9,7 @@ home.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 from shapely.geometry import Polygon
@@ -44,11 +44,72 @@ class Obstacle:
 
 
 @dataclass(frozen=True)
+class FlightLimits:
+    """How the autopilot flies a mission, in metres and metres per second (see
+    :func:`autopilot_defaults`).
+
+    ``acceptance_radius``: how far from a waypoint the autopilot counts it reached (a fixed
+    wing: how far before a 90° corner it starts to turn). ``climb_rate`` / ``sink_rate``: the
+    vertical speeds it climbs and descends at while flying a mission at cruise speed.
+    ``tracking_margin``: how far the flown track may stray from the planned line (corner
+    rounding, tracking error), added to D_safe horizontally.
+    """
+
+    acceptance_radius: float
+    climb_rate: float
+    sink_rate: float
+    tracking_margin: float
+
+
+# Horizontal tracking margin the planner adds to D_safe unless told otherwise: ArduCopter SITL
+# flew a D_safe 10 m plan 9.63 m from a building at a waypoint corner.
+DEFAULT_TRACKING_MARGIN_M = 2.0
+# ArduPlane's turn anticipation (AP_L1_Control::turn_distance) is min(WP_RADIUS, L1 distance),
+# L1 distance = NAVL1_PERIOD · NAVL1_DAMPING · groundspeed / π (defaults 17 s, 0.75).
+_ARDUPLANE_WP_RADIUS_M = 90.0
+_ARDUPLANE_L1_PERIOD_S = 17.0
+_ARDUPLANE_L1_DAMPING = 0.75
+
+
+def autopilot_defaults(firmware: Firmware, kind: VehicleKind, cruise_speed: float) -> FlightLimits:
+    """The autopilot's own defaults for a mission flown at ``cruise_speed`` (m/s).
+
+    ============  ===========================  =============================  =================
+    autopilot     acceptance radius            climb rate                     sink rate
+    ============  ===========================  =============================  =================
+    ArduCopter    WPNAV_RADIUS 200 cm          WPNAV_SPEED_UP 250 cm/s        WPNAV_SPEED_DN 150
+    ArduPlane     min(WP_RADIUS 90 m, L1 dist) TECS_CLMB_MAX 5 m/s            TECS_SINK_MIN 2
+    PX4 copter    5 m (see below)              MPC_Z_V_AUTO_UP 3 m/s          MPC_Z_V_AUTO_DN 1.5
+    PX4 plane     NAV_ACC_RAD 10 m             FW_T_CLMB_MAX 5 m/s            FW_T_SINK_MIN 2
+    ============  ===========================  =============================  =================
+
+    PX4's multicopter default NAV_ACC_RAD is 2 m (``rc.mc_defaults``), but its trajectory
+    (``PositionSmoothing::_getL1Point``) aims at a point max(NAV_ACC_RAD, 5 m) ahead on the line
+    through the previous and the current waypoint, extended past the current one: a waypoint
+    closer than that to the previous one, entered in a turn, can be overshot without being
+    reached, and the vehicle follows the extended line away (issue 15: a waypoint 4 m after a
+    sweep end). Sink rates are the slow ones (TECS_SINK_MIN, not _MAX) so that a planned
+    descent is one the aircraft follows without diving.
+    """
+    fixed_wing = kind == "fixedwing"
+    if firmware == "ardupilot" and fixed_wing:
+        l1 = _ARDUPLANE_L1_PERIOD_S * _ARDUPLANE_L1_DAMPING * cruise_speed / math.pi
+        return FlightLimits(min(_ARDUPLANE_WP_RADIUS_M, l1), 5.0, 2.0, DEFAULT_TRACKING_MARGIN_M)
+    if firmware == "ardupilot":
+        return FlightLimits(2.0, 2.5, 1.5, DEFAULT_TRACKING_MARGIN_M)
+    if fixed_wing:
+        return FlightLimits(10.0, 5.0, 2.0, DEFAULT_TRACKING_MARGIN_M)
+    return FlightLimits(5.0, 3.0, 1.5, DEFAULT_TRACKING_MARGIN_M)
+
+
+@dataclass(frozen=True)
 class Vehicle:
     """What the airframe and autopilot allow.
 
     ``h_min``/``h_max`` are the paper's altitude limits (§4: 25 m / 150 m) and ``d_safe`` its
-    clearance from obstacles (§3.2.2: 10 m).
+    clearance from obstacles (§3.2.2: 10 m). ``acceptance_radius``, ``climb_rate``,
+    ``sink_rate`` and ``tracking_margin`` override the autopilot's defaults (None: the
+    firmware's own, :func:`autopilot_defaults`); :attr:`limits` has the values in force.
     """
 
     kind: VehicleKind = "multirotor"
@@ -59,10 +120,31 @@ class Vehicle:
     h_max: float = 150.0
     d_safe: float = 10.0
     firmware: Firmware = "px4"
+    acceptance_radius: float | None = None
+    climb_rate: float | None = None
+    sink_rate: float | None = None
+    tracking_margin: float | None = None
 
     @property
     def is_fixed_wing(self) -> bool:
         return self.kind == "fixedwing"
+
+    @property
+    def limits(self) -> FlightLimits:
+        """The flight limits in force: the overrides given, the autopilot's defaults otherwise."""
+        base = autopilot_defaults(self.firmware, self.kind, self.cruise_speed)
+        given = {
+            "acceptance_radius": self.acceptance_radius,
+            "climb_rate": self.climb_rate,
+            "sink_rate": self.sink_rate,
+            "tracking_margin": self.tracking_margin,
+        }
+        return replace(base, **{k: float(v) for k, v in given.items() if v is not None})
+
+    @property
+    def clearance(self) -> float:
+        """The horizontal clearance the planned line keeps: D_safe plus the tracking margin."""
+        return self.d_safe + self.limits.tracking_margin
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from shapely.geometry import Polygon, box
 
 from mavplan.camera import footprint_imaging
 from mavplan.inputs import read_area, read_obstacles
-from mavplan.metrics import covered_mask, polyline
+from mavplan.metrics import TURN_THRESHOLD_DEG, covered_mask, polyline
 from mavplan.model import Vehicle
 from mavplan.pipeline import plan_survey
 from mavplan.planning.clearance import obstacle_set, path_violations
@@ -172,14 +172,18 @@ def test_spot_sweeps_point_along_their_approach_and_still_image_their_ground():
     # Sweeps 20 m apart with a 20 m footprint (no side overlap) leave slivers by slanted walls
     # that coverage completion images with 1 m spot sweeps; those imaging their ground from any
     # heading are flown straight on from their approach (a straight hop or a detour's last leg).
+    # Spots are lengthened to the acceptance radius on the line they are entered along (or,
+    # wedged in a corner, shrunk to one position, which makes no turn of its own); moving the
+    # corners for waypoint spacing can leave the approach a few degrees off, less than a turn.
     area, buildings = dense_city(3)
     problem = Problem(area, buildings, (-20.0, -20.0), footprint_imaging(20, 30, 60, 0, 0),
                       MULTIROTOR, 0)  # fmt: skip
     plan = FootprintSweepPlanner().plan(problem)
     legs = plan.legs
+    radius = MULTIROTOR.limits.acceptance_radius
     spots = [
         k for k, leg in enumerate(legs)
-        if leg.kind == "sweep" and math.dist(leg.start[:2], leg.end[:2]) < 1.0 + 1e-6
+        if leg.kind == "sweep" and 1e-6 < math.dist(leg.start[:2], leg.end[:2]) < radius + 1e-6
     ]  # fmt: skip
     assert spots
 
@@ -190,7 +194,8 @@ def test_spot_sweeps_point_along_their_approach_and_still_image_their_ground():
     for k in spots:
         before = legs[k - 1].points
         turn = heading(before[-2], before[-1]) - heading(legs[k].start, legs[k].end)
-        straight_on += abs((turn + math.pi) % (2 * math.pi) - math.pi) < math.radians(1)
+        turn = abs((turn + math.pi) % (2 * math.pi) - math.pi)
+        straight_on += turn < math.radians(TURN_THRESHOLD_DEG)
     assert straight_on >= 2 * len(spots) // 3
     fs = extract_free_space(problem)
     assert coverage_of(plan, fs.reachable, step=1.0) >= 0.9995

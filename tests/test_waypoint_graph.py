@@ -2,6 +2,7 @@
 
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -25,6 +26,7 @@ from mavplan.planning.clearance import (
     segment_violations,
 )
 from mavplan.planning.connect import CORNER_MERGE_FRACTION, connect, free_space, merge_corners
+from mavplan.planning.flown import flown_profile, slopes
 from mavplan.planning.free_space import extract_free_space
 from mavplan.planning.path_search import merged_corners
 from mavplan.planning.problem import LocalObstacle, Problem
@@ -55,8 +57,11 @@ def context(obstacles, area=AREA, vehicle=MULTIROTOR):
 
 
 def assert_safe(ctx, found):
-    """The connection keeps the rule, H_max, and (where flat) the 2D free space."""
-    assert path_violations(ctx.obstacles, found.points) == []
+    """The connection keeps the rule as flown (climbs at the vehicle's rate), H_max, and (where
+    flat) the 2D free space."""
+    vehicle = ctx.problem.vehicle
+    flown = flown_profile(found.points, *slopes(vehicle), not vehicle.is_fixed_wing)
+    assert path_violations(ctx.obstacles, flown) == []
     assert max(p[2] for p in found.points) <= ctx.h_max + 1e-9
     xy = [p[:2] for p in found.points]
     if found.option == "top":
@@ -289,17 +294,27 @@ def test_wide_low_obstacle_is_climbed_over_when_that_is_shorter():
 
 def test_climb_ends_earlier_when_the_slanted_leg_would_clip_an_obstacle():
     # A mast the 2D free space does not know of (only the rule's obstacle set has it), under the
-    # slanted climb: 30 m from a the climb is at ~67 m, below the mast's 62 + D_safe.
+    # slanted climb: 30 m from a the climb is at ~67 m, below the mast's 62 + D_safe. Climbing
+    # is no steeper than the vehicle's climb rate over its speed (PX4: 3 m/s at 5 m/s), which
+    # is still too low at the mast's zone edge (x = 168): the multirotor climbs in place at a.
     ctx = context([LocalObstacle(box(250, 20, 350, 380), 70.0)])
     mast = LocalObstacle(box(178, 198, 182, 202), 62.0, "mast")
     rule = obstacle_set((*problem_obstacles(ctx.problem), mast), D)
     ctx = graph_context(ctx.problem, ctx.space, rule)
     found = plan_connection(ctx, (150, 200, ALT), (450, 200, ALT))
     assert found.option == "top"
-    climb_end = found.points[1]
-    assert climb_end[2] == pytest.approx(70.0 + D + CLIMB_MARGIN_M)
-    # Level by x ≈ 172 (over the mast's zone edge it is already above 72 m), not at x ≈ 239.
-    assert 150 < climb_end[0] < 178
+    level = 70.0 + D + CLIMB_MARGIN_M
+    climb_end = next(p for p in found.points if p[2] == pytest.approx(level))
+    assert climb_end[0] < 178 - D
+    assert_safe(ctx, found)
+    # A vehicle that climbs faster ends its slanted climb at full slope before the mast's zone.
+    quick = replace(ctx.problem, vehicle=Vehicle(climb_rate=10.0))
+    ctx = graph_context(quick, ctx.space, rule)
+    found = plan_connection(ctx, (150, 200, ALT), (450, 200, ALT))
+    a, climb_end = found.points[:2]
+    assert climb_end[2] == pytest.approx(level)
+    assert 150 < climb_end[0] < 178 - D
+    assert (level - ALT) / (climb_end[0] - a[0]) == pytest.approx(10.0 / 5.0)
     assert_safe(ctx, found)
 
 

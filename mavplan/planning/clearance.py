@@ -5,7 +5,10 @@ A path point (x, y, z) is **unsafe** for an obstacle when both
 * its horizontal distance to the obstacle's footprint is *less than* D_safe, and
 * ``z < height + D_safe`` (no-fly zones and AOI holes have ``height = inf``: never overflown).
 
-A point exactly D_safe away, or exactly D_safe above the roof, is safe. The test is exact for
+A point exactly D_safe away, or exactly D_safe above the roof, is safe. The horizontal and the
+vertical clearance may differ (:func:`obstacle_set`'s ``vertical``): the planner keeps D_safe plus
+the vehicle's tracking margin horizontally (:attr:`~mavplan.model.Vehicle.clearance`) and D_safe
+above roofs. The test is exact for
 straight 3D segments, whose altitude varies linearly: the set of segment parameters t in [0, 1]
 where the segment is horizontally within D_safe of a footprint is the union, over the footprint's
 edges, of the intervals where the segment crosses each edge's *capsule* (the edge swept by a disk
@@ -52,7 +55,8 @@ class Violation(NamedTuple):
 class ObstacleSet:
     """Obstacles prepared for clearance queries (ENU metres).
 
-    ``footprints[i]`` / ``heights[i]`` are obstacle i (``inf`` = no-fly zone); ``tree`` indexes the
+    ``footprints[i]`` / ``heights[i]`` are obstacle i (``inf`` = no-fly zone); ``d_safe`` is the
+    horizontal clearance and ``d_vertical`` the one above roofs; ``tree`` indexes the
     footprints; ``edge_a`` / ``edge_b`` hold every ring edge of every footprint, obstacle i owning
     rows ``edge_start[i] : edge_start[i] + edge_count[i]``.
     """
@@ -61,6 +65,7 @@ class ObstacleSet:
     heights: np.ndarray
     names: tuple[str, ...]
     d_safe: float
+    d_vertical: float
     tree: STRtree
     edge_a: np.ndarray
     edge_b: np.ndarray
@@ -78,8 +83,11 @@ class ObstacleSet:
         return np.asarray(shapely.bounds(self.footprints), float).reshape(-1, 4)
 
 
-def obstacle_set(obstacles: Sequence[LocalObstacle], d_safe: float) -> ObstacleSet:
-    """Prepare ``obstacles`` (buildings and no-fly zones, ENU) for the rule with D_safe d_safe."""
+def obstacle_set(
+    obstacles: Sequence[LocalObstacle], d_safe: float, vertical: float | None = None
+) -> ObstacleSet:
+    """Prepare ``obstacles`` (buildings and no-fly zones, ENU) for the rule with D_safe
+    ``d_safe`` horizontally and ``vertical`` above roofs (default: ``d_safe`` too)."""
     n = len(obstacles)
     footprints = np.empty(n, dtype=object)
     for i, o in enumerate(obstacles):
@@ -94,6 +102,7 @@ def obstacle_set(obstacles: Sequence[LocalObstacle], d_safe: float) -> ObstacleS
         heights=heights,
         names=tuple(o.name for o in obstacles),
         d_safe=float(d_safe),
+        d_vertical=float(d_safe if vertical is None else vertical),
         tree=STRtree(footprints),
         edge_a=edge_a,
         edge_b=edge_b,
@@ -165,7 +174,7 @@ def is_clear(obstacles: ObstacleSet, points: Sequence[Point3]) -> bool:
     p, q = (pts, pts) if len(pts) == 1 else (pts[:-1], pts[1:])
     d = obstacles.d_safe
     bounds = obstacles.bounds
-    limit = obstacles.heights + d
+    limit = obstacles.heights + obstacles.d_vertical
     lo_xy = np.minimum(p[:, :2], q[:, :2]) - d
     hi_xy = np.maximum(p[:, :2], q[:, :2]) + d
     z_low = np.minimum(p[:, 2], q[:, 2])
@@ -197,7 +206,8 @@ def segments_clear(obstacles: ObstacleSet, p: np.ndarray, q: np.ndarray) -> np.n
 
 def altitude_clear(obstacles: ObstacleSet, p: Sequence[float], q: Sequence[float]) -> float:
     """Lowest altitude at which the horizontal segment p–q (x, y; z ignored) is clear: the largest
-    height + D_safe of the obstacles it passes within D_safe of (inf for a no-fly zone), 0 if none.
+    height + vertical clearance of the obstacles it passes within D_safe of (inf for a no-fly
+    zone), 0 if none.
     """
     a, b = (float(p[0]), float(p[1])), (float(q[0]), float(q[1]))
     geom = Point(a) if a == b else LineString([a, b])
@@ -208,7 +218,7 @@ def altitude_clear(obstacles: ObstacleSet, p: Sequence[float], q: Sequence[float
     inside = shapely.distance(obstacles.footprints[near], geom) < d
     if not np.any(inside):
         return 0.0
-    return float(np.max(obstacles.heights[near[inside]]) + d)
+    return float(np.max(obstacles.heights[near[inside]]) + obstacles.d_vertical)
 
 
 def _pair_violations(
@@ -237,7 +247,7 @@ def _pair_violations(
         seg, obs = pairs
 
     # Altitude condition: z(t) = z0 + t·dz < H holds on one interval [ta, tb] of t.
-    limit = obstacles.heights[obs] + d
+    limit = obstacles.heights[obs] + obstacles.d_vertical
     z0 = p[seg, 2]
     dz = q[seg, 2] - z0
     ta = np.zeros(len(seg))

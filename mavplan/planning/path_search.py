@@ -13,13 +13,17 @@ import time
 from collections.abc import Callable, Collection, Sequence
 
 import numpy as np
+import shapely
+from shapely.geometry import LineString
 
 from ..errors import PlanningError
 from ..model import Leg, Plan, Point3
-from .clearance import obstacle_set, path_violations, problem_obstacles
+from .clearance import ObstacleSet, is_clear, obstacle_set, path_violations, problem_obstacles
 from .connect import CORNER_MERGE_FRACTION, FreeSpace, connect, is_free, merge_corners
+from .flown import flown_profile, slopes
 from .free_space import MULTIROTOR_END_MARGIN_M, FreeSpaceModel, fixed_wing_run
 from .problem import Problem
+from .spacing import lengthened_sweep, spaced, spaced_route
 from .workers import CHUNK, parallel_map
 
 XY = tuple[float, float]
@@ -87,6 +91,8 @@ def build_path(
     ``prime`` (multirotor) is given the (from, to) pairs about to be connected, in blocks, before
     ``connector`` is asked for them (the waypoint graph tests their straight lines in one
     vectorised pass, :func:`.waypoint_graph.prime_straight`).
+    A multirotor's waypoints are kept the acceptance radius apart (:mod:`.spacing`): sweeps
+    shorter than it are lengthened first, connection points dropped or moved last.
     """
     z = float(problem.altitude)  # routes planned ahead are kept as they come: floats already
     connector = connector or planar_connector(space, z)
@@ -95,11 +101,17 @@ def build_path(
     legs: list[Leg] = []
     here: XY = problem.home
     turns = [k < len(turnable) and bool(turnable[k]) for k in range(len(sweeps))]
+    radius = 0.0 if fixed_wing else problem.vehicle.limits.acceptance_radius
+    if radius > 0:  # in the flight space: connections are planned there from sweep ends
+        # (turnable sweeps are lengthened once turned, on the line they are entered along)
+        sweeps = [s if turns[k] else lengthened_sweep(*s, radius, lambda p, q: is_free(space, p, q))
+                  for k, s in enumerate(sweeps)]  # fmt: skip
     known, known_turns = (
         ({}, {})
         if fixed_wing
         else planned_ahead(problem.home, sweeps, turns, space, connector, z, prime,
-                           finish=lambda routes: merged_routes(problem, routes, space))
+                           finish=lambda routes: merged_routes(problem, routes, space),
+                           radius=radius)
     )  # fmt: skip
     finished: set[int] = set()  # legs whose corners planned_ahead merged already
 
@@ -133,7 +145,7 @@ def build_path(
                 route, a, b = turned
                 add_connection(route, True)
             else:
-                route, a, b = _turned(space, go_to(a)[0], a, b, z)
+                route, a, b = _turned(space, go_to(a)[0], a, b, z, radius)
                 add_connection(route, False)
         else:
             add_connection(*go_to(a))
@@ -149,22 +161,101 @@ def build_path(
         # A fixed wing rounds each corner on its turn radius, cutting inside it: several small
         # bends keep it closer to the planned line than one sharp merged corner would.
         return tuple(legs)
-    return merged_corners(problem, tuple(legs), space, skip=finished)
+    merged = merged_corners(problem, tuple(legs), space, skip=finished)
+    return spaced_legs(problem, merged, stretch_test(problem, space))
+
+
+def spaced_legs(
+    problem: Problem,
+    legs: tuple[Leg, ...],
+    free: Callable[[Sequence[float], Sequence[float]], bool],
+) -> tuple[Leg, ...]:
+    """The connection legs at survey altitude with their points dropped or moved so that no
+    waypoint is closer than the acceptance radius to the one before it
+    (:func:`.spacing.spaced_route`; the sweeps' ends stay), each new stretch passing ``free``
+    (:func:`stretch_test`)."""
+    radius = problem.vehicle.limits.acceptance_radius
+    z = problem.altitude
+    out = list(legs)
+    for k, leg in enumerate(legs):
+        if leg.kind != "connection" or any(p[2] != z for p in leg.points):
+            continue
+        if all(spaced(p, q, radius) for p, q in zip(leg.points, leg.points[1:])):
+            continue
+        before = legs[k - 1].start if k > 0 else None
+        after = legs[k + 1].end if k + 1 < len(legs) else None
+        out[k] = Leg(spaced_route(leg.points, radius, free, before, after), "connection")
+    return tuple(out)
+
+
+def stretch_test(
+    problem: Problem, space: FreeSpace
+) -> Callable[[Sequence[float], Sequence[float]], bool]:
+    """Whether a straight stretch p → q at survey altitude may be flown: in the flight space, or
+    in its outline and clear by the rule itself (the flight space's D_safe zones are a little
+    larger than the rule's, for the chords of their rounded corners: see
+    :func:`.problem.inflate`). The rule's obstacles are prepared on the first stretch that
+    needs them."""
+    rule: list[ObstacleSet] = []
+    z = problem.altitude
+
+    def free(p: Sequence[float], q: Sequence[float]) -> bool:
+        a, b = (float(p[0]), float(p[1])), (float(q[0]), float(q[1]))
+        if is_free(space, a, b):
+            return True
+        if not shapely.covers(space.outer, LineString([a, b]) if a != b else shapely.Point(a)):
+            return False
+        if not rule:
+            rule.append(clearance_obstacles(problem))
+        return is_clear(rule[0], [(*a, z), (*b, z)])
+
+    return free
+
+
+def clearance_obstacles(problem: Problem) -> ObstacleSet:
+    """Every obstacle of ``problem`` prepared for the clearance rule with its D_safe."""
+    return obstacle_set(problem_obstacles(problem), problem.vehicle.d_safe)
 
 
 def _turned(
-    space: FreeSpace, route: tuple[Point3, ...], a: XY, b: XY, z: float
+    space: FreeSpace, route: tuple[Point3, ...], a: XY, b: XY, z: float, radius: float = 0.0
 ) -> tuple[tuple[Point3, ...], XY, XY]:
     """A turnable sweep a → b reached by ``route``, turned about its middle to run straight on
-    from the route's last corner when that stays free: (the route ending at the new start, the
-    new start, the new end)."""
-    if len(route) >= 2 and route[-2][2] == z:
-        corner = route[-2][:2]
-        start, _ = _pointed_from(space, corner, a, b)
-        if start != a and is_free(space, corner, start):
-            mirrored = (a[0] + b[0] - start[0], a[1] + b[1] - start[1])  # about the middle
-            return (*route[:-1], (*start, z)), start, mirrored
-    return route, a, b
+    from the route's last corner when that stays free, and at least ``radius`` long
+    (:func:`.spacing.lengthened_sweep`, on the line it is entered along): (the route ending at
+    the new start, the new start, the new end)."""
+    corner = route[-2][:2] if len(route) >= 2 and route[-2][2] == z else None
+    if corner is not None:
+        start, end = _pointed_from(space, corner, a, b)
+        if is_free(space, corner, start):
+            if start == a and end == b and not _straight_on(corner, a, b):
+                pass  # pointing along the approach does not fit: lengthened as it is below
+            else:
+                start, end = lengthened_sweep(
+                    start, end, radius,
+                    lambda p, q: is_free(space, p, q) and is_free(space, corner, p),
+                    shrink=False,
+                )  # fmt: skip
+                if math.dist(start, end) >= radius - 1e-9:
+                    return (*route[:-1], (*start, z)), start, end
+                start, end = a, b  # too tight turned: lengthened (or shrunk) as it was
+    # Moving the start moves the route's end: only along a last stretch flown level.
+    def fits(p: XY, q: XY) -> bool:
+        if not is_free(space, p, q):
+            return False
+        return p == a or (corner is not None and is_free(space, corner, p))
+
+    start, end = lengthened_sweep(a, b, radius, fits)
+    if start != a:
+        route = (*route[:-1], (*start, z))
+    return route, start, end
+
+
+def _straight_on(corner: XY, a: XY, b: XY) -> bool:
+    """Whether a → b carries straight on from corner → a (within a millionth of a radian)."""
+    cross = (a[0] - corner[0]) * (b[1] - a[1]) - (a[1] - corner[1]) * (b[0] - a[0])
+    dot = (a[0] - corner[0]) * (b[0] - a[0]) + (a[1] - corner[1]) * (b[1] - a[1])
+    return dot > 0 and abs(cross) <= 1e-6 * dot
 
 
 def planned_ahead(
@@ -176,6 +267,7 @@ def planned_ahead(
     z: float,
     prime: Callable[[list[tuple[XY, XY]]], None] | None = None,
     finish: Callable[[list[tuple[Point3, ...]]], list[tuple[Point3, ...]]] | None = None,
+    radius: float = 0.0,
 ) -> tuple[dict[tuple[XY, XY], tuple[Point3, ...]], dict[tuple[XY, XY], tuple]]:
     """The connections home → first sweep → … → last sweep → home (multirotor), planned before
     the path is assembled, in two processes when there are :data:`PARALLEL_CONNECTIONS` or more
@@ -206,7 +298,7 @@ def planned_ahead(
     def settled(k: int, here: XY, there: XY, found: tuple[Point3, ...]):
         """The route into sweep k as the path takes it: turned when the sweep is turnable."""
         if k < len(sweeps) and turns[k]:
-            return True, (here, there), _turned(space, found, there, sweeps[k][1], z)
+            return True, (here, there), _turned(space, found, there, sweeps[k][1], z, radius)
         return False, (here, there), found
 
     def plan(k: int) -> list[tuple[bool, tuple[XY, XY], tuple]]:
@@ -216,7 +308,7 @@ def planned_ahead(
             return []
         out = [settled(k, here, there, found)]
         is_turn, _, value = out[0]
-        if is_turn and value[1] != there:  # the next connection leaves from the new end
+        if is_turn and value[2] != pairs[k + 1][0]:  # the next one leaves from the new end
             end, following = value[2], pairs[k + 1][1]
             after = route(end, following)
             if after is not None:
@@ -333,11 +425,11 @@ def assemble_plan(
     imaging figures, from p back to p, with the flight boundary and keep-out footprints of the
     free-space ``model`` it planned in (the geofence is built from them).
 
-    Every plan is checked against the clearance rule here, whichever planner made it: the
-    stages keep the rule by construction (survey-altitude legs stay in the flight space, which
-    excludes every D_safe zone the rule protects; climbs are checked as they are planned), and
-    this one vectorised pass over the whole path (0.03 s for a 190 km path) makes sure no
-    mission that breaks it is ever written or uploaded.
+    Every plan is checked against the clearance rule here, whichever planner made it, as the
+    vehicle flies it (climbs and descents at its rates, :mod:`.flown`): the stages keep the rule
+    by construction (survey-altitude legs stay in the flight space, which excludes every D_safe
+    zone the rule protects; climbs are checked as they are planned), and this one vectorised
+    pass over the whole path makes sure no mission that breaks it is ever written or uploaded.
     """
     _verify_clearance(problem, legs)
     img = problem.imaging
@@ -358,12 +450,15 @@ def assemble_plan(
 
 
 def _verify_clearance(problem: Problem, legs: tuple[Leg, ...]) -> None:
-    """Raise :class:`PlanningError` if the path through ``legs`` breaks the clearance rule."""
+    """Raise :class:`PlanningError` if the path through ``legs``, as flown
+    (:func:`.flown.flown_profile`), breaks the clearance rule."""
     obstacles = problem_obstacles(problem)
     points = [problem.start, *(p for leg in legs for p in leg.points)]
     if not obstacles or len(points) < 2:
         return
-    bad = path_violations(obstacle_set(obstacles, problem.vehicle.d_safe), points)
+    vehicle = problem.vehicle
+    flown = flown_profile(points, *slopes(vehicle), in_place=not vehicle.is_fixed_wing)
+    bad = path_violations(obstacle_set(obstacles, vehicle.d_safe), flown)
     if bad:
         worst = max(bad, key=lambda v: v.length_m)
         name = obstacles[worst.obstacle].name or f"obstacle {worst.obstacle}"

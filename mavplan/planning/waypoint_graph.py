@@ -14,9 +14,12 @@ where c and d are the two intermediate points of each option. Here, for one obst
 * **top**: climb over it. c and d are where the straight segment enters and leaves the enlarged
   cluster; over them the vehicle flies at the cluster's top + D_safe + :data:`CLIMB_MARGIN_M`,
   which must not exceed H_max. The climb a → (c, h) and the descent (d, h) → b are slanted 3D
-  legs, and their length (vertical part included) counts in d_top. The climb is complete by c,
-  i.e. before the D_safe zone; should a slanted leg still break the clearance rule, its start is
-  moved back along the segment (down to a vertical climb at a).
+  legs no steeper than the vehicle climbs and sinks at cruise speed (climb rate / speed), and
+  their length (vertical part included) counts in d_top. The climb is complete by c, i.e.
+  before the D_safe zone, and the descent begins after d; where that does not fit (or a slanted
+  leg still breaks the clearance rule), the climb ends sooner at the full slope, and a
+  multirotor climbs (descends) in place, partly or all the way; a fixed wing has no way over.
+  The route is checked as flown (:func:`.flown.flown_profile`).
 
 An option is valid only if its path stays in the 2D free space where it flies at survey altitude,
 inside the flight boundary everywhere, and breaks the clearance rule
@@ -56,8 +59,10 @@ from .connect import (
     is_free,
     segments_free,
 )
+from .flown import flown_profile, slopes
 from .free_space import FreeSpaceModel, extract_free_space
 from .problem import Problem
+from .spacing import spaced
 
 XY = tuple[float, float]
 Option = Literal["straight", "left", "right", "top", "visibility"]
@@ -72,8 +77,6 @@ _ON_RING_M = 1e-6
 # A point this far inside a hull's ring is surely not on it (1000 x _ON_RING_M: rounding in
 # the two distance computations cannot tell them apart).
 _DEEP_M = 1e-3
-# Fractions of the distance from a to the D_safe zone at which the climb may end, tried in turn.
-_CLIMB_STARTS = (1.0, 0.5, 0.25, 0.0)
 # Rounds of adding the clusters a route around some clusters runs into (see _around_cluster).
 _AROUND_TRIES = 6
 
@@ -536,7 +539,10 @@ def _top_route(
     """a → climb → over the clusters ``met`` at ``level`` → descend → b, or None if not allowed.
 
     c and d are the first entry into and last exit from the met clusters along a→b (Eq. 8's
-    intermediate points); before c and after d the route is in free space horizontally.
+    intermediate points); before c and after d the route is in free space horizontally. The
+    climb is at most the vehicle's climb slope (:func:`.flown.slopes`) and done by c, the
+    descent at most its sink slope and begun after d (:func:`_climbs`); the route is checked as
+    flown (:func:`.flown.flown_profile`), its waypoints the acceptance radius apart (multirotor).
     """
     if not math.isfinite(level) or level > ctx.h_max + 1e-9:
         return None
@@ -556,20 +562,55 @@ def _top_route(
 
     if not (is_free(ctx.space, a2, at(tc, 0)[:2]) and is_free(ctx.space, at(td, 0)[:2], b2)):
         return None
-    climb = _first_clear(ctx.obstacles, ((a, at(tc * f, level)) for f in _CLIMB_STARTS))
-    descent = _first_clear(ctx.obstacles, ((at(1 - (1 - td) * f, level), b) for f in _CLIMB_STARTS))
-    if climb is None or descent is None:
-        return None
-    points = _dedupe((a, climb[1], descent[0], b))
-    return points if is_clear(ctx.obstacles, points) else None
-
-
-def _first_clear(obstacles: ObstacleSet, legs: Iterable[tuple[Point3, Point3]]):
-    """The first of ``legs`` that is clear by the rule, or None."""
-    for leg in legs:
-        if is_clear(obstacles, leg):
-            return leg
+    vehicle = ctx.problem.vehicle
+    climb, sink = slopes(vehicle)
+    in_place = not vehicle.is_fixed_wing
+    radius = 0.0 if vehicle.is_fixed_wing else vehicle.limits.acceptance_radius
+    span = float(np.hypot(*u))
+    ups = _climbs(a, lambda s, z: at(s / span, z), tc * span, level, climb, radius, in_place)
+    downs = _climbs(b, lambda s, z: at(1 - s / span, z), (1 - td) * span, level, sink, radius,
+                    in_place)  # fmt: skip
+    for up in ups:
+        for down in downs:
+            points = _dedupe((a, *up, *down[::-1], b))
+            if all(spaced(p, q, radius) for p, q in zip(points, points[1:])) and is_clear(
+                ctx.obstacles, flown_profile(points, climb, sink, in_place)
+            ):
+                return points
     return None
+
+
+def _climbs(
+    end: Point3,
+    along: Callable[[float, float], Point3],
+    run: float,
+    level: float,
+    slope: float,
+    radius: float,
+    in_place: bool,
+) -> list[list[Point3]]:
+    """Ways up from ``end`` to ``level`` within ``run`` metres (``along(s, z)``: the point s
+    metres from end towards the cluster), each the points after end up to the first at
+    ``level``, best first: a climb ending at the cluster's zone (the gentlest), one at the full
+    ``slope`` (level soonest: clear of lower obstacles on the way), and where neither fits (or
+    clears) and the vehicle can (``in_place``), a climb in place, partly or all the way. A
+    descent is the same walked backwards from the other end. Slanted climbs shorter than
+    ``radius`` (the acceptance radius) are not offered."""
+    level = float(level)
+    rise = level - end[2]
+    out: list[list[Point3]] = []
+    if rise <= 0:
+        return [[]]
+    steepest = rise / slope if slope > 0 else math.inf
+    for s in (run, steepest):
+        if steepest <= s <= run and s >= radius:
+            out.append([along(s, level)])
+    if in_place:
+        partial = level - slope * run
+        if end[2] < partial < level and run >= radius:
+            out.append([(end[0], end[1], float(partial)), along(run, level)])
+        out.append([(end[0], end[1], level)])
+    return out
 
 
 def _lift(route: Sequence[XY], za: float, zb: float) -> tuple[Point3, ...]:

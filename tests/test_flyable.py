@@ -1,0 +1,210 @@
+"""The plan is what the vehicle can fly (issue 15, item 2): waypoint spacing against the
+autopilot's acceptance radius, climbs and descents at the vehicle's rates, a tracking margin in
+the clearance budget, and fixed-wing turns checked as flown.
+
+Plans are made through the public pipeline on the benchmarks' seeded dense city maps
+(``benchmarks/maps.py``), placed on the globe, and the written missions are checked.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from shapely.geometry import box
+
+from mavplan.camera import footprint_imaging
+from mavplan.cli import main
+from mavplan.formats import read_mission
+from mavplan.geodesy import LocalFrame
+from mavplan.metrics import polyline
+from mavplan.model import Area, Obstacle, Vehicle
+from mavplan.pipeline import plan_survey
+from mavplan.planning.clearance import obstacle_set, path_violations, problem_obstacles
+from mavplan.planning.connect import free_space
+from mavplan.planning.flown import flown_profile, slopes
+from mavplan.planning.free_space import extract_free_space
+from mavplan.planning.problem import LocalObstacle, Problem
+from mavplan.planning.waypoint_graph import graph_context, plan_connection
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from maps import home_of, random_city, table1_map  # noqa: E402
+
+FRAME = LocalFrame(60.17, 24.94)
+MULTIROTORS = [Vehicle(firmware="px4"), Vehicle(firmware="ardupilot")]
+
+
+def dense_survey(vehicle: Vehicle, seed: int = 0, altitude: float = 60.0, size=(500, 600)):
+    """A survey of a Table 1 map at high density (20 % of the ground under buildings of
+    10-300 m, most of them above the survey altitude), placed at 60.17 N, 24.94 E."""
+    area, buildings = table1_map(*size, 300.0, "high", seed)
+    aoi = Area(FRAME.geometry_to_lonlat(area))
+    obstacles = [Obstacle(FRAME.geometry_to_lonlat(b.footprint), b.height, b.name)
+                 for b in buildings]  # fmt: skip
+    lon, lat = FRAME.surface_to_geodetic(*home_of(area))
+    return plan_survey(aoi, obstacles, footprint_imaging(40, 30, altitude, 20, 70), vehicle,
+                       home=(float(lat), float(lon)))  # fmt: skip
+
+
+def positions(mission, frame) -> np.ndarray:
+    """(n, 3) local positions (east, north, altitude) of a mission's positional items."""
+    items = [it for it in mission.items if it.is_positional]
+    e, n, _ = frame.to_enu([it.lon for it in items], [it.lat for it in items], 0.0)
+    return np.column_stack([e, n, [it.alt for it in items]])
+
+
+def close_items(mission, frame, radius: float) -> list[tuple[int, float]]:
+    """Consecutive positional items closer than ``radius`` horizontally (a climb or descent in
+    place, at one position, is not a pair: it has no horizontal distance)."""
+    step = np.hypot(*np.diff(positions(mission, frame)[:, :2], axis=0).T)
+    return [(i, float(d)) for i, d in enumerate(step) if 1e-3 < d < radius - 1e-3]
+
+
+def clearance_violations(survey) -> list:
+    obstacles = obstacle_set(survey.problem.obstacles, survey.problem.vehicle.d_safe)
+    return path_violations(obstacles, polyline(survey.plan))
+
+
+@pytest.mark.parametrize("vehicle", MULTIROTORS, ids=lambda v: v.firmware)
+@pytest.mark.parametrize("seed", [0, 1])
+def test_no_waypoint_is_within_the_acceptance_radius_of_the_one_before(vehicle, seed):
+    """PX4 flew away after a waypoint 4 m past a sweep end: every written mission keeps its
+    consecutive waypoints the autopilot's acceptance radius apart (PX4 copter 5 m: its
+    trajectory's look-ahead; ArduCopter 2 m: WPNAV_RADIUS), and the path stays clear."""
+    survey = dense_survey(vehicle, seed)
+    radius = vehicle.limits.acceptance_radius
+    assert close_items(survey.mission, survey.frame, radius) == []
+    assert clearance_violations(survey) == []
+    assert survey.metrics.coverage_ratio >= 0.999
+
+
+def test_acceptance_radius_option_spaces_the_written_waypoints(tmp_path):
+    """``--acceptance-radius`` overrides the autopilot's default; the file written keeps it."""
+    area, buildings = table1_map(500, 600, 300.0, "high", 2)
+    aoi = tmp_path / "aoi.geojson"
+    obstacles = tmp_path / "buildings.geojson"
+    _write_geojson(aoi, [FRAME.geometry_to_lonlat(area)], [{}])
+    _write_geojson(obstacles, [FRAME.geometry_to_lonlat(b.footprint) for b in buildings],
+                   [{"height": b.height} for b in buildings])  # fmt: skip
+    out = tmp_path / "out.plan"
+    args = ["plan", str(aoi), "--obstacles", str(obstacles), "--footprint", "40", "30",
+            "--altitude", "60", "--side-overlap", "20", "-o", str(out), "--quiet"]  # fmt: skip
+    assert main([*args, "--firmware", "ardupilot"]) == 0
+    frame = LocalFrame(*_centre(out))
+    default = read_mission(out)
+    assert close_items(default, frame, 2.0) == []
+    assert close_items(default, frame, 8.0) != []  # the dense map has closer ones
+    assert main([*args, "--firmware", "ardupilot", "--acceptance-radius", "8"]) == 0
+    assert close_items(read_mission(out), frame, 8.0) == []
+
+
+def _centre(path: Path) -> tuple[float, float]:
+    mission = read_mission(path)
+    return mission.home[0], mission.home[1]
+
+
+def _write_geojson(path: Path, polygons, properties) -> None:
+    import json
+
+    from shapely.geometry import mapping
+
+    features = [{"type": "Feature", "geometry": mapping(p), "properties": props}
+                for p, props in zip(polygons, properties)]  # fmt: skip
+    path.write_text(json.dumps({"type": "FeatureCollection", "features": features}))
+
+
+# --- climbs and descents at the vehicle's rates ----------------------------------------------
+
+
+def low_city_survey(vehicle: Vehicle, seed: int = 0):
+    """30 blocks of 55-100 m at a 60 m survey: most above flight level and low enough to climb
+    over (H_max 150 m), placed at 60.17 N, 24.94 E."""
+    area, buildings = random_city(600, 500, 30, side=(30, 90), heights=(55, 100), seed=seed)
+    aoi = Area(FRAME.geometry_to_lonlat(area))
+    obstacles = [Obstacle(FRAME.geometry_to_lonlat(b.footprint), b.height, b.name)
+                 for b in buildings]  # fmt: skip
+    lon, lat = FRAME.surface_to_geodetic(*home_of(area))
+    return plan_survey(aoi, obstacles, footprint_imaging(40, 30, 60, 20, 70), vehicle,
+                       home=(float(lat), float(lon)))  # fmt: skip
+
+
+def steep_legs(mission, frame, vehicle: Vehicle) -> tuple[list[int], list[int]]:
+    """Consecutive positional items climbing or sinking faster than ``vehicle`` does at cruise
+    speed, and those that climb or descend in place (no horizontal distance)."""
+    p = positions(mission, frame)
+    run = np.hypot(*np.diff(p[:, :2], axis=0).T)
+    rise = np.diff(p[:, 2])
+    climb, sink = slopes(vehicle)
+    moving = run > 1e-3
+    steep = moving & ((rise > climb * run + 1e-6) | (-rise > sink * run + 1e-6))
+    in_place = ~moving & (np.abs(rise) > 1e-3)
+    return np.flatnonzero(steep).tolist(), np.flatnonzero(in_place).tolist()
+
+
+def flown_violations(survey) -> list:
+    vehicle = survey.problem.vehicle
+    flown = flown_profile(polyline(survey.plan), *slopes(vehicle), not vehicle.is_fixed_wing)
+    return path_violations(obstacle_set(survey.problem.obstacles, vehicle.d_safe), flown)
+
+
+SLOW_CLIMBER = Vehicle(climb_rate=1.0, sink_rate=0.5)
+
+
+@pytest.mark.parametrize("vehicle", [*MULTIROTORS, SLOW_CLIMBER], ids=["px4", "ardupilot", "slow"])
+def test_climbs_over_buildings_are_flown_at_the_vehicles_rates(vehicle):
+    """No leg climbs or sinks faster than the vehicle does at cruise speed (ArduCopter
+    WPNAV_SPEED_UP/DN 2.5/1.5 m/s, PX4 MPC_Z_V_AUTO_UP/DN 3/1.5 m/s, or --climb-rate /
+    --sink-rate); where the slope does not fit before the building, a multirotor climbs in place.
+    The path as flown at those rates is clear, and the climbs are there to be checked."""
+    survey = low_city_survey(vehicle)
+    steep, in_place = steep_legs(survey.mission, survey.frame, vehicle)
+    assert steep == []
+    assert in_place  # sweeps end at the walls: no room for a slanted climb before them
+    assert flown_violations(survey) == []
+    assert close_items(survey.mission, survey.frame, vehicle.limits.acceptance_radius) == []
+
+
+def test_the_check_flies_a_climb_at_the_vehicles_rate_not_as_a_step():
+    """The clearance check follows the altitude the vehicle can fly: a leg that climbs 20 m over
+    5 m before a block is flown below the block's top + D_safe at its zone, so it is caught,
+    though the planned polyline itself is clear."""
+    block = LocalObstacle(box(20, -50, 60, 50), 70.0, "block")
+    rule = obstacle_set([block], 10.0)
+    planned = [(0.0, 0.0, 60.0), (5.0, 0.0, 80.5), (80.0, 0.0, 80.5), (120.0, 0.0, 60.0)]
+    assert path_violations(rule, planned) == []
+    flown = flown_profile(planned, *slopes(Vehicle()), in_place=True)
+    assert [v.obstacle for v in path_violations(rule, flown)] == [0]
+    # The same climb in place (a multirotor's way) is clear as flown.
+    in_place = [(0.0, 0.0, 60.0), (0.0, 0.0, 80.5), (80.0, 0.0, 80.5), (120.0, 0.0, 60.0)]
+    assert path_violations(rule, flown_profile(in_place, *slopes(Vehicle()), True)) == []
+
+
+def test_a_fixed_wing_climbs_over_only_where_its_climb_fits_before_the_building():
+    """ArduPlane climbs at TECS_CLMB_MAX 5 m/s and sinks at TECS_SINK_MIN 2 m/s: at 22 m/s a
+    20.5 m climb over a 70 m block needs 90 m before the block's D_safe zone and 226 m after it
+    to come down. From 139 m away it climbs over on legs of those slopes at most; from 69 m away
+    it cannot (a multirotor climbs in place there)."""
+    plane = Vehicle("fixedwing", 22.0, 50.0, firmware="ardupilot")
+    block = LocalObstacle(box(250, 20, 350, 380), 70.0)
+
+    def connect(vehicle, x0):
+        img = footprint_imaging(40, 30, 60.0, 20, 70)
+        problem = Problem(box(0, 0, 800, 400), (block,), (0.0, 0.0), img, vehicle)
+        model = extract_free_space(problem)
+        rule = obstacle_set(problem_obstacles(problem), vehicle.d_safe)
+        ctx = graph_context(problem, free_space(model.flight), rule, model)
+        return plan_connection(ctx, (x0, 200.0, 60.0), (700.0, 200.0, 60.0))
+
+    far = connect(plane, 100.0)
+    assert far.option == "top"
+    climb, sink = slopes(plane)
+    for p, q in zip(far.points, far.points[1:]):
+        run = math.dist(p[:2], q[:2])
+        assert run > 0  # nothing in place
+        assert -sink * run - 1e-9 <= q[2] - p[2] <= climb * run + 1e-9
+    assert "top" not in dict(connect(plane, 170.0).candidates)
+    assert "top" in dict(connect(Vehicle(), 170.0).candidates)
