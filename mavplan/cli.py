@@ -298,6 +298,8 @@ def _plan_rare_options(p: argparse.ArgumentParser) -> None:
            help="home AMSL [0, or the DEM]")  # fmt: skip
     _terse(rare, "--dsafe", type=_number("nonnegative"), default=10.0, metavar="M",
            help="obstacle clearance D_safe [10]")  # fmt: skip
+    _terse(rare, "--tracking-margin", type=_number("nonnegative"), metavar="M",
+           help="added to D_safe [2]")  # fmt: skip
     _terse(rare, "--hmin", type=_number("nonnegative"), default=25.0, metavar="M",
            help="[25]")  # fmt: skip
     _terse(rare, "--hmax", type=_number("positive"), default=150.0, metavar="M",
@@ -514,7 +516,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     vehicle = Vehicle(
         args.vehicle, speed, turn, args.takeoff_alt, args.hmin, args.hmax, args.dsafe,
         args.firmware, acceptance_radius=args.acceptance_radius, climb_rate=args.climb_rate,
-        sink_rate=args.sink_rate,
+        sink_rate=args.sink_rate, tracking_margin=args.tracking_margin,
     )  # fmt: skip
     area = read_area(args.aoi)
     obstacles = []

@@ -29,7 +29,7 @@ def test_walled_in_courtyards_count_only_within_a_footprint_of_the_flight_space(
         (LocalObstacle(thin, 100.0), LocalObstacle(thick, 100.0)),
         (-20.0, -20.0),
         footprint_imaging(40, 30, 60, 20, 70),
-        Vehicle(d_safe=d_safe),
+        Vehicle(d_safe=d_safe, tracking_margin=0.0),  # the zones are D_safe wide exactly
         0,
     )
     fs = extract_free_space(problem)

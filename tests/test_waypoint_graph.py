@@ -271,9 +271,10 @@ def test_asymmetric_box_is_passed_on_its_nearer_side():
     west = plan_connection(ctx, (450, 200, ALT), (150, 200, ALT))
     assert west.option == "right"
     assert west.length == pytest.approx(east.length)
-    # Eq. 8: the detour hugs the D_safe zone (≥ D_safe, at most the inflation's chord factor).
+    # Eq. 8: the detour hugs the zone of D_safe plus the tracking margin (at most the
+    # inflation's chord factor beyond it).
     gap = LineString([p[:2] for p in east.points]).distance(box(250, 150, 350, 230))
-    assert D <= gap < 1.1 * D
+    assert MULTIROTOR.clearance <= gap < 1.1 * MULTIROTOR.clearance
 
 
 def test_wide_low_obstacle_is_climbed_over_when_that_is_shorter():
@@ -717,8 +718,9 @@ def test_a_path_through_a_d_safe_zone_is_never_handed_on():
     problem = Problem(box(0, 0, 2000, 100), (tower,), (0.0, 0.0),
                       footprint_imaging(40, 30, ALT, 20, 70), MULTIROTOR)  # fmt: skip
     _verify_clearance(problem, (Leg(((0.0, 5.0, ALT), (2000.0, 5.0, ALT)), "connection"),))
+    # Inside the zone for 10 m of tower and 2 × (D_safe 10 m + the tracking margin 2 m).
     through = tuple((2000.0 * k / 4000, 50.0, ALT) for k in range(4001))
-    with pytest.raises(PlanningError, match=r"runs 30\.0 m inside the D_safe zone of tower"):
+    with pytest.raises(PlanningError, match=r"runs 34\.0 m inside the D_safe zone of tower"):
         _verify_clearance(problem, (Leg(through, "connection"),))
 
 

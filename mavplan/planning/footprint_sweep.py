@@ -35,7 +35,6 @@ from shapely.geometry import Polygon
 from ..errors import PlanningError
 from ..metrics import MULTIROTOR_ACCEL_MPS2
 from ..model import Plan
-from .clearance import obstacle_set, problem_obstacles
 from .connect import free_space
 from .direction import candidate_directions, heading_deg, span_direction
 from .environment import ObstacleModel, environment_model
@@ -44,6 +43,7 @@ from .path_search import (
     PARALLEL_CONNECTIONS,
     assemble_plan,
     build_path,
+    clearance_obstacles,
     edge_reach,
     stage_clock,
 )
@@ -164,7 +164,7 @@ def plan_footprint_sweeps(
         """The waypoint graph's context (flight space, the clearance rule's obstacles), then,
         given ``ready``, its one-cluster spaces until ``ready()``."""
         space = free_space(fs.flight)
-        obstacles = obstacle_set(problem_obstacles(modelled), problem.vehicle.d_safe)
+        obstacles = clearance_obstacles(modelled)
         built.append(graph_context(modelled, space, obstacles, model=fs))
         if ready is not None:
             prepare_cluster_spaces(built[0], np.asarray(sweeps, float).reshape(-1, 2), ready)

@@ -4,7 +4,8 @@ Computed once per plan and handed to every later stage:
 
 * obstacles whose top + D_safe is at or below the survey altitude are overflown (their roofs are
   ground to image); taller ones, no-fly zones and holes of the AOI are *keep-out* footprints;
-* keep-out footprints are enlarged by D_safe (Fig. 4b) and *clustered*: enlarged shapes that
+* keep-out footprints are enlarged by D_safe (Fig. 4b), plus the vehicle's tracking margin
+  (:attr:`~mavplan.model.Vehicle.clearance`), and *clustered*: enlarged shapes that
   overlap, or leave a passage narrower than ``min_passage`` between them, become one obstacle;
 * obstacles crossing or touching the AOI boundary (Fig. 3) need no special case: the ground to
   image is the AOI minus the keep-out footprints, and the vehicle may fly around them outside the
@@ -63,7 +64,7 @@ def extract_free_space(problem: Problem, min_passage: float = MIN_PASSAGE_M) -> 
     keep_out = problem.keep_out()
     if keep_out:
         raw = shapely.union_all(keep_out)
-        enlarged = inflate(raw, problem.vehicle.d_safe)
+        enlarged = inflate(raw, problem.vehicle.clearance)
         if min_passage > 0:
             # Morphological closing: fills passages narrower than min_passage, keeps the rest.
             enlarged = enlarged.buffer(min_passage / 2, quad_segs=2).buffer(

@@ -213,8 +213,11 @@ def stretch_test(
 
 
 def clearance_obstacles(problem: Problem) -> ObstacleSet:
-    """Every obstacle of ``problem`` prepared for the clearance rule with its D_safe."""
-    return obstacle_set(problem_obstacles(problem), problem.vehicle.d_safe)
+    """Every obstacle of ``problem`` prepared for the clearance rule the planner keeps: D_safe
+    plus the tracking margin horizontally (:attr:`~mavplan.model.Vehicle.clearance`), D_safe
+    above roofs."""
+    vehicle = problem.vehicle
+    return obstacle_set(problem_obstacles(problem), vehicle.clearance, vertical=vehicle.d_safe)
 
 
 def _turned(
@@ -451,14 +454,16 @@ def assemble_plan(
 
 def _verify_clearance(problem: Problem, legs: tuple[Leg, ...]) -> None:
     """Raise :class:`PlanningError` if the path through ``legs``, as flown
-    (:func:`.flown.flown_profile`), breaks the clearance rule."""
+    (:func:`.flown.flown_profile`), breaks the clearance rule with the tracking margin
+    (:func:`clearance_obstacles`)."""
     obstacles = problem_obstacles(problem)
     points = [problem.start, *(p for leg in legs for p in leg.points)]
     if not obstacles or len(points) < 2:
         return
     vehicle = problem.vehicle
     flown = flown_profile(points, *slopes(vehicle), in_place=not vehicle.is_fixed_wing)
-    bad = path_violations(obstacle_set(obstacles, vehicle.d_safe), flown)
+    rule = obstacle_set(obstacles, vehicle.clearance, vertical=vehicle.d_safe)
+    bad = path_violations(rule, flown)
     if bad:
         worst = max(bad, key=lambda v: v.length_m)
         name = obstacles[worst.obstacle].name or f"obstacle {worst.obstacle}"
