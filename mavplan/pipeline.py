@@ -168,7 +168,7 @@ def plan_survey(
             speed=vehicle.cruise_speed,
             fixed_wing=vehicle.is_fixed_wing,
             space=extract_free_space(problem),
-            d_safe=vehicle.d_safe,
+            d_safe=vehicle.clearance,
         )
     metadata = survey_metadata(problem, plan, metrics, area, frame)
     if terrain is not None:
@@ -398,6 +398,7 @@ def survey_metadata(
     the dark ground's polygons by reason (``dark_ground``, [lat, lon] rings, outer ring first)
     for previews."""
     img = problem.imaging
+    limits = problem.vehicle.limits
 
     def r(x: float, nd: int = 3) -> float:
         return round(float(x), nd)
@@ -419,6 +420,11 @@ def survey_metadata(
         "turn_radius_m": r(problem.vehicle.turn_radius),
         "h_min_m": r(problem.vehicle.h_min),
         "h_max_m": r(problem.vehicle.h_max),
+        # How the autopilot flies it, as planned (issue 15: the plan is what the vehicle can fly).
+        "tracking_margin_m": r(limits.tracking_margin),
+        "acceptance_radius_m": r(limits.acceptance_radius),
+        "climb_rate_mps": r(limits.climb_rate),
+        "sink_rate_mps": r(limits.sink_rate),
         "sweeps": metrics.sweeps,
         "photos": metrics.photos,
         "free_space_coverage": r(metrics.free_space_coverage or 0.0, 4),

@@ -101,6 +101,11 @@ def survey_settings(mission: Mission, source: str = "<plan>") -> SurveySettings:
         h_max=max(_number(meta, "h_max_m", Vehicle.h_max), altitude),
         d_safe=_number(meta, "d_safe_m", FALLBACK_D_SAFE_M),
         firmware=mission.firmware if mission.firmware in ("px4", "ardupilot") else "px4",
+        # Plans written before the tracking margin was budgeted were planned without one.
+        tracking_margin=_number(meta, "tracking_margin_m", 0.0),
+        acceptance_radius=_optional(meta, "acceptance_radius_m"),
+        climb_rate=_optional(meta, "climb_rate_mps"),
+        sink_rate=_optional(meta, "sink_rate_mps"),
     )
     lat, lon, alt = mission.home
     ends = [it.command for it in mission.items if it.command in (NAV_LAND, NAV_RETURN_TO_LAUNCH)]
@@ -121,6 +126,12 @@ def survey_settings(mission: Mission, source: str = "<plan>") -> SurveySettings:
         keep_out=keep_out,
         climbs=_climbs(mission, altitude),
     )
+
+
+def _optional(meta: dict, key: str) -> float | None:
+    """``meta[key]`` when it is a finite number, else None (the firmware's default)."""
+    value = _number(meta, key, math.nan)
+    return value if math.isfinite(value) else None
 
 
 def _number(meta: dict, key: str, default: float) -> float:

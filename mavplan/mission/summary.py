@@ -220,6 +220,10 @@ def info_table(mission: Mission, file: str = "") -> str:
             ("speed", f"{s.speed_mps:.1f} m/s"),
             ("home", f"{lat:.7f}, {lon:.7f}, {alt:g} m AMSL"),
             ("D_safe", m("d_safe_m", "{:g} m")),
+            ("tracking margin", m("tracking_margin_m", "{:g} m (added to D_safe)")),
+            ("acceptance radius", m("acceptance_radius_m", "{:g} m")),
+            ("climb / sink", f"{meta['climb_rate_mps']:g} / {meta['sink_rate_mps']:g} m/s"
+             if "climb_rate_mps" in meta and "sink_rate_mps" in meta else None),
         ]),
         ("timings", [
             ("est. flight time", f"{s.flight_time_s / 60:.1f} min"),
