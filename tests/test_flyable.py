@@ -25,9 +25,10 @@ from mavplan.model import Area, Obstacle, Vehicle
 from mavplan.pipeline import plan_survey
 from mavplan.planning.clearance import obstacle_set, path_violations, problem_obstacles
 from mavplan.planning.connect import free_space
-from mavplan.planning.flown import flown_profile, slopes
+from mavplan.planning.flown import flown_profile, flown_track, slopes, turn_anticipation
 from mavplan.planning.free_space import extract_free_space
 from mavplan.planning.problem import LocalObstacle, Problem
+from mavplan.planning.turns import flown_breaches, unflyable
 from mavplan.planning.waypoint_graph import graph_context, plan_connection
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -79,7 +80,7 @@ def test_no_waypoint_is_within_the_acceptance_radius_of_the_one_before(vehicle, 
     radius = vehicle.limits.acceptance_radius
     assert close_items(survey.mission, survey.frame, radius) == []
     assert clearance_violations(survey) == []
-    assert survey.metrics.coverage_ratio >= 0.999
+    assert survey.metrics.free_space_coverage >= 0.999
 
 
 def test_acceptance_radius_option_spaces_the_written_waypoints(tmp_path):
@@ -208,3 +209,58 @@ def test_a_fixed_wing_climbs_over_only_where_its_climb_fits_before_the_building(
         assert -sink * run - 1e-9 <= q[2] - p[2] <= climb * run + 1e-9
     assert "top" not in dict(connect(plane, 170.0).candidates)
     assert "top" in dict(connect(Vehicle(), 170.0).candidates)
+
+
+# --- fixed-wing turns as flown ---------------------------------------------------------------
+
+
+def _closest_to(track: np.ndarray, x: float, y: float) -> float:
+    return float(np.min(np.hypot(track[:, 0] - x, track[:, 1] - y)))
+
+
+def test_a_fixed_wing_turn_starts_at_the_turn_anticipation_distance_and_cuts_the_corner():
+    """At a 90° corner a plane of 50 m turn radius that turns 50 m before it flies the tangent
+    fillet, R(√2 − 1) = 20.7 m inside the corner; ArduPlane's default turn distance at 22 m/s
+    (min(WP_RADIUS 90 m, L1 distance 89.3 m)) turns 39 m earlier and passes 52 m inside it,
+    ending on a line parallel to the next leg and closing onto it. A straight path is flown as
+    planned."""
+    corner = [(0.0, 0.0, 80.0), (300.0, 0.0, 80.0), (300.0, 300.0, 80.0)]
+    fillet = Vehicle("fixedwing", 22.0, 50.0, firmware="ardupilot", acceptance_radius=50.0)
+    track, owner = flown_track(corner, fillet)
+    assert _closest_to(track, 300, 0) == pytest.approx(50 * (math.sqrt(2) - 1), abs=0.1)
+    assert track[-1].tolist() == [300.0, 300.0, 80.0]
+    assert set(owner.tolist()) == {1, 2}
+    plane = Vehicle("fixedwing", 22.0, 50.0, firmware="ardupilot")
+    assert plane.limits.acceptance_radius == pytest.approx(17 * 0.75 * 22 / math.pi)
+    early = flown_track(corner, plane)[0]
+    assert _closest_to(early, 300, 0) == pytest.approx(math.hypot(89.27, 50) - 50, abs=0.2)
+    straight = [(0.0, 0.0, 80.0), (100.0, 0.0, 80.0), (300.0, 0.0, 80.0)]
+    assert np.allclose(flown_track(straight, plane)[0][:, 1], 0.0)
+
+
+def test_a_fixed_wing_gentle_turn_is_anticipated_in_proportion_to_its_angle():
+    """ArduPlane scales the turn distance by min(θ, 90°) / 90°: a 30° bend is turned at a
+    third of the 90° distance; both turns of a zigzag are flown and the climb between them is
+    at the plane's climb rate."""
+    plane = Vehicle("fixedwing", 22.0, 50.0, firmware="ardupilot", acceptance_radius=60.0)
+    assert turn_anticipation(plane, 30.0) == pytest.approx(20.0)
+    assert turn_anticipation(plane, 150.0) == pytest.approx(60.0)
+    zig = [(0.0, 0.0, 80.0), (300.0, 0.0, 80.0), (600.0, 300.0 * math.tan(math.radians(30)), 120.0)]
+    track, _ = flown_track(zig, plane)
+    first_off = next(i for i, p in enumerate(track) if abs(p[1]) > 1e-9)
+    assert track[first_off - 1][0] == pytest.approx(280.0)
+    rise = np.diff(track[:, 2])
+    run = np.hypot(*np.diff(track[:, :2], axis=0).T)
+    assert np.all(rise <= slopes(plane)[0] * run + 1e-9)
+
+
+def test_a_dense_city_fixed_wing_survey_flies_closer_to_buildings_than_planned():
+    """The clearance check on paper (the polyline) passes a dense-city fixed-wing survey at
+    80 m; flown with ArduPlane's turns it enters D_safe zones: the check as flown is what
+    finds it (issue 15: 13 buildings entered in SITL)."""
+    plane = Vehicle("fixedwing", 22.0, 50.0, firmware="ardupilot")
+    survey = dense_survey(plane, 0, altitude=80.0)
+    assert clearance_violations(survey) == []
+    metres, entered = flown_breaches(survey.problem, survey.plan.legs, plane.d_safe)
+    assert metres > 0 and entered > 0
+    assert unflyable(survey.problem, survey.plan.legs)
