@@ -64,6 +64,9 @@ class FlightLimits:
 # Horizontal tracking margin the planner adds to D_safe unless told otherwise: ArduCopter SITL
 # flew a D_safe 10 m plan 9.63 m from a building at a waypoint corner.
 DEFAULT_TRACKING_MARGIN_M = 2.0
+# A fixed wing's consecutive waypoints are kept at least this far apart: PX4's fixed-wing
+# NAV_ACC_RAD default.
+FIXED_WING_WAYPOINT_SPACING_M = 10.0
 # ArduPlane's turn anticipation (AP_L1_Control::turn_distance) is min(WP_RADIUS, L1 distance),
 # L1 distance = NAVL1_PERIOD · NAVL1_DAMPING · groundspeed / π (defaults 17 s, 0.75).
 _ARDUPLANE_WP_RADIUS_M = 90.0
@@ -140,6 +143,15 @@ class Vehicle:
             "tracking_margin": self.tracking_margin,
         }
         return replace(base, **{k: float(v) for k, v in given.items() if v is not None})
+
+    @property
+    def waypoint_spacing(self) -> float:
+        """How far apart consecutive waypoints are kept (horizontally): the acceptance radius;
+        a fixed wing's at most :data:`FIXED_WING_WAYPOINT_SPACING_M` (its acceptance radius is
+        a turn distance, scaled by the turn's angle: ArduPlane counts a closer waypoint
+        reached at once and turns for the next, which the check as flown models)."""
+        radius = self.limits.acceptance_radius
+        return min(radius, FIXED_WING_WAYPOINT_SPACING_M) if self.is_fixed_wing else radius
 
     @property
     def clearance(self) -> float:

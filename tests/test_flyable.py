@@ -18,7 +18,7 @@ from shapely.geometry import box
 
 from mavplan.camera import footprint_imaging
 from mavplan.cli import main
-from mavplan.formats import read_mission
+from mavplan.formats import read_mission, write_mission
 from mavplan.geodesy import LocalFrame
 from mavplan.metrics import polyline
 from mavplan.model import Area, Obstacle, Vehicle
@@ -37,6 +37,7 @@ from maps import home_of, random_city, table1_map  # noqa: E402
 
 FRAME = LocalFrame(60.17, 24.94)
 MULTIROTORS = [Vehicle(firmware="px4"), Vehicle(firmware="ardupilot")]
+PLANES = [Vehicle("fixedwing", 22.0, 50.0, firmware=f) for f in ("px4", "ardupilot")]
 
 
 def dense_survey(vehicle: Vehicle, seed: int = 0, altitude: float = 60.0, size=(500, 600)):
@@ -70,15 +71,22 @@ def clearance_violations(survey) -> list:
     return path_violations(obstacles, polyline(survey.plan))
 
 
-@pytest.mark.parametrize("vehicle", MULTIROTORS, ids=lambda v: v.firmware)
+@pytest.mark.parametrize("vehicle", MULTIROTORS + PLANES, ids=lambda v: f"{v.firmware}-{v.kind}")
 @pytest.mark.parametrize("seed", [0, 1])
-def test_no_waypoint_is_within_the_acceptance_radius_of_the_one_before(vehicle, seed):
-    """PX4 flew away after a waypoint 4 m past a sweep end: every written mission keeps its
-    consecutive waypoints the autopilot's acceptance radius apart (PX4 copter 5 m: its
-    trajectory's look-ahead; ArduCopter 2 m: WPNAV_RADIUS), and the path stays clear."""
+def test_no_waypoint_is_within_the_acceptance_radius_of_the_one_before(vehicle, seed, tmp_path):
+    """PX4 flew away after a waypoint 4 m past a sweep end: every mission written (.plan) and
+    read back keeps its consecutive waypoints the autopilot's acceptance radius apart (PX4
+    copter 5 m: its trajectory's look-ahead; ArduCopter 2 m: WPNAV_RADIUS; fixed wing 10 m,
+    PX4's NAV_ACC_RAD), and the path stays clear."""
     survey = dense_survey(vehicle, seed)
-    radius = vehicle.limits.acceptance_radius
-    assert close_items(survey.mission, survey.frame, radius) == []
+    radius = vehicle.waypoint_spacing
+    assert radius == {"multirotor": {"px4": 5.0, "ardupilot": 2.0}, "fixedwing": {"px4": 10.0,
+                      "ardupilot": 10.0}}[vehicle.kind][vehicle.firmware]  # fmt: skip
+    out = tmp_path / "survey.plan"
+    write_mission(out, survey.mission)
+    written = read_mission(out)
+    assert written.firmware == vehicle.firmware
+    assert close_items(written, survey.frame, radius) == []
     assert clearance_violations(survey) == []
     assert survey.metrics.free_space_coverage >= 0.999
 

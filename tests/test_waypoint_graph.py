@@ -691,22 +691,27 @@ def test_a_path_through_a_building_never_becomes_a_plan():
     assert plan.legs[0].points == around.points
 
 
-def test_corners_are_merged_for_multirotors_only():
+def test_corners_are_merged_for_multirotors_and_a_fixed_wings_bends_spaced():
     # A fixed wing rounds each corner on its turn radius (cutting inside it): it keeps the
-    # zone's chord bends, which stay closer to the planned line than one sharp corner.
+    # zone's chord bends, which stay closer to the planned line than one sharp corner, but no
+    # two of its waypoints closer than its waypoint spacing (10 m: PX4's NAV_ACC_RAD).
     from mavplan.planning.path_search import build_path
 
     tower = LocalObstacle(box(250, 170, 350, 230), 140.0)
     sweeps = [((100.0, 200.0), (150.0, 200.0)), ((450.0, 200.0), (500.0, 200.0))]
     bends = {}
-    for vehicle in (MULTIROTOR, Vehicle(kind="fixedwing", turn_radius=20.0)):
+    plane = Vehicle(kind="fixedwing", turn_radius=20.0)
+    for vehicle in (MULTIROTOR, plane):
         ctx = context([tower], vehicle=vehicle)
         legs = build_path(ctx.problem, sweeps, ctx.space)
         connections = [leg for leg in legs if leg.kind == "connection"]
         detour = next(leg for leg in connections if leg.start[0] < 250 < 350 < leg.end[0])
         bends[vehicle.kind] = len(detour.points) - 2
         assert path_violations(ctx.obstacles, detour.points) == []
-    assert bends["multirotor"] == 2 < bends["fixedwing"]
+        steps = [math.dist(p[:2], q[:2]) for p, q in zip(detour.points, detour.points[1:])]
+        assert min(steps) >= vehicle.waypoint_spacing
+    assert plane.waypoint_spacing == 10.0
+    assert bends["multirotor"] == 2 <= bends["fixedwing"]
 
 
 def test_a_path_through_a_d_safe_zone_is_never_handed_on():

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Collection, Sequence
+from itertools import pairwise
 
 import numpy as np
 import shapely
@@ -23,7 +24,7 @@ from .connect import CORNER_MERGE_FRACTION, FreeSpace, connect, is_free, merge_c
 from .flown import flown_profile, slopes
 from .free_space import MULTIROTOR_END_MARGIN_M, FreeSpaceModel, fixed_wing_run
 from .problem import Problem
-from .spacing import lengthened_sweep, spaced, spaced_route
+from .spacing import lengthened_sweep, spaced, spaced_route, spacing_radius
 from .workers import CHUNK, parallel_map
 
 XY = tuple[float, float]
@@ -91,8 +92,10 @@ def build_path(
     ``prime`` (multirotor) is given the (from, to) pairs about to be connected, in blocks, before
     ``connector`` is asked for them (the waypoint graph tests their straight lines in one
     vectorised pass, :func:`.waypoint_graph.prime_straight`).
-    A multirotor's waypoints are kept the acceptance radius apart (:mod:`.spacing`): sweeps
-    shorter than it are lengthened first, connection points dropped or moved last.
+    Waypoints are kept the vehicle's waypoint spacing apart (:mod:`.spacing`,
+    :attr:`~mavplan.model.Vehicle.waypoint_spacing`): sweeps shorter than it are lengthened
+    first (a fixed wing's lead-in or overshoot shorter than it left out), connection points
+    dropped or moved last.
     """
     z = float(problem.altitude)  # routes planned ahead are kept as they come: floats already
     connector = connector or planar_connector(space, z)
@@ -101,7 +104,7 @@ def build_path(
     legs: list[Leg] = []
     here: XY = problem.home
     turns = [k < len(turnable) and bool(turnable[k]) for k in range(len(sweeps))]
-    radius = 0.0 if fixed_wing else problem.vehicle.limits.acceptance_radius
+    radius = spacing_radius(problem.vehicle)
     if radius > 0:  # in the flight space: connections are planned there from sweep ends
         # (turnable sweeps are lengthened once turned, on the line they are entered along)
         sweeps = [s if turns[k] else lengthened_sweep(*s, radius, lambda p, q: is_free(space, p, q))
@@ -135,7 +138,7 @@ def build_path(
 
     for k, (a, b) in enumerate(sweeps):
         if fixed_wing:
-            lead = _straight_run(space, a, _unit(b, a), run)
+            lead = _stub(a, _straight_run(space, a, _unit(b, a), run), radius)
             add_connection(*go_to(lead))
             if lead != a:
                 legs.append(Leg(_lift([lead, a], z), "lead_in"))
@@ -152,15 +155,20 @@ def build_path(
         legs.append(Leg(_lift([a, b], z), "sweep"))
         here = b
         if fixed_wing:
-            over = _straight_run(space, b, _unit(a, b), run)
+            over = _stub(b, _straight_run(space, b, _unit(a, b), run), radius)
             if over != b:
                 legs.append(Leg(_lift([b, over], z), "overshoot"))
             here = over
     add_connection(*go_to(problem.home))
     if fixed_wing:
         # A fixed wing rounds each corner on its turn radius, cutting inside it: several small
-        # bends keep it closer to the planned line than one sharp merged corner would.
-        return tuple(legs)
+        # bends keep it closer to the planned line than one sharp merged corner would. Bends
+        # closer together than the waypoint spacing are merged first (a rounded zone corner's
+        # chords), then the rest spaced.
+        roomy = {k for k, leg in enumerate(legs) if leg.kind != "connection"
+                 or all(spaced(p, q, radius) for p, q in pairwise(leg.points))}  # fmt: skip
+        merged = merged_corners(problem, tuple(legs), space, skip=roomy)
+        return spaced_legs(problem, merged, stretch_test(problem, space))
     merged = merged_corners(problem, tuple(legs), space, skip=finished)
     return spaced_legs(problem, merged, stretch_test(problem, space))
 
@@ -174,7 +182,7 @@ def spaced_legs(
     waypoint is closer than the acceptance radius to the one before it
     (:func:`.spacing.spaced_route`; the sweeps' ends stay), each new stretch passing ``free``
     (:func:`stretch_test`)."""
-    radius = problem.vehicle.limits.acceptance_radius
+    radius = spacing_radius(problem.vehicle)
     z = problem.altitude
     out = list(legs)
     for k, leg in enumerate(legs):
@@ -409,6 +417,12 @@ def _straight_run(space: FreeSpace, origin: XY, direction: np.ndarray, length: f
         if is_free(space, origin, p):
             return (float(p[0]), float(p[1]))
     return origin
+
+
+def _stub(origin: XY, end: XY, radius: float) -> XY:
+    """A fixed wing's lead-in or overshoot end, or ``origin`` (none) when the run the free
+    space leaves is shorter than the waypoint spacing ``radius``."""
+    return end if math.dist(origin, end) >= radius else origin
 
 
 def _lift(points: list[XY], z: float) -> tuple[Point3, ...]:

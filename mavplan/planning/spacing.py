@@ -20,9 +20,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 
-from ..model import Point3
+from ..model import Point3, Vehicle
 
 XY = tuple[float, float]
+# Kept beyond the spacing: positions are written and sent as 1e-7° integers (up to ~1.6 cm off
+# horizontally), so two waypoints exactly the radius apart can arrive closer.
+ROUNDING_ALLOWANCE_M = 0.05
 # Points closer than this horizontally are one position (a climb or descent in place).
 SAME_PLACE_M = 1e-6
 # Rounds of repairs a route gets (each repair fixes one pair; the rounds bound pathological
@@ -31,6 +34,12 @@ _REPAIR_ROUNDS = 64
 # A corner pushed outwards to clear a zone goes out in steps of this factor, this many times.
 _PUSH = 1.25
 _PUSH_STEPS = 10
+
+
+def spacing_radius(vehicle: Vehicle) -> float:
+    """The distance the planner keeps consecutive waypoints of ``vehicle`` apart: its
+    :attr:`~mavplan.model.Vehicle.waypoint_spacing` and the rounding allowance."""
+    return vehicle.waypoint_spacing + ROUNDING_ALLOWANCE_M
 
 
 def spaced(p: Sequence[float], q: Sequence[float], radius: float) -> bool:
@@ -159,12 +168,11 @@ def _one_corner(pts, radius, free, before, after):
                        for i in range(_PUSH_STEPS)]  # fmt: skip
     if spaced(a, b, radius) and len(pts) > 2 and free(a, b):
         return [a, b]
-    fits = [m for m in candidates if spaced(a, m, radius) and spaced(m, b, radius)
-            and free(a, m) and free(m, b)]  # fmt: skip
-    if not fits:
-        return None
-    best = min(fits, key=lambda m: math.dist(a[:2], m[:2]) + math.dist(m[:2], b[:2]))
-    return [a, best, b]
+    spaced_ones = [m for m in candidates if spaced(a, m, radius) and spaced(m, b, radius)]
+    # Shortest first: the first whose stretches are free is the best (free is the costly test).
+    spaced_ones.sort(key=lambda m: math.dist(a[:2], m[:2]) + math.dist(m[:2], b[:2]))
+    best = next((m for m in spaced_ones if free(a, m) and free(m, b)), None)
+    return None if best is None else [a, best, b]
 
 
 def _exit(fx: float, fy: float, ux: float, uy: float, radius: float) -> float:

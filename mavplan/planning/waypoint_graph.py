@@ -62,7 +62,7 @@ from .connect import (
 from .flown import flown_profile, slopes
 from .free_space import FreeSpaceModel, extract_free_space
 from .problem import Problem
-from .spacing import spaced
+from .spacing import spaced, spacing_radius
 
 XY = tuple[float, float]
 Option = Literal["straight", "left", "right", "top", "visibility"]
@@ -565,7 +565,7 @@ def _top_route(
     vehicle = ctx.problem.vehicle
     climb, sink = slopes(vehicle)
     in_place = not vehicle.is_fixed_wing
-    radius = 0.0 if vehicle.is_fixed_wing else vehicle.limits.acceptance_radius
+    radius = spacing_radius(vehicle)
     span = float(np.hypot(*u))
     ups = _climbs(a, lambda s, z: at(s / span, z), tc * span, level, climb, radius, in_place)
     downs = _climbs(b, lambda s, z: at(1 - s / span, z), (1 - td) * span, level, sink, radius,
