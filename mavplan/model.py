@@ -83,7 +83,7 @@ def autopilot_defaults(firmware: Firmware, kind: VehicleKind, cruise_speed: floa
     ArduCopter    WPNAV_RADIUS 200 cm          WPNAV_SPEED_UP 250 cm/s        WPNAV_SPEED_DN 150
     ArduPlane     min(WP_RADIUS 90 m, L1 dist) TECS_CLMB_MAX 5 m/s            TECS_SINK_MIN 2
     PX4 copter    5 m (see below)              MPC_Z_V_AUTO_UP 3 m/s          MPC_Z_V_AUTO_DN 1.5
-    PX4 plane     NAV_ACC_RAD 10 m             FW_T_CLMB_MAX 5 m/s            FW_T_SINK_MIN 2
+    PX4 plane     NAV_ACC_RAD 10 m             FW_T_CLMB_R_SP 3 m/s           FW_T_SINK_R_SP 2
     ============  ===========================  =============================  =================
 
     PX4's multicopter default NAV_ACC_RAD is 2 m (``rc.mc_defaults``), but its trajectory
@@ -92,7 +92,10 @@ def autopilot_defaults(firmware: Firmware, kind: VehicleKind, cruise_speed: floa
     closer than that to the previous one, entered in a turn, can be overshot without being
     reached, and the vehicle follows the extended line away (issue 15: a waypoint 4 m after a
     sweep end). Sink rates are the slow ones (TECS_SINK_MIN, not _MAX) so that a planned
-    descent is one the aircraft follows without diving.
+    descent is one the aircraft follows without diving. PX4's multicopter climbs in missions at
+    MPC_Z_V_AUTO_UP/DN (3 / 1.5 m/s, equal to the MPC_Z_VEL_MAX_UP/DN limits); its fixed wing
+    at its target rates FW_T_CLMB_R_SP / FW_T_SINK_R_SP (3 / 2 m/s), below FW_T_CLMB_MAX 5 and
+    at FW_T_SINK_MIN 2 (the PX4 build's parameter metadata).
     """
     fixed_wing = kind == "fixedwing"
     if firmware == "ardupilot" and fixed_wing:
@@ -101,7 +104,7 @@ def autopilot_defaults(firmware: Firmware, kind: VehicleKind, cruise_speed: floa
     if firmware == "ardupilot":
         return FlightLimits(2.0, 2.5, 1.5, DEFAULT_TRACKING_MARGIN_M)
     if fixed_wing:
-        return FlightLimits(10.0, 5.0, 2.0, DEFAULT_TRACKING_MARGIN_M)
+        return FlightLimits(10.0, 3.0, 2.0, DEFAULT_TRACKING_MARGIN_M)
     return FlightLimits(5.0, 3.0, 1.5, DEFAULT_TRACKING_MARGIN_M)
 
 

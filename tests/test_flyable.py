@@ -141,15 +141,16 @@ def low_city_survey(vehicle: Vehicle, seed: int = 0):
                        home=(float(lat), float(lon)))  # fmt: skip
 
 
-def steep_legs(mission, frame, vehicle: Vehicle) -> tuple[list[int], list[int]]:
+def steep_legs(mission, frame, vehicle: Vehicle, tol: float = 1e-6) -> tuple[list[int], list[int]]:
     """Consecutive positional items climbing or sinking faster than ``vehicle`` does at cruise
-    speed, and those that climb or descend in place (no horizontal distance)."""
+    speed (by more than ``tol`` metres), and those that climb or descend in place (no
+    horizontal distance)."""
     p = positions(mission, frame)
     run = np.hypot(*np.diff(p[:, :2], axis=0).T)
     rise = np.diff(p[:, 2])
     climb, sink = slopes(vehicle)
     moving = run > 1e-3
-    steep = moving & ((rise > climb * run + 1e-6) | (-rise > sink * run + 1e-6))
+    steep = moving & ((rise > climb * run + tol) | (-rise > sink * run + tol))
     in_place = ~moving & (np.abs(rise) > 1e-3)
     return np.flatnonzero(steep).tolist(), np.flatnonzero(in_place).tolist()
 
@@ -272,3 +273,45 @@ def test_a_dense_city_fixed_wing_survey_flies_closer_to_buildings_than_planned()
     metres, entered = flown_breaches(survey.problem, survey.plan.legs, plane.d_safe)
     assert metres > 0 and entered > 0
     assert unflyable(survey.problem, survey.plan.legs)
+
+
+# --- climb and sink rates through the CLI ----------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("options", "rates"),
+    [
+        (["--firmware", "ardupilot"], (2.5, 1.5)),  # WPNAV_SPEED_UP / _DN
+        (["--firmware", "px4"], (3.0, 1.5)),  # MPC_Z_V_AUTO_UP / _DN
+        (["--firmware", "ardupilot", "--vehicle", "fixedwing"], (5.0, 2.0)),  # TECS
+        (["--firmware", "px4", "--vehicle", "fixedwing"], (3.0, 2.0)),  # FW_T_*_R_SP
+        (["--firmware", "ardupilot", "--climb-rate", "1", "--sink-rate", "0.5"], (1.0, 0.5)),
+    ],
+)
+def test_climb_and_sink_rates_default_to_the_autopilots_and_go_into_the_plan(
+    tmp_path, capsys, options, rates
+):
+    """`mavplan plan` writes the climb and sink rates it planned with (the autopilot's defaults
+    per vehicle type, or --climb-rate / --sink-rate) into the plan, `mavplan info` shows them,
+    and no leg of the mission climbs or sinks faster than them at cruise speed."""
+    area, buildings = random_city(600, 500, 30, side=(30, 90), heights=(55, 100), seed=0)
+    aoi, obstacles = tmp_path / "aoi.geojson", tmp_path / "b.geojson"
+    _write_geojson(aoi, [FRAME.geometry_to_lonlat(area)], [{}])
+    _write_geojson(obstacles, [FRAME.geometry_to_lonlat(b.footprint) for b in buildings],
+                   [{"height": b.height} for b in buildings])  # fmt: skip
+    out = tmp_path / "out.plan"
+    assert main(["plan", str(aoi), "--obstacles", str(obstacles), "--footprint", "40", "30",
+                 "--altitude", "60", "--side-overlap", "20", "-o", str(out), "--quiet",
+                 *options]) == 0  # fmt: skip
+    mission = read_mission(out)
+    meta = mission.metadata
+    assert (meta["climb_rate_mps"], meta["sink_rate_mps"]) == rates
+    capsys.readouterr()
+    assert main(["info", str(out)]) == 0
+    assert f"{rates[0]:g} / {rates[1]:g} m/s" in capsys.readouterr().out
+    speed = mission.cruise_speed if "fixedwing" in options else mission.hover_speed
+    vehicle = Vehicle(climb_rate=rates[0], sink_rate=rates[1], cruise_speed=speed)
+    frame = LocalFrame(mission.home[0], mission.home[1])
+    # Read back from the file: positions rounded to 1e-7° (~1 cm).
+    steep, _ = steep_legs(mission, frame, vehicle, tol=0.01)
+    assert steep == []
