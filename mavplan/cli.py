@@ -293,13 +293,13 @@ def _plan_rare_options(p: argparse.ArgumentParser) -> None:
     _terse(rare, "--firmware", choices=("px4", "ardupilot"), default="px4",
            help="[px4]")
     _terse(rare, "--home", type=_lat_lon, metavar="LAT,LON",
-           help="takeoff point [AOI's first vertex]")  # fmt: skip
+           help="[AOI's first vertex]")  # fmt: skip
     _terse(rare, "--home-alt", type=_number("any"), metavar="M",
            help="home AMSL [0, or the DEM]")  # fmt: skip
     _terse(rare, "--dsafe", type=_number("nonnegative"), default=10.0, metavar="M",
-           help="obstacle clearance D_safe [10]")  # fmt: skip
+           help="D_safe [10]")  # fmt: skip
     _terse(rare, "--tracking-margin", type=_number("nonnegative"), metavar="M",
-           help="added to D_safe [2]")  # fmt: skip
+           help="+ D_safe [2]")  # fmt: skip
     _terse(rare, "--hmin", type=_number("nonnegative"), default=25.0, metavar="M",
            help="[25]")  # fmt: skip
     _terse(rare, "--hmax", type=_number("positive"), default=150.0, metavar="M",
