@@ -180,7 +180,9 @@ def test_spot_sweeps_point_along_their_approach_and_still_image_their_ground():
                       MULTIROTOR, 0)  # fmt: skip
     plan = FootprintSweepPlanner().plan(problem)
     legs = plan.legs
-    radius = MULTIROTOR.limits.acceptance_radius
+    from mavplan.planning.spacing import spacing_radius
+
+    radius = spacing_radius(MULTIROTOR)  # the acceptance radius and the rounding allowance
     spots = [
         k for k, leg in enumerate(legs)
         if leg.kind == "sweep" and 1e-6 < math.dist(leg.start[:2], leg.end[:2]) < radius + 1e-6
