@@ -38,10 +38,12 @@ FOOTPRINT = (20.0, 20.0)  # across x along: a square photo, orientation does not
 
 
 def square_problem(*buildings) -> Problem:
-    """A 200 x 200 m AOI with tall buildings (100 m: flown round at 60 m), home outside."""
+    """A 200 x 200 m AOI with tall buildings (100 m: flown round at 60 m), home outside; the
+    clearance is D_safe alone (no tracking margin), which the figures below reason with."""
     obstacles = tuple(LocalObstacle(b, 100.0) for b in buildings)
     return Problem(box(0, 0, 200, 200), obstacles, (-20.0, -20.0),
-                   footprint_imaging(*FOOTPRINT, 60.0), Vehicle(d_safe=D_SAFE))  # fmt: skip
+                   footprint_imaging(*FOOTPRINT, 60.0),
+                   Vehicle(d_safe=D_SAFE, tracking_margin=0.0))  # fmt: skip
 
 
 def rows(*spec) -> tuple[Sweep, ...]:
@@ -227,7 +229,10 @@ def test_plan_info_and_preview_show_ground_coverage_and_the_dark_ground(tmp_path
     assert (f"ground coverage {meta['ground_coverage']:.3f} (attainable "
             f"{meta['attainable']:.3f}), free-space coverage "
             f"{meta['free_space_coverage']:.3f}") in printed  # fmt: skip
-    assert meta["ground_coverage"] < meta["attainable"] < 1 == meta["free_space_coverage"]
+    # Spot sweeps wedged in a corner shorter than the acceptance radius are shrunk to one
+    # position (waypoint spacing): a few m² of free space less.
+    assert meta["ground_coverage"] < meta["attainable"] < 1
+    assert 0.999 <= meta["free_space_coverage"] <= 1
     dark = meta["dark_ground_m2"]
     assert dark["unreachable_pockets"] > 0 and dark["beside_walls"] > 0
     assert sum(dark.values()) == pytest.approx(meta["ground_m2"] * (1 - meta["ground_coverage"]),
@@ -238,7 +243,7 @@ def test_plan_info_and_preview_show_ground_coverage_and_the_dark_ground(tmp_path
             for line in capsys.readouterr().out.splitlines() if line.startswith("  ")}  # fmt: skip
     assert rows["ground coverage"] == f"{meta['ground_coverage']:.4f}"
     assert rows["attainable"] == f"{meta['attainable']:.4f}"
-    assert rows["free-space coverage"] == "1.0000"
+    assert rows["free-space coverage"] == f"{meta['free_space_coverage']:.4f}"
     assert f"unreachable pockets {dark['unreachable_pockets']:,.0f} m²" in rows["dark ground"]
 
     # The preview draws the dark ground the block carries, in its own colour per reason.
