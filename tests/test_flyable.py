@@ -21,6 +21,7 @@ from mavplan.cli import main
 from mavplan.formats import read_mission, write_mission
 from mavplan.geodesy import LocalFrame
 from mavplan.metrics import polyline
+from mavplan.mission.items import DO_SET_CAM_TRIGG_DIST
 from mavplan.model import Area, Obstacle, Vehicle
 from mavplan.pipeline import plan_survey
 from mavplan.planning.clearance import obstacle_set, path_violations, problem_obstacles
@@ -59,11 +60,19 @@ def positions(mission, frame) -> np.ndarray:
     return np.column_stack([e, n, [it.alt for it in items]])
 
 
-def close_items(mission, frame, radius: float) -> list[tuple[int, float]]:
+def close_items(mission, frame, radius: float, sweeps: bool = True) -> list[tuple[int, float]]:
     """Consecutive positional items closer than ``radius`` horizontally (a climb or descent in
-    place, at one position, is not a pair: it has no horizontal distance)."""
+    place, at one position, is not a pair: it has no horizontal distance). ``sweeps=False``
+    leaves out the pairs that are a sweep (the camera started between them)."""
     step = np.hypot(*np.diff(positions(mission, frame)[:, :2], axis=0).T)
-    return [(i, float(d)) for i, d in enumerate(step) if 1e-3 < d < radius - 1e-3]
+    started, k = set(), -1
+    for it in mission.items:
+        if it.is_positional:
+            k += 1
+        elif it.command == DO_SET_CAM_TRIGG_DIST and it.params[0] > 0:
+            started.add(k)
+    return [(i, float(d)) for i, d in enumerate(step)
+            if 1e-3 < d < radius - 1e-3 and (sweeps or i not in started)]  # fmt: skip
 
 
 def clearance_violations(survey) -> list:
@@ -86,7 +95,9 @@ def test_no_waypoint_is_within_the_acceptance_radius_of_the_one_before(vehicle, 
     write_mission(out, survey.mission)
     written = read_mission(out)
     assert written.firmware == vehicle.firmware
-    assert close_items(written, survey.frame, radius) == []
+    # A fixed wing's short sweep that cannot be lengthened stays (the photos need its ends;
+    # the autopilot counts its end reached at once and flies on, as the check as flown models).
+    assert close_items(written, survey.frame, radius, sweeps=not vehicle.is_fixed_wing) == []
     assert clearance_violations(survey) == []
     assert survey.metrics.free_space_coverage >= 0.999
 

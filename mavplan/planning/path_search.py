@@ -107,7 +107,10 @@ def build_path(
     radius = spacing_radius(problem.vehicle)
     if radius > 0:  # in the flight space: connections are planned there from sweep ends
         # (turnable sweeps are lengthened once turned, on the line they are entered along)
-        sweeps = [s if turns[k] else lengthened_sweep(*s, radius, lambda p, q: is_free(space, p, q))
+        # A fixed wing's short sweep is kept, not shrunk to a point: it flies straight through it
+        # between its lead-in and overshoot (no turn for the autopilot to anticipate).
+        sweeps = [s if turns[k] else lengthened_sweep(*s, radius, lambda p, q: is_free(space, p, q),
+                                                      shrink=not fixed_wing)
                   for k, s in enumerate(sweeps)]  # fmt: skip
     known, known_turns = (
         ({}, {})
