@@ -164,15 +164,22 @@ def build_path(
             here = over
     add_connection(*go_to(problem.home))
     if fixed_wing:
-        # A fixed wing rounds each corner on its turn radius, cutting inside it: several small
-        # bends keep it closer to the planned line than one sharp merged corner would. Bends
-        # closer together than the waypoint spacing are merged first (a rounded zone corner's
-        # chords), then the rest spaced.
-        roomy = {k for k, leg in enumerate(legs) if leg.kind != "connection"
-                 or all(spaced(p, q, radius) for p, q in pairwise(leg.points))}  # fmt: skip
-        merged = merged_corners(problem, tuple(legs), space, skip=roomy)
-        return spaced_legs(problem, merged, stretch_test(problem, space))
+        return _fixed_wing_spaced(problem, tuple(legs), space, radius)
     merged = merged_corners(problem, tuple(legs), space, skip=finished)
+    return spaced_legs(problem, merged, stretch_test(problem, space))
+
+
+def _fixed_wing_spaced(
+    problem: Problem, legs: tuple[Leg, ...], space: FreeSpace, radius: float
+) -> tuple[Leg, ...]:
+    """A fixed wing's legs with its connection waypoints ``radius`` apart."""
+    # A fixed wing rounds each corner on its turn radius, cutting inside it: several small
+    # bends keep it closer to the planned line than one sharp merged corner would. Bends
+    # closer together than the waypoint spacing are merged first (a rounded zone corner's
+    # chords), then the rest spaced.
+    roomy = {k for k, leg in enumerate(legs) if leg.kind != "connection"
+             or all(spaced(p, q, radius) for p, q in pairwise(leg.points))}  # fmt: skip
+    merged = merged_corners(problem, legs, space, skip=roomy)
     return spaced_legs(problem, merged, stretch_test(problem, space))
 
 
