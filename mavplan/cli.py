@@ -295,7 +295,7 @@ def _plan_rare_options(p: argparse.ArgumentParser) -> None:
     _terse(rare, "--home", type=_lat_lon, metavar="LAT,LON",
            help="[AOI's first vertex]")  # fmt: skip
     _terse(rare, "--home-alt", type=_number("any"), metavar="M",
-           help="home AMSL [0, or the DEM]")  # fmt: skip
+           help="AMSL [0 or DEM]")  # fmt: skip
     _terse(rare, "--dsafe", type=_number("nonnegative"), default=10.0, metavar="M",
            help="D_safe [10]")  # fmt: skip
     _terse(rare, "--tracking-margin", type=_number("nonnegative"), metavar="M",
