@@ -595,6 +595,12 @@ def cmd_plan(args: argparse.Namespace) -> int:
         )
         if survey.terrain is not None:
             print(terrain_line(survey.mission.metadata["terrain"]))
+    if survey.terrain is not None:
+        warning = terrain_band_warning(
+            survey.mission.metadata["terrain"], args.altitude, args.terrain_tolerance, vehicle
+        )
+        if warning:
+            print(f"mavplan: warning: {warning}", file=sys.stderr)
     return 0
 
 
@@ -700,6 +706,30 @@ TERRAIN_SORTIES = (
     "transits are planned at the altitude above home, not above the ground); plan the terrain "
     "survey as one mission, or split the AOI into parts that each fit"
 )
+
+
+def terrain_band_warning(t: dict, altitude: float, tolerance: float, vehicle) -> str | None:
+    """What to tell the pilot when the sweeps leave the ±tolerance band: a fixed wing that
+    cannot climb or sink as steeply as the ground flies higher than asked there (never lower).
+
+    Examples
+    --------
+    >>> from mavplan.model import Vehicle
+    >>> t = {"sweep_height_above_ground_m": [55.5, 84.9]}
+    >>> terrain_band_warning(t, 60, 5, Vehicle(kind="fixedwing", cruise_speed=15.0))[:48]
+    'sweeps fly up to 84.9 m above ground, above the '
+    >>> terrain_band_warning({"sweep_height_above_ground_m": [55.5, 64.5]}, 60, 5, Vehicle())
+    """
+    low, high = t["sweep_height_above_ground_m"]
+    if high <= altitude + tolerance + 0.05:
+        return None
+    lim = vehicle.limits
+    return (
+        f"sweeps fly up to {high:.1f} m above ground, above the {altitude:g} ± {tolerance:g} m "
+        f"asked (lowest {low:.1f} m): the ground is steeper than the vehicle climbs "
+        f"({lim.climb_rate:g} m/s) or sinks ({lim.sink_rate:g} m/s) at {vehicle.cruise_speed:g} "
+        f"m/s; photos there have a coarser GSD. Fly slower (--speed) or raise --terrain-tolerance"
+    )
 
 
 def terrain_line(t: dict) -> str:

@@ -52,6 +52,12 @@ def hill(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return 40 + 0.05 * x + 90 * np.exp(-(((x - 60) / 140) ** 2 + ((y + 20) / 110) ** 2))
 
 
+def gentle_hill(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """A 25 m hill on the same plain, never steeper than 0.11: a fixed wing at cruise speed
+    climbs and sinks as steeply (PX4: 3 / 2 m/s at 15 m/s)."""
+    return 40 + 0.05 * x + 25 * np.exp(-(((x - 60) / 350) ** 2 + ((y + 20) / 300) ** 2))
+
+
 def slope(x, y):
     return 30 + 0.12 * x + 0.05 * y
 
@@ -188,12 +194,17 @@ def written_path(plan: Path, dem: Path, step: float = 2.0):
     return mission, frame, out
 
 
-@pytest.mark.parametrize("vehicle", ["multirotor", "fixedwing"])
-def test_hill_sweeps_within_tolerance_and_never_below_hmin(tmp_path, aoi, buildings, vehicle):
+@pytest.mark.parametrize(
+    "vehicle, ground, relief", [("multirotor", hill, 60), ("fixedwing", gentle_hill, 25)]
+)
+def test_hill_sweeps_within_tolerance_and_never_below_hmin(
+    tmp_path, aoi, buildings, vehicle, ground, relief
+):
     """The acceptance test: on the hill every sweep (fixed-wing: its overshoot too, the camera
     being on) is within the tolerance of --altitude above the DEM, no point of the written path
-    below H_min above it, sampled every 2 m of every leg."""
-    dem = write_dem(tmp_path / "hill.tif", hill)
+    below H_min above it, sampled every 2 m of every leg. The fixed wing's hill is one it can
+    follow at its climb and sink rates."""
+    dem = write_dem(tmp_path / "hill.tif", ground)
     code, out = plan_cli(tmp_path, aoi, "--obstacles", str(buildings), "--terrain", str(dem),
                          "--vehicle", vehicle)  # fmt: skip
     assert code == 0
@@ -206,11 +217,28 @@ def test_hill_sweeps_within_tolerance_and_never_below_hmin(tmp_path, aoi, buildi
     assert every.min() >= HMIN
     # The hill is followed: the flown altitudes span most of its relief, AMSL.
     amsl = np.concatenate([z for *_, z, _g in pieces])
-    assert amsl.max() - amsl.min() > 60
+    assert amsl.max() - amsl.min() > relief
     positional = [i for i in mission.items if i.is_positional]
     assert {i.frame for i in positional} == {FRAME_GLOBAL}
     home_ground = DemFile(dem).at(mission.home[1], mission.home[0])
     assert mission.home[2] == pytest.approx(float(home_ground), abs=0.05)
+
+
+def test_a_plane_on_a_hill_steeper_than_it_can_sink_flies_higher_and_says_so(
+    tmp_path, aoi, capsys
+):
+    """The steep hill (slopes to 0.55) is beyond a fixed wing's 2 m/s sink at 15 m/s: its
+    sweeps stay above the band's floor everywhere (never nearer the ground than asked), rise
+    above the band where it cannot follow, and `plan` warns with the figures."""
+    dem = write_dem(tmp_path / "hill.tif", hill)
+    code, out = plan_cli(tmp_path, aoi, "--terrain", str(dem), "--vehicle", "fixedwing")
+    assert code == 0
+    _, _, pieces = written_path(out, dem)
+    sweeps = np.concatenate([z - g for piece, *_, z, g in pieces if piece.kind == "sweep"])
+    assert sweeps.min() >= ALT - TOL
+    assert sweeps.max() > ALT + TOL
+    err = capsys.readouterr().err
+    assert "warning: sweeps fly up to" in err and "--terrain-tolerance" in err
 
 
 def test_each_sweeps_trigger_distance_keeps_the_front_overlap(tmp_path, aoi):

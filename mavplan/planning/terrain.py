@@ -94,22 +94,28 @@ class SlopeLimits:
 def slope_limits(vehicle: Vehicle) -> SlopeLimits:
     """The vehicle's climb / sink limits as slopes at its cruise speed.
 
-    The hook for a vehicle model with ``climb_rate`` / ``sink_rate`` (m/s): read when the
-    :class:`~mavplan.model.Vehicle` has them, else no limit (any slope is flown, as the
-    planner's own climbs over buildings are).
+    A fixed wing flies at its cruise speed and climbs / sinks at most at the rates in force
+    (:attr:`~mavplan.model.Vehicle.limits`: the ones given, else the autopilot's defaults),
+    so its profile over the ground is limited to rate / speed. A multirotor has no slope
+    limit: ArduCopter and PX4 fly the straight 3D line between waypoints and slow down along
+    it until its vertical speed is within their limits.
 
     Examples
     --------
+    >>> slope_limits(Vehicle(kind="fixedwing", cruise_speed=20.0, climb_rate=5.0, sink_rate=2.0))
+    SlopeLimits(climb=0.25, sink=0.1)
     >>> slope_limits(Vehicle())
     SlopeLimits(climb=None, sink=None)
     """
+    if not vehicle.is_fixed_wing:
+        return SlopeLimits(None, None)
+    limits = vehicle.limits
     speed = vehicle.cruise_speed
 
-    def slope(name: str) -> float | None:
-        rate = getattr(vehicle, name, None)
-        return None if rate is None or rate <= 0 else float(rate) / speed
+    def slope(rate: float) -> float | None:
+        return None if rate <= 0 else float(rate) / speed
 
-    return SlopeLimits(slope("climb_rate"), slope("sink_rate"))
+    return SlopeLimits(slope(limits.climb_rate), slope(limits.sink_rate))
 
 
 def terrain_imaging(imaging: Imaging, tolerance: float, h_min: float = 0.0) -> Imaging:
