@@ -85,17 +85,23 @@ def local_problem(
     vehicle: Vehicle,
     home: tuple[float, float] | None = None,
     seed: int = 0,
+    boundary: Polygon | None = None,
 ) -> tuple[LocalFrame, Problem]:
     """Project the inputs into the ENU frame at the AOI's centroid and check they make sense.
 
     ``home`` is (lat, lon); by default the AOI's first vertex (QGC's survey entry corner).
+    ``boundary`` (lon, lat), when given, is the region the path may use (a re-fly flies within
+    its survey's own flight boundary, :attr:`Problem.boundary`); the obstacles kept are those
+    near the AOI or in that region.
     """
     _check_altitude(imaging.altitude, vehicle)
     frame = frame_at_centroid(area.polygon)
     local_area = frame.geometry_to_enu(area.polygon)
+    local_boundary = None if boundary is None else frame.geometry_to_enu(boundary)
     # One vectorised transform for all footprints (a call per geometry repeats its set-up).
     footprints = frame.geometry_to_enu(np.array([o.footprint for o in obstacles], dtype=object))
-    near = shapely.intersects(footprints, local_area.buffer(NEARBY_OBSTACLE_M)) if obstacles else []
+    region = local_area if local_boundary is None else local_area.union(local_boundary)
+    near = shapely.intersects(footprints, region.buffer(NEARBY_OBSTACLE_M)) if obstacles else []
     local_obstacles = tuple(
         LocalObstacle(fp, o.height, o.name)
         for o, fp, keep in zip(obstacles, footprints, near)
@@ -106,7 +112,8 @@ def local_problem(
     else:
         lat, lon = home
     e, n, _ = frame.to_enu(lon, lat, 0.0)
-    problem = Problem(local_area, local_obstacles, (float(e), float(n)), imaging, vehicle, seed)
+    problem = Problem(local_area, local_obstacles, (float(e), float(n)), imaging, vehicle, seed,
+                      local_boundary)  # fmt: skip
     _check_footprint(problem)
     return frame, problem
 
@@ -126,6 +133,7 @@ def plan_survey(
     progress_after_s: float = STAGE_PROGRESS_AFTER_S,
     dem: Dem | None = None,
     terrain_tolerance: float = 5.0,
+    boundary: Polygon | None = None,
 ) -> Survey:
     """Plan ``area`` and build its mission. ``progress(stage, done, total)`` (e.g. a
     :class:`~mavplan.progress.TextProgress`) hears of the stages that run longer than
@@ -135,15 +143,17 @@ def plan_survey(
     With a ``dem`` (:func:`mavplan.inputs.terrain.open_dem`) the altitude is above the ground:
     the plan follows the terrain within ``terrain_tolerance`` metres and the mission is written
     in AMSL, home at the DEM's height there unless ``home_alt_amsl`` is given (default 0 without
-    a DEM)."""
+    a DEM). ``boundary`` (lon, lat): the region the path may use, for a part of a larger
+    survey (:func:`local_problem`)."""
     stages = StageProgress(progress, total=4, after_s=progress_after_s)
     t0 = time.perf_counter()
     with stages("reading inputs"):
         if dem is None:
-            frame, problem = local_problem(area, obstacles, imaging, vehicle, home, seed)
+            frame, problem = local_problem(area, obstacles, imaging, vehicle, home, seed,
+                                           boundary)  # fmt: skip
         else:
             frame, problem, ground, standing = terrain_problem(
-                area, obstacles, imaging, vehicle, home, seed, dem, terrain_tolerance
+                area, obstacles, imaging, vehicle, home, seed, dem, terrain_tolerance, boundary
             )
     setup = time.perf_counter() - t0
     with stages(f"planning ({planner})"):
@@ -186,6 +196,7 @@ def terrain_problem(
     seed: int,
     dem: Dem,
     tolerance: float,
+    boundary: Polygon | None = None,
 ) -> tuple[LocalFrame, Problem, GroundModel, StandingObstacles]:
     """The problem in height above ground: the footprint at the lowest height a sweep may fly,
     the ground read from ``dem`` over the flight region (+ D_safe), the obstacles standing on
@@ -195,6 +206,7 @@ def terrain_problem(
     ----------
     area, obstacles, imaging, vehicle, home, seed : as for :func:`plan_survey`.
     dem : the opened DEM. tolerance : the terrain tolerance (m).
+    boundary : the region the path may use, or None (:func:`local_problem`).
 
     Returns
     -------
@@ -207,7 +219,7 @@ def terrain_problem(
     from .inputs.terrain import prepare_ground
 
     low = terrain_imaging(imaging, tolerance, vehicle.h_min)
-    frame, problem = local_problem(area, obstacles, low, vehicle, home, seed)
+    frame, problem = local_problem(area, obstacles, low, vehicle, home, seed, boundary)
     margin = flight_margin(problem) + vehicle.d_safe + 1.0
     region = flight_boundary(problem).buffer(vehicle.d_safe + 1.0, quad_segs=4)
     what = f"the AOI plus a {margin:.0f} m margin" + (" and the way to home" if home else "")

@@ -24,12 +24,17 @@ from flightlogs import simulated_flight, straight_flight, write_bin, write_tlog
 from shapely.geometry import Polygon, box, shape
 from shapely.geometry.base import BaseGeometry
 
+from mavplan.camera import camera_imaging, camera_preset
 from mavplan.cli import main
 from mavplan.formats import read_mission
 from mavplan.geodesy import LocalFrame
+from mavplan.inputs import read_area, read_obstacles
 from mavplan.metrics import photo_offsets
 from mavplan.mission.dialect import vehicle_items
 from mavplan.mission.flown import flight_pieces
+from mavplan.model import Vehicle
+from mavplan.pipeline import local_problem
+from mavplan.planning.clearance import obstacle_set, path_violations, problem_obstacles
 
 HOME = (60.17, 24.94)
 FRAME = LocalFrame(*HOME)
@@ -293,6 +298,60 @@ def test_refly_of_a_plan_that_climbs_needs_the_buildings(tmp_path: Path) -> None
     assert code == 2 and "--obstacles" in err and not refly.exists()
     code, out, _ = cli("check", str(log), "--plan", str(plan))  # the check itself needs none
     assert code == 0 and "not checked (give the buildings with --obstacles)" in out
+
+
+def _flown_path(plan: Path, frame: LocalFrame) -> list[tuple[float, float, float]]:
+    """The path ``plan``'s items fly, ENU in ``frame`` (z above home), from the take-off height
+    to the return over home (the climb and descent at home are where the user put home)."""
+    points = []
+    for piece in flight_pieces(read_mission(plan)):
+        lat, lon, alt = np.asarray(piece.points, float).T
+        e, n, _ = frame.to_enu(lon, lat, 0.0)
+        points += [tuple(p) for p in np.column_stack([e, n, alt])]
+    return points[1:-1]
+
+
+@pytest.mark.parametrize("stop_at", [0.5, 0.8])
+def test_helsinki_refly_reaches_gaps_cut_off_from_home_by_a_tower(tmp_path, stop_at) -> None:
+    """Stopped past half-way, the Helsinki survey leaves its northern rows: their own margin and
+    corridor to home pass Hotelli Torni (flown round at 60 m), which cuts them off; the re-fly
+    flies within the survey's own flight boundary, as the survey reached them."""
+    plan, log, refly = tmp_path / "h.plan", tmp_path / "h.tlog", tmp_path / "r.plan"
+    assert main(["plan", *examples.HELSINKI, "-o", str(plan), "--quiet"]) == 0
+    write_tlog(log, simulated_flight(read_mission(plan), stop_at=stop_at, rate_hz=1.0))
+    data = checked(str(log), "--plan", str(plan), "--obstacles", str(examples.HELSINKI_BUILDINGS),
+                   "-o", str(refly))  # fmt: skip
+    assert refly.exists() and data["refly"]["photos"] > 0
+    home = read_mission(plan).home
+    frame = LocalFrame(home[0], home[1])
+    gaps = frame.geometry_to_enu(shapely.union_all([shape(g["geometry"]) for g in data["gaps"]]))
+    assert gaps.area > 20_000
+    # The re-fly's photos cover the gaps.
+    left = gaps.difference(shapely.union_all(predicted_footprints(refly, frame)))
+    assert left.area <= 0.01 * gaps.area, (left.area, gaps.area)
+    # Its written path keeps the clearance rule from every building and stays in the survey's
+    # geofence.
+    vehicle = Vehicle(d_safe=read_mission(plan).metadata["d_safe_m"])
+    imaging = camera_imaging(camera_preset("sony-a6000-16mm"), 60.0)
+    _, problem = local_problem(read_area(examples.MISSIONS / "helsinki_centre/aoi.geojson"),
+                               read_obstacles(examples.HELSINKI_BUILDINGS), imaging, vehicle,
+                               (home[0], home[1]))  # fmt: skip
+    path = _flown_path(refly, frame)
+    assert path_violations(obstacle_set(problem_obstacles(problem), vehicle.d_safe), path) == []
+    fence = next(f for f in read_mission(plan).fence_polygons if f.inclusion)
+    inside = frame.geometry_to_enu(Polygon([(lon, lat) for lat, lon in fence.vertices]))
+    assert inside.buffer(0.5).covers(shapely.LineString([p[:2] for p in path]))
+    # Flown, the re-fly completes the survey.
+    second = tmp_path / "r.tlog"
+    write_tlog(second, simulated_flight(read_mission(refly), rate_hz=1.0))
+    both = checked(str(log), str(second), "--plan", str(plan))
+    assert both["coverage"]["ratio"] >= 0.99 and both["gaps"] == []
+    # Checked against itself, the re-fly's target is its areas' ground, reached as it was
+    # planned (in the survey's boundary it records): its own flight covers it.
+    alone = checked(str(second), "--plan", str(refly), "--obstacles",
+                    str(examples.HELSINKI_BUILDINGS))
+    assert alone["coverage"]["target_m2"] >= gaps.area
+    assert alone["coverage"]["ratio"] >= 0.99 and alone["gaps"] == []
 
 
 def test_preview_draws_the_flown_track_and_real_footprints(city, tmp_path: Path) -> None:

@@ -214,12 +214,16 @@ def closest_approach(
 
     Examples
     --------
-    >>> from shapely.geometry import box
+    A 30 m building whose nearest corner is 12 m east of a track flown north at 20 m, passed
+    half-way along (the track's one closest point, so the time of the approach is defined):
+
+    >>> from shapely.geometry import Polygon
     >>> track = np.array([[0.0, -50, 20], [0.0, 50, 20]])
+    >>> tower = Polygon([(12, 0), (20, -5), (20, 5)])
     >>> a = closest_approach(track, np.array([0.0, 20]), np.array([0.0, 20]),
-    ...                      [box(12, -5, 20, 5)], np.array([30.0]))
-    >>> round(a.distance_m, 2), round(a.time_s, 1)
-    (12.0, 10.0)
+    ...                      [tower], np.array([30.0]))
+    >>> round(a.distance_m, 2), round(a.time_s, 1), a.point
+    (12.0, 10.0, (0.0, 0.0, 20.0))
     """
     pts = np.asarray(points, float)
     heights = np.asarray(heights, float)

@@ -5,10 +5,11 @@ decimetre), merged where they lie within one footprint width of each other (one 
 ground between is cheaper than two trips), their holes filled (a hole in a survey area is a
 no-fly zone to the planner) and, where one is smaller than the camera footprint, grown until the
 footprint fits. Each part is then planned by :func:`mavplan.pipeline.plan_survey` — same camera,
-altitude, overlaps, vehicle, home, planner and seed, around the same obstacles — and the parts'
-paths are flown one after the other in one mission: each runs from home back to home, so the
-mission passes over home (at survey altitude) between two parts, and every connection is one the
-planner checked.
+altitude, overlaps, vehicle, home, planner and seed, around the same obstacles and within the
+survey's own flight boundary (:func:`.survey.flight_region`: a gap's own margin and corridor to
+home may be cut by a building the survey flew round) — and the parts' paths are flown one after
+the other in one mission: each runs from home back to home, so the mission passes over home (at
+survey altitude) between two parts, and every connection is one the planner checked.
 
 Examples
 --------
@@ -36,7 +37,7 @@ from ..model import Area, Leg, Obstacle, Plan
 from ..pipeline import plan_survey
 from ..planning.direction import minimum_width_direction, widths_for_directions
 from ..planning.problem import polygons_of
-from .survey import SurveySettings
+from .survey import SurveySettings, flight_region
 
 # How far past a gap's edge a re-fly images: tracking error and GNSS drift of the first flight.
 REFLY_MARGIN_M = 2.0
@@ -155,6 +156,9 @@ def refly_survey(
         raise ValueError("no gaps to re-fly")
     home = Point(frame.to_enu(settings.home[1], settings.home[0], 0.0)[0:2])
     areas.sort(key=lambda a: (round(a.distance(home), 1), -a.area))
+    # The survey's own flight boundary: a gap cut off from home by a building within its own
+    # margin is still reached the way the survey reached it.
+    region = flight_region(settings)
     plans = []
     for area in areas:
         survey = plan_survey(
@@ -167,6 +171,7 @@ def refly_survey(
             planner=settings.planner,
             seed=settings.seed,
             end_action=settings.end_action,
+            boundary=region,
         )
         plans.append(_reframed(survey.plan, survey.frame, frame))
     plan = _chained(plans)
@@ -239,6 +244,7 @@ def _metadata(meta: dict, plan: Plan, metrics: PlanMetrics, frame: LocalFrame,
         planned_path_length_m=round(metrics.path_length_m, 1),
         aoi=ring(max(areas, key=lambda a: a.area)),
         survey_areas=rings,
+        flight_boundary=ring(Polygon(plan.boundary.exterior)),
         refly_gaps_m2=round(gaps_m2, 1),
     )
     return meta

@@ -19,10 +19,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+import shapely
 from shapely.geometry import Polygon
 
 from ..camera import CAMERA_PRESETS, Imaging, camera_imaging, footprint_imaging
 from ..errors import InputError
+from ..geodesy import frame_at_centroid
 from ..mission.builder import EndAction
 from ..mission.items import (
     DO_CHANGE_SPEED,
@@ -33,7 +35,9 @@ from ..mission.items import (
     NAV_TAKEOFF,
     Mission,
 )
-from ..model import Obstacle, Vehicle
+from ..model import Area, Obstacle, Vehicle
+from ..pipeline import local_problem
+from ..planning.free_space import flight_boundary
 
 # Settings older plans do not record: the `mavplan plan` defaults.
 FALLBACK_TURN_RADIUS_M = {"multirotor": 0.0, "fixedwing": 50.0}
@@ -47,7 +51,9 @@ class SurveySettings:
     """A planned survey's settings, as planned: ``areas`` are the polygons to image (lon, lat;
     one for a survey, one per part for a re-fly), ``keep_out`` the geofence's exclusion
     polygons (lon, lat), ``climbs`` whether the path climbs over buildings (those are not in
-    the geofence: the buildings file is needed to avoid them)."""
+    the geofence: the buildings file is needed to avoid them), ``boundary`` the flight boundary
+    (lon, lat) a re-fly recorded (its survey's own, ``flight_boundary`` in the block), or None
+    (a survey: its areas' own, :func:`flight_region`)."""
 
     areas: tuple[Polygon, ...]
     imaging: Imaging
@@ -59,6 +65,7 @@ class SurveySettings:
     end_action: EndAction
     keep_out: tuple[Polygon, ...]
     climbs: bool
+    boundary: Polygon | None = None
 
     def fence_obstacles(self) -> list[Obstacle]:
         """The geofence's exclusions as no-fly zones (height infinite)."""
@@ -125,6 +132,7 @@ def survey_settings(mission: Mission, source: str = "<plan>") -> SurveySettings:
         end_action="land" if ends and ends[-1] == NAV_LAND else "rtl",
         keep_out=keep_out,
         climbs=_climbs(mission, altitude),
+        boundary=_boundary(meta, source),
     )
 
 
@@ -132,6 +140,42 @@ def _optional(meta: dict, key: str) -> float | None:
     """``meta[key]`` when it is a finite number, else None (the firmware's default)."""
     value = _number(meta, key, math.nan)
     return value if math.isfinite(value) else None
+
+
+def flight_region(settings: SurveySettings) -> Polygon:
+    """The region (lon, lat) the survey's path stays in: the flight boundary a re-fly recorded,
+    else the union of its areas' flight boundaries
+    (:func:`mavplan.planning.free_space.flight_boundary`: the area grown by half a sweep
+    spacing and the end margins, and a corridor to home) — the region the survey was planned in.
+
+    Parameters
+    ----------
+    settings
+        The plan's settings (:func:`survey_settings`).
+
+    Returns
+    -------
+    Polygon
+        lon, lat.
+
+    Examples
+    --------
+    >>> region = flight_region(survey_settings(read_mission("survey.plan")))   # doctest: +SKIP
+    >>> region.covers(survey_settings(read_mission("survey.plan")).areas[0])   # doctest: +SKIP
+    True
+    """
+    if settings.boundary is not None:
+        return settings.boundary
+    frame = frame_at_centroid(shapely.union_all(list(settings.areas)))
+    parts = []
+    for area in settings.areas:
+        local, problem = local_problem(Area(area), [], settings.imaging, settings.vehicle,
+                                       settings.home, settings.seed)  # fmt: skip
+        parts.append(frame.geometry_to_enu(local.geometry_to_lonlat(flight_boundary(problem))))
+    region = shapely.union_all(parts)
+    if region.geom_type != "Polygon":  # parts that only touch at home: one outline
+        region = region.buffer(1.0, join_style="mitre")
+    return Polygon(frame.geometry_to_lonlat(region).exterior)
 
 
 def _number(meta: dict, key: str, default: float) -> float:
@@ -199,6 +243,23 @@ def _areas(meta: dict, source: str) -> tuple[Polygon, ...]:
             )
         areas.append(poly)
     return tuple(areas)
+
+
+def _boundary(meta: dict, source: str) -> Polygon | None:
+    """A re-fly's recorded flight boundary (``flight_boundary``, a [lat, lon] ring), or None."""
+    ring = meta.get("flight_boundary")
+    if ring is None:
+        return None
+    try:
+        poly = Polygon([(float(lon), float(lat)) for lat, lon in ring])
+    except (TypeError, ValueError):
+        poly = None
+    if poly is None or poly.is_empty or not poly.is_valid or poly.area <= 0:
+        raise InputError(
+            f"{source}: the plan's 'flight_boundary' (in its 'mavplan' block) is not a valid "
+            "[lat, lon] ring; check it against the .plan mavplan wrote for the flight"
+        )
+    return poly
 
 
 def _speed(mission: Mission, fixed_wing: bool) -> float:

@@ -112,11 +112,41 @@ def fixed_wing_run(problem: Problem) -> float:
 
 def flight_boundary(problem: Problem) -> Polygon:
     """The region the path stays in: the AOI grown by :func:`flight_margin`, plus a corridor to
-    home when home is outside it. The geofence inclusion polygon is built from this."""
+    home when home is outside it. The geofence inclusion polygon is built from this.
+
+    A problem with a ``boundary`` (a part of a larger survey) flies within that boundary,
+    grown where needed to hold the AOI's own margin and home.
+
+    Parameters
+    ----------
+    problem
+        The planning problem.
+
+    Returns
+    -------
+    Polygon
+        ENU, no holes.
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> from mavplan.camera import footprint_imaging
+    >>> from mavplan.model import Vehicle
+    >>> img, v = footprint_imaging(40, 30, 60), Vehicle()
+    >>> own = flight_boundary(Problem(box(0, 0, 100, 100), (), (0.0, 0.0), img, v))
+    >>> part = Problem(box(0, 0, 100, 100), (), (0.0, 0.0), img, v,
+    ...                boundary=box(-50, -50, 500, 500))
+    >>> own.bounds, flight_boundary(part).bounds
+    ((-24.0, -24.0, 124.0, 124.0), (-50.0, -50.0, 500.0, 500.0))
+    """
     margin = flight_margin(problem)
     outer = Polygon(problem.area.exterior)
     region = outer.buffer(margin, quad_segs=4)
     home = shapely.Point(problem.home)
+    if problem.boundary is not None:
+        if problem.boundary.covers(region) and problem.boundary.covers(home):
+            return problem.boundary
+        region = region.union(problem.boundary)
     if not region.covers(home):
         nearest = nearest_points(outer, home)[0]
         corridor = LineString([nearest, home]).buffer(margin, quad_segs=4)

@@ -48,6 +48,9 @@ class Problem:
     """Everything a planner needs, in the local ENU frame (metres, z up from home).
 
     ``area`` may have holes (no-fly). ``home`` is the start p and end q of the path (paper §3.1).
+    ``boundary``, when given, is the region the path may use: a part of a larger survey (a
+    re-fly of its gaps) flies within that survey's own flight boundary, not only round its part
+    (:func:`mavplan.planning.free_space.flight_boundary`).
     """
 
     area: Polygon
@@ -56,6 +59,7 @@ class Problem:
     imaging: Imaging
     vehicle: Vehicle
     seed: int = 0
+    boundary: Polygon | None = None
 
     @property
     def altitude(self) -> float:
