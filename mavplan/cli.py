@@ -528,8 +528,6 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if args.terrain:
         from .inputs.terrain import open_dem
 
-        if limits.limited or args.vehicles > 1:
-            raise InputError(TERRAIN_SORTIES)
         dem = open_dem(args.terrain)
     bar = terminal_progress(args.quiet)  # None off a terminal or with --quiet
     try:
@@ -551,7 +549,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
             with StageProgress(bar, total=1)("sorties"):
                 entries = _sortie_entries(args, survey, limits)
             if len(entries) > 1:
-                _write_sorties(args, kind, survey, entries, obstacles, bar)
+                _write_sorties(args, kind, survey, entries, obstacles, bar, dem)
                 return 0
         if kind == ".geojson":
             write_geojson(args.output, survey.plan, survey.frame)
@@ -642,8 +640,9 @@ def _sortie_entries(args, survey, limits) -> list[tuple[str | None, int, int, ob
     return [(f"sortie {k}/{len(sorties)}", None, k, s) for k, s in enumerate(sorties, 1)]
 
 
-def _write_sorties(args, kind, survey, entries, obstacles, bar) -> None:
-    """Write the sorties' files (all or none), their previews, and a line per sortie."""
+def _write_sorties(args, kind, survey, entries, obstacles, bar, dem=None) -> None:
+    """Write the sorties' files (all or none), their previews (with ``dem``, the ground shaded
+    and each sortie's profile), and a line per sortie."""
     from .formats import write_mission
     from .formats.atomic import write_all_atomic
     from .formats.geojson_out import write_geojson
@@ -670,8 +669,13 @@ def _write_sorties(args, kind, survey, entries, obstacles, bar) -> None:
         pictures = [sortie_path(args.preview, k, v) for _, v, k, _ in entries]
         for path, picture, sortie in zip(paths, pictures, sorties):
             with StageProgress(bar, total=1)("drawing preview"):
-                write_preview(picture, mission_layers(sortie.mission, obstacles=obstacles,
-                                                      title=Path(path).name))  # fmt: skip
+                layers = mission_layers(sortie.mission, obstacles=obstacles,
+                                        title=Path(path).name)  # fmt: skip
+                if dem is not None:
+                    from .preview.terrain import with_terrain
+
+                    layers = with_terrain(layers, sortie.mission, dem, obstacles)
+                write_preview(picture, layers)
     if bar:
         bar.close()
     if args.quiet:
@@ -699,13 +703,6 @@ def _write_sorties(args, kind, survey, entries, obstacles, bar) -> None:
           f"ground coverage {m.ground.ground_coverage:.3f} (attainable {m.ground.attainable:.3f})"
           f", free-space coverage {m.free_space_coverage:.3f}, "
           f"planned in {sum(survey.plan.timings.values()):.2f} s")
-
-
-TERRAIN_SORTIES = (
-    "--terrain cannot be combined with --endurance, --max-items or --vehicles yet (sorties' "
-    "transits are planned at the altitude above home, not above the ground); plan the terrain "
-    "survey as one mission, or split the AOI into parts that each fit"
-)
 
 
 def terrain_band_warning(t: dict, altitude: float, tolerance: float, vehicle) -> str | None:

@@ -69,13 +69,17 @@ class Survey:
 @dataclass(frozen=True)
 class TerrainSurvey:
     """What terrain following used and did: the ground, the obstacles standing on it (their
-    tops AMSL), the draping report, home's ground height and the tolerance."""
+    tops AMSL), the draping report, home's ground height and the tolerance; ``plan`` is the
+    plan before draping (height above ground: sorties are cut from it) and ``imaging`` the
+    camera at the survey altitude (each sortie is draped with it again)."""
 
     ground: GroundModel
     obstacles: StandingObstacles
     report: TerrainReport
     home_ground: float
     tolerance: float
+    plan: Plan
+    imaging: Imaging
 
 
 def local_problem(
@@ -182,7 +186,7 @@ def plan_survey(
         )
     metadata = survey_metadata(problem, plan, metrics, area, frame)
     if terrain is not None:
-        metadata["terrain"] = terrain_metadata(terrain, dem)
+        metadata["terrain"] = terrain_metadata(terrain, dem.name)
     mission = replace(mission, metadata=metadata)
     return Survey(frame, problem, plan, mission, metrics, terrain)
 
@@ -263,15 +267,15 @@ def drape_plan(
         d_safe=vehicle.d_safe,
     )  # fmt: skip
     home_ground = float(ground.heights(np.array([problem.home[0]]), np.array([problem.home[1]]))[0])
-    return draped, TerrainSurvey(ground, standing, report, home_ground, tolerance)
+    return draped, TerrainSurvey(ground, standing, report, home_ground, tolerance, plan, imaging)
 
 
-def terrain_metadata(terrain: TerrainSurvey, dem: Dem) -> dict:
+def terrain_metadata(terrain: TerrainSurvey, dem_name: str) -> dict:
     """The terrain figures a ``.plan`` keeps in its ``mavplan`` block (``terrain`` key).
 
     Parameters
     ----------
-    terrain : what draping did. dem : the DEM it used.
+    terrain : what draping did. dem_name : the name of the DEM it used.
 
     Returns
     -------
@@ -288,7 +292,7 @@ def terrain_metadata(terrain: TerrainSurvey, dem: Dem) -> dict:
 
     triggers = rep.sweep_triggers or (0.0,)
     return {
-        "dem": dem.name,
+        "dem": dem_name,
         "tolerance_m": round(terrain.tolerance, 3),
         "home_ground_amsl_m": round(terrain.home_ground, 2),
         "ground_amsl_m": pair(rep.ground_range),
@@ -315,14 +319,30 @@ def survey_sorties(
     """``survey`` cut into sorties within ``limits``
     (:func:`mavplan.mission.sorties.plan_sorties`); one sortie, the survey's own mission, when
     it fits. Each sortie's ``mavplan`` block is the survey's, with ``sortie`` [k, of n] and
-    without the figures of the whole survey (coverage, photos, dark ground)."""
-    if survey.terrain is not None:
-        raise InputError("a terrain-following survey cannot be cut into sorties yet; plan it "
-                         "as one mission or split the AOI")  # fmt: skip
-    sorties = plan_sorties(survey.problem, survey.plan, survey.frame, survey.mission, limits,
-                           home_alt_amsl=home_alt_amsl, end_action=end_action)  # fmt: skip
+    without the figures of the whole survey (coverage, photos, dark ground); a
+    terrain-following survey is cut in height above ground and each sortie draped
+    (:class:`SortieDrape`), its block's ``terrain`` figures its own.
+
+    Parameters
+    ----------
+    survey : the planned survey (:func:`plan_survey`).
+    limits : the endurance, reserve and item limit.
+    home_alt_amsl, end_action : as for the survey's mission.
+
+    Returns
+    -------
+    The sorties in flight order.
+
+    Examples
+    --------
+    ``tests/test_sorties.py`` and ``tests/test_terrain.py`` (through the CLI).
+    """
+    plan, terrain = _cut_plan(survey)
+    sorties = plan_sorties(survey.problem, plan, survey.frame, survey.mission, limits,
+                           home_alt_amsl=home_alt_amsl, end_action=end_action,
+                           terrain=terrain)  # fmt: skip
     if len(sorties) == 1:
-        return [replace(sorties[0], mission=survey.mission)]
+        return [replace(sorties[0], plan=survey.plan, mission=survey.mission)]
     return [_labelled(survey, s, sortie=[k, len(sorties)]) for k, s in enumerate(sorties, 1)]
 
 
@@ -337,18 +357,57 @@ def survey_fleet(
     """``survey`` shared among ``vehicles`` flying at once (:func:`mavplan.mission.fleet.
     plan_fleet`): per vehicle its sorties, each with ``vehicle`` [v, of K] and ``sortie``
     [k, of that vehicle's n] in its block (as :func:`survey_sorties` writes it)."""
-    if survey.terrain is not None:
-        raise InputError("a terrain-following survey cannot be cut into sorties yet; plan it "
-                         "as one mission or split the AOI")  # fmt: skip
-    fleet = plan_fleet(survey.problem, survey.plan, survey.frame, survey.mission, limits,
-                       vehicles, home_alt_amsl=home_alt_amsl, end_action=end_action)  # fmt: skip
+    plan, terrain = _cut_plan(survey)
+    fleet = plan_fleet(survey.problem, plan, survey.frame, survey.mission, limits, vehicles,
+                       home_alt_amsl=home_alt_amsl, end_action=end_action,
+                       terrain=terrain)  # fmt: skip
     return [[_labelled(survey, s, vehicle=[v, len(fleet)], sortie=[k, len(own)])
              for k, s in enumerate(own, 1)] for v, own in enumerate(fleet, 1)]  # fmt: skip
 
 
+@dataclass(frozen=True)
+class SortieDrape:
+    """The terrain stage of a terrain-following survey's sorties
+    (:class:`mavplan.mission.sorties.SortieTerrain`): a sortie's plan in height above ground
+    draped as the survey was (:func:`drape_plan`: its ground, camera, tolerance, obstacles).
+
+    Examples
+    --------
+    >>> stage = SortieDrape(survey.problem, survey.terrain)     # doctest: +SKIP
+    >>> stage.drape(survey.terrain.plan)[0].altitude_frame      # doctest: +SKIP
+    'amsl'
+    """
+
+    problem: Problem
+    terrain: TerrainSurvey
+
+    def drape(self, plan: Plan) -> tuple[Plan, TerrainReport]:
+        """``plan`` draped, and what draping did."""
+        t = self.terrain
+        draped, again = drape_plan(plan, self.problem, t.imaging, t.ground, t.obstacles,
+                                   t.tolerance)  # fmt: skip
+        return draped, again.report
+
+    def rise(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """The ground's height over home's at ENU (x, y)."""
+        return self.terrain.ground.heights(np.asarray(x), np.asarray(y)) - self.terrain.home_ground
+
+
+def _cut_plan(survey: Survey) -> tuple[Plan, SortieDrape | None]:
+    """The plan sorties are cut from (before draping, for a terrain-following survey) and the
+    stage each sortie then goes through."""
+    if survey.terrain is None:
+        return survey.plan, None
+    return survey.terrain.plan, SortieDrape(survey.problem, survey.terrain)
+
+
 def _labelled(survey: Survey, one: Sortie, **labels: list[int]) -> Sortie:
-    """``one`` with the survey's block, less its whole-survey figures, plus ``labels``."""
+    """``one`` with the survey's block, less its whole-survey figures, plus ``labels``; a draped
+    sortie's ``terrain`` figures are its own."""
     base = {k: v for k, v in survey.mission.metadata.items() if k not in WHOLE_SURVEY_KEYS}
+    if one.terrain is not None and survey.terrain is not None:
+        own = replace(survey.terrain, report=one.terrain)
+        base["terrain"] = terrain_metadata(own, str(base.get("terrain", {}).get("dem", "")))
     return replace(one, mission=replace(one.mission, metadata={**base, **labels}))
 
 

@@ -361,12 +361,66 @@ def test_home_alt_given_overrides_the_dem(tmp_path, aoi, capsys):
     assert f"{ALT:g} m above ground" in text and "hill.tif" in text
 
 
-def test_terrain_with_sorties_is_refused_until_their_transits_follow_the_ground(tmp_path, aoi,
-                                                                               capsys):  # fmt: skip
+def sortie_files(tmp_path: Path, stem: str) -> list[Path]:
+    def key(p: Path) -> tuple[int, ...]:
+        return tuple(int(t.lstrip("v")) for t in p.stem[len(stem) + 1:].split("-"))
+
+    return sorted(tmp_path.glob(f"{stem}-*.plan"), key=key)
+
+
+@pytest.mark.parametrize("cut", [("--endurance", "fit"), ("--max-items", "20"),
+                                 ("--endurance", "fit", "--vehicles", "2")])  # fmt: skip
+def test_sorties_on_the_hill_follow_the_ground_and_fit(tmp_path, aoi, buildings, cut):
+    """Cut into sorties, each written sortie sampled every 2 m along its own mission: sweeps
+    within the tolerance of --altitude above the DEM, no point below H_min above it, each
+    within the endurance (by `info`'s estimate of the file) or the item limit; together they
+    take the single mission's photos."""
+    from mavplan.mission.summary import summarize
+
     dem = write_dem(tmp_path / "hill.tif", hill)
-    code, out = plan_cli(tmp_path, aoi, "--terrain", str(dem), "--endurance", "5")
+    common = ("--obstacles", str(buildings), "--terrain", str(dem))
+    code, single = plan_cli(tmp_path, aoi, *common, name="one.plan")
+    assert code == 0
+    whole = summarize(read_mission(single))
+    # An endurance that leaves 35 % of the single mission per sortie (20 % reserve): short
+    # enough that the climbs over the hill matter (the first cut's files miss it, and the cut
+    # is redone tighter).
+    endurance = math.floor(whole.flight_time_s * 0.35 / 0.8 / 60 * 10) / 10
+    options = [str(endurance) if o == "fit" else o for o in cut]
+    code, out = plan_cli(tmp_path, aoi, *common, *options)
+    assert code == 0
+    files = sortie_files(tmp_path, "out")
+    assert len(files) >= 2 and not out.exists()
+    if "--vehicles" in cut:
+        assert {f.stem.split("-")[1] for f in files} == {"v1", "v2"}
+    photos = 0
+    for f in files:
+        mission, frame, pieces = written_path(f, dem)
+        sweeps = [z - g for piece, *_, z, g in pieces if piece.kind == "sweep"]
+        every = np.concatenate([z - g for *_, z, g in pieces])
+        assert sweeps, f
+        for hag in sweeps:
+            assert np.all(np.abs(hag - ALT) <= TOL), (f, hag.min(), hag.max())
+        assert every.min() >= HMIN, f
+        assert {i.frame for i in mission.items if i.is_positional} == {FRAME_GLOBAL}
+        figures = summarize(mission)
+        if cut[0] == "--endurance":
+            assert figures.flight_time_s <= endurance * 60 * 0.8 + 1e-6, f
+        else:
+            assert figures.items <= 20, f
+        # The sortie's own terrain figures, from its own draping.
+        terrain = mission.metadata["terrain"]
+        assert terrain["dem"] == "hill.tif"
+        assert terrain["sweep_height_above_ground_m"][0] >= ALT - TOL
+        photos += figures.photos
+    assert whole.photos <= photos <= whole.photos + 2 * len(files)
+
+
+def test_an_endurance_too_short_for_the_hill_is_one_error_line(tmp_path, aoi, capsys):
+    dem = write_dem(tmp_path / "hill.tif", hill)
+    code, out = plan_cli(tmp_path, aoi, "--terrain", str(dem), "--endurance", "3")
     err = error_of(capsys, code)
-    assert "--terrain" in err and "--endurance" in err
+    assert "--endurance 3 min" in err and "raise --endurance" in err
     assert not out.exists() and not list(tmp_path.glob("out-*.plan"))
 
 

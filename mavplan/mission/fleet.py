@@ -17,7 +17,7 @@ from ..model import Plan
 from ..planning.problem import Problem
 from .builder import EndAction
 from .items import Mission
-from .sorties import Sortie, SortieLimits, plan_sorties
+from .sorties import Sortie, SortieLimits, SortieTerrain, plan_sorties
 
 # The bisection for the shortest longest sortie stops this close to it (share of its length).
 BISECTION_SHARE = 0.005
@@ -104,6 +104,7 @@ def plan_fleet(
     *,
     home_alt_amsl: float = 0.0,
     end_action: EndAction = "rtl",
+    terrain: SortieTerrain | None = None,
 ) -> list[list[Sortie]]:
     """``plan`` flown by ``vehicles`` vehicles at once from the same home, each within
     ``limits``: per vehicle its sorties, in flight order, so that the last one lands as early
@@ -113,7 +114,8 @@ def plan_fleet(
     instead cut into at most ``vehicles`` sorties with the shortest longest one (a bisection
     over the time limit of :func:`.sorties.choose_cuts`), one per vehicle. They are shared out by
     :func:`assign_sorties`. Vehicles flying at the same time are not kept apart from each
-    other: give them different altitudes or times where their paths cross.
+    other: give them different altitudes or times where their paths cross. ``terrain``: as for
+    :func:`plan_sorties` (a terrain-following survey).
 
     Examples
     --------
@@ -134,16 +136,16 @@ def plan_fleet(
     if vehicles < 1:
         raise InputError(f"--vehicles must be a positive whole number, got {vehicles}")
     sorties = plan_sorties(problem, plan, frame, mission, limits, home_alt_amsl=home_alt_amsl,
-                           end_action=end_action)  # fmt: skip
+                           end_action=end_action, terrain=terrain)  # fmt: skip
     if 1 < len(sorties) < vehicles or (len(sorties) == 1 and vehicles > 1):
         sorties = _shortest_longest(problem, plan, frame, mission, limits, vehicles,
-                                    sorties, home_alt_amsl, end_action)  # fmt: skip
+                                    sorties, home_alt_amsl, end_action, terrain)  # fmt: skip
     shares = assign_sorties([s.flight_time_s for s in sorties], vehicles)
     return [[sorties[k] for k in share] for share in shares]
 
 
 def _shortest_longest(problem, plan, frame, mission, limits, vehicles, sorties, home_alt_amsl,
-                      end_action) -> list[Sortie]:  # fmt: skip
+                      end_action, terrain=None) -> list[Sortie]:  # fmt: skip
     """At most ``vehicles`` sorties within ``limits`` whose longest is shortest: the least time
     limit (to 0.5 %) under which :func:`.sorties.plan_sorties` needs no more sorties."""
     hi = max(s.flight_time_s for s in sorties)
@@ -154,7 +156,8 @@ def _shortest_longest(problem, plan, frame, mission, limits, vehicles, sorties, 
         try:
             cut = plan_sorties(problem, plan, frame, mission,
                                replace(limits, endurance_s=mid, reserve=0.0),
-                               home_alt_amsl=home_alt_amsl, end_action=end_action)  # fmt: skip
+                               home_alt_amsl=home_alt_amsl, end_action=end_action,
+                               terrain=terrain)  # fmt: skip
         except InputError:
             cut = None
         if cut is not None and len(cut) <= vehicles:

@@ -27,6 +27,15 @@ How the route is cut:
   transits too;
 * each sortie is then built and measured as its file will be; should one exceed a limit (the
   model and the file differ by rounding only), the cut is redone with that limit tightened.
+
+A terrain-following survey is cut in height above ground (its planner's plan, before draping:
+transits are then the planner's connections at the survey height above the ground, around the
+obstacles as the HAG planner sees them) and each sortie is draped on the ground as the survey
+is (``terrain``, :class:`SortieTerrain`) before it is built and measured. The model's climb is
+to the route's highest point above home once draped (the ground's rise over home's added to
+its heights); the waypoints draping adds, and ground higher under a transit or between the
+route's vertices, the model does not see: the check against the file's own figures and the
+tightened redo cover them as they cover rounding.
 """
 
 from __future__ import annotations
@@ -34,6 +43,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import Protocol
 
 import numpy as np
 
@@ -53,12 +63,15 @@ from ..planning.connect import FreeSpace, connect, free_space
 from ..planning.free_space import extract_free_space, fixed_wing_run
 from ..planning.path_search import merged_routes
 from ..planning.problem import Problem
+from ..planning.terrain import TerrainReport
 from .builder import EndAction, build_mission
 from .items import Mission
 from .summary import summarize
 
-# Tries at building sorties that fit, each with the limits tightened by what the last one missed.
+# Tries at building sorties that fit, each with the limits tightened by what the last one missed
+# (draped sorties miss by more than rounding: their climbs with the ground, added waypoints).
 FIT_TRIES = 5
+DRAPED_FIT_TRIES = 12
 # Rounds of the lazy transit search; each plans the real transits of the cuts it picked.
 LAZY_ROUNDS = 60
 # Points closer than this are one (the builder writes one waypoint for them).
@@ -71,6 +84,20 @@ MIN_PART_M = 1.0
 CUT_STEP_S = 5.0
 # Sorties per count in the dynamic programme's one number: count × this + seconds.
 COUNT_WEIGHT_S = 1e9
+# A terrain-following sortie's highest point is looked for along its route and transits every
+# this many metres (the model's climb; a DEM cell is usually larger).
+RISE_STEP_M = 5.0
+
+
+
+class SortieTerrain(Protocol):
+    """The terrain stage of a terrain-following survey's sorties (module docstring):
+    ``drape(plan)`` a sortie's plan in height above ground → draped on the ground, and what
+    draping did; ``rise(x, y)`` the ground's height over home's at ENU points."""
+
+    def drape(self, plan: Plan) -> tuple[Plan, TerrainReport]: ...
+
+    def rise(self, x: np.ndarray, y: np.ndarray) -> np.ndarray: ...
 
 
 @dataclass(frozen=True)
@@ -140,12 +167,14 @@ def check_limits(limits: SortieLimits) -> None:
 @dataclass(frozen=True)
 class Sortie:
     """One sortie: its plan (home → transit → its stretch of the route → transit → home), its
-    mission, and its flight-time estimate (seconds) and mission items as its file counts them."""
+    mission, and its flight-time estimate (seconds) and mission items as its file counts them;
+    ``terrain``: what draping did to it (a terrain-following survey), else None."""
 
     plan: Plan
     mission: Mission
     flight_time_s: float
     items: int
+    terrain: TerrainReport | None = None
 
 
 @dataclass(frozen=True)
@@ -402,7 +431,9 @@ class Ends:
     home to where a sortie resumes at the cut (its transit and lead-in, the turn into the route)
     and its waypoints; ``tail_s`` / ``tail_items``, from where a sortie stops at the cut back
     home (home's waypoint included). ``real``: per cut, whether head and tail come from planned
-    transits (else they are lower bounds from straight lines)."""
+    transits (else they are lower bounds from straight lines). ``head_top`` / ``tail_top``:
+    the highest point of those flights above home once draped (a terrain-following survey;
+    else 0)."""
 
     head_s: np.ndarray
     head_items: np.ndarray
@@ -410,6 +441,8 @@ class Ends:
     tail_items: np.ndarray
     real_head: np.ndarray
     real_tail: np.ndarray
+    head_top: np.ndarray
+    tail_top: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -503,6 +536,7 @@ def sortie_costs(table: RouteTable, ends: Ends, fixed: Fixed, i: int,
         r = table.resume[i]
         peak = np.maximum.accumulate(table.z[r:table.stop[js[-1]] + 1])[table.stop[js] - r]
         top = np.maximum(peak, fixed.top)
+    top = np.maximum(top, np.maximum(ends.head_top[i], ends.tail_top[js]))
     seconds = seconds + climb_s(1.0) * top
     items = (fixed.items + ends.head_items[i] + table.start_items[i] + table.end_items[js]
              + ends.tail_items[js])  # fmt: skip
@@ -568,6 +602,7 @@ def plan_sorties(
     *,
     home_alt_amsl: float = 0.0,
     end_action: EndAction = "rtl",
+    terrain: SortieTerrain | None = None,
 ) -> list[Sortie]:
     """``plan`` (its ``mission`` built by :func:`~mavplan.mission.builder.build_mission`) as
     sorties within ``limits`` (module docstring); the plan itself as one sortie when it fits.
@@ -575,9 +610,12 @@ def plan_sorties(
     Parameters
     ----------
     problem : the planned problem (home, vehicle, obstacles: the transits fly round them).
-    plan, frame, mission : the survey's plan, ENU frame and mission.
+    plan, frame, mission : the survey's plan, ENU frame and mission (with ``terrain``: the plan
+        in height above ground, the mission of the draped survey).
     limits : the endurance, reserve and item limit (:class:`SortieLimits`).
     home_alt_amsl, end_action : as for ``build_mission``.
+    terrain : for a terrain-following survey, the terrain stage each sortie goes through
+        before it is built (module docstring); None on flat ground.
 
     Returns
     -------
@@ -619,20 +657,67 @@ def plan_sorties(
     takeoff = vehicle.takeoff_altitude or plan.altitude
     fixed = Fixed(3 + limits.home_items + (takeoff != plan.altitude), max(takeoff, plan.altitude))
     transits = Transits(problem, free_space(extract_free_space(problem).flight))
-    usable, items = limits.usable_s, limits.mission_items
-    for _ in range(FIT_TRIES):
-        picked = _pick(route, costs, table, fixed, transits, (usable, items), limits)
-        sorties = [build_sortie(problem, plan, frame, route, transits, (i, j), limits,
-                                home_alt_amsl=home_alt_amsl, end_action=end_action)
-                   for i, j in picked]  # fmt: skip
-        worst_s = max(s.flight_time_s for s in sorties) - limits.usable_s
-        worst_n = max(s.items for s in sorties) - (limits.max_items or math.inf)
-        if worst_s <= 1e-6 and worst_n <= 0:
-            return sorties
-        usable -= max(0.0, worst_s) + (0.01 if worst_s > 1e-6 else 0.0)
-        items -= max(0, worst_n)
+    if terrain is not None:  # climbs to the route's highest point above home once draped
+        pts = route.points
+        z = pts[:, 2] + terrain.rise(pts[:, 0], pts[:, 1])
+        z[1:] = np.maximum(z[1:], draped_rise(terrain, pts))  # each vertex: its way in too
+        table = replace(table, z=z, flat=False)
+
+    def build(room: tuple[float, float]) -> list[Sortie]:
+        picked = _pick(route, costs, table, fixed, transits, room, limits, terrain)
+        return [build_sortie(problem, plan, frame, route, transits, (i, j), limits,
+                             home_alt_amsl=home_alt_amsl, end_action=end_action, terrain=terrain)
+                for i, j in picked]  # fmt: skip
+
+    return fitted(build, limits, FIT_TRIES if terrain is None else DRAPED_FIT_TRIES)
+
+
+def fitted(build, limits: SortieLimits, tries: int) -> list[Sortie]:
+    """The sorties ``build(room)`` cuts within ``room`` (seconds, items for the model), made
+    to fit ``limits`` by their files' own figures: the room is first ``limits``' own, and
+    tightened by what the worst sortie misses until all fit; then the room between the last
+    that missed and the first that fit is bisected (a sortie over one hill should not cost the
+    others their room) and the best that fit kept (fewest sorties, then least total time).
+
+    Examples
+    --------
+    >>> def build(room):  # sorties that miss by 2 s and 3 items of the room they were given
+    ...     return [Sortie(None, None, room[0] + 2, int(room[1]) + 3)]
+    >>> s = fitted(build, SortieLimits(endurance_s=100.0, reserve=0.0, max_items=20), 5)
+    >>> s[0].flight_time_s <= 100, s[0].items
+    (True, 20)
+    """
+    full = (limits.usable_s, limits.mission_items)
+    cut = (0.0, 0)  # how much the room is tightened from the full limits
+    ok = fail = best = None
+    for _ in range(tries):
+        sorties = build((full[0] - cut[0], full[1] - cut[1]))
+        over_s = max(s.flight_time_s for s in sorties) - limits.usable_s
+        over_n = max(s.items for s in sorties) - (limits.max_items or math.inf)
+        if over_s <= 1e-6 and over_n <= 0:
+            if best is None or _better(sorties, best):
+                best = sorties
+            if fail is None:
+                return best
+            ok = cut
+        else:
+            fail = cut
+        if ok is None:
+            cut = (cut[0] + (max(0.0, over_s) + 0.01 if over_s > 1e-6 else 0.0),
+                   cut[1] + (int(over_n) if over_n > 0 else 0))  # fmt: skip
+            continue
+        if ok[0] - fail[0] < 1.0 and ok[1] - fail[1] <= 1:
+            return best
+        cut = ((ok[0] + fail[0]) / 2, (ok[1] + fail[1]) // 2)
+    if best is not None:
+        return best
     raise PlanningError("could not cut the survey into sorties that fit; this is a mavplan bug: "
                         "please report it with the input files and options")
+
+
+def _better(a: list[Sortie], b: list[Sortie]) -> bool:
+    """Fewer sorties, then less flight time in all."""
+    return (len(a), sum(s.flight_time_s for s in a)) < (len(b), sum(s.flight_time_s for s in b))
 
 
 class Transits:
@@ -679,43 +764,85 @@ def _stop_point(route: Route, cut: Cut) -> Point3:
     return cut.tail[-1] if cut.tail else _p3(route.points[cut.stop])
 
 
-def _ends(route: Route, costs: RouteCosts, transits: Transits, ends: Ends | None = None) -> Ends:
+def _ends(route: Route, costs: RouteCosts, transits: Transits, ends: Ends | None = None,
+          terrain: SortieTerrain | None = None) -> Ends:  # fmt: skip
     """Head and tail costs per cut from the transits planned so far (else lower bounds);
     given the ``ends`` of an earlier call, only the cuts whose transits were lower bounds there
-    are looked at again."""
+    are looked at again. With ``terrain``, the transits' highest points once draped too."""
     m = len(route.cuts)
     first = ends is None
     if ends is None:
         ends = Ends(np.zeros(m), np.zeros(m, int), np.zeros(m), np.zeros(m, int),
                     np.array([c.resume < 0 for c in route.cuts]),
-                    np.array([c.stop < 0 for c in route.cuts]))  # fmt: skip
+                    np.array([c.stop < 0 for c in route.cuts]),
+                    np.zeros(m), np.zeros(m))  # fmt: skip
     home = transits.home
     for k in np.flatnonzero(~(ends.real_head & ends.real_tail)):
         cut = route.cuts[k]
         if not ends.real_head[k]:
-            out = transits.known(_resume_point(route, cut))
+            p = _resume_point(route, cut)
+            out = transits.known(p)
             if first or out is not None:
                 ends.head_s[k], ends.head_items[k] = head_cost(route, costs, cut, out, home)
                 ends.real_head[k] = out is not None
+                if terrain is not None:
+                    ends.head_top[k] = draped_top(terrain, out or (home, p))
         if not ends.real_tail[k]:
-            back = transits.known(_stop_point(route, cut))
+            p = _stop_point(route, cut)
+            back = transits.known(p)
             if first or back is not None:
                 ends.tail_s[k], ends.tail_items[k] = tail_cost(route, costs, cut,
                                                                back and back[::-1], home)
                 ends.real_tail[k] = back is not None
+                if terrain is not None:
+                    ends.tail_top[k] = draped_top(terrain, back or (home, p))
     return ends
 
 
+def draped_rise(terrain: SortieTerrain, points: np.ndarray) -> np.ndarray:
+    """Per segment of the polyline ``points`` (n, 3: ENU, z above the ground), its highest
+    point above home once draped: z + the ground's rise over home's, sampled every
+    :data:`RISE_STEP_M` metres (n − 1 values).
+
+    Examples
+    --------
+    >>> class Ramp:  # ground rising 1 m per metre east, home's at 0
+    ...     def rise(self, x, y):
+    ...         return np.asarray(x, float)
+    >>> draped_rise(Ramp(), np.array([[0.0, 0, 60], [20.0, 0, 60], [20.0, 30, 60]])).tolist()
+    [80.0, 80.0]
+    """
+    pts = np.asarray(points, float).reshape(-1, 3)
+    if len(pts) < 2:
+        return np.zeros(0)
+    d = np.hypot(*np.diff(pts[:, :2], axis=0).T)
+    counts = np.maximum(1, np.ceil(d / RISE_STEP_M)).astype(int) + 1
+    seg = np.repeat(np.arange(len(d)), counts)
+    t = (np.arange(len(seg)) - np.repeat(np.cumsum(counts) - counts, counts)) / (counts[seg] - 1)
+    xyz = pts[seg] + (pts[seg + 1] - pts[seg]) * t[:, None]
+    z = xyz[:, 2] + np.asarray(terrain.rise(xyz[:, 0], xyz[:, 1]), float)
+    out = np.full(len(d), -np.inf)
+    np.maximum.at(out, seg, z)
+    return out
+
+
+def draped_top(terrain: SortieTerrain, points: Sequence[Sequence[float]]) -> float:
+    """The highest point above home of the polyline ``points`` once draped (0 for a point)."""
+    rise = draped_rise(terrain, np.asarray(points, float))
+    return float(rise.max()) if len(rise) else 0.0
+
+
 def _pick(route: Route, costs: RouteCosts, table: RouteTable, fixed: Fixed, transits: Transits,
-          room: tuple[float, float], limits: SortieLimits) -> list[tuple[int, int]]:  # fmt: skip
+          room: tuple[float, float], limits: SortieLimits,
+          terrain: SortieTerrain | None = None) -> list[tuple[int, int]]:  # fmt: skip
     """:func:`choose_cuts` within ``room`` (seconds, items) with lazily planned transits
     (module docstring)."""
     ends = None
     for _ in range(LAZY_ROUNDS):
-        ends = _ends(route, costs, transits, ends)
+        ends = _ends(route, costs, transits, ends, terrain)
         picked = choose_cuts(table, ends, fixed, *room)
         if picked is None:
-            raise _no_fit(table, ends, fixed, limits)
+            raise _no_fit(table, ends, fixed, limits, room)
         need = [_resume_point(route, route.cuts[i]) for i, _ in picked if not ends.real_head[i]]
         need += [_stop_point(route, route.cuts[j]) for _, j in picked if not ends.real_tail[j]]
         if not need:
@@ -724,21 +851,26 @@ def _pick(route: Route, costs: RouteCosts, table: RouteTable, fixed: Fixed, tran
     # Still picking cuts whose transits are unplanned: plan every cut's and choose among them.
     transits.plan([_resume_point(route, c) for c in route.cuts if c.resume >= 0]
                   + [_stop_point(route, c) for c in route.cuts if c.stop >= 0])  # fmt: skip
-    ends = _ends(route, costs, transits, ends)
+    ends = _ends(route, costs, transits, ends, terrain)
     picked = choose_cuts(table, ends, fixed, *room)
     if picked is None:
-        raise _no_fit(table, ends, fixed, limits)
+        raise _no_fit(table, ends, fixed, limits, room)
     return picked
 
 
-def _no_fit(table: RouteTable, ends: Ends, fixed: Fixed, limits: SortieLimits) -> InputError:
+def _no_fit(table: RouteTable, ends: Ends, fixed: Fixed, limits: SortieLimits,
+            room: tuple[float, float]) -> InputError:  # fmt: skip
     """The error for limits that leave some stretch of the route without a sortie: the one of
-    the shortest sorties (from one cut to the next) that breaks a limit by the most."""
+    the shortest sorties (from one cut to the next) that breaks a limit by the most. ``room``:
+    the limits the model was held to (tighter than ``limits`` by what built sorties missed)."""
     m = len(table.resume) - 1
     seconds, items = np.zeros(m), np.zeros(m)
     for i in range(m):
         s, n = sortie_costs(table, ends, fixed, i, np.array([i + 1]))
         seconds[i], items[i] = s[0], n[0]
+    # The model's seconds and items, plus what the built sorties showed it misses.
+    seconds += limits.usable_s - room[0]
+    items += limits.mission_items - room[1] if math.isfinite(room[1]) else 0
     if seconds.max() > limits.usable_s:
         need = seconds.max() / 60
         end = limits.endurance_s / 60 if limits.endurance_s else math.inf
@@ -758,11 +890,12 @@ def _no_fit(table: RouteTable, ends: Ends, fixed: Fixed, limits: SortieLimits) -
 
 def build_sortie(problem: Problem, plan: Plan, frame: LocalFrame, route: Route,
                  transits: Transits, cuts: tuple[int, int], limits: SortieLimits, *,
-                 home_alt_amsl: float = 0.0, end_action: EndAction = "rtl") -> Sortie:  # fmt: skip
+                 home_alt_amsl: float = 0.0, end_action: EndAction = "rtl",
+                 terrain: SortieTerrain | None = None) -> Sortie:  # fmt: skip
     """The sortie from cut ``cuts[0]`` to cut ``cuts[1]`` of ``route``: transit from home, the
     lead-in where it resumes inside a fixed-wing sweep, the route between, the overshoot where
-    it stops inside one, transit home; built as ``plan``'s mission is and checked against the
-    clearance rule."""
+    it stops inside one, transit home; checked against the clearance rule, then (with
+    ``terrain``) draped on the ground, and built as ``plan``'s mission is."""
     ci, cj = route.cuts[cuts[0]], route.cuts[cuts[1]]
     p_in, p_out = _resume_point(route, ci), _stop_point(route, cj)
     transits.plan([p_in, p_out])
@@ -775,10 +908,14 @@ def build_sortie(problem: Problem, plan: Plan, frame: LocalFrame, route: Route,
     legs.append(Leg((transits.known(p_out) or (problem.start, p_out))[::-1], "connection"))
     sortie = replace(plan, legs=tuple(legs), timings={})
     check_clearance(problem, sortie)
+    report = None
+    if terrain is not None:
+        sortie, report = terrain.drape(sortie)
     mission = build_mission(sortie, frame, problem.vehicle, home_alt_amsl=home_alt_amsl,
                             end_action=end_action)  # fmt: skip
     figures = summarize(mission)
-    return Sortie(sortie, mission, figures.flight_time_s, len(mission.items) + limits.home_items)
+    return Sortie(sortie, mission, figures.flight_time_s, len(mission.items) + limits.home_items,
+                  report)  # fmt: skip
 
 
 def route_legs(route: Route, start: int, stop: int) -> list[Leg]:
