@@ -550,6 +550,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
                 entries = _sortie_entries(args, survey, limits)
             if len(entries) > 1:
                 _write_sorties(args, kind, survey, entries, obstacles, bar, dem)
+                _warn_band(survey, args, vehicle)
                 return 0
         if kind == ".geojson":
             write_geojson(args.output, survey.plan, survey.frame)
@@ -593,13 +594,20 @@ def cmd_plan(args: argparse.Namespace) -> int:
         )
         if survey.terrain is not None:
             print(terrain_line(survey.mission.metadata["terrain"]))
-    if survey.terrain is not None:
-        warning = terrain_band_warning(
-            survey.mission.metadata["terrain"], args.altitude, args.terrain_tolerance, vehicle
-        )
-        if warning:
-            print(f"mavplan: warning: {warning}", file=sys.stderr)
+    _warn_band(survey, args, vehicle)
     return 0
+
+
+def _warn_band(survey, args: argparse.Namespace, vehicle: Vehicle) -> None:
+    """The warning of :func:`terrain_band_warning` for a terrain survey, on stderr (its
+    sorties are draped as it is: the survey's figures say where its sweeps fly)."""
+    if survey.terrain is None:
+        return
+    warning = terrain_band_warning(
+        survey.mission.metadata["terrain"], args.altitude, args.terrain_tolerance, vehicle
+    )
+    if warning:
+        print(f"mavplan: warning: {warning}", file=sys.stderr)
 
 
 def _sortie_limits(args: argparse.Namespace, kind: str):
