@@ -32,6 +32,7 @@ from mavplan.inputs import read_area, read_obstacles
 from mavplan.metrics import photo_offsets
 from mavplan.mission.dialect import vehicle_items
 from mavplan.mission.flown import flight_pieces
+from mavplan.mission.summary import summarize
 from mavplan.model import Vehicle
 from mavplan.pipeline import local_problem
 from mavplan.planning.clearance import obstacle_set, path_violations, problem_obstacles
@@ -479,7 +480,11 @@ def test_every_sortie_file_checks_the_whole_survey_from_all_photos(city, sorties
     for key in ("target_m2", "covered_m2"):
         assert data["coverage"][key] == pytest.approx(whole["coverage"][key], abs=1.0)
         assert again["coverage"][key] == data["coverage"][key]
-    assert data["photos"]["planned"] == whole["photos"]["planned"]
+    # A cut inside a sweep photographs the cut point in both sorties: one photo more per cut.
+    cuts = sum(summarize(read_mission(p)).sweeps for p in plans)
+    cuts -= summarize(read_mission(city["plan"])).sweeps
+    planned = whole["photos"]["planned"]
+    assert planned <= data["photos"]["planned"] <= planned + cuts
     assert data["coverage"]["planned_ratio"] >= 0.999
     # Each sortie's share, covered by the photos of all the logs.
     ratios = [s["ratio"] for s in data["sorties"]]
