@@ -1,12 +1,12 @@
 """The paper's planner ("mavplan"): footprint sweep fitting with an ACO visiting sequence.
 
 Majeed & Lee, "coverage flight path planning based on footprint sweep fitting", §3.1–3.7, one
-stage per module:
+stage per module or package (this module only composes them):
 
 =====================  ==========================================  ===========================
-§3.1 environment       buildings → 3D prisms                       :mod:`.environment`
+§3.1 environment       buildings → 3D prisms                       :mod:`.environment` (package)
 §3.2 free space        D_safe enlargement, clustering, H_min        :mod:`.free_space`
-§3.3 direction         spans H_s/V_s, free-space tendency, cost     :mod:`.direction`, here
+§3.3 direction         spans H_s/V_s, free-space tendency, cost     :mod:`.direction` (package)
 §3.4 sweep fitting     footprint-wide sweeps, coverage completion   :mod:`.sweep_fitting`
 §3.5 visiting order    TSP over sweeps by ant colony optimisation   :mod:`.sequence` (package)
 §3.6 waypoint graph    left / right / top avoidance (Eq. 7–8)       :mod:`.waypoint_graph`
@@ -22,7 +22,7 @@ region, coverage completion, 2-opt/or-opt polish); see ``benchmarks/ablation.py`
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import partial
 from typing import Literal
@@ -33,11 +33,19 @@ import shapely.affinity
 from shapely.geometry import Polygon
 
 from ..errors import PlanningError
-from ..metrics import MULTIROTOR_ACCEL_MPS2
 from ..model import Plan
 from .connect import free_space
-from .direction import candidate_directions, heading_deg, span_direction
-from .environment import ObstacleModel, environment_model
+from .direction import (
+    Bands,
+    CostRanked,
+    DirectionProblem,
+    candidate_directions,
+    direction_regions,
+    heading_deg,
+    span_direction,
+    turn_cost_m,
+)
+from .environment import ObstacleModelName, environment_model
 from .free_space import FreeSpaceModel, extract_free_space, require_survey
 from .path_search import (
     PARALLEL_CONNECTIONS,
@@ -47,7 +55,7 @@ from .path_search import (
     edge_reach,
     stage_clock,
 )
-from .problem import Problem, polygons_of
+from .problem import Problem
 from .sequence import (
     AntColony,
     DefaultOrderer,
@@ -55,16 +63,9 @@ from .sequence import (
     SweepOrder,
     SweepOrderer,
     Zamboni,
-    serpentine,
     zamboni_gap,
 )
-from .sweep_fitting import (
-    complete_coverage,
-    fit_band_sweeps,
-    ring_segments,
-    rotated_edges,
-    scan_interval_lengths,
-)
+from .sweep_fitting import complete_coverage, fit_band_sweeps
 from .waypoint_graph import (
     GraphContext,
     connection,
@@ -77,11 +78,6 @@ from .workers import collector_paused, in_background, parallel_map
 XY = tuple[float, float]
 Segment = tuple[XY, XY]
 
-# Regions smaller than this are not given a coverage direction of their own.
-MIN_REGION_M2 = 100.0
-# Directions fitted in full and compared by :func:`direction_cost` besides the span axes and the
-# minimum-width direction, picked by the quick estimate.
-SHORTLIST = 2
 # Regions at least this large fit their shortlisted directions in two processes (a fork costs
 # ~10 ms; a fit of a 1 km² region with 200 buildings about 30 ms).
 PARALLEL_FIT_M2 = 1_000_000.0
@@ -91,7 +87,7 @@ PARALLEL_FIT_M2 = 1_000_000.0
 class SweepPlannerConfig:
     """Choices between the paper's variant of each stage and mavplan's."""
 
-    obstacle_model: ObstacleModel = "footprint"
+    obstacle_model: ObstacleModelName = "footprint"
     direction: Literal["span", "best"] = "best"
     per_region: bool = True
     complete_coverage: bool = True
@@ -138,7 +134,7 @@ def plan_footprint_sweeps(
 
     img = problem.imaging
     reach = edge_reach(problem)
-    regions = _regions(fs, config)
+    regions = direction_regions(fs.target, config.per_region)
     fitted: list[tuple[float, list[list[Segment]]]] = []
     for region in regions:
         fitted.append(_best_direction(region, fs, problem, config, reach))
@@ -202,34 +198,6 @@ def plan_footprint_sweeps(
     )
 
 
-def _regions(fs: FreeSpaceModel, config: SweepPlannerConfig) -> list[Polygon]:
-    """Regions that may take their own coverage direction: the connected pieces of the ground
-    to image (obstacles can cut an AOI into parts whose shapes prefer different directions)."""
-    if not config.per_region:
-        return [fs.target]
-    # Crumbs (a corner cut off by an obstacle) take no direction of their own: coverage
-    # completion images them.
-    pieces = [p for p in polygons_of(fs.target) if p.area >= MIN_REGION_M2]
-    return sorted(pieces, key=lambda p: -p.area) or [fs.target]
-
-
-def turn_cost_m(problem: Problem) -> float:
-    """A U-turn at the end of a sweep in metres of straight flight: the flight-time model of
-    :mod:`mavplan.metrics` charges θ/180° · v/a seconds per turn, i.e. v²/a metres for 180°."""
-    v = problem.vehicle.cruise_speed
-    return v * v / MULTIROTOR_ACCEL_MPS2
-
-
-def direction_cost(bands: list[list[Segment]], turn_m: float) -> float:
-    """Named cost of a coverage direction (§3.3): the length of flying its sweeps band by band in
-    serpentine order, plus one U-turn (``turn_m``) per transition. The visiting-sequence stage
-    then does better than serpentine, but the ranking of directions is what matters here."""
-    ordered = serpentine(bands)
-    length = sum(math.dist(a, b) for a, b in ordered)
-    length += sum(math.dist(p[1], q[0]) for p, q in zip(ordered, ordered[1:]))
-    return length + max(0, len(ordered) - 1) * turn_m
-
-
 def _best_direction(
     region: Polygon,
     fs: FreeSpaceModel,
@@ -241,55 +209,23 @@ def _best_direction(
     if config.direction == "span":
         angle = span_direction(fs.aoi)
         return angle, fit_band_sweeps(region, fs.flight, angle, spacing, reach)
-    turn_m = turn_cost_m(problem)
+    turn_m = turn_cost_m(problem.vehicle.cruise_speed)
     nearby_clusters = [c for c in fs.clusters if c.intersects(region)]
     candidates = candidate_directions(region, [region, *nearby_clusters])
-    always = list(range(min(3, len(candidates))))
 
     def fit(k: int) -> list[list[Segment]]:
         return fit_band_sweeps(region, fs.flight, candidates[k], spacing, reach)
 
-    segments = ring_segments(region)
-    estimates = [estimated_direction_cost(segments, a, spacing, reach, turn_m)
-                 for a in candidates]  # fmt: skip
-    # The span axes and the minimum-width direction (candidates 0-2) are always fitted:
-    # the centre-line estimate undervalues slanted band ends, which favours diagonals.
-    shortlist = sorted(set(always) | set(np.argsort(estimates)[:SHORTLIST].tolist()))
-    # Each shortlisted direction is fitted in full, independently: a large region's fits are
-    # shared with a second process, one direction at a time (densest 2 km maps: 3-4 fits of
-    # ~0.06 s; the estimates before them take ~6 ms).
-    if region.area >= PARALLEL_FIT_M2:
-        fits = parallel_map(fit, shortlist, chunk=1)
-    else:
-        fits = [fit(k) for k in shortlist]
-    best: tuple[float, float, list[list[Segment]]] | None = None
-    for k, bands in zip(shortlist, fits):
-        cost = direction_cost(bands, turn_m)
-        if best is None or cost < best[0] - 1e-6:
-            best = (cost, candidates[k], bands)
-    assert best is not None
-    return best[1], best[2]
+    def fit_all(shortlist: Sequence[int]) -> list[Bands]:
+        # Each shortlisted direction is fitted in full, independently: a large region's fits are
+        # shared with a second process, one direction at a time.
+        if region.area >= PARALLEL_FIT_M2:
+            return parallel_map(fit, shortlist, chunk=1)
+        return [fit(k) for k in shortlist]
 
-
-def estimated_direction_cost(
-    region: Polygon | np.ndarray, angle: float, spacing: float, reach: float, turn_m: float
-) -> float:
-    """A quick estimate for shortlisting directions, from the band centre lines alone: each piece
-    of a centre line inside the region stands for one sweep, ``reach`` shorter at both ends, and
-    costs one spacing of transition and one U-turn. ``region`` may be given as its ring segments."""
-    segments = region if isinstance(region, np.ndarray) else ring_segments(region)
-    e = rotated_edges(segments, angle)
-    if len(e) == 0:
-        return 0.0
-    minx, maxx = float(min(e[:, 0].min(), e[:, 2].min())), float(max(e[:, 0].max(), e[:, 2].max()))
-    miny, maxy = float(e[:, 1].min()), float(e[:, 3].max())
-    n_bands = max(1, math.ceil((maxy - miny) / spacing - 1e-9))
-    ys = miny + ((maxy - miny) - (n_bands - 1) * spacing) / 2 + spacing * np.arange(n_bands)
-    lengths = scan_interval_lengths(e, ys, minx - 1, maxx + 1)
-    lengths = lengths[lengths > 0]
-    sweeps = len(lengths)
-    length = float(np.maximum(lengths - 2 * reach, 1.0).sum())
-    return length + sweeps * (spacing + turn_m)
+    stage = DirectionProblem(region, tuple(candidates), spacing, reach, turn_m)
+    chosen = CostRanked().choose(stage, fit_all)
+    return chosen.angle, chosen.bands
 
 
 def _visiting_sequence(
