@@ -22,9 +22,8 @@ region, coverage completion, 2-opt/or-opt polish); see ``benchmarks/ablation.py`
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from functools import partial
 from typing import Literal
 
 import numpy as np
@@ -48,7 +47,6 @@ from .direction import (
 from .environment import ObstacleModelName, environment_model
 from .free_space import FreeSpaceModel, extract_free_space, require_survey
 from .path_search import (
-    PARALLEL_CONNECTIONS,
     assemble_plan,
     build_path,
     clearance_obstacles,
@@ -67,20 +65,14 @@ from .sequence import (
 )
 from .sweep_fitting import complete_coverage, fit_band_sweeps
 from .waypoint_graph import (
-    GraphContext,
     connection,
     graph_context,
-    prepare_cluster_spaces,
     prime_straight,
 )
-from .workers import collector_paused, in_background, parallel_map
 
 XY = tuple[float, float]
 Segment = tuple[XY, XY]
 
-# Regions at least this large fit their shortlisted directions in two processes (a fork costs
-# ~10 ms; a fit of a 1 km² region with 200 buildings about 30 ms).
-PARALLEL_FIT_M2 = 1_000_000.0
 
 
 @dataclass(frozen=True)
@@ -120,7 +112,6 @@ class FootprintSweepPlanner:
         return plan_footprint_sweeps(problem, self.config, self.name)
 
 
-@collector_paused()
 def plan_footprint_sweeps(
     problem: Problem, config: SweepPlannerConfig = DEFAULT, name: str = "mavplan"
 ) -> Plan:
@@ -154,30 +145,14 @@ def plan_footprint_sweeps(
         raise PlanningError("no sweep fits in the free space; lower the altitude or --dsafe")
     lap("sweep_fitting")
 
-    built: list[GraphContext] = []
-
-    def graph(ready: Callable[[], bool] | None = None) -> None:
-        """The waypoint graph's context (flight space, the clearance rule's obstacles), then,
-        given ``ready``, its one-cluster spaces until ``ready()``."""
-        space = free_space(fs.flight)
-        obstacles = clearance_obstacles(modelled)
-        built.append(graph_context(modelled, space, obstacles, model=fs))
-        if ready is not None:
-            prepare_cluster_spaces(built[0], np.asarray(sweeps, float).reshape(-1, 2), ready)
-
-    meanwhile = None
-    if len(sweeps) >= PARALLEL_CONNECTIONS and not problem.vehicle.is_fixed_wing:
-        # A large survey: the waypoint graph is set up, and its cluster spaces built, while the
-        # visiting sequence is computed in a second process (its time is in "sequence"); the
-        # path-search processes forked later inherit them.
-        meanwhile = graph
-    else:
-        graph()
+    # The waypoint graph's context: the flight space prepared for queries, the clearance
+    # rule's obstacles, the clusters' hulls and tops.
+    space = free_space(fs.flight)
+    obstacles = clearance_obstacles(modelled)
+    ctx = graph_context(modelled, space, obstacles, model=fs)
     lap("waypoint_graph_setup")
-    order = _visiting_sequence(problem, config, bands, sweeps, fs, meanwhile)
+    order = _visiting_sequence(problem, config, bands, sweeps, fs)
     ordered = order.apply(sweeps)
-    ctx = built[0]
-    space = ctx.space
     # A fixed wing flies its gap pattern as ordered: it turns no sweep.
     turnable_in_order = [] if problem.vehicle.is_fixed_wing else [turnable[i] for i in order.index]
     lap("sequence")
@@ -217,10 +192,6 @@ def _best_direction(
         return fit_band_sweeps(region, fs.flight, candidates[k], spacing, reach)
 
     def fit_all(shortlist: Sequence[int]) -> list[Bands]:
-        # Each shortlisted direction is fitted in full, independently: a large region's fits are
-        # shared with a second process, one direction at a time.
-        if region.area >= PARALLEL_FIT_M2:
-            return parallel_map(fit, shortlist, chunk=1)
         return [fit(k) for k in shortlist]
 
     stage = DirectionProblem(region, tuple(candidates), spacing, reach, turn_m)
@@ -234,15 +205,9 @@ def _visiting_sequence(
     bands: list[list[Segment]],
     sweeps: list[Segment],
     fs: FreeSpaceModel,
-    meanwhile: Callable[[Callable[[], bool]], object] | None = None,
 ) -> SweepOrder:
     """Order and direction of the sweeps (§3.5): ``config.sequence`` for a multirotor, the
-    Zamboni gap pattern with g = ⌈2R / spacing⌉ for a fixed wing (§3.6, Fig. 7b).
-
-    With ``meanwhile`` the order is computed in a second process (:func:`.workers.in_background`)
-    while this one runs ``meanwhile(ready)``, work for a later stage that stops once ``ready()``
-    (the order is known). The order is the same either way: the stage itself is a plain
-    function of its input."""
+    Zamboni gap pattern with g = ⌈2R / spacing⌉ for a fixed wing (§3.6, Fig. 7b)."""
     near = max(200.0, 10 * problem.imaging.spacing)
     cost = _obstacle_aware_cost(fs, near) if config.obstacle_aware_order else None
     sizes = tuple(len(band) for band in bands)
@@ -250,12 +215,7 @@ def _visiting_sequence(
     orderer: SweepOrderer = config.sequence
     if problem.vehicle.is_fixed_wing:
         orderer = Zamboni(zamboni_gap(problem.vehicle.turn_radius, problem.imaging.spacing))
-    ordering = partial(orderer.order, stage)
-    if meanwhile is None:
-        return ordering()
-    with in_background(ordering) as job:
-        meanwhile(job.ready)
-        return job.result()
+    return orderer.order(stage)
 
 
 def _obstacle_aware_cost(fs: FreeSpaceModel, near_m: float):
