@@ -38,7 +38,6 @@ from mavplan.planning.waypoint_graph import (
     graph_context,
     option_counts,
     plan_connection,
-    prepare_cluster_spaces,
     waypoint_graph,
 )
 
@@ -67,7 +66,7 @@ def assert_safe(ctx, found):
     if found.option == "top":
         assert ctx.boundary.covers(LineString(xy))
     elif len(set(xy)) > 1:
-        assert ctx.space.tolerant.covers(LineString(xy))
+        assert ctx.tolerant.covers(LineString(xy))
 
 
 # --- clearance rule -------------------------------------------------------------------------
@@ -397,7 +396,7 @@ def test_points_deep_in_a_hull_have_no_side_routes_and_points_on_its_ring_have()
     assert behind and all(len(_side_routes(hull, p, far)) == 2 for p in behind)
 
 
-def test_cluster_spaces_prepared_ahead_give_the_connections_built_on_demand():
+def test_cluster_spaces_kept_between_connections_give_the_connections_of_fresh_contexts():
     u_shape = Polygon(
         [(200, 100), (400, 100), (400, 300), (360, 300), (360, 140), (240, 140), (240, 300),
          (200, 300)]
@@ -405,22 +404,13 @@ def test_cluster_spaces_prepared_ahead_give_the_connections_built_on_demand():
     towers = [LocalObstacle(u_shape, 120.0), LocalObstacle(box(460, 120, 520, 260), 150.0),
               LocalObstacle(box(60, 250, 140, 330), 150.0)]  # fmt: skip
     pairs = [((300, 250, ALT), (300, 20, ALT)), ((430, 190, ALT), (560, 200, ALT)),
-             ((100, 200, ALT), (100, 380, ALT)), ((20, 300, ALT), (180, 290, ALT))]  # fmt: skip
-    on_demand = context(towers, vehicle=Vehicle(h_max=100.0))
-    expected = [plan_connection(on_demand, a, b) for a, b in pairs]
-    assert {c.option for c in expected} >= {"visibility"}
-    ahead = context(towers, vehicle=Vehicle(h_max=100.0))
-    # Sweeps end on the zones' boundaries (here: their corners) and in the U's bay.
-    ends = np.vstack([shapely.get_coordinates([c.exterior for c in ahead.clusters]),
-                      [a[:2] for a, _ in pairs], [b[:2] for _, b in pairs]])  # fmt: skip
-    assert prepare_cluster_spaces(ahead, ends, done=lambda: True) == 0  # stops when told
-    built = prepare_cluster_spaces(ahead, ends, done=lambda: False)
-    # Only the U holds an end deep in its hull: the one cluster searched around.
-    u = next(k for k, c in enumerate(ahead.clusters) if c.contains(Point(300, 120)))
-    assert built == 1 and set(ahead.cluster_spaces) == {u}
-    assert [plan_connection(ahead, a, b) for a, b in pairs] == expected
-    assert set(ahead.cluster_spaces) == {u}  # none had to be built on demand
-    assert set(on_demand.cluster_spaces) == {u}
+             ((100, 200, ALT), (100, 380, ALT)), ((20, 300, ALT), (180, 290, ALT)),
+             ((300, 250, ALT), (300, 20, ALT))]  # fmt: skip
+    fresh = [plan_connection(context(towers, vehicle=Vehicle(h_max=100.0)), a, b)
+             for a, b in pairs]  # fmt: skip
+    assert {c.option for c in fresh} >= {"visibility"}
+    kept = context(towers, vehicle=Vehicle(h_max=100.0))
+    assert [plan_connection(kept, a, b) for a, b in pairs] == fresh
 
 
 def merged(ctx, found):
@@ -440,7 +430,7 @@ def test_a_detour_turns_once_at_each_corner_it_passes():
         assert len(flown) == 2 + corners
         assert (flown[0], flown[-1]) == (found.points[0], found.points[-1])
         assert path_violations(ctx.obstacles, flown) == []
-        assert ctx.space.tolerant.covers(LineString([p[:2] for p in flown]))
+        assert ctx.tolerant.covers(LineString([p[:2] for p in flown]))
         allowance = (len(found.points) - len(flown)) * CORNER_MERGE_FRACTION * D
         assert found.length < LineString(flown).length <= found.length + allowance
 
@@ -625,9 +615,10 @@ def test_windowed_visibility_search_matches_the_unbounded_one():
     for bound in (length, length + 50.0, length - 1.0):
         assert C.connect(space, a, b, window=False, bound=bound) == exact
     reused = C.free_space(region)
+    graph = C.tangent_graph(reused)
     for _ in range(2):
-        assert C.connect(reused, a, b, window=False, reused=True) == exact
-        assert C.connect(reused, a, b, window=False, bound=length, reused=True) == exact
+        assert C.connect(reused, a, b, window=False, graph=graph) == exact
+        assert C.connect(reused, a, b, window=False, bound=length, graph=graph) == exact
     with pytest.raises(PlanningError, match="no collision-free connection"):
         C.connect(C.free_space(box(0, 0, 600, 400).difference(box(290, -1, 310, 401))), a, b)
 
@@ -666,13 +657,13 @@ def test_tangent_filter_keeps_the_shortest_path(seed, n):
             with pytest.raises(PlanningError):
                 C.connect(space, a, b, window=False)
             with pytest.raises(PlanningError):
-                C.connect(space, a, b, window=False, reused=True)
+                C.connect(space, a, b, window=False, graph=C.reusable_graph(space))
             continue
         whole = C.connect(space, a, b, window=False)
         assert LineString(whole).length == pytest.approx(every, abs=1e-6)
         assert LineString(C.connect(space, a, b)).length == pytest.approx(every, abs=1e-6)
         # precomputed graph: the very same path
-        assert C.connect(space, a, b, window=False, reused=True) == whole
+        assert C.connect(space, a, b, window=False, graph=C.reusable_graph(space)) == whole
 
 
 def test_a_path_through_a_building_never_becomes_a_plan():

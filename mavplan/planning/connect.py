@@ -12,7 +12,6 @@ import heapq
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from functools import cached_property
 
 import numpy as np
 import shapely
@@ -36,8 +35,8 @@ _TOLERANCE_M = 1e-6
 # A windowed search ignores nodes whose A* estimate exceeds the window's reach by more than this:
 # a route that long would be rejected anyway (floating-point sums differ by far less).
 _BOUND_SLACK_M = 1e-6
-# A space queried again and again (one cluster's, see connect's ``reused``) gets its whole tangent
-# visibility graph precomputed when it has at most this many corners (pairs tested: n²/2).
+# A space queried again and again (one cluster's) gets its whole tangent visibility graph
+# (:func:`tangent_graph`) precomputed when it has at most this many corners (pairs tested: n²/2).
 GRAPH_MAX_VERTICES = 600
 # A bend of a detour is flown as one corner (see merge_corners) when that adds at most this
 # fraction of D_safe to the route: most of the turns an unlimited merge takes out, for a fraction
@@ -66,46 +65,105 @@ class FreeSpace:
     # of several rings (no filter).
     neighbours: np.ndarray = field(default_factory=lambda: np.empty((0, 2, 2)))
 
-    @cached_property
-    def ring_edges(self) -> tuple[np.ndarray, np.ndarray]:
-        """Each vertex's two ring edges as vectors from it, (n, 2, 2), and their lengths (n, 2):
-        what :func:`_taut` looks at (NaN where a point is a vertex of several rings)."""
-        edges = self.neighbours - self.vertices[:, None, :]
-        return edges, np.hypot(edges[:, :, 0], edges[:, :, 1])
 
-    @cached_property
-    def tangent_graph(self) -> list[list[tuple[int, float]]]:
-        """The tangent visibility graph over :attr:`vertices`: every pair that sees the other and
-        whose line touches the boundary at both ends without cutting into it (see
-        :func:`_taut`). Row v lists (2 + w, |vw|) per neighbour w, ascending: the node numbers
-        of a search, where a and b are nodes 0 and 1. Computed on first use, in one vectorised
-        pass over the n²/2 pairs; lists, because a search walks a handful of neighbours per
-        node, fewer than numpy's per-call overhead pays for."""
-        n = len(self.vertices)
-        i, j = np.triu_indices(n, 1)
-        d = self.vertices[j] - self.vertices[i]
-        dist = np.hypot(d[:, 0], d[:, 1])
-        edges, lengths = self.ring_edges
-        keep = _taut_pairs(d, dist, edges[i], lengths[i], edges[j], lengths[j])
-        i, j, dist = i[keep], j[keep], dist[keep]
-        if len(i):
-            ends = np.stack([self.vertices[i], self.vertices[j]], axis=1)
-            seen = segments_free(self, shapely.linestrings(ends))
-            i, j, dist = i[seen], j[seen], dist[seen]
-        rows = np.concatenate([i, j])
-        cols = np.concatenate([j, i])
-        lens = np.concatenate([dist, dist])
-        order = np.lexsort((cols, rows))
-        pairs = list(zip((cols[order] + 2).tolist(), lens[order].tolist()))
-        starts = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n))]).tolist()
-        return [pairs[starts[v] : starts[v + 1]] for v in range(n)]
+# Row v of a tangent visibility graph: (2 + w, |vw|) per neighbour w, ascending (see
+# :func:`tangent_graph`).
+TangentGraph = list[list[tuple[int, float]]]
 
-    @cached_property
-    def tolerant(self) -> BaseGeometry:
-        """The region grown by the tolerance, for one-off ``covers`` tests of whole routes."""
-        grown = self.region.buffer(_TOLERANCE_M)
-        shapely.prepare(grown)
-        return grown
+
+def ring_edges(space: FreeSpace) -> tuple[np.ndarray, np.ndarray]:
+    """Each vertex's two ring edges as vectors from it, (n, 2, 2), and their lengths (n, 2):
+    what :func:`_taut` looks at (NaN where a point is a vertex of several rings)."""
+    edges = space.neighbours - space.vertices[:, None, :]
+    return edges, np.hypot(edges[:, :, 0], edges[:, :, 1])
+
+
+def tangent_graph(space: FreeSpace) -> TangentGraph:
+    """The tangent visibility graph over the space's vertices, for a space queried again and
+    again (:func:`connect`'s ``graph``).
+
+    Every pair that sees the other and whose line touches the boundary at both ends without
+    cutting into it (see :func:`_taut`). Computed in one vectorised pass over the n²/2 pairs;
+    lists, because a search walks a handful of neighbours per node, fewer than numpy's per-call
+    overhead pays for.
+
+    Parameters
+    ----------
+    space : a prepared free region.
+
+    Returns
+    -------
+    Row v lists (2 + w, |vw|) per neighbour w, ascending: the node numbers of a search, where a
+    and b are nodes 0 and 1.
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> rows = tangent_graph(free_space(box(0, 0, 10, 10).difference(box(4, 4, 6, 6))))
+    >>> len(rows), sorted(len(r) for r in rows)
+    (4, [2, 2, 2, 2])
+    """
+    n = len(space.vertices)
+    i, j = np.triu_indices(n, 1)
+    d = space.vertices[j] - space.vertices[i]
+    dist = np.hypot(d[:, 0], d[:, 1])
+    edges, lengths = ring_edges(space)
+    keep = _taut_pairs(d, dist, edges[i], lengths[i], edges[j], lengths[j])
+    i, j, dist = i[keep], j[keep], dist[keep]
+    if len(i):
+        ends = np.stack([space.vertices[i], space.vertices[j]], axis=1)
+        seen = segments_free(space, shapely.linestrings(ends))
+        i, j, dist = i[seen], j[seen], dist[seen]
+    rows = np.concatenate([i, j])
+    cols = np.concatenate([j, i])
+    lens = np.concatenate([dist, dist])
+    order = np.lexsort((cols, rows))
+    pairs = list(zip((cols[order] + 2).tolist(), lens[order].tolist()))
+    starts = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n))]).tolist()
+    return [pairs[starts[v] : starts[v + 1]] for v in range(n)]
+
+
+def reusable_graph(space: FreeSpace) -> TangentGraph | None:
+    """:func:`tangent_graph` of a space with at most :data:`GRAPH_MAX_VERTICES` corners, else
+    None (searching such a space vertex by vertex is cheaper than building its graph).
+
+    Parameters
+    ----------
+    space : a prepared free region.
+
+    Returns
+    -------
+    The graph, or None.
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> reusable_graph(free_space(box(0, 0, 10, 10))) is not None
+    True
+    """
+    return tangent_graph(space) if len(space.vertices) <= GRAPH_MAX_VERTICES else None
+
+
+def tolerant_region(space: FreeSpace) -> BaseGeometry:
+    """The region grown by the tolerance, prepared, for ``covers`` tests of whole routes.
+
+    Parameters
+    ----------
+    space : a prepared free region.
+
+    Returns
+    -------
+    The grown region.
+
+    Examples
+    --------
+    >>> from shapely.geometry import LineString, box
+    >>> tolerant_region(free_space(box(0, 0, 10, 10))).covers(LineString([(0, 0), (10, 0)]))
+    True
+    """
+    grown = space.region.buffer(_TOLERANCE_M)
+    shapely.prepare(grown)
+    return grown
 
 
 def free_space(region: BaseGeometry) -> FreeSpace:
@@ -239,16 +297,16 @@ def connect(
     b: XY,
     window: bool = True,
     bound: float = math.inf,
-    reused: bool = False,
+    graph: TangentGraph | None = None,
     ends_free: bool = False,
 ) -> list[XY]:
     """Shortest polyline from ``a`` to ``b`` inside the free region, endpoints included.
 
     ``window=False`` searches the whole region at once: the choice for a small region. ``bound``
     (the length of some path known to be free) lets that search skip corners farther than it.
-    ``reused`` (with ``window=False``: a space kept and queried again, such as one cluster's)
-    searches the space's precomputed :attr:`FreeSpace.tangent_graph` when it has at most
-    :data:`GRAPH_MAX_VERTICES` corners: a query then tests visibility from a and b only.
+    ``graph`` (with ``window=False``: the :func:`tangent_graph` of a space kept and queried
+    again, such as one cluster's) is searched instead of the space's corners: a query then
+    tests visibility from a and b only; the same path.
 
     The search runs first in an elliptical window around a and b: every path from a to b no
     longer than L lies in the ellipse with foci a, b and major axis L, so a shortest path found in
@@ -270,11 +328,10 @@ def connect(
                 "D_safe zone or outside the flight area; move home or reduce --dsafe"
             )
     if not window:
-        graph = reused and len(space.vertices) <= GRAPH_MAX_VERTICES
 
         def search(limit: float = math.inf) -> list[XY]:
-            if graph:
-                return _search_graph(space, a, b, bound=limit, a_sees_b=False)
+            if graph is not None:
+                return _search_graph(space, graph, a, b, bound=limit, a_sees_b=False)
             return _search(space, a, b, bound=limit)
 
         if math.isfinite(bound):
@@ -450,13 +507,18 @@ def _search(space: FreeSpace, a: XY, b: XY, bound: float = math.inf) -> list[XY]
 
 
 def _search_graph(
-    space: FreeSpace, a: XY, b: XY, bound: float = math.inf, a_sees_b: bool | None = None
+    space: FreeSpace,
+    graph: TangentGraph,
+    a: XY,
+    b: XY,
+    bound: float = math.inf,
+    a_sees_b: bool | None = None,
 ) -> list[XY]:
-    """:func:`_search` over the space's precomputed :attr:`FreeSpace.tangent_graph`: the
+    """:func:`_search` over the space's precomputed :func:`tangent_graph` ``graph``: the
     same nodes relaxed in the same order, so the same path, with visibility tested from a and b
     only (``a_sees_b``: whether a sees b, if the caller has tested it)."""
     nodes = np.vstack([np.asarray([a, b], float), space.vertices])
-    edges, ring_lengths = space.ring_edges
+    edges, ring_lengths = ring_edges(space)
     n = len(space.vertices)
     # Segments from a to each vertex and from each vertex to b: visible, and taut at the vertex
     # (a and b are not on a ring, so nothing to test at their end).
@@ -469,7 +531,6 @@ def _search_graph(
         rows = np.flatnonzero(ok)
         ok[rows] = _visible_mask(space, nodes[end], space.vertices[rows])
         ends[end] = (ok, dist)
-    rows = space.tangent_graph
     sees_b = ends[1][0].tolist()
     to_b = ends[1][1].tolist()
     from_a = [(int(v) + 2, float(ends[0][1][v])) for v in np.flatnonzero(ends[0][0])]
@@ -484,7 +545,7 @@ def _search_graph(
         if u == 0:
             out = from_a
         else:  # b first, as the all-nodes search takes them in index order
-            out = rows[u - 2]
+            out = graph[u - 2]
             if sees_b[u - 2]:
                 out = [(1, to_b[u - 2]), *out]
         here = best[u]

@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -52,12 +52,14 @@ from ..errors import PlanningError
 from ..model import Leg, Point3, Sweep
 from .clearance import ObstacleSet, altitude_clear, is_clear, segments_clear
 from .connect import (
-    GRAPH_MAX_VERTICES,
     FreeSpace,
+    TangentGraph,
     connect,
     free_space,
     is_free,
+    reusable_graph,
     segments_free,
+    tolerant_region,
 )
 from .flown import flown_profile, slopes
 from .free_space import FreeSpaceModel, extract_free_space
@@ -100,6 +102,8 @@ class GraphContext:
     altitude: float
     d_safe: float
     h_max: float
+    # The flight space grown by the tolerance, prepared: routes are tested against it whole.
+    tolerant: BaseGeometry
     # Straight connections already tested in one batch (:func:`prime_straight`): pair -> clear.
     straight: dict = field(default_factory=dict)
     # Cluster k alone as a hole in the flight boundary's box (:func:`_around_cluster`).
@@ -178,6 +182,7 @@ def graph_context(
         altitude=problem.altitude,
         d_safe=problem.vehicle.d_safe,
         h_max=problem.vehicle.h_max,
+        tolerant=tolerant_region(free_space_2d),
     )
 
 
@@ -413,7 +418,7 @@ def _flat_route_ok(ctx: GraphContext, route: list[XY], points: tuple[Point3, ...
     :func:`_flat_clear`)."""
     if len(route) < 2:
         return False
-    if not bool(shapely.covers(ctx.space.tolerant, LineString(route))):
+    if not bool(shapely.covers(ctx.tolerant, LineString(route))):
         return False
     return _flat_clear(ctx, (points,))
 
@@ -447,12 +452,16 @@ def _around_cluster(ctx: GraphContext, k: int, a: Point3, b: Point3) -> tuple[Po
     path, when it lies in the free space, is the free space's shortest path too: the same length
     as :func:`_visibility_route` finds, from the corners of a few clusters instead of a window
     of the city's. The one-cluster regions are kept, with their tangent visibility graph
-    (:attr:`.connect.FreeSpace.tangent_graph`): on a dense map the same clusters are met by
+    (:func:`.connect.tangent_graph`): on a dense map the same clusters are met by
     connection after connection, and a query then tests visibility from its two ends only.
     """
     around = [k]
     for _ in range(_AROUND_TRIES):
-        space = _cluster_space(ctx, k) if len(around) == 1 else _space_around(ctx, around)
+        if len(around) == 1:
+            space, graph = _cluster_space(ctx, k)
+        else:
+            space = _space_around(ctx, around)
+            graph = reusable_graph(space)
         bound = math.inf
         if len(around) == 1:
             # Walking the cluster's ring from a's nearest point to b's, the shorter way round,
@@ -467,7 +476,7 @@ def _around_cluster(ctx: GraphContext, k: int, a: Point3, b: Point3) -> tuple[Po
         try:
             # No endpoint tests: the region contains the free space, where a and b are (from
             # a point in an obstacle, nothing is visible: no path, as with the tests).
-            route = connect(space, a[:2], b[:2], window=False, bound=bound, reused=True,
+            route = connect(space, a[:2], b[:2], window=False, bound=bound, graph=graph,
                             ends_free=True)  # fmt: skip
         except PlanningError:
             return None
@@ -489,48 +498,14 @@ def _space_around(ctx: GraphContext, clusters: Sequence[int]) -> FreeSpace:
     return free_space(shell.difference(blocked))
 
 
-def _cluster_space(ctx: GraphContext, k: int) -> FreeSpace:
-    """:func:`_space_around` cluster ``k`` alone, kept in the context: met again and again."""
-    space = ctx.cluster_spaces.get(k)
-    if space is None:
-        space = ctx.cluster_spaces[k] = _space_around(ctx, [k])
-    return space
-
-
-def prepare_cluster_spaces(
-    ctx: GraphContext, points: np.ndarray, done: Callable[[], bool]
-) -> int:
-    """Build the one-cluster spaces of :func:`_around_cluster`, with their tangent visibility
-    graphs, before the path search asks for them: the clusters whose hull holds some of
-    ``points`` (sweep ends, (n, 2)) deep inside (:func:`_deep_inside`), most such points first,
-    until ``done()`` (checked before each). Returns how many were built.
-
-    A connection is searched around a cluster when that cluster alone blocks it and it has no
-    side route, i.e. when an end lies deep in the cluster's hull: those clusters are the ones
-    searched around (a looser test, every end within half a metre of a cluster, ranks needed
-    clusters low and builds nearly all of them, competing with the visiting sequence for the
-    cores). For the time the visiting sequence is computed in another process: built here, they
-    are inherited by both path-search processes instead of being built by each as it meets
-    them. The same spaces as built on demand, so the same paths."""
-    if len(ctx.clusters) == 0 or len(points) == 0:
-        return 0
-    missing = [k for k in range(len(ctx.clusters)) if k not in ctx.cores]
-    if missing:  # all at once (each connection's test finds them here)
-        _add_cores(ctx, missing)
-    cores = np.asarray([ctx.cores[k] for k in range(len(ctx.clusters))], dtype=object)
-    _, hit = shapely.STRtree(cores).query(shapely.points(points), predicate="within")
-    counts = np.bincount(hit, minlength=len(ctx.clusters))
-    built = 0
-    for k in np.argsort(-counts, kind="stable").tolist():
-        if counts[k] == 0 or done():
-            break
-        if k in ctx.cluster_spaces:
-            continue
-        space = _cluster_space(ctx, k)
-        if len(space.vertices) <= GRAPH_MAX_VERTICES:
-            space.tangent_graph  # noqa: B018 - computed now, cached on the space
-        built += 1
-    return built
+def _cluster_space(ctx: GraphContext, k: int) -> tuple[FreeSpace, TangentGraph | None]:
+    """:func:`_space_around` cluster ``k`` alone, with its :func:`.connect.reusable_graph`, kept
+    in the context: met again and again."""
+    found = ctx.cluster_spaces.get(k)
+    if found is None:
+        space = _space_around(ctx, [k])
+        found = ctx.cluster_spaces[k] = (space, reusable_graph(space))
+    return found
 
 
 def _top_route(
