@@ -130,7 +130,7 @@ def test_cycle_finder_reports_the_circle_and_accepts_a_tree() -> None:
 
 def test_graph_sees_imports_inside_functions_and_relative_ones() -> None:
     graph = import_graph()
-    assert "mavplan.planning.problem" in graph["mavplan.planning.free_space"]  # from .problem
+    assert "mavplan.planning.problem" in graph["mavplan.planning.free_space.base"]  # from ..problem
     assert "mavplan.formats" in graph["mavplan.preview.layers"]  # imported inside read_layers
 
 

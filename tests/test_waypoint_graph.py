@@ -110,7 +110,7 @@ def test_d_safe_inflation_keeps_d_safe_at_every_corner_angle():
     """The enlarged obstacle's boundary is nowhere closer than D_safe to the footprint, whatever
     the corner's turn: GEOS draws an arc of up to 1.5 quanta as one chord (a 67.5° turn at
     quad_segs = 2 put the boundary at 0.83 D_safe before the factor accounted for it)."""
-    from mavplan.planning.problem import inflate
+    from mavplan.planning.free_space import inflate
 
     for turn in np.arange(1.0, 180.0, 0.5):
         half = math.radians(180.0 - turn) / 2

@@ -14,7 +14,7 @@ where the segment is horizontally within D_safe of a footprint is the union, ove
 edges, of the intervals where the segment crosses each edge's *capsule* (the edge swept by a disk
 of radius D_safe: two disks and a rectangle), plus the stretches deep inside the footprint. That
 is the true Minkowski sum with a circle, not a polygonal buffer, so the check measures the rule and
-not the planner's own conservative inflation (:func:`~mavplan.planning.problem.inflate`). The
+not the planner's own conservative inflation (:func:`~mavplan.planning.free_space.inflate`). The
 altitude condition cuts each segment to the one interval of t where z(t) < height + D_safe.
 
 Everything is vectorised: one :class:`shapely.STRtree` query (``dwithin``) finds candidate

@@ -369,7 +369,7 @@ def merge_corners(
     adds at most ``max_added`` metres; endpoints stay.
 
     Shortest paths wrap an enlarged obstacle's rounded corner (D_safe inflation, chords of at
-    most 45°, see :func:`.problem.inflate`) in several bends, which makes as many turns, and
+    most 45°, see :func:`.free_space.inflate`) in several bends, which makes as many turns, and
     mission items, of one corner. The mitre point lies outside the rounded zone, so the merged
     corner keeps at least D_safe from the obstacle, and a vehicle that cuts the corner (waypoint
     acceptance, trajectory smoothing) cuts back towards the zone's boundary instead of into it.

@@ -1,0 +1,139 @@
+"""The free space of the paper (§3.2) as mavplan computes it: keep-out zones enlarged and clustered.
+
+* obstacles whose top + D_safe is at or below the survey altitude are overflown (their roofs are
+  ground to image); taller ones, no-fly zones and holes of the AOI are *keep-out* footprints;
+* keep-out footprints are enlarged by D_safe (Fig. 4b), plus the vehicle's tracking margin
+  (:attr:`~mavplan.model.Vehicle.clearance`), and *clustered*: enlarged shapes that
+  overlap, or leave a passage narrower than ``min_passage`` between them, become one obstacle;
+* obstacles crossing or touching the AOI boundary (Fig. 3) need no special case: the ground to
+  image is the AOI minus the keep-out footprints, and the vehicle may fly around them outside the
+  AOI within the flight boundary (the geofence).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import shapely
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
+
+from ..problem import Problem, polygons_of
+from .base import FreeSpaceModel
+from .boundary import flight_boundary
+from .inflation import inflate
+
+# Enlarged obstacles closer than this are one cluster: a gap that narrow between two D_safe zones
+# is not a passage worth planning through (GPS error alone is ~1-2 m).
+MIN_PASSAGE_M = 2.0
+
+
+@dataclass(frozen=True)
+class ClusteredFreeSpace:
+    """The free-space stage: keep-out footprints enlarged by D_safe and clustered, passages
+    narrower than ``min_passage`` closed (0: only overlapping zones merge, as in the paper).
+
+    Examples
+    --------
+    >>> ClusteredFreeSpace().min_passage
+    2.0
+    """
+
+    min_passage: float = MIN_PASSAGE_M
+
+    def extract(self, problem: Problem) -> FreeSpaceModel:
+        """:func:`extract_free_space` of ``problem``."""
+        return extract_free_space(problem, self.min_passage)
+
+
+def extract_free_space(problem: Problem, min_passage: float = MIN_PASSAGE_M) -> FreeSpaceModel:
+    """The free-space model of ``problem`` (see the module docstring).
+
+    Parameters
+    ----------
+    problem : the (modelled) planning problem.
+    min_passage : enlarged obstacles closer than this (m) are one cluster.
+
+    Returns
+    -------
+    The model every later stage plans in.
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> from mavplan.camera import Imaging
+    >>> from mavplan.model import Vehicle
+    >>> from mavplan.planning.problem import LocalObstacle
+    >>> tower = LocalObstacle(box(40, 40, 60, 60), 100.0)
+    >>> p = Problem(box(0, 0, 100, 100), (tower,), (0.0, 0.0), Imaging(40, 20, 30, 0, 0), Vehicle())
+    >>> fs = extract_free_space(p)
+    >>> len(fs.clusters), fs.target.area
+    (1, 9600.0)
+    """
+    aoi = Polygon(problem.area.exterior)
+    keep_out = problem.keep_out()
+    if keep_out:
+        raw = shapely.union_all(keep_out)
+        enlarged = inflate(raw, problem.vehicle.clearance)
+        if min_passage > 0:
+            # Morphological closing: fills passages narrower than min_passage, keeps the rest.
+            enlarged = enlarged.buffer(min_passage / 2, quad_segs=2).buffer(
+                -min_passage / 2, quad_segs=2
+            )
+        blocked = shapely.make_valid(enlarged)
+        target = aoi.difference(raw)
+    else:
+        blocked = Polygon()
+        target = aoi
+    boundary = flight_boundary(problem)
+    reach = min(problem.imaging.footprint_across, problem.imaging.footprint_along) / 2
+    if keep_out:
+        flight, pockets = _home_component(boundary.difference(blocked), problem.home)
+        free_target = aoi.difference(blocked)
+        reachable = _within_reach(free_target, flight, pockets, reach)
+    else:
+        flight, free_target, reachable = boundary, aoi, aoi
+    return FreeSpaceModel(
+        aoi=aoi,
+        keep_out=keep_out,
+        clusters=tuple(polygons_of(blocked)),
+        blocked=blocked,
+        boundary=boundary,
+        flight=flight,
+        target=target,
+        reachable=reachable,
+        free_target=free_target,
+    )
+
+
+def _home_component(
+    region: BaseGeometry, home: tuple[float, float]
+) -> tuple[BaseGeometry, list[Polygon]]:
+    """The connected part of ``region`` that holds (or, failing that, is nearest to) home, and
+    the other parts (pockets walled in by obstacles)."""
+    parts = polygons_of(region)
+    if len(parts) <= 1:
+        return region, []
+    here = shapely.Point(home)
+    nearest = min(range(len(parts)), key=lambda i: parts[i].distance(here))
+    return parts[nearest], parts[:nearest] + parts[nearest + 1 :]
+
+
+def _within_reach(
+    free_target: BaseGeometry, flight: BaseGeometry, pockets: list[Polygon], reach: float
+) -> BaseGeometry:
+    """``free_target`` ∩ (``flight`` grown by ``reach``), computed pocket by pocket.
+
+    The AOI lies inside the flight boundary, so the free target is the flight space plus the
+    pockets; only a pocket can hold ground farther than ``reach`` from the flight space, and the
+    flight space within ``reach`` of a pocket lies in the pocket's bounding box grown by
+    ``reach``. Growing just that clip instead of the whole flight space (thousands of ring
+    vertices on a dense map) is the same set, ~0.3 s less on the densest 2 km map."""
+    unreachable = []
+    for pocket in pockets:
+        x0, y0, x1, y1 = pocket.bounds
+        near = shapely.clip_by_rect(flight, x0 - reach, y0 - reach, x1 + reach, y1 + reach)
+        unreachable.append(pocket.difference(near.buffer(reach, quad_segs=4)))
+    if not unreachable:
+        return free_target
+    return free_target.difference(shapely.union_all(unreachable))
