@@ -23,6 +23,9 @@ from its own layer and the ones below:
 from __future__ import annotations
 
 import ast
+import io
+import re
+import tokenize
 from pathlib import Path
 
 import pytest
@@ -234,3 +237,29 @@ def test_known_offenders_still_offend() -> None:
         or len(modules()[m].read_text(encoding="utf-8").splitlines()) <= MAX_MODULE_LINES
     )  # fmt: skip
     assert fixed == [], f"delete from the allowlists in {Path(__file__).name}: {fixed}"
+
+
+# A number with a time unit, or an "a -> b" speed-up: a measurement, which belongs in
+# benchmarks/ output and docs/benchmarks.md, not in the planner's comments or docstrings.
+TIMING = re.compile(r"\d\s*(ms|s|sec|seconds)\b|\d\s*(->|→)\s*\d")
+
+
+def logged_timings(source: str) -> list[str]:
+    """The comments and docstrings of ``source`` that log a timing, as ``line: text``."""
+    found = []
+    for token in tokenize.generate_tokens(io.StringIO(source).readline):
+        is_doc = token.type == tokenize.STRING and token.string.lstrip("rb").startswith('"""')
+        if (token.type == tokenize.COMMENT or is_doc) and TIMING.search(token.string):
+            found.append(f"{token.start[0]}: {token.string.strip()[:80]}")
+    return found
+
+
+def test_the_timing_pattern_catches_a_logged_timing() -> None:
+    assert logged_timings("x = 1  # 1.19 -> 0.82 s on the big map\n")
+    assert logged_timings('def f():\n    """Takes 30 ms."""\n')
+    assert not logged_timings("x = '3 s'  # (2N + 2)² matrix, k nearest\n")
+
+
+@pytest.mark.parametrize("name", sorted(n for n in modules() if n.startswith("mavplan.planning")))
+def test_no_planning_comment_logs_a_timing(name: str) -> None:
+    assert logged_timings(modules()[name].read_text(encoding="utf-8")) == []

@@ -212,7 +212,7 @@ def stretch_test(
     """Whether a straight stretch p → q at survey altitude may be flown: in the flight space, or
     in its outline and clear by the rule itself (the flight space's D_safe zones are a little
     larger than the rule's, for the chords of their rounded corners: see
-    :func:`.problem.inflate`). The rule's obstacles are prepared on the first stretch that
+    :func:`.free_space.inflate`). The rule's obstacles are prepared on the first stretch that
     needs them."""
     rule: list[ObstacleSet] = []
     z = problem.altitude

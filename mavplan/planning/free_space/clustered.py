@@ -128,7 +128,7 @@ def _within_reach(
     pockets; only a pocket can hold ground farther than ``reach`` from the flight space, and the
     flight space within ``reach`` of a pocket lies in the pocket's bounding box grown by
     ``reach``. Growing just that clip instead of the whole flight space (thousands of ring
-    vertices on a dense map) is the same set, ~0.3 s less on the densest 2 km map."""
+    vertices on a dense map) gives the same set for much less work."""
     unreachable = []
     for pocket in pockets:
         x0, y0, x1, y1 = pocket.bounds
