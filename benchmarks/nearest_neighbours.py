@@ -16,7 +16,6 @@ takes to import ``scipy.spatial``::
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import subprocess
 import sys
@@ -28,7 +27,6 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 sys.path.insert(0, str(ROOT))
-os.environ["MAVPLAN_WORKERS"] = "1"  # the recording below must run in this process
 
 from maps import DENSITIES, TABLE1_SIZES, table1_map  # noqa: E402
 from paper_tables import helsinki_problem, synthetic_problem  # noqa: E402

@@ -69,7 +69,6 @@ from mavplan.planning.clearance import (  # noqa: E402
 )
 from mavplan.planning.free_space import extract_free_space  # noqa: E402
 from mavplan.planning.problem import Problem  # noqa: E402
-from mavplan.planning.workers import WORKERS_ENV, worker_count  # noqa: E402
 
 PLANNERS = ("mavplan", "bcd", "grid", "paper")
 BASELINES = ("bcd", "grid", "paper")
@@ -395,12 +394,10 @@ def side_by_side(case: MapCase, planners, path: Path) -> None:
 # Machine and docs
 
 
-def fresh_process_times(seeds: int, rounds: int = 2) -> dict[str, list[float]]:
+def fresh_process_times(seeds: int, rounds: int = 2) -> list[float]:
     """mavplan's time on the 2000 x 2000 m high-density maps as a user gets it: a new process
     (``mavplan plan`` plans one survey per process, where this run's own process has grown with
-    every plan before), alternating two planning processes (the default where the machine
-    allows, see mavplan.planning.workers) and one (MAVPLAN_WORKERS=1; the same plans). Returns
-    the sorted per-map medians over ``rounds`` for each setting."""
+    every plan before). Returns the sorted per-map medians over ``rounds``."""
     out = subprocess.run(
         [sys.executable, __file__, "--time-largest", str(seeds), str(rounds)],
         capture_output=True, text=True, check=True,
@@ -411,15 +408,13 @@ def fresh_process_times(seeds: int, rounds: int = 2) -> dict[str, list[float]]:
 def _time_largest(seeds: int, rounds: int) -> None:
     w, h, hmax = TABLE1_SIZES[-1]
     problems = [synthetic_problem(*table1_map(w, h, hmax, "high", s), s) for s in range(seeds)]
-    times: dict[str, list[list[float]]] = {"2": [[] for _ in problems], "1": [[] for _ in problems]}
-    for r in range(rounds):
+    times: list[list[float]] = [[] for _ in problems]
+    for _ in range(rounds):
         for k, problem in enumerate(problems):
-            for setting in ("2", "1") if (r + k) % 2 == 0 else ("1", "2"):
-                os.environ[WORKERS_ENV] = setting
-                t = time.perf_counter()
-                get_planner("mavplan").plan(problem)
-                times[setting][k].append(time.perf_counter() - t)
-    print(json.dumps({s: sorted(statistics.median(v) for v in per) for s, per in times.items()}))
+            t = time.perf_counter()
+            get_planner("mavplan").plan(problem)
+            times[k].append(time.perf_counter() - t)
+    print(json.dumps(sorted(statistics.median(v) for v in times)))
 
 
 def machine() -> dict:
@@ -441,7 +436,6 @@ def machine() -> dict:
         "python": platform.python_version(),
         "shapely": shapely.__version__,
         "numpy": np.__version__,
-        "workers": worker_count(),
     }
 
 
@@ -578,12 +572,9 @@ def main() -> None:
             if p != "mavplan" and big[0].cells[p].runs:
                 ts = [r["time"] for r in big[0].cells[p].runs]
                 summary.append(f"  {p}: median {statistics.median(ts):.2f} s")
-        fresh = fresh_process_times(len(big[0].problems))
-        for setting, label in (("2", "two planning processes (default)"),
-                               ("1", "one (MAVPLAN_WORKERS=1)")):  # fmt: skip
-            ts = fresh[setting]
-            summary.append(f"  mavplan in a new process, {label}: median "
-                           f"{statistics.median(ts):.2f} s ({', '.join(f'{t:.2f}' for t in ts)})")
+        ts = fresh_process_times(len(big[0].problems))
+        summary.append(f"  mavplan in a new process: median "
+                       f"{statistics.median(ts):.2f} s ({', '.join(f'{t:.2f}' for t in ts)})")
 
     for title, table in sections:
         print(f"\n## {title}")
@@ -632,8 +623,7 @@ def main() -> None:
         f"* command: `{nice}{command.strip()}`",
         f"* date: {started:%Y-%m-%d %H:%M} UTC, wall time {wall / 60:.1f} min",
         f"* machine: {m['nproc']} cores ({m['cpu']}), Python {m['python']}, shapely "
-        f"{m['shapely']}, numpy {m['numpy']}; planning processes: {m['workers']} "
-        "(`MAVPLAN_WORKERS`)",
+        f"{m['shapely']}, numpy {m['numpy']}",
         f"* load (`uptime`) before: `{load_before}`; after: `{load_after}`",
         f"* host speed before: {speed_before}; after: {speed_after}",
         f"* seeds: {args.seeds} per synthetic map (paper variant: {min(paper_seeds, args.seeds)}); "

@@ -245,8 +245,7 @@ def main() -> None:
         f"* command: `{nice}python benchmarks/scaling.py {shlex.join(sys.argv[1:])}`",
         f"* date: {started:%Y-%m-%d %H:%M} UTC, wall time {wall / 60:.1f} min",
         f"* machine: {m['nproc']} cores ({m['cpu']}), Python {m['python']}, shapely "
-        f"{m['shapely']}, numpy {m['numpy']}; planning processes: {m['workers']} "
-        "(`MAVPLAN_WORKERS`)",
+        f"{m['shapely']}, numpy {m['numpy']}",
         f"* load (`uptime`) before: `{load_before}`; after: `{load_after}`",
         f"* seeds per size: {args.seeds}; run limit {args.limit:.0f} s",
         "",

@@ -25,7 +25,6 @@ from .camera import (
 )
 from .errors import InputError, MavplanError
 from .model import Vehicle
-from .planning.workers import worker_count
 
 OUTPUT_SUFFIXES = (".plan", ".waypoints", ".geojson", ".kml")
 DEFAULT_SPEED = {"multirotor": 5.0, "fixedwing": 15.0}
@@ -925,7 +924,6 @@ def main(argv: list[str] | None = None) -> int:
         "cameras": cmd_cameras,
     }
     try:
-        worker_count()  # a bad MAVPLAN_WORKERS is reported before any work, not mid-plan
         return handlers[args.command](args)
     except MavplanError as exc:
         print(f"mavplan: error: {exc}", file=sys.stderr)

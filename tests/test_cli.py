@@ -419,12 +419,3 @@ def test_plan_prints_the_figures_info_reads_from_the_file(tmp_path: Path, capsys
     assert (int(items), int(sweeps), int(photos)) == (info["items"], info["sweeps"], info["photos"])
     assert float(km) == pytest.approx(info["path_length_m"] / 1000, abs=0.005)
     assert float(minutes) == pytest.approx(info["flight_time_s"] / 60, abs=0.05)
-
-
-def test_a_bad_worker_setting_is_a_one_line_error_before_any_work(tmp_path, capsys, monkeypatch):
-    monkeypatch.setenv("MAVPLAN_WORKERS", "two")
-    out = tmp_path / "x.plan"
-    assert run([*HELSINKI, "-o", str(out)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err == "mavplan: error: MAVPLAN_WORKERS='two' is not a whole number; set it to 1 or 2"
-    assert not out.exists()

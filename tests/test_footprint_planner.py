@@ -402,3 +402,25 @@ def test_ring_segments_are_every_rings_edges_in_ring_order():
             expected += [(*c[k], *c[k + 1]) for k in range(len(c) - 1)]
     assert [tuple(r) for r in sf.ring_segments(region).tolist()] == expected
     assert sf.ring_segments(Polygon()).shape == (0, 4)
+
+
+@pytest.mark.parametrize("planner", ["mavplan", "bcd"])
+def test_a_city_plans_the_same_twice_in_float_coordinates(planner):
+    """A plan is a function of its problem (seeded), and its points are floats even where the
+    altitude was given as an int."""
+    from mavplan.planners import get_planner
+
+    rng = np.random.default_rng(8)
+    towers = []
+    for _ in range(60):
+        x, y = rng.uniform(0, 700, 2)
+        w, h = rng.uniform(10, 45, 2)
+        towers.append(LocalObstacle(box(x, y, x + w, y + h), float(rng.choice([30.0, 150.0]))))
+    problem = Problem(box(0, 0, 700, 550), tuple(towers), (-40.0, -40.0),
+                      footprint_imaging(40, 30, 60, 20, 70), Vehicle(), 0)  # fmt: skip
+    first, second = (get_planner(planner).plan(problem) for _ in range(2))
+    assert [(leg.kind, leg.points) for leg in first.legs] == [
+        (leg.kind, leg.points) for leg in second.legs
+    ]
+    assert any(leg.kind == "connection" and len(leg.points) > 2 for leg in first.legs)
+    assert {type(c) for leg in first.legs for p in leg.points for c in p} == {float}

@@ -64,11 +64,7 @@ from .sequence import (
     zamboni_gap,
 )
 from .sweep_fitting import complete_coverage, fit_band_sweeps
-from .waypoint_graph import (
-    connection,
-    graph_context,
-    prime_straight,
-)
+from .waypoint_graph import WaypointGraph, graph_context
 
 XY = tuple[float, float]
 Segment = tuple[XY, XY]
@@ -157,13 +153,7 @@ def plan_footprint_sweeps(
     turnable_in_order = [] if problem.vehicle.is_fixed_wing else [turnable[i] for i in order.index]
     lap("sequence")
 
-    z = problem.altitude
-
-    def prime(pairs: list[tuple[XY, XY]]) -> None:
-        prime_straight(ctx, [((*a, z), (*b, z)) for a, b in pairs])
-
-    legs = build_path(problem, ordered, space, lambda a, b: connection(ctx, a, b),
-                      turnable_in_order, prime)  # fmt: skip
+    legs = build_path(problem, ordered, space, WaypointGraph(ctx), turnable_in_order)
     lap("path_search")
 
     main_direction = fitted[0][0] if fitted else 0.0

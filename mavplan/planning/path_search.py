@@ -11,7 +11,9 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Collection, Sequence
+from dataclasses import dataclass
 from itertools import pairwise
+from typing import Protocol
 
 import numpy as np
 import shapely
@@ -25,13 +27,8 @@ from .flown import flown_profile, slopes
 from .free_space import MULTIROTOR_END_MARGIN_M, FreeSpaceModel, fixed_wing_run
 from .problem import Problem
 from .spacing import lengthened_sweep, spaced, spaced_route, spacing_radius
-from .workers import CHUNK, parallel_map
 
 XY = tuple[float, float]
-
-# Paths with at least this many connections plan them in two processes (see planned_ahead).
-PARALLEL_CONNECTIONS = 200
-
 
 def stage_clock() -> tuple[dict[str, float], Callable[[str], None]]:
     """Per-stage wall-clock times for :attr:`Plan.timings`: ``timings, lap = stage_clock()``, then
@@ -63,42 +60,70 @@ def edge_reach(problem: Problem) -> float:
 Connector = Callable[[Point3, Point3], Sequence[Point3]]
 
 
-def planar_connector(space: FreeSpace, z: float) -> Connector:
-    """Connections at survey altitude around every keep-out zone (no climbing)."""
+class Connections(Protocol):
+    """How the path joins two points: prepared once for the (from, to) pairs the path is about to
+    connect (a variant may test their straight lines in one pass first), then asked pair by
+    pair, also for pairs it was not prepared for."""
 
-    def connector(a: Point3, b: Point3) -> Sequence[Point3]:
-        return _lift(connect(space, a[:2], b[:2]), z)
+    def prepare(self, pairs: Sequence[tuple[XY, XY]]) -> Connector:
+        """The connector for one path, given the pairs it will ask for."""
+        ...
 
-    return connector
+
+@dataclass(frozen=True)
+class PlanarConnections:
+    """Connections at survey altitude around every keep-out zone (no climbing): the visibility
+    shortest path of :func:`.connect.connect`. The baselines' connections.
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> from mavplan.planning.connect import free_space
+    >>> space = free_space(box(0, 0, 100, 100).difference(box(40, -1, 60, 80)))
+    >>> route = PlanarConnections(space, 30.0).prepare([])((20, 50, 30), (80, 50, 30))
+    >>> len(route) > 2
+    True
+    """
+
+    space: FreeSpace
+    z: float
+
+    def prepare(self, pairs: Sequence[tuple[XY, XY]]) -> Connector:
+        """A connector over :attr:`space` (nothing to prepare)."""
+        space, z = self.space, self.z
+
+        def connector(a: Point3, b: Point3) -> Sequence[Point3]:
+            return _lift(connect(space, a[:2], b[:2]), z)
+
+        return connector
 
 
 def build_path(
     problem: Problem,
     sweeps: list[tuple[XY, XY]],
     space: FreeSpace,
-    connector: Connector | None = None,
+    connections: Connections | None = None,
     turnable: Sequence[bool] = (),
-    prime: Callable[[list[tuple[XY, XY]]], None] | None = None,
 ) -> tuple[Leg, ...]:
     """Legs from home through ``sweeps`` (each flown first point → second point) back home.
 
-    ``connector`` joins two points at survey altitude by a collision-free polyline (default:
-    :func:`planar_connector`; the paper's waypoint graph may climb over obstacles). Connection
-    bends are then merged into corners (:func:`merged_corners`; multirotor only).
+    ``connections`` join two points at survey altitude by a collision-free polyline (default:
+    :class:`PlanarConnections`; the paper's waypoint graph,
+    :class:`.waypoint_graph.WaypointGraph`, may climb over obstacles); they are prepared once
+    with the (from, to) pairs of the path (multirotor: a fixed wing's lead-in points are only
+    known on the way). Connection bends are then merged into corners (:func:`merged_corners`;
+    multirotor only).
     A ``turnable`` sweep (a spot sweep that images its ground from any heading,
     :func:`.sweep_fitting.complete_coverage`; multirotor) is turned about its middle to point
     away from the approach's last corner (or the previous sweep's end, when the approach is
     straight), so that the approach runs straight on into it: one turn less.
-    ``prime`` (multirotor) is given the (from, to) pairs about to be connected, in blocks, before
-    ``connector`` is asked for them (the waypoint graph tests their straight lines in one
-    vectorised pass, :func:`.waypoint_graph.prime_straight`).
     Waypoints are kept the vehicle's waypoint spacing apart (:mod:`.spacing`,
     :attr:`~mavplan.model.Vehicle.waypoint_spacing`): sweeps shorter than it are lengthened
     first (a fixed wing's lead-in or overshoot shorter than it left out), connection points
     dropped or moved last.
     """
-    z = float(problem.altitude)  # routes planned ahead are kept as they come: floats already
-    connector = connector or planar_connector(space, z)
+    z = float(problem.altitude)
+    connections = connections or PlanarConnections(space, z)
     fixed_wing = problem.vehicle.is_fixed_wing
     run = fixed_wing_run(problem) if fixed_wing else 0.0
     legs: list[Leg] = []
@@ -112,49 +137,34 @@ def build_path(
         sweeps = [s if turns[k] else lengthened_sweep(*s, radius, lambda p, q: is_free(space, p, q),
                                                       shrink=not fixed_wing)
                   for k, s in enumerate(sweeps)]  # fmt: skip
-    known, known_turns = (
-        ({}, {})
-        if fixed_wing
-        else planned_ahead(problem.home, sweeps, turns, space, connector, z, prime,
-                           finish=lambda routes: merged_routes(problem, routes, space),
-                           radius=radius)
-    )  # fmt: skip
-    finished: set[int] = set()  # legs whose corners planned_ahead merged already
+    stops = [problem.home, *(p for sweep in sweeps for p in sweep), problem.home]
+    pairs = [((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
+             for a, b in zip(stops[::2], stops[1::2])]  # fmt: skip
+    connector = connections.prepare([] if fixed_wing else pairs)
 
-    def go_to(target: XY) -> tuple[tuple[Point3, ...], bool]:
-        """The route from here to ``target``, and whether it was planned ahead (merged)."""
+    def go_to(target: XY) -> tuple[Point3, ...]:
+        """The route from here to ``target``."""
         nonlocal here
-        route = known.pop((here, target), None)
-        ahead = route is not None
-        if not ahead:
-            route = tuple(connector((here[0], here[1], z), (target[0], target[1], z)))
+        route = tuple(connector((here[0], here[1], z), (target[0], target[1], z)))
         here = target
-        return route, ahead
+        return route
 
-    def add_connection(route: tuple[Point3, ...], ahead: bool) -> None:
+    def add_connection(route: tuple[Point3, ...]) -> None:
         if len(route) >= 2 and route[0] != route[-1]:
-            if ahead:  # planned ahead: merged, and tuples of floats already
-                finished.add(len(legs))
-            else:
-                route = tuple((float(x), float(y), float(h)) for x, y, h in route)
-            legs.append(Leg(route, "connection"))
+            legs.append(Leg(tuple((float(x), float(y), float(h)) for x, y, h in route),
+                            "connection"))  # fmt: skip
 
     for k, (a, b) in enumerate(sweeps):
         if fixed_wing:
             lead = _stub(a, _straight_run(space, a, _unit(b, a), run), radius)
-            add_connection(*go_to(lead))
+            add_connection(go_to(lead))
             if lead != a:
                 legs.append(Leg(_lift([lead, a], z), "lead_in"))
         elif turns[k]:
-            turned = known_turns.pop((here, a), None)
-            if turned is not None:
-                route, a, b = turned
-                add_connection(route, True)
-            else:
-                route, a, b = _turned(space, go_to(a)[0], a, b, z, radius)
-                add_connection(route, False)
+            route, a, b = _turned(space, go_to(a), a, b, z, radius)
+            add_connection(route)
         else:
-            add_connection(*go_to(a))
+            add_connection(go_to(a))
         legs.append(Leg(_lift([a, b], z), "sweep"))
         here = b
         if fixed_wing:
@@ -162,10 +172,10 @@ def build_path(
             if over != b:
                 legs.append(Leg(_lift([b, over], z), "overshoot"))
             here = over
-    add_connection(*go_to(problem.home))
+    add_connection(go_to(problem.home))
     if fixed_wing:
         return _fixed_wing_spaced(problem, tuple(legs), space, radius)
-    merged = merged_corners(problem, tuple(legs), space, skip=finished)
+    merged = merged_corners(problem, tuple(legs), space)
     return spaced_legs(problem, merged, stretch_test(problem, space))
 
 
@@ -277,82 +287,6 @@ def _straight_on(corner: XY, a: XY, b: XY) -> bool:
     cross = (a[0] - corner[0]) * (b[1] - a[1]) - (a[1] - corner[1]) * (b[0] - a[0])
     dot = (a[0] - corner[0]) * (b[0] - a[0]) + (a[1] - corner[1]) * (b[1] - a[1])
     return dot > 0 and abs(cross) <= 1e-6 * dot
-
-
-def planned_ahead(
-    home: XY,
-    sweeps: Sequence[tuple[XY, XY]],
-    turns: Sequence[bool],
-    space: FreeSpace,
-    connector: Connector,
-    z: float,
-    prime: Callable[[list[tuple[XY, XY]]], None] | None = None,
-    finish: Callable[[list[tuple[Point3, ...]]], list[tuple[Point3, ...]]] | None = None,
-    radius: float = 0.0,
-) -> tuple[dict[tuple[XY, XY], tuple[Point3, ...]], dict[tuple[XY, XY], tuple]]:
-    """The connections home → first sweep → … → last sweep → home (multirotor), planned before
-    the path is assembled, in two processes when there are :data:`PARALLEL_CONNECTIONS` or more
-    (:func:`.workers.parallel_map`: the same routes as one process plans): (here, there) →
-    route. A connection into a turnable sweep is kept with its turn settled instead (here,
-    start) → :func:`_turned`'s result, and the connection on from the turned sweep's new end is
-    planned with it (turned too when it leads into a turnable sweep: every route planned here
-    into one has its turn settled from the route as planned, before ``finish``). A connection that
-    fails here is left out: the path's own call raises. ``prime`` (see :func:`build_path`) gets
-    all pairs at once when there are fewer, else each block of :data:`.workers.CHUNK` in the
-    process that plans it. ``finish`` is given each block's routes (turned ones as turned) once
-    they are planned and returns them as the path flies them (:func:`merged_routes`: corners
-    merged in both processes, instead of in one batch after all of them)."""
-    stops = [home, *(p for sweep in sweeps for p in sweep), home]
-    pairs = [((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
-             for a, b in zip(stops[::2], stops[1::2])]  # fmt: skip
-    if len(pairs) < PARALLEL_CONNECTIONS:
-        if prime is not None:
-            prime(pairs)
-        return {}, {}
-
-    def route(here: XY, there: XY) -> tuple[Point3, ...] | None:
-        try:
-            return tuple(connector((here[0], here[1], z), (there[0], there[1], z)))
-        except PlanningError:
-            return None
-
-    def settled(k: int, here: XY, there: XY, found: tuple[Point3, ...]):
-        """The route into sweep k as the path takes it: turned when the sweep is turnable."""
-        if k < len(sweeps) and turns[k]:
-            return True, (here, there), _turned(space, found, there, sweeps[k][1], z, radius)
-        return False, (here, there), found
-
-    def plan(k: int) -> list[tuple[bool, tuple[XY, XY], tuple]]:
-        here, there = pairs[k]
-        found = route(here, there)
-        if found is None:
-            return []
-        out = [settled(k, here, there, found)]
-        is_turn, _, value = out[0]
-        if is_turn and value[2] != pairs[k + 1][0]:  # the next one leaves from the new end
-            end, following = value[2], pairs[k + 1][1]
-            after = route(end, following)
-            if after is not None:
-                out.append(settled(k + 1, end, following, after))
-        return out
-
-    def plan_block(block: range) -> list[tuple[bool, tuple[XY, XY], tuple]]:
-        if prime is not None:
-            prime(pairs[block.start : block.stop])
-        items = [item for k in block for item in plan(k)]
-        if finish is None:
-            return items
-        done = finish([value[0] if is_turn else value for is_turn, _, value in items])
-        return [(is_turn, key, (route, *value[1:]) if is_turn else route)
-                for (is_turn, key, value), route in zip(items, done)]  # fmt: skip
-
-    blocks = [range(b, min(b + CHUNK, len(pairs))) for b in range(0, len(pairs), CHUNK)]
-    routes: dict[tuple[XY, XY], tuple[Point3, ...]] = {}
-    turned: dict[tuple[XY, XY], tuple] = {}
-    for part in parallel_map(plan_block, blocks, chunk=1):
-        for is_turn, key, value in part:
-            (turned if is_turn else routes)[key] = value
-    return routes, turned
 
 
 def merged_corners(

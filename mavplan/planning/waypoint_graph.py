@@ -38,8 +38,9 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Literal
 
 import numpy as np
@@ -104,15 +105,40 @@ class GraphContext:
     h_max: float
     # The flight space grown by the tolerance, prepared: routes are tested against it whole.
     tolerant: BaseGeometry
-    # Straight connections already tested in one batch (:func:`prime_straight`): pair -> clear.
-    straight: dict = field(default_factory=dict)
-    # Cluster k alone as a hole in the flight boundary's box (:func:`_around_cluster`).
-    cluster_spaces: dict = field(default_factory=dict)
-    # The clusters a blocked straight connection runs through, found in the same batch:
-    # pair -> cluster indices (:func:`_met_clusters`).
-    met: dict = field(default_factory=dict)
-    # Hull k shrunk by _DEEP_M, prepared, built when first needed (:func:`_deep_inside`).
-    cores: dict = field(default_factory=dict)
+    # Hull k shrunk by _DEEP_M, prepared (:func:`_deep_inside`).
+    cores: np.ndarray
+
+
+Pair = tuple[Point3, Point3]
+
+
+@dataclass(frozen=True, eq=False)
+class StraightTests:
+    """The straight connections of many (a, b) pairs tested in one vectorised pass before they
+    are planned (:func:`prepare_straight`): most connections of a survey join neighbouring sweeps
+    and are straight, so :func:`plan_connection` then only works on the blocked ones.
+
+    ``clear[(a, b)]`` says whether the straight line is flown; ``met[(a, b)]``, for a blocked
+    one, which clusters it runs through. A pair not listed is tested when it is planned.
+    """
+
+    clear: Mapping[Pair, bool] = field(default_factory=lambda: MappingProxyType({}))
+    met: Mapping[Pair, np.ndarray] = field(default_factory=lambda: MappingProxyType({}))
+
+
+@dataclass(eq=False)
+class SearchCache:
+    """What the visibility search builds when it first needs it, kept for the other connections
+    of the same plan: each one-cluster free space with its tangent visibility graph
+    (:func:`_around_cluster`; on a dense map the same clusters are met connection after
+    connection).
+
+    Which clusters a plan needs is decided by the search itself, so this part cannot be prepared
+    up front: it is an explicit cache the caller creates for one plan and passes in, not state
+    of the frozen :class:`GraphContext`. A fresh cache gives the same connections.
+    """
+
+    cluster_spaces: dict[int, tuple[FreeSpace, TangentGraph | None]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -167,6 +193,8 @@ def graph_context(
         np.maximum.at(tops, cluster, member_height[member])
     tops[np.isneginf(tops)] = math.inf  # a cluster whose members were not found: never overfly
     hulls = shapely.convex_hull(clusters) if len(clusters) else np.empty(0, dtype=object)
+    cores = shapely.buffer(hulls, -_DEEP_M, join_style="mitre")
+    shapely.prepare(cores)
     shapely.prepare(clusters)
     boundary = model.boundary.buffer(_ON_RING_M)
     shapely.prepare(boundary)
@@ -183,39 +211,89 @@ def graph_context(
         d_safe=problem.vehicle.d_safe,
         h_max=problem.vehicle.h_max,
         tolerant=tolerant_region(free_space_2d),
+        cores=cores,
     )
 
 
-def connection(ctx: GraphContext, a: Point3, b: Point3) -> tuple[Point3, ...]:
+def connection(
+    ctx: GraphContext,
+    a: Point3,
+    b: Point3,
+    straight: StraightTests | None = None,
+    cache: SearchCache | None = None,
+) -> tuple[Point3, ...]:
     """The 3D polyline from sweep end ``a`` to sweep start ``b`` (both at survey altitude). See
     :func:`plan_connection`."""
-    return plan_connection(ctx, a, b, exhaustive=False).points
+    return plan_connection(ctx, a, b, exhaustive=False, straight=straight, cache=cache).points
 
 
-def prime_straight(ctx: GraphContext, pairs: Sequence[tuple[Point3, Point3]]) -> None:
-    """Test the straight connections of many (a, b) pairs in one vectorised pass, so that
-    :func:`plan_connection` only does per-pair work where the straight line is blocked: most
-    connections of a survey join neighbouring sweeps and are straight."""
+def prepare_straight(ctx: GraphContext, pairs: Sequence[Pair]) -> StraightTests:
+    """The straight connections of ``pairs`` tested in one vectorised pass.
+
+    Parameters
+    ----------
+    ctx : the plan's waypoint-graph context.
+    pairs : (a, b) connections about to be planned, at survey altitude.
+
+    Returns
+    -------
+    The tests, for :func:`plan_connection`'s ``straight``.
+
+    Examples
+    --------
+    >>> tests = prepare_straight(ctx, [((0, 0, 60), (10, 0, 60))])  # doctest: +SKIP
+    >>> dict(tests.clear)  # doctest: +SKIP
+    {((0.0, 0.0, 60.0), (10.0, 0.0, 60.0)): True}
+    """
     pairs = [(_p3(a), _p3(b)) for a, b in pairs]
-    pairs = [(a, b) for a, b in pairs if a[:2] != b[:2] and (a, b) not in ctx.straight]
+    pairs = [(a, b) for a, b in pairs if a[:2] != b[:2]]
     if not pairs:
-        return
+        return StraightTests()
     ends = np.asarray(pairs, float)  # (n, 2, 3)
     lines = shapely.linestrings(ends[:, :, :2])
     ok = segments_free(ctx.space, lines)
     rows = np.flatnonzero(ok)
     ok[rows] = segments_clear(ctx.obstacles, ends[rows, 0], ends[rows, 1])
-    ctx.straight.update(zip(pairs, ok.tolist()))
+    clear = dict(zip(pairs, ok.tolist()))
+    met: dict[Pair, np.ndarray] = {}
     blocked = np.flatnonzero(~ok)
     if len(blocked):
-        for k, met in zip(blocked.tolist(), _met_clusters_many(ctx, lines[blocked])):
-            ctx.met[pairs[k]] = met
+        for k, hit in zip(blocked.tolist(), _met_clusters_many(ctx, lines[blocked])):
+            met[pairs[k]] = hit
+    return StraightTests(MappingProxyType(clear), MappingProxyType(met))
+
+
+@dataclass(frozen=True)
+class WaypointGraph:
+    """The paper's connections (Algorithm 1, Eq. 7–8) as the path stage asks for them: prepared
+    for the pairs about to be connected (:func:`prepare_straight`), with one
+    :class:`SearchCache` for the plan.
+
+    Examples
+    --------
+    >>> connector = WaypointGraph(ctx).prepare(pairs)  # doctest: +SKIP
+    >>> route = connector(a, b)  # doctest: +SKIP
+    """
+
+    context: GraphContext
+
+    def prepare(self, pairs: Sequence[tuple[XY, XY]]) -> Callable[[Point3, Point3], tuple]:
+        """A connector for the plan's connections, its straight lines ``pairs`` tested first."""
+        z = self.context.altitude
+        tests = prepare_straight(self.context, [((*a, z), (*b, z)) for a, b in pairs])
+        cache = SearchCache()
+
+        def connector(a: Point3, b: Point3) -> tuple[Point3, ...]:
+            return connection(self.context, a, b, tests, cache)
+
+        return connector
 
 
 def waypoint_graph(ctx: GraphContext, sweeps: Sequence[Sweep]) -> tuple[Connection, ...]:
     """Algorithm 1 over sweeps already in visiting order: the connection from each sweep's end to
     the next one's start."""
-    return tuple(plan_connection(ctx, s.b, t.a) for s, t in zip(sweeps, sweeps[1:]))
+    cache = SearchCache()
+    return tuple(plan_connection(ctx, s.b, t.a, cache=cache) for s, t in zip(sweeps, sweeps[1:]))
 
 
 def option_counts(connections: Iterable[Connection]) -> dict[Option, int]:
@@ -225,7 +303,12 @@ def option_counts(connections: Iterable[Connection]) -> dict[Option, int]:
 
 
 def plan_connection(
-    ctx: GraphContext, a: Point3, b: Point3, exhaustive: bool = True
+    ctx: GraphContext,
+    a: Point3,
+    b: Point3,
+    exhaustive: bool = True,
+    straight: StraightTests | None = None,
+    cache: SearchCache | None = None,
 ) -> Connection:
     """Algorithm 1, lines 4–8: straight when clear, else the cheapest valid option (Eq. 7).
 
@@ -241,13 +324,15 @@ def plan_connection(
     a2, b2 = a[:2], b[:2]
     if a2 == b2:
         return _result((a, b), "straight", ())
-    known = ctx.straight.get((a, b))
+    straight = straight or StraightTests()
+    cache = cache if cache is not None else SearchCache()
+    known = straight.clear.get((a, b))
     if known is None:
         known = is_free(ctx.space, a2, b2) and _flat_clear(ctx, ((a, b),))
     if known:
         return _result((a, b), "straight", ())
 
-    met = ctx.met.get((a, b))
+    met = straight.met.get((a, b))
     if met is None:
         met = _met_clusters(ctx, a2, b2)
     found: list[tuple[Option, tuple[Point3, ...]]] = []
@@ -271,7 +356,7 @@ def plan_connection(
             if top is not None and (exhaustive or _length(top) < shortest):
                 found.append(("top", top))
     if not any(option in ("left", "right") for option, _ in found):
-        visibility = _around_cluster(ctx, int(met[0]), a, b) if len(met) == 1 else None
+        visibility = _around_cluster(ctx, int(met[0]), a, b, cache) if len(met) == 1 else None
         if visibility is None:
             visibility = _visibility_route(ctx, a, b)
         if visibility is not None:
@@ -328,19 +413,9 @@ def _deep_inside(ctx: GraphContext, k: int, a2: XY, b2: XY) -> bool:
     """Whether a or b lies in cluster ``k``'s hull farther than :data:`_DEEP_M` from its ring:
     then :func:`_side_routes` has none (its routes start and end on the ring), known without
     building the hull of the hull and a, b. Half of a dense city's blocked connections start or
-    end in a cluster's concave bay (densest 2 km maps: 967 of 1983 one-cluster connections)."""
-    core = ctx.cores.get(k)
-    if core is None:
-        core = _add_cores(ctx, [k])[0]
+    end in a cluster's concave bay."""
+    core = ctx.cores[k]
     return bool(shapely.contains_xy(core, *a2) or shapely.contains_xy(core, *b2))
-
-
-def _add_cores(ctx: GraphContext, clusters: Sequence[int]) -> np.ndarray:
-    """The hulls of ``clusters`` shrunk by :data:`_DEEP_M`, prepared, kept in the context."""
-    cores = shapely.buffer(ctx.hulls[list(clusters)], -_DEEP_M, join_style="mitre")
-    shapely.prepare(cores)
-    ctx.cores.update(zip(clusters, cores))
-    return cores
 
 
 def _side_routes(hull: BaseGeometry, a2: XY, b2: XY) -> list[tuple[Option, list[XY]]]:
@@ -443,7 +518,9 @@ def _visibility_route(ctx: GraphContext, a: Point3, b: Point3) -> tuple[Point3, 
     return points if _flat_clear(ctx, (points,)) else None
 
 
-def _around_cluster(ctx: GraphContext, k: int, a: Point3, b: Point3) -> tuple[Point3, ...] | None:
+def _around_cluster(
+    ctx: GraphContext, k: int, a: Point3, b: Point3, cache: SearchCache
+) -> tuple[Point3, ...] | None:
     """The visibility shortest path when cluster ``k`` is the only one in the way, found around
     that cluster alone and, while that path runs into other clusters, around those too (up to
     :data:`_AROUND_TRIES` rounds); None when that does not settle (then the full search decides).
@@ -458,7 +535,7 @@ def _around_cluster(ctx: GraphContext, k: int, a: Point3, b: Point3) -> tuple[Po
     around = [k]
     for _ in range(_AROUND_TRIES):
         if len(around) == 1:
-            space, graph = _cluster_space(ctx, k)
+            space, graph = _cluster_space(ctx, k, cache)
         else:
             space = _space_around(ctx, around)
             graph = reusable_graph(space)
@@ -498,13 +575,15 @@ def _space_around(ctx: GraphContext, clusters: Sequence[int]) -> FreeSpace:
     return free_space(shell.difference(blocked))
 
 
-def _cluster_space(ctx: GraphContext, k: int) -> tuple[FreeSpace, TangentGraph | None]:
+def _cluster_space(
+    ctx: GraphContext, k: int, cache: SearchCache
+) -> tuple[FreeSpace, TangentGraph | None]:
     """:func:`_space_around` cluster ``k`` alone, with its :func:`.connect.reusable_graph`, kept
-    in the context: met again and again."""
-    found = ctx.cluster_spaces.get(k)
+    in ``cache``: met again and again."""
+    found = cache.cluster_spaces.get(k)
     if found is None:
         space = _space_around(ctx, [k])
-        found = ctx.cluster_spaces[k] = (space, reusable_graph(space))
+        found = cache.cluster_spaces[k] = (space, reusable_graph(space))
     return found
 
 
