@@ -23,10 +23,9 @@ from mavplan.camera import footprint_imaging
 from mavplan.errors import PlanningError
 from mavplan.model import Vehicle
 from mavplan.planning.clearance import obstacle_set, path_violations, problem_obstacles
-from mavplan.planning.connect import free_space
 from mavplan.planning.free_space import extract_free_space
 from mavplan.planning.problem import LocalObstacle, Problem
-from mavplan.planning.waypoint_graph import graph_context, plan_connection
+from mavplan.planning.waypoint_graph import free_space, graph_context, plan_connection
 
 SIDE = 2000.0
 ALTITUDE = 60.0

@@ -25,12 +25,11 @@ from mavplan.mission.items import DO_SET_CAM_TRIGG_DIST
 from mavplan.model import Area, Obstacle, Vehicle
 from mavplan.pipeline import plan_survey
 from mavplan.planning.clearance import obstacle_set, path_violations, problem_obstacles
-from mavplan.planning.connect import free_space
 from mavplan.planning.flown import flown_profile, flown_track, slopes, turn_anticipation
 from mavplan.planning.free_space import extract_free_space
 from mavplan.planning.problem import LocalObstacle, Problem
 from mavplan.planning.turns import flown_breaches, unflyable
-from mavplan.planning.waypoint_graph import graph_context, plan_connection
+from mavplan.planning.waypoint_graph import free_space, graph_context, plan_connection
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))

@@ -17,6 +17,7 @@ STAGES = {
     "free_space": ("FreeSpaceExtractor", "Problem", "FreeSpaceModel"),
     "direction": ("DirectionRanker", "DirectionProblem", "DirectionChoice"),
     "sequence": ("SweepOrderer", "SequenceProblem", "SweepOrder"),
+    "waypoint_graph": ("Connections", "GraphContext", "Connection"),
 }
 
 

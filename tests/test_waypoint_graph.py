@@ -25,21 +25,21 @@ from mavplan.planning.clearance import (
     problem_obstacles,
     segment_violations,
 )
-from mavplan.planning.connect import CORNER_MERGE_FRACTION, connect, free_space, merge_corners
 from mavplan.planning.flown import flown_profile, slopes
 from mavplan.planning.free_space import extract_free_space
-from mavplan.planning.path_search import merged_corners
+from mavplan.planning.path_search import CORNER_MERGE_FRACTION, merge_corners, merged_corners
 from mavplan.planning.problem import LocalObstacle, Problem
 from mavplan.planning.waypoint_graph import (
     CLIMB_MARGIN_M,
-    _deep_inside,
-    _side_routes,
+    connect,
     connection,
+    free_space,
     graph_context,
     option_counts,
     plan_connection,
     waypoint_graph,
 )
+from mavplan.planning.waypoint_graph.options import _deep_inside, _side_routes
 
 ALT = 60.0
 D = 10.0
@@ -453,7 +453,8 @@ def test_merge_corners_takes_the_mitre_point_only_where_it_is_free_and_cheap():
 
 def _merge_one_by_one(space, routes, max_added):
     """merge_corners as first written: one merge per route per round, each tested alone."""
-    from mavplan.planning.connect import _mitre, is_free
+    from mavplan.planning.path_search.corners import _mitre
+    from mavplan.planning.waypoint_graph import is_free
 
     out = []
     for route in routes:
@@ -600,7 +601,7 @@ def test_windowed_visibility_search_matches_the_unbounded_one():
     """The bounded A* of a connect window returns the whole region's shortest path; so do a
     search given a bound, right or wrong (a wrong one: searched again without it), and a reused
     space's precomputed tangent graph."""
-    from mavplan.planning import connect as C
+    from mavplan.planning.waypoint_graph import visibility as C
 
     blocks = [
         box(100 + 80 * i, 60 + 50 * (i % 3), 140 + 80 * i, 300 - 30 * (i % 2)) for i in range(5)
@@ -633,7 +634,7 @@ def test_tangent_filter_keeps_the_shortest_path(seed, n):
     finds paths exactly as short as relaxing every visible segment, round concave blocks too."""
     from dataclasses import replace
 
-    from mavplan.planning import connect as C
+    from mavplan.planning.waypoint_graph import visibility as C
 
     rng = np.random.default_rng(seed)
     blocks = []
@@ -708,7 +709,7 @@ def test_corners_are_merged_for_multirotors_and_a_fixed_wings_bends_spaced():
 def test_a_path_through_a_d_safe_zone_is_never_handed_on():
     """The final check every planner's plan passes (assemble_plan): a path that runs through a
     zone raises, naming the obstacle and the metres inside it; a clear one passes."""
-    from mavplan.planning.path_search import _verify_clearance
+    from mavplan.planning.path_search.assemble import _verify_clearance
 
     tower = LocalObstacle(box(1000, 40, 1010, 60), 200.0, "tower")
     problem = Problem(box(0, 0, 2000, 100), (tower,), (0.0, 0.0),
@@ -727,7 +728,7 @@ def test_reflex_vertices_are_the_corners_turning_away_from_the_free_side(seed):
     corners of the holes (a ring walked with the free side on its left turns right there),
     each with its two ring neighbours; a point where rings touch is listed once, its
     neighbours unknown (NaN). Checked ring by ring against the turn of every vertex."""
-    from mavplan.planning.connect import _reflex_vertices
+    from mavplan.planning.waypoint_graph.visibility import _reflex_vertices
 
     rng = np.random.default_rng(seed)
     region = box(0, 0, 500, 400).difference(box(200, -1, 300, 150))  # a notch: concave corners

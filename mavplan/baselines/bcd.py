@@ -38,7 +38,6 @@ from shapely.geometry.base import BaseGeometry
 
 from ..errors import PlanningError
 from ..model import Plan
-from ..planning.connect import free_space
 from ..planning.direction import heading_deg, minimum_width_direction
 from ..planning.free_space import extract_free_space, require_survey
 from ..planning.path_search import (
@@ -49,6 +48,7 @@ from ..planning.path_search import (
 )
 from ..planning.problem import Problem, polygons_of
 from ..planning.sweep_fitting import MIN_SWEEP_M, LineCutter, complete_coverage, sweep_key
+from ..planning.waypoint_graph import free_space
 
 XY = tuple[float, float]
 Segment = tuple[XY, XY]

@@ -15,13 +15,13 @@ from shapely.geometry import Polygon
 
 from ..errors import PlanningError
 from ..model import Plan
-from ..planning.connect import free_space
 from ..planning.direction import heading_deg, minimum_width_direction
 from ..planning.free_space import extract_free_space, require_survey
 from ..planning.path_search import assemble_plan, build_path, edge_reach, stage_clock
 from ..planning.problem import Problem
 from ..planning.sequence import serpentine
 from ..planning.sweep_fitting import fit_band_sweeps
+from ..planning.waypoint_graph import free_space
 
 XY = tuple[float, float]
 

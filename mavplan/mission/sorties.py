@@ -20,7 +20,7 @@ How the route is cut:
 * the cuts are chosen by dynamic programming (:func:`choose_cuts`): fewest sorties first, then
   least total flight time. Transits are the planner's own collision-free connections at survey
   altitude through the flight space (around every D_safe zone,
-  :func:`mavplan.planning.connect.connect`), corners merged as the planner merges them
+  :func:`mavplan.planning.waypoint_graph.connect`), corners merged as the planner merges them
   (multirotor); they are planned lazily: the search starts from straight lines (never longer than
   the real transit, no turns, no corners) and plans the real ones only for the cuts it picks,
   until its choice uses real transits alone, which makes that choice optimal for the real
@@ -59,11 +59,11 @@ from ..metrics import (
 )
 from ..model import Leg, Plan, Point3, Vehicle
 from ..planning.clearance import obstacle_set, path_violations, problem_obstacles
-from ..planning.connect import FreeSpace, connect, free_space
 from ..planning.free_space import extract_free_space, fixed_wing_run
 from ..planning.path_search import merged_routes
 from ..planning.problem import Problem
 from ..planning.terrain import TerrainReport
+from ..planning.waypoint_graph import FreeSpace, connect, free_space
 from .builder import EndAction, build_mission
 from .items import Mission
 from .summary import summarize

@@ -33,7 +33,6 @@ from shapely.geometry import Polygon
 
 from ..errors import PlanningError
 from ..model import Plan
-from .connect import free_space
 from .direction import (
     Bands,
     CostRanked,
@@ -64,7 +63,7 @@ from .sequence import (
     zamboni_gap,
 )
 from .sweep_fitting import complete_coverage, fit_band_sweeps
-from .waypoint_graph import WaypointGraph, graph_context
+from .waypoint_graph import WaypointGraph, free_space, graph_context
 
 XY = tuple[float, float]
 Segment = tuple[XY, XY]

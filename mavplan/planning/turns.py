@@ -1,6 +1,6 @@
 """Fixed-wing connections as flown: which of them the aircraft's turns take into a D_safe zone.
 
-A connection is planned as a polyline in the flight space (:mod:`.connect`, :mod:`.waypoint_graph`),
+A connection is planned as a polyline in the flight space (:mod:`.waypoint_graph`),
 hugging the D_safe zones' corners; a fixed wing flies it on arcs of its turn radius, started at
 the turn-anticipation distance (:func:`.flown.flown_track`), and cuts inside a corner or swings
 wide of a tight bend. :func:`unflyable` names the connections whose flown track (the turns into

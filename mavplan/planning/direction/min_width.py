@@ -54,8 +54,8 @@ def minimum_width_direction(geom: BaseGeometry) -> float:
     Examples
     --------
     >>> from shapely.geometry import box
-    >>> minimum_width_direction(box(0, 0, 50, 100))
-    1.5707963267949
+    >>> round(minimum_width_direction(box(0, 0, 50, 100)), 6)
+    1.570796
     """
     hull = geom.convex_hull
     if hull.geom_type != "Polygon":

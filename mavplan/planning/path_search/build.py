@@ -1,101 +1,31 @@
-"""Path search (paper §3.7): the complete 3D path from p through the ordered sweeps to q.
+"""Path search (§3.7): the complete 3D path from p through the ordered sweeps to q.
 
 Planners decide *which* sweeps to fly and in *what order*; this stage joins them into a flyable
-path: collision-free connections (:mod:`mavplan.planning.connect`), and for fixed-wing vehicles a
-lead-in before and an overshoot after each sweep so that the aircraft is aligned with the sweep
-before the camera starts (and keeps flying straight until it stops).
-"""
+path: collision-free connections (:mod:`mavplan.planning.waypoint_graph`), and for fixed-wing
+vehicles a lead-in before and an overshoot after each sweep so that the aircraft is aligned with
+the sweep before the camera starts (and keeps flying straight until it stops)."""
 
 from __future__ import annotations
 
 import math
-import time
-from collections.abc import Callable, Collection, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
 from itertools import pairwise
-from typing import Protocol
 
 import numpy as np
 import shapely
 from shapely.geometry import LineString
 
-from ..errors import PlanningError
-from ..model import Leg, Plan, Point3
-from .clearance import ObstacleSet, is_clear, obstacle_set, path_violations, problem_obstacles
-from .connect import CORNER_MERGE_FRACTION, FreeSpace, connect, is_free, merge_corners
-from .flown import flown_profile, slopes
-from .free_space import MULTIROTOR_END_MARGIN_M, FreeSpaceModel, fixed_wing_run
-from .problem import Problem
-from .spacing import lengthened_sweep, spaced, spaced_route, spacing_radius
-
-XY = tuple[float, float]
-
-def stage_clock() -> tuple[dict[str, float], Callable[[str], None]]:
-    """Per-stage wall-clock times for :attr:`Plan.timings`: ``timings, lap = stage_clock()``, then
-    ``lap(name)`` after each stage records the time since the previous lap (or the call)."""
-    timings: dict[str, float] = {}
-    clock = [time.perf_counter()]
-
-    def lap(stage: str) -> None:
-        now = time.perf_counter()
-        timings[stage] = now - clock[0]
-        clock[0] = now
-
-    return timings, lap
-
-
-def edge_reach(problem: Problem) -> float:
-    """How far beyond a sweep's end line its end photo images the ground, for sure.
-
-    Photos are taken on both end lines (DO_SET_CAM_TRIGG_DIST param3 = 1 at start and at stop),
-    each imaging half a footprint length ahead. A multirotor's stop photo may come
-    MULTIROTOR_END_MARGIN_M early; a fixed-wing keeps the camera on through its overshoot.
-    """
-    half = problem.imaging.footprint_along / 2
-    if problem.vehicle.is_fixed_wing:
-        return half
-    return max(0.0, half - MULTIROTOR_END_MARGIN_M)
-
-
-Connector = Callable[[Point3, Point3], Sequence[Point3]]
-
-
-class Connections(Protocol):
-    """How the path joins two points: prepared once for the (from, to) pairs the path is about to
-    connect (a variant may test their straight lines in one pass first), then asked pair by
-    pair, also for pairs it was not prepared for."""
-
-    def prepare(self, pairs: Sequence[tuple[XY, XY]]) -> Connector:
-        """The connector for one path, given the pairs it will ask for."""
-        ...
-
-
-@dataclass(frozen=True)
-class PlanarConnections:
-    """Connections at survey altitude around every keep-out zone (no climbing): the visibility
-    shortest path of :func:`.connect.connect`. The baselines' connections.
-
-    Examples
-    --------
-    >>> from shapely.geometry import box
-    >>> from mavplan.planning.connect import free_space
-    >>> space = free_space(box(0, 0, 100, 100).difference(box(40, -1, 60, 80)))
-    >>> route = PlanarConnections(space, 30.0).prepare([])((20, 50, 30), (80, 50, 30))
-    >>> len(route) > 2
-    True
-    """
-
-    space: FreeSpace
-    z: float
-
-    def prepare(self, pairs: Sequence[tuple[XY, XY]]) -> Connector:
-        """A connector over :attr:`space` (nothing to prepare)."""
-        space, z = self.space, self.z
-
-        def connector(a: Point3, b: Point3) -> Sequence[Point3]:
-            return _lift(connect(space, a[:2], b[:2]), z)
-
-        return connector
+from ...model import Leg, Point3
+from ..clearance import ObstacleSet, is_clear
+from ..free_space import fixed_wing_run
+from ..problem import Problem
+from ..spacing import lengthened_sweep, spaced, spaced_route, spacing_radius
+from ..waypoint_graph.base import Connections
+from ..waypoint_graph.planar import PlanarConnections
+from ..waypoint_graph.visibility import FreeSpace, is_free
+from .assemble import clearance_obstacles
+from .base import XY, _lift
+from .corners import merged_corners
 
 
 def build_path(
@@ -240,14 +170,6 @@ def stretch_test(
     return free
 
 
-def clearance_obstacles(problem: Problem) -> ObstacleSet:
-    """Every obstacle of ``problem`` prepared for the clearance rule the planner keeps: D_safe
-    plus the tracking margin horizontally (:attr:`~mavplan.model.Vehicle.clearance`), D_safe
-    above roofs."""
-    vehicle = problem.vehicle
-    return obstacle_set(problem_obstacles(problem), vehicle.clearance, vertical=vehicle.d_safe)
-
-
 def _turned(
     space: FreeSpace, route: tuple[Point3, ...], a: XY, b: XY, z: float, radius: float = 0.0
 ) -> tuple[tuple[Point3, ...], XY, XY]:
@@ -270,6 +192,7 @@ def _turned(
                 if math.dist(start, end) >= radius - 1e-9:
                     return (*route[:-1], (*start, z)), start, end
                 start, end = a, b  # too tight turned: lengthened (or shrunk) as it was
+
     # Moving the start moves the route's end: only along a last stretch flown level.
     def fits(p: XY, q: XY) -> bool:
         if not is_free(space, p, q):
@@ -287,47 +210,6 @@ def _straight_on(corner: XY, a: XY, b: XY) -> bool:
     cross = (a[0] - corner[0]) * (b[1] - a[1]) - (a[1] - corner[1]) * (b[0] - a[0])
     dot = (a[0] - corner[0]) * (b[0] - a[0]) + (a[1] - corner[1]) * (b[1] - a[1])
     return dot > 0 and abs(cross) <= 1e-6 * dot
-
-
-def merged_corners(
-    problem: Problem,
-    legs: tuple[Leg, ...],
-    space: FreeSpace,
-    skip: Collection[int] = (),
-) -> tuple[Leg, ...]:
-    """The connection legs (but those whose index is in ``skip``) as :func:`merged_routes`
-    merges them, all in one batch."""
-    picked = [k for k, leg in enumerate(legs) if leg.kind == "connection" and k not in skip]
-    routes = merged_routes(problem, [legs[k].points for k in picked], space)
-    out = list(legs)
-    for k, route in zip(picked, routes):
-        if route is not legs[k].points:
-            out[k] = Leg(route, "connection")
-    return tuple(out)
-
-
-def merged_routes(
-    problem: Problem, routes: Sequence[tuple[Point3, ...]], space: FreeSpace
-) -> list[tuple[Point3, ...]]:
-    """Connection routes flown at survey altitude with their rounded bends merged into single
-    corners (:func:`.connect.merge_corners`, each merge adding at most
-    :data:`.connect.CORNER_MERGE_FRACTION` × D_safe), in one batch; the other routes, and
-    those with nothing to merge, are returned as they are (the same objects).
-    The new stretches are tested against the 2D flight space only: at survey altitude that
-    keeps the clearance rule by construction (:func:`assemble_plan` checks the whole path).
-    Each route's result depends on that route alone, so batches of any size give the same."""
-    z = problem.altitude
-    bent = [k for k, route in enumerate(routes)
-            if len(route) >= 4 and all(p[2] == z for p in route)]  # fmt: skip
-    out = list(routes)
-    if not bent:
-        return out
-    flat = [[p[:2] for p in routes[k]] for k in bent]
-    allowance = CORNER_MERGE_FRACTION * problem.vehicle.d_safe
-    for k, route in zip(bent, merge_corners(space, flat, allowance)):
-        if len(route) < len(routes[k]):
-            out[k] = _lift(route, z)
-    return out
 
 
 def _pointed_from(space: FreeSpace, here: XY, a: XY, b: XY) -> tuple[XY, XY]:
@@ -367,66 +249,3 @@ def _stub(origin: XY, end: XY, radius: float) -> XY:
     """A fixed wing's lead-in or overshoot end, or ``origin`` (none) when the run the free
     space leaves is shorter than the waypoint spacing ``radius``."""
     return end if math.dist(origin, end) >= radius else origin
-
-
-def _lift(points: list[XY], z: float) -> tuple[Point3, ...]:
-    return tuple((float(x), float(y), float(z)) for x, y in points)
-
-
-def assemble_plan(
-    problem: Problem,
-    legs: tuple[Leg, ...],
-    model: FreeSpaceModel,
-    *,
-    planner: str,
-    direction_deg: float,
-    timings: dict[str, float],
-) -> Plan:
-    """The :class:`~mavplan.model.Plan` every planner returns: its legs plus the problem's
-    imaging figures, from p back to p, with the flight boundary and keep-out footprints of the
-    free-space ``model`` it planned in (the geofence is built from them).
-
-    Every plan is checked against the clearance rule here, whichever planner made it, as the
-    vehicle flies it (climbs and descents at its rates, :mod:`.flown`): the stages keep the rule
-    by construction (survey-altitude legs stay in the flight space, which excludes every D_safe
-    zone the rule protects; climbs are checked as they are planned), and this one vectorised
-    pass over the whole path makes sure no mission that breaks it is ever written or uploaded.
-    """
-    _verify_clearance(problem, legs)
-    img = problem.imaging
-    return Plan(
-        legs=legs,
-        start=problem.start,
-        end=problem.start,
-        altitude=problem.altitude,
-        spacing=img.spacing,
-        trigger_distance=img.trigger_distance,
-        footprint=(img.footprint_across, img.footprint_along),
-        planner=planner,
-        direction_deg=direction_deg,
-        boundary=model.boundary,
-        keep_out=model.keep_out,
-        timings=timings,
-    )
-
-
-def _verify_clearance(problem: Problem, legs: tuple[Leg, ...]) -> None:
-    """Raise :class:`PlanningError` if the path through ``legs``, as flown
-    (:func:`.flown.flown_profile`), breaks the clearance rule with the tracking margin
-    (:func:`clearance_obstacles`)."""
-    obstacles = problem_obstacles(problem)
-    points = [problem.start, *(p for leg in legs for p in leg.points)]
-    if not obstacles or len(points) < 2:
-        return
-    vehicle = problem.vehicle
-    flown = flown_profile(points, *slopes(vehicle), in_place=not vehicle.is_fixed_wing)
-    rule = obstacle_set(obstacles, vehicle.clearance, vertical=vehicle.d_safe)
-    bad = path_violations(rule, flown)
-    if bad:
-        worst = max(bad, key=lambda v: v.length_m)
-        name = obstacles[worst.obstacle].name or f"obstacle {worst.obstacle}"
-        raise PlanningError(
-            f"internal check failed: the planned path runs {worst.length_m:.1f} m inside the "
-            f"D_safe zone of {name}; nothing was written. This is a mavplan bug: please report "
-            "it with the input files"
-        )

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,8 +17,8 @@ import shapely
 from shapely.geometry import LineString, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
-from ..errors import PlanningError
-from .problem import polygons_of
+from ...errors import PlanningError
+from ..problem import polygons_of
 
 XY = tuple[float, float]
 
@@ -38,11 +37,6 @@ _BOUND_SLACK_M = 1e-6
 # A space queried again and again (one cluster's) gets its whole tangent visibility graph
 # (:func:`tangent_graph`) precomputed when it has at most this many corners (pairs tested: n²/2).
 GRAPH_MAX_VERTICES = 600
-# A bend of a detour is flown as one corner (see merge_corners) when that adds at most this
-# fraction of D_safe to the route: most of the turns an unlimited merge takes out, for a fraction
-# of its added length (the trade-off on the Table 1 maps: docs/algorithm.md, "One corner per
-# building corner").
-CORNER_MERGE_FRACTION = 0.3
 
 
 @dataclass(frozen=True)
@@ -242,7 +236,11 @@ def _reflex_vertices(region: BaseGeometry) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _taut(
-    d: np.ndarray, dist: np.ndarray, edges: np.ndarray, lengths: np.ndarray, u_edges: np.ndarray,
+    d: np.ndarray,
+    dist: np.ndarray,
+    edges: np.ndarray,
+    lengths: np.ndarray,
+    u_edges: np.ndarray,
     u_lengths: np.ndarray,
 ) -> np.ndarray:
     """For segments u → v (``d`` = v − u, (m, 2), of length ``dist``), True when the line cuts
@@ -267,8 +265,12 @@ def _taut(
 
 
 def _taut_pairs(
-    d: np.ndarray, dist: np.ndarray, u_edges: np.ndarray, u_lengths: np.ndarray,
-    v_edges: np.ndarray, v_lengths: np.ndarray,
+    d: np.ndarray,
+    dist: np.ndarray,
+    u_edges: np.ndarray,
+    u_lengths: np.ndarray,
+    v_edges: np.ndarray,
+    v_lengths: np.ndarray,
 ) -> np.ndarray:
     """:func:`_taut` for m segments u → v with their own ring edges at both ends ((m, 2, 2))."""
     ok = ~_cuts(d[:, None, 0] * v_edges[:, :, 1] - d[:, None, 1] * v_edges[:, :, 0],
@@ -357,98 +359,6 @@ def connect(
     return _search(space, a, b)
 
 
-def merge_corners(
-    space: FreeSpace,
-    routes: Sequence[Sequence[XY]],
-    max_added: float,
-    stretches_ok: Callable[[np.ndarray], np.ndarray] | None = None,
-) -> list[list[XY]]:
-    """Each route with consecutive bends turning the same way replaced by one corner where the
-    two straight legs around them meet (their mitre point), while the route stays in the free
-    region (and passes ``stretches_ok``: (m, 2, 2) segment ends -> (m,) bool) and each merge
-    adds at most ``max_added`` metres; endpoints stay.
-
-    Shortest paths wrap an enlarged obstacle's rounded corner (D_safe inflation, chords of at
-    most 45°, see :func:`.free_space.inflate`) in several bends, which makes as many turns, and
-    mission items, of one corner. The mitre point lies outside the rounded zone, so the merged
-    corner keeps at least D_safe from the obstacle, and a vehicle that cuts the corner (waypoint
-    acceptance, trajectory smoothing) cuts back towards the zone's boundary instead of into it.
-
-    Per route, bends are merged left to right, a new corner trying the next bend too; a merge
-    whose stretches are not free is skipped and the next bend tried. Which merges come next
-    depends on the free-space tests only through those skips, so each round takes every
-    route's whole chain of merges as if all passed, tests all their stretches (only the two from
-    the old bends to the mitre point are new: the rest of the new legs is the old legs) in one
-    vectorised call, and keeps each chain up to its first failure: the same corners as testing
-    merge by merge, in about two rounds instead of one per merge (a rounded D_safe corner is
-    five or six merges).
-    """
-    pts = [[(float(p[0]), float(p[1])) for p in route] for route in routes]
-    at = [1] * len(pts)
-    active = [r for r in range(len(pts)) if len(pts[r]) >= 4]
-    while active:
-        chains: list[tuple[int, list[tuple[int, XY]]]] = []
-        stretches: list[tuple[XY, XY]] = []
-        for r in active:
-            route, i = list(pts[r]), at[r]
-            chain: list[tuple[int, XY]] = []
-            while i + 2 < len(route):
-                corner = _mitre(route[i - 1], route[i], route[i + 1], route[i + 2])
-                if corner is not None and (
-                    math.dist(route[i], corner) + math.dist(corner, route[i + 1])
-                    - math.dist(route[i], route[i + 1]) <= max_added
-                ):  # fmt: skip
-                    chain.append((i, corner))
-                    stretches += [(route[i], corner), (corner, route[i + 1])]
-                    route[i : i + 2] = [corner]  # as if merged: the next try is from it
-                else:
-                    i += 1
-            at[r] = i
-            if chain:
-                chains.append((r, chain))
-        if not chains:
-            break
-        flat = np.asarray(stretches, float)
-        ok = segments_free(space, shapely.linestrings(flat))
-        if stretches_ok is not None and ok.any():
-            rows = np.flatnonzero(ok)
-            ok[rows] = stretches_ok(flat[rows])
-        passed = ok.reshape(-1, 2).all(axis=1).tolist()
-        active = []
-        k = 0
-        for r, chain in chains:
-            kept = 0
-            while kept < len(chain) and passed[k + kept]:
-                kept += 1
-            route = pts[r]
-            for i, corner in chain[:kept]:
-                route[i : i + 2] = [corner]
-            if kept < len(chain):  # a merge that failed: skip that bend, go on after it
-                at[r] = chain[kept][0] + 1
-                if at[r] + 2 < len(route):
-                    active.append(r)
-            k += len(chain)
-    return pts
-
-
-def _mitre(p0: XY, p1: XY, p2: XY, p3: XY) -> XY | None:
-    """Where the line p0→p1 carried on meets the line p3→p2 carried back, when both bends at p1
-    and p2 turn the same way; None otherwise (parallel legs, an S-bend)."""
-    d1 = (p1[0] - p0[0], p1[1] - p0[1])
-    d2 = (p3[0] - p2[0], p3[1] - p2[1])
-    e = (p2[0] - p1[0], p2[1] - p1[1])
-    den = d1[0] * d2[1] - d1[1] * d2[0]
-    turn1 = d1[0] * e[1] - d1[1] * e[0]
-    turn2 = e[0] * d2[1] - e[1] * d2[0]
-    if abs(den) < 1e-12 or turn1 * turn2 <= 0:
-        return None
-    t = turn2 / den  # p1 + t·d1 = p2 − s·d2
-    s = turn1 / den
-    if t <= 0 or s <= 0:
-        return None
-    return (p1[0] + t * d1[0], p1[1] + t * d1[1])
-
-
 def ellipse_cover(a: XY, b: XY, reach: float, sides: int = 32) -> Polygon:
     """A polygon containing the ellipse of foci a, b and major axis ``reach`` (> |ab|): the
     affine image of a regular polygon circumscribing the unit circle."""
@@ -497,8 +407,16 @@ def _search(space: FreeSpace, a: XY, b: XY, bound: float = math.inf) -> list[XY]
             ~closed & (candidate < best - 1e-9) & (candidate + dist_to_goal <= bound)
         )
         if len(improve):
-            improve = improve[_taut(nodes[improve] - nodes[u], steps[improve],
-                                    edges[improve], lengths[improve], edges[u], lengths[u])]
+            improve = improve[
+                _taut(
+                    nodes[improve] - nodes[u],
+                    steps[improve],
+                    edges[improve],
+                    lengths[improve],
+                    edges[u],
+                    lengths[u],
+                )
+            ]
         if len(improve):
             improve = improve[_visible_mask(space, nodes[u], nodes[improve])]
         return [(int(v), candidate[v]) for v in improve]
