@@ -5,12 +5,12 @@ stage per module or package (this module only composes them):
 
 =====================  ==========================================  ===========================
 §3.1 environment       buildings → 3D prisms                       :mod:`.environment` (package)
-§3.2 free space        D_safe enlargement, clustering, H_min        :mod:`.free_space`
+§3.2 free space        D_safe enlargement, clustering, H_min        :mod:`.free_space` (package)
 §3.3 direction         spans H_s/V_s, free-space tendency, cost     :mod:`.direction` (package)
 §3.4 sweep fitting     footprint-wide sweeps, coverage completion   :mod:`.sweep_fitting`
 §3.5 visiting order    TSP over sweeps by ant colony optimisation   :mod:`.sequence` (package)
-§3.6 waypoint graph    left / right / top avoidance (Eq. 7–8)       :mod:`.waypoint_graph`
-§3.7 path search       p → sweeps → q, lead-ins for fixed-wing      :mod:`.path_search`
+§3.6 waypoint graph    left / right / top avoidance (Eq. 7–8)       :mod:`.waypoint_graph` (package)
+§3.7 path search       p → sweeps → q, lead-ins for fixed-wing      :mod:`.path_search` (package)
 =====================  ==========================================  ===========================
 
 :data:`PAPER` runs the stages as the paper describes them (box obstacles, direction along the
