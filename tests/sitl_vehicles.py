@@ -190,12 +190,15 @@ class Monitor:
         self.target: tuple[int, int] | None = None
         self._cond = threading.Condition()
         self._stop = threading.Event()
+        self._end_log = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True, name="sitl-monitor")
         self._thread.start()
 
     def _run(self) -> None:
         last_beat = 0.0
         while not self._stop.is_set():
+            if self._end_log.is_set():
+                self._close_log()
             now = time.monotonic()
             if now - last_beat >= 1.0:
                 last_beat = now
@@ -220,8 +223,24 @@ class Monitor:
         self._thread.join(timeout=5)
         with contextlib.suppress(OSError):
             self.link.close()
-        if self.link.logfile is not None:
-            self.link.logfile.close()
+        self.stop_recording()
+
+    def stop_recording(self) -> None:
+        """Close the ``.tlog``: what arrives from now on is still kept, no longer recorded
+        (a flight's log ends where the test says the flight ended). The reading thread, which
+        writes the file, closes it."""
+        self._end_log.set()
+        deadline = time.monotonic() + 5
+        while self._thread.is_alive() and self.link.logfile is not None:
+            if time.monotonic() > deadline:
+                break
+            time.sleep(0.05)
+        self._close_log()
+
+    def _close_log(self) -> None:
+        logfile, self.link.logfile = self.link.logfile, None
+        if logfile is not None:
+            logfile.close()
 
     def wait(self, types: str | tuple[str, ...], where: Callable = lambda _m: True,
              timeout_s: float = 10.0, since: int | None = None):  # fmt: skip
@@ -445,10 +464,11 @@ def _tcp_monitor(port: int, process: subprocess.Popen, tlog: Path | None) -> Mon
 
 def sitl_fixture(kinds: str | Sequence[str], home: tuple[float, float, float, float],
                  scope: str = "module", tlog: bool = False,
-                 speedup: float | None = None):  # fmt: skip
+                 speedup: float | dict[str, float] | None = None):  # fmt: skip
     """A pytest fixture giving a booted :class:`SitlVehicle` at ``home``, started once per
     ``scope``: of one kind, or parametrized over several (tests then run grouped by vehicle,
-    one SITL at a time). A kind whose build is not configured is skipped with the reason."""
+    one SITL at a time). A kind whose build is not configured is skipped with the reason.
+    ``speedup``: one for all kinds, or per kind (a kind not named: :data:`SPEEDUP`)."""
     kinds = (kinds,) if isinstance(kinds, str) else tuple(kinds)
 
     @pytest.fixture(scope=scope, params=kinds, ids=kinds)
@@ -458,7 +478,8 @@ def sitl_fixture(kinds: str | Sequence[str], home: tuple[float, float, float, fl
             pytest.skip(skip_reason(kind))
         workdir = tmp_path_factory.mktemp(f"sitl-{kind}")
         tlog_path = workdir / "flight.tlog" if tlog else None
-        with sitl_vehicle(kind, home, workdir, tlog_path, speedup) as v:
+        speed = speedup.get(kind) if isinstance(speedup, dict) else speedup
+        with sitl_vehicle(kind, home, workdir, tlog_path, speed) as v:
             yield v
 
     return vehicle
