@@ -2,7 +2,9 @@
 ``benchmarks/flown.py``: a test city, the survey of it, the upload, the flight, the check.
 
 * :func:`city_map` writes a deterministic test city: a rectangular AOI and a grid of box
-  buildings whose heights cycle through below, at and above the flight level.
+  buildings whose heights cycle through at, above and below the flight level. The cities the
+  flight tests and ``benchmarks/flown.py`` fly (:data:`CITIES`) are in ``tests/data/sitl_city/``,
+  written by ``python tests/sitl_flight.py`` (:func:`write_cities`).
 * :func:`plan_survey` plans it with ``mavplan plan`` (a real camera preset), with two rally
   points added to the ``.plan``.
 * :func:`fly` flies what the vehicle holds (arm, AUTO / mission start) until the last waypoint
@@ -12,9 +14,9 @@
 
 Examples
 --------
->>> aoi, buildings = city_map(tmp, HOME, size_m=(160, 120), altitude=40)   # doctest: +SKIP
+>>> aoi, buildings = city_files("copter")                                     # doctest: +SKIP
 >>> plan = plan_survey(aoi, buildings, vehicle, HOME, 40, tmp / "c.plan")  # doctest: +SKIP
->>> flight = fly(vehicle, plan, timeout_s=300)                              # doctest: +SKIP
+>>> flight = fly(vehicle, plan, 300, tmp / "flight.tlog")                  # doctest: +SKIP
 >>> check(flight.tlog, plan, buildings)["photos"]                          # doctest: +SKIP
 {'taken': 131, 'planned': 131}
 """
@@ -37,6 +39,22 @@ from mavplan.mission.dialect import vehicle_items
 from mavplan.mission.items import Mission
 
 CAMERA = "sony-a6000-16mm"
+# The home every test city is laid out from (lat, lon, alt AMSL, heading: the plane takes off
+# north, the cities for it start 350 m north of home).
+HOME = (60.1700, 24.9400, 10.0, 0.0)
+CITY_DIR = Path(__file__).parent / "data" / "sitl_city"
+# The test cities (city_map's arguments): "copter" and "plane" for the flight tests (small:
+# CI time), "dense-copter" / "dense-plane" for the flown benchmark (more, closer buildings).
+CITIES = {
+    "copter": {"altitude": 40.0, "size_m": (240.0, 180.0), "origin_m": (30.0, 30.0),
+               "grid": (3, 2)},
+    "plane": {"altitude": 60.0, "size_m": (300.0, 200.0), "origin_m": (350.0, -150.0),
+              "grid": (2, 2), "building_m": 30.0},
+    "dense-copter": {"altitude": 40.0, "size_m": (300.0, 240.0), "origin_m": (30.0, 30.0),
+                     "grid": (5, 4), "building_m": 22.0},
+    "dense-plane": {"altitude": 60.0, "size_m": (500.0, 400.0), "origin_m": (350.0, -250.0),
+                    "grid": (4, 3), "building_m": 30.0},
+}  # fmt: skip
 # Altitude frames of one class: relative (3 and its _INT 6) and AMSL (0 and its _INT 5).
 FRAME_CLASS = {0: 0, 5: 0, 3: 3, 6: 3}
 # PX4's GCS link streams at 50 Hz of simulated time that a survey check does not need
@@ -113,6 +131,19 @@ def city_map(directory: Path, home: tuple[float, ...], *, size_m: tuple[float, f
     aoi_path.write_text(json.dumps(aoi))
     buildings.write_text(json.dumps({"type": "FeatureCollection", "features": features}))
     return aoi_path, buildings
+
+
+def city_files(name: str) -> tuple[Path, Path]:
+    """The AOI and buildings of the test city ``name`` (:data:`CITIES`) in ``tests/data``."""
+    return CITY_DIR / f"{name}-aoi.geojson", CITY_DIR / f"{name}-buildings.geojson"
+
+
+def write_cities(directory: Path = CITY_DIR) -> list[Path]:
+    """Write every test city of :data:`CITIES` (laid out from :data:`HOME`) into
+    ``directory``; the files written."""
+    directory.mkdir(parents=True, exist_ok=True)
+    return [p for name, args in CITIES.items()
+            for p in city_map(directory, HOME, name=name, **args)]  # fmt: skip
 
 
 def plan_survey(aoi: Path, buildings: Path | None, vehicle: SitlVehicle,
@@ -224,14 +255,14 @@ def _quiet(vehicle: SitlVehicle) -> None:
     m.command(MAV_CMD_SET_MESSAGE_INTERVAL, GLOBAL_POSITION_INT, 1e6 / POSITION_HZ)
 
 
-def fly(vehicle: SitlVehicle, plan: Path, timeout_s: float) -> Flight:
+def fly(vehicle: SitlVehicle, plan: Path, timeout_s: float, tlog: Path) -> Flight:
     """Fly the mission ``vehicle`` holds (uploaded from ``plan``) from the ground until its last
-    waypoint is reached or ``timeout_s`` of wall time pass, then end the vehicle's ``.tlog``
-    (the fixture's, ``tlog=True``) there. Returns what the vehicle reported."""
-    assert vehicle.monitor.tlog is not None, "the vehicle records no .tlog (tlog=True)"
+    waypoint is reached or ``timeout_s`` of wall time pass, recorded as the ``.tlog`` ``tlog``
+    from just before the mission start to there. Returns what the vehicle reported."""
     mission = read_mission(plan)
     last = last_waypoint(mission, vehicle.firmware)
     _quiet(vehicle)
+    vehicle.monitor.start_recording(tlog)
     mark = vehicle.monitor.mark()
     start = time.monotonic()
     vehicle.start_mission()
@@ -243,7 +274,7 @@ def fly(vehicle: SitlVehicle, plan: Path, timeout_s: float) -> Flight:
     feedback = vehicle.monitor.since(mark, "CAMERA_FEEDBACK")
     captured = {m.image_index for m in vehicle.monitor.since(mark, "CAMERA_IMAGE_CAPTURED")}
     boots = [m.time_boot_ms for m in vehicle.monitor.since(mark, "GLOBAL_POSITION_INT")]
-    return Flight(tlog=vehicle.monitor.tlog, last=last, reached=max(reached, default=-1),
+    return Flight(tlog=tlog, last=last, reached=max(reached, default=-1),
                   photos=len(feedback) + len(captured), wall_s=wall,
                   flight_s=(boots[-1] - boots[0]) / 1000 if len(boots) > 1 else 0.0,
                   texts=tuple(vehicle.monitor.texts(mark)))  # fmt: skip
@@ -255,3 +286,8 @@ def check(tlog: Path, plan: Path, buildings: Path | None) -> dict:
     code, out, err = cli("check", str(tlog), "--plan", str(plan), *obstacles, "--json")
     assert code == 0, err
     return json.loads(out)
+
+
+if __name__ == "__main__":
+    for written in write_cities():
+        print(written)

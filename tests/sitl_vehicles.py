@@ -24,7 +24,8 @@ Links, per vehicle (``SitlVehicle``):
   send their GCS link to UDP 14550, so that port is never used here).
 * ``monitor``: a :class:`Monitor`, a pymavlink link held open for the vehicle's life (ArduPilot:
   SERIAL0, 5760 + 10·N, which also lets SITL boot; PX4: its GCS link, UDP 18570 + N, which
-  answers whoever sent to it last), read on a thread and optionally recorded as a ``.tlog``.
+  answers whoever sent to it last), read on a thread; ``start_recording`` / ``stop_recording``
+  write what it receives as a ``.tlog`` (a flight's own log, from its start to its end).
 * ``start_mission()``: what each firmware needs to fly its mission (copter: GUIDED, arm,
   MISSION_START; plane: AUTO, arm; PX4: DO_SET_MODE 1, 4, 4 — AUTO.MISSION — and arm).
 """
@@ -36,6 +37,7 @@ import fcntl
 import os
 import shutil
 import socket
+import struct
 import subprocess
 import sys
 import tarfile
@@ -171,12 +173,12 @@ class Monitor:
     """A pymavlink link to the vehicle read on a background thread.
 
     Every message received is kept (``messages``) in arrival order; ``wait`` waits for one
-    that matches. The thread sends a GCS heartbeat every second. ``tlog``: also record the
-    link as a telemetry log (pymavlink's ``.tlog`` format).
+    that matches. The thread sends a GCS heartbeat every second. Between
+    :meth:`start_recording` and :meth:`stop_recording` it also records what it receives as a
+    telemetry log (pymavlink's ``.tlog`` format: big-endian µs timestamp + MAVLink frame).
     """
 
     device: str
-    tlog: Path | None = None
     messages: list = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -185,20 +187,19 @@ class Monitor:
         self.mavutil = mavutil
         self.link = mavutil.mavlink_connection(self.device, source_system=255,
                                                source_component=190)  # fmt: skip
-        if self.tlog is not None:
-            self.link.setup_logfile(str(self.tlog))  # what the link receives, timestamped
+        # Written here, not by pymavlink's own logfile, which its UDP links never write.
+        self.tlog: Path | None = None
+        self._log = None
+        self._log_lock = threading.Lock()
         self.target: tuple[int, int] | None = None
         self._cond = threading.Condition()
         self._stop = threading.Event()
-        self._end_log = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True, name="sitl-monitor")
         self._thread.start()
 
     def _run(self) -> None:
         last_beat = 0.0
         while not self._stop.is_set():
-            if self._end_log.is_set():
-                self._close_log()
             now = time.monotonic()
             if now - last_beat >= 1.0:
                 last_beat = now
@@ -211,6 +212,9 @@ class Monitor:
                 continue
             if msg is None or msg.get_type() == "BAD_DATA":
                 continue
+            with self._log_lock:
+                if self._log is not None:
+                    self._log.write(struct.pack(">Q", int(time.time() * 1e6)) + msg.get_msgbuf())
             with self._cond:
                 if (self.target is None and msg.get_type() == "HEARTBEAT"
                         and msg.autopilot != 8 and msg.type != 6):  # fmt: skip
@@ -225,22 +229,20 @@ class Monitor:
             self.link.close()
         self.stop_recording()
 
-    def stop_recording(self) -> None:
-        """Close the ``.tlog``: what arrives from now on is still kept, no longer recorded
-        (a flight's log ends where the test says the flight ended). The reading thread, which
-        writes the file, closes it."""
-        self._end_log.set()
-        deadline = time.monotonic() + 5
-        while self._thread.is_alive() and self.link.logfile is not None:
-            if time.monotonic() > deadline:
-                break
-            time.sleep(0.05)
-        self._close_log()
+    def start_recording(self, path: Path) -> None:
+        """Record what the link receives from now on as the ``.tlog`` ``path`` (a new file)."""
+        self.stop_recording()
+        with self._log_lock:
+            self._log = open(path, "wb")  # noqa: SIM115 - closed by stop_recording
+            self.tlog = path
 
-    def _close_log(self) -> None:
-        logfile, self.link.logfile = self.link.logfile, None
-        if logfile is not None:
-            logfile.close()
+    def stop_recording(self) -> None:
+        """End the ``.tlog`` (a flight's log ends where the flight ended); messages are still
+        kept in ``messages``."""
+        with self._log_lock:
+            log, self._log = self._log, None
+        if log is not None:
+            log.close()
 
     def wait(self, types: str | tuple[str, ...], where: Callable = lambda _m: True,
              timeout_s: float = 10.0, since: int | None = None):  # fmt: skip
@@ -415,7 +417,6 @@ def _command(kind: str, source: str, n: int, home: tuple, workdir: Path,
 
 @contextlib.contextmanager
 def sitl_vehicle(kind: str, home: tuple[float, float, float, float], workdir: Path,
-                 tlog: Path | None = None,
                  speedup: float | None = None) -> Iterator[SitlVehicle]:  # fmt: skip
     """Start the ``kind`` SITL at ``home`` (lat, lon, alt AMSL, heading) in ``workdir`` (fresh,
     empty) at ``speedup`` (default :data:`SPEEDUP`), wait until it has a home, and stop it on
@@ -433,10 +434,10 @@ def sitl_vehicle(kind: str, home: tuple[float, float, float, float], workdir: Pa
         try:
             if kind == "px4":
                 url = f"udpin://127.0.0.1:{PX4_ONBOARD_PORT + n}"
-                monitor = Monitor(f"udpout:127.0.0.1:{PX4_GCS_LOCAL_PORT + n}", tlog)
+                monitor = Monitor(f"udpout:127.0.0.1:{PX4_GCS_LOCAL_PORT + n}")
             else:
                 url = f"tcpout://127.0.0.1:{ARDUPILOT_SERIAL0 + 10 * n + 2}"
-                monitor = _tcp_monitor(ARDUPILOT_SERIAL0 + 10 * n, process, tlog)
+                monitor = _tcp_monitor(ARDUPILOT_SERIAL0 + 10 * n, process)
             vehicle = SitlVehicle(kind, n, home, workdir, process, url, monitor)
             vehicle.wait_ready()
             yield vehicle
@@ -447,7 +448,7 @@ def sitl_vehicle(kind: str, home: tuple[float, float, float, float], workdir: Pa
             log.close()
 
 
-def _tcp_monitor(port: int, process: subprocess.Popen, tlog: Path | None) -> Monitor:
+def _tcp_monitor(port: int, process: subprocess.Popen) -> Monitor:
     """ArduPilot SITL listens on SERIAL0 a moment after it starts: connect when it does."""
     deadline = time.monotonic() + 30
     while True:
@@ -459,11 +460,11 @@ def _tcp_monitor(port: int, process: subprocess.Popen, tlog: Path | None) -> Mon
         if time.monotonic() > deadline:
             raise TimeoutError(f"SITL did not listen on tcp {port} within 30 s")
         time.sleep(0.2)
-    return Monitor(f"tcp:127.0.0.1:{port}", tlog)
+    return Monitor(f"tcp:127.0.0.1:{port}")
 
 
 def sitl_fixture(kinds: str | Sequence[str], home: tuple[float, float, float, float],
-                 scope: str = "module", tlog: bool = False,
+                 scope: str = "module",
                  speedup: float | dict[str, float] | None = None):  # fmt: skip
     """A pytest fixture giving a booted :class:`SitlVehicle` at ``home``, started once per
     ``scope``: of one kind, or parametrized over several (tests then run grouped by vehicle,
@@ -477,9 +478,8 @@ def sitl_fixture(kinds: str | Sequence[str], home: tuple[float, float, float, fl
         if sitl_binary(kind) is None:
             pytest.skip(skip_reason(kind))
         workdir = tmp_path_factory.mktemp(f"sitl-{kind}")
-        tlog_path = workdir / "flight.tlog" if tlog else None
         speed = speedup.get(kind) if isinstance(speedup, dict) else speedup
-        with sitl_vehicle(kind, home, workdir, tlog_path, speed) as v:
+        with sitl_vehicle(kind, home, workdir, speed) as v:
             yield v
 
     return vehicle

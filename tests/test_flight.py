@@ -18,42 +18,38 @@ Each test records its figures (``record_property``: in the JUnit XML with ``--ju
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import pytest
 from sitl_flight import (
+    CITIES,
+    CITY_DIR,
+    HOME,
     assert_same_mission,
     check,
-    city_map,
+    city_files,
     download,
     fly,
     plan_survey,
     upload,
+    write_cities,
 )
 from sitl_vehicles import SitlVehicle, sitl_fixture
 
 from mavplan.formats import read_mission
 from mavplan.mission.summary import summarize
 
-HOME = (60.1700, 24.9400, 10.0, 0.0)  # lat, lon, alt AMSL, heading (the plane takes off north)
 KINDS = ("arducopter", "arduplane", "px4")
 # PX4's speed factor also scales its mission protocol's timeouts (see sitl_vehicles.SPEEDUP):
 # 10 is what a flight of this size needs to stay short, and what a verified upload still
 # survives on two cores.
-SPEEDUP = {"arducopter": 10.0, "arduplane": 10.0, "px4": 10.0}
-vehicle = sitl_fixture(KINDS, HOME, tlog=True, speedup=SPEEDUP)
-# The survey per vehicle: flight level, AOI (east × north, its south-west corner north/east of
-# home), buildings (columns × rows). The plane takes off north and climbs before the AOI.
-CITY = {
-    "multirotor": {"altitude": 40.0, "size_m": (160.0, 120.0), "origin_m": (30.0, 30.0),
-                   "grid": (2, 2)},
-    "fixedwing": {"altitude": 60.0, "size_m": (300.0, 200.0), "origin_m": (350.0, -150.0),
-                  "grid": (2, 2), "building_m": 30.0},
-}  # fmt: skip
+SPEEDUP = {"arducopter": 20.0, "arduplane": 20.0, "px4": 5.0}
+vehicle = sitl_fixture(KINDS, HOME, speedup=SPEEDUP)
+# The test city per vehicle (tests/data/sitl_city/, sitl_flight.CITIES).
+CITY = {"arducopter": "copter", "px4": "copter", "arduplane": "plane"}
 PHOTO_TOLERANCE = {"arducopter": 0.03, "px4": 0.03, "arduplane": 0.05}
 COVERAGE_TOLERANCE = 0.005
-
-
-def _kind(v: SitlVehicle) -> str:
-    return "fixedwing" if v.kind == "arduplane" else "multirotor"
 
 
 @pytest.fixture(scope="module")
@@ -61,9 +57,9 @@ def flown(vehicle: SitlVehicle, tmp_path_factory) -> dict:
     """The city survey for ``vehicle``: planned, uploaded (fence and rally points), downloaded,
     flown and checked, once per vehicle."""
     d = tmp_path_factory.mktemp(f"flight-{vehicle.kind}")
-    city = CITY[_kind(vehicle)]
-    aoi, buildings = city_map(d, HOME, **city)
-    plan = plan_survey(aoi, buildings, vehicle, HOME, city["altitude"], d / "survey.plan")
+    aoi, buildings = city_files(CITY[vehicle.kind])
+    altitude = CITIES[CITY[vehicle.kind]]["altitude"]
+    plan = plan_survey(aoi, buildings, vehicle, HOME, altitude, d / "survey.plan")
     sent = read_mission(plan)
     code, out, err = upload(plan, vehicle)
     assert code == 0, err
@@ -71,9 +67,11 @@ def flown(vehicle: SitlVehicle, tmp_path_factory) -> dict:
     # Wall-clock budget: three times the plan's flight time at the simulation speed, and the
     # time a vehicle takes to arm.
     timeout = 3 * summarize(sent).flight_time_s / SPEEDUP[vehicle.kind] + 90
-    flight = fly(vehicle, plan, timeout)
+    flight = fly(vehicle, plan, timeout, d / "flight.tlog")
+    result = check(flight.tlog, plan, buildings)
+    (d / "check.json").write_text(json.dumps(result, indent=1))  # beside the plan, to look at
     return {"plan": plan, "buildings": buildings, "sent": sent, "held": held, "upload": out,
-            "flight": flight, "check": check(flight.tlog, plan, buildings)}  # fmt: skip
+            "flight": flight, "check": result}  # fmt: skip
 
 
 def test_the_survey_uploads_verified_with_fence_and_rally_and_downloads_the_same(
@@ -122,3 +120,11 @@ def test_the_photos_taken_cover_the_ground_the_plan_covers(vehicle: SitlVehicle,
     record_property("coverage_flown_vs_planned", f"{cov['ratio']}/{cov['planned_ratio']}")
     assert flown["flight"].complete
     assert abs(cov["ratio"] - cov["planned_ratio"]) <= COVERAGE_TOLERANCE, cov
+
+
+def test_the_test_cities_in_tests_data_are_what_sitl_flight_writes(tmp_path: Path) -> None:
+    """``tests/data/sitl_city`` is reproducible: ``python tests/sitl_flight.py`` writes it."""
+    written = write_cities(tmp_path)
+    assert len(written) == 2 * len(CITIES)
+    for path in written:
+        assert path.read_bytes() == (CITY_DIR / path.name).read_bytes(), path.name
