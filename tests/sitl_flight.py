@@ -255,10 +255,13 @@ def _quiet(vehicle: SitlVehicle) -> None:
     m.command(MAV_CMD_SET_MESSAGE_INTERVAL, GLOBAL_POSITION_INT, 1e6 / POSITION_HZ)
 
 
-def fly(vehicle: SitlVehicle, plan: Path, timeout_s: float, tlog: Path) -> Flight:
+def fly(vehicle: SitlVehicle, plan: Path, timeout_s: float, tlog: Path,
+        wall_timeout_s: float | None = None) -> Flight:  # fmt: skip
     """Fly the mission ``vehicle`` holds (uploaded from ``plan``) from the ground until its last
-    waypoint is reached or ``timeout_s`` of wall time pass, recorded as the ``.tlog`` ``tlog``
-    from just before the mission start to there. Returns what the vehicle reported."""
+    waypoint is reached, or ``timeout_s`` pass on the vehicle's clock (a loaded machine slows a
+    SITL below its speedup: wall time would cut a flight short), or ``wall_timeout_s`` (default
+    ``timeout_s``) of wall time; recorded as the ``.tlog`` ``tlog`` from just before the
+    mission start to there. Returns what the vehicle reported."""
     mission = read_mission(plan)
     last = last_waypoint(mission, vehicle.firmware)
     _quiet(vehicle)
@@ -266,7 +269,7 @@ def fly(vehicle: SitlVehicle, plan: Path, timeout_s: float, tlog: Path) -> Fligh
     mark = vehicle.monitor.mark()
     start = time.monotonic()
     vehicle.start_mission()
-    vehicle.monitor.wait("MISSION_ITEM_REACHED", lambda m: m.seq >= last, timeout_s, since=mark)
+    _wait_reached(vehicle, last, mark, timeout_s, wall_timeout_s or timeout_s)
     time.sleep(1.0)  # the last photo messages, if any are still on the way
     vehicle.monitor.stop_recording()
     wall = time.monotonic() - start
@@ -278,6 +281,23 @@ def fly(vehicle: SitlVehicle, plan: Path, timeout_s: float, tlog: Path) -> Fligh
                   photos=len(feedback) + len(captured), wall_s=wall,
                   flight_s=(boots[-1] - boots[0]) / 1000 if len(boots) > 1 else 0.0,
                   texts=tuple(vehicle.monitor.texts(mark)))  # fmt: skip
+
+
+def _wait_reached(vehicle: SitlVehicle, last: int, mark: int, timeout_s: float,
+                  wall_timeout_s: float) -> None:  # fmt: skip
+    """Wait for MISSION_ITEM_REACHED ``last`` (messages from ``mark`` on) until ``timeout_s``
+    on the vehicle's clock (time_boot_ms of its positions) or ``wall_timeout_s``."""
+    m = vehicle.monitor
+    wall_end = time.monotonic() + wall_timeout_s
+    boot0 = None
+    while time.monotonic() < wall_end:
+        if m.wait("MISSION_ITEM_REACHED", lambda r: r.seq >= last, 2.0, since=mark) is not None:
+            return
+        boots = m.since(mark, "GLOBAL_POSITION_INT")
+        if boots:
+            boot0 = boots[0].time_boot_ms if boot0 is None else boot0
+            if (boots[-1].time_boot_ms - boot0) / 1000 > timeout_s:
+                return
 
 
 def check(tlog: Path, plan: Path, buildings: Path | None) -> dict:

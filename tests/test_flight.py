@@ -64,10 +64,10 @@ def flown(vehicle: SitlVehicle, tmp_path_factory) -> dict:
     code, out, err = upload(plan, vehicle)
     assert code == 0, err
     held = download(vehicle, d / "held.plan")
-    # Wall-clock budget: three times the plan's flight time at the simulation speed, and the
-    # time a vehicle takes to arm.
-    timeout = 3 * summarize(sent).flight_time_s / SPEEDUP[vehicle.kind] + 90
-    flight = fly(vehicle, plan, timeout, d / "flight.tlog")
+    # Budget on the vehicle's clock: twice the plan's flight time, and the time it takes to
+    # arm; in wall time, the same at a quarter of the speedup.
+    timeout = 2 * summarize(sent).flight_time_s + 120
+    flight = fly(vehicle, plan, timeout, d / "flight.tlog", 4 * timeout / SPEEDUP[vehicle.kind])
     result = check(flight.tlog, plan, buildings)
     (d / "check.json").write_text(json.dumps(result, indent=1))  # beside the plan, to look at
     return {"plan": plan, "buildings": buildings, "sent": sent, "held": held, "upload": out,
