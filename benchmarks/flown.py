@@ -30,9 +30,11 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures
+import contextlib
 import json
 import math
 import multiprocessing
+import subprocess
 import sys
 import tempfile
 import time
@@ -132,7 +134,7 @@ def fly_case(case: Case, kind: str, workdir: Path, picture: Path | None) -> dict
     """Plan, upload, fly and check ``case`` on a fresh ``kind`` SITL; the row of figures (or
     the first error met, as ``error``)."""
     workdir.mkdir(parents=True, exist_ok=True)
-    row: dict = {"case": case.name, "vehicle": kind}
+    row: dict = {"case": case.name, "vehicle": kind, "revision": revision()}
     aoi, buildings = case_files(case, kind, workdir)
     plan = workdir / "survey.plan"
     firmware = "px4" if kind == "px4" else "ardupilot"
@@ -150,6 +152,9 @@ def fly_case(case: Case, kind: str, workdir: Path, picture: Path | None) -> dict
     (workdir / "sitl").mkdir(exist_ok=True)
     with sitl_vehicle(kind, home, workdir / "sitl", SPEEDUP[kind]) as vehicle:
         code, _, err = upload(plan, vehicle)
+        if code != 0 and "geofence items" in err:  # more fence vertices than the vehicle holds
+            row["fence"] = sum(len(f.vertices) for f in read_mission(plan).fence_polygons)
+            code, _, err = upload(plan, vehicle, "--no-fence")
         if code != 0:
             return {**row, "error": "upload: " + err.strip().splitlines()[-1]}
         timeout = 2 * summary.flight_time_s + 120  # on the vehicle's clock
@@ -164,7 +169,8 @@ def fly_case(case: Case, kind: str, workdir: Path, picture: Path | None) -> dict
     row.update(flown_m=log["track_length_m"], flown_s=log["airborne_s"],
                photos_planned=result["photos"]["planned"], photos_taken=result["photos"]["taken"],
                clearance_m=a["distance_m"] if a else None,
-               clearance_at=f"{a['building']} ({a['building_height_m']:g} m)" if a else "",
+               clearance_at=f"{a['building']} ({a['building_height_m']:g} m) at "
+               f"{a['vehicle_alt_m']:.0f} m" if a else "",
                d_safe_m=result["d_safe_m"], coverage_planned=cov["planned_ratio"],
                coverage_flown=cov["ratio"])  # fmt: skip
     if picture is not None:
@@ -172,7 +178,19 @@ def fly_case(case: Case, kind: str, workdir: Path, picture: Path | None) -> dict
         code, _, err = cli("preview", str(plan), *obstacles, "--track", str(flight.tlog),
                            "-o", str(picture))  # fmt: skip
         row["picture"] = picture.name if code == 0 else f"preview failed: {err.strip()}"
+        if code == 0:
+            _shrink(picture)
     return row
+
+
+def _shrink(png: Path) -> None:
+    """Re-save ``png`` with a 128-colour palette: a preview with hundreds of translucent photo
+    footprints is ~700 kB as true colour, a quarter of that so (Pillow: matplotlib's own)."""
+    from PIL import Image
+
+    with Image.open(png) as im:
+        small = im.convert("RGB").quantize(128)
+    small.save(png, optimize=True)
 
 
 def fly_vehicle(kind: str, cases: list[Case], scratch: str, pictures: bool) -> list[dict]:
@@ -186,7 +204,8 @@ def fly_vehicle(kind: str, cases: list[Case], scratch: str, pictures: bool) -> l
         try:
             row = fly_case(case, kind, Path(scratch) / f"{kind}-{k}", picture)
         except Exception as e:  # a SITL that did not boot or arm: a row that says so
-            row = {"case": case.name, "vehicle": kind, "error": f"{type(e).__name__}: {e}"}
+            row = {"case": case.name, "vehicle": kind, "revision": revision(),
+                   "error": f"{type(e).__name__}: {e}"}
         print(f"{kind:<10} {case.name:<26} {time.monotonic() - t0:6.0f} s  "
               f"{row.get('error') or _short(row)}", flush=True)  # fmt: skip
         rows.append(row)
@@ -218,14 +237,30 @@ def table(rows: list[dict]) -> str:
         clear += f" ({r['clearance_at']})" if r["clearance_at"] else " (no building above)"
         below = " **below D_safe**" if r["clearance_m"] is not None and \
             r["clearance_m"] < r["d_safe_m"] else ""  # fmt: skip
+        fence = "¹" if r.get("fence") else ""
         lines.append(
-            f"| {r['case']} | {r['vehicle']} | {r['items']} | "
+            f"| {r['case']} | {r['vehicle']}{fence} | {r['items']} | "
             f"{r['planned_m'] / 1000:.2f} / {r['flown_m'] / 1000:.2f} | "
             f"{r['planned_s'] / 60:.1f} / {r['flown_s'] / 60:.1f} | "
             f"{r['photos_planned']} / {r['photos_taken']} | {clear}, {r['d_safe_m']:g}{below} | "
             f"{_num(r['coverage_planned'], '{:.4f}')} / {r['coverage_flown']:.4f} | "
             f"{'reached' if r['reached'] else 'NOT reached'} |")  # fmt: skip
+    notes = sorted({f"{r['vehicle']}: {r['fence']}" for r in rows if r.get("fence")})
+    if notes:
+        lines += ["", "¹ flown without its geofence (`--no-fence`): the plan's fence has more "
+                  f"vertices than the vehicle holds ({', '.join(notes)} vertices; ArduCopter "
+                  "SITL holds 70, PX4 64)."]
     return "\n".join(lines)
+
+
+def revision() -> str:
+    """The mavplan revision flown: ``git describe`` of the checkout (``-dirty``: changed)."""
+    try:
+        out = subprocess.run(["git", "-C", str(ROOT), "describe", "--always", "--dirty"],
+                             capture_output=True, text=True, check=True)  # fmt: skip
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return out.stdout.strip()
 
 
 def _machine() -> str:
@@ -234,14 +269,17 @@ def _machine() -> str:
     return f"{m['nproc']} cores ({m['cpu']}), load average at the end {load}"
 
 
-def docs_body(rows: list[dict], argv: list[str], elapsed_s: float) -> str:
+def docs_body(rows: list[dict], argv: list[str], elapsed_s: float | None) -> str:
     pictures = [r for r in rows if str(r.get("picture", "")).endswith(".png")]
+    shown = "--jobs 3" if "--rows" in argv else " ".join(argv)
     body = [
         "```sh",
-        "python benchmarks/flown.py " + " ".join(argv),
+        f"python benchmarks/flown.py {shown}".rstrip(),
         "```",
         "",
-        f"{_machine()}; {elapsed_s / 60:.1f} min wall. Simulation speed ArduPilot "
+        f"mavplan {', '.join(sorted({r.get('revision', '?') for r in rows}))}; {_machine()}"
+        + (f"; {elapsed_s / 60:.1f} min wall" if elapsed_s else "")
+        + f". Simulation speed ArduPilot "
         f"{SPEEDUP['arducopter']:g}, PX4 {SPEEDUP['px4']:g}. Length flown: the vehicle's own "
         "track (GLOBAL_POSITION_INT) from the mission start to the last waypoint; time in the "
         "air: its airborne time in that log; coverage: the ground the photos really taken "
@@ -256,14 +294,30 @@ def docs_body(rows: list[dict], argv: list[str], elapsed_s: float) -> str:
     return "\n".join(body)
 
 
+def _sorted(rows: list[dict]) -> list[dict]:
+    names = [c.name for c in CASES]
+    return sorted(rows, key=lambda r: (names.index(r["case"]), KINDS.index(r["vehicle"])))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--vehicles", default=",".join(KINDS))
     parser.add_argument("--cases", default="", help="comma-separated case names (default all)")
     parser.add_argument("--jobs", type=int, default=1, help="vehicles flown at once")
     parser.add_argument("--json", type=Path, help="write the rows here too")
+    parser.add_argument("--workdir", type=Path,
+                        help="keep each flight's plan, .tlog and check here (default: a "
+                        "temporary directory)")  # fmt: skip
+    parser.add_argument("--rows", type=Path, nargs="+",
+                        help="fly nothing: write the docs from the rows of earlier --json runs")
     parser.add_argument("--no-docs", action="store_true")
     args = parser.parse_args()
+    if args.rows:
+        rows = _sorted([r for path in args.rows for r in json.loads(path.read_text())])
+        print(table(rows))
+        if not args.no_docs:
+            write_section(DOCS, BEGIN, END, docs_body(rows, sys.argv[1:], None))
+        return
     kinds = [k for k in args.vehicles.split(",") if k]
     for kind in kinds:
         if sitl_binary(kind) is None:
@@ -271,15 +325,15 @@ def main() -> None:
     wanted = {c for c in args.cases.split(",") if c}
     cases = [c for c in CASES if not wanted or c.name in wanted]
     t0 = time.monotonic()
-    with tempfile.TemporaryDirectory(prefix="mavplan-flown-") as scratch:
+    with contextlib.ExitStack() as stack:
+        scratch = str(args.workdir) if args.workdir else stack.enter_context(
+            tempfile.TemporaryDirectory(prefix="mavplan-flown-"))  # fmt: skip
         ctx = multiprocessing.get_context("spawn")  # no fork of a process with MAVSDK threads
         with concurrent.futures.ProcessPoolExecutor(max(1, args.jobs), mp_context=ctx) as pool:
             futures = [pool.submit(fly_vehicle, k, cases, scratch, not args.no_docs)
                        for k in kinds]  # fmt: skip
             by_kind = [f.result() for f in futures]
-    names = [c.name for c in CASES]
-    rows = sorted((r for rs in by_kind for r in rs),
-                  key=lambda r: (names.index(r["case"]), KINDS.index(r["vehicle"])))
+    rows = _sorted([r for rs in by_kind for r in rs])
     elapsed = time.monotonic() - t0
     print(table(rows))
     if args.json:
