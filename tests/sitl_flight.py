@@ -63,6 +63,7 @@ FRAME_CLASS = {0: 0, 5: 0, 3: 3, 6: 3}
 PX4_QUIET = (30, 31, 83, 85, 32, 36, 65)
 POSITION_HZ = 5.0
 MAV_CMD_SET_MESSAGE_INTERVAL = 511
+MAV_CMD_NAV_RETURN_TO_LAUNCH = 20
 GLOBAL_POSITION_INT = 33
 
 
@@ -256,42 +257,63 @@ def _quiet(vehicle: SitlVehicle) -> None:
 
 
 def fly(vehicle: SitlVehicle, plan: Path, timeout_s: float, tlog: Path,
-        wall_timeout_s: float | None = None) -> Flight:  # fmt: skip
+        wall_timeout_s: float | None = None, stop_after_photos: int | None = None) -> Flight:
     """Fly the mission ``vehicle`` holds (uploaded from ``plan``) from the ground until its last
     waypoint is reached, or ``timeout_s`` pass on the vehicle's clock (a loaded machine slows a
     SITL below its speedup: wall time would cut a flight short), or ``wall_timeout_s`` (default
     ``timeout_s``) of wall time; recorded as the ``.tlog`` ``tlog`` from just before the
-    mission start to there. Returns what the vehicle reported."""
+    mission start to there. ``stop_after_photos``: send it home (RTL) once it has taken that
+    many photos, and end there. A vehicle still in the air from an earlier flight (a copter on
+    its way home) is first waited for until it has landed and disarmed. Returns what the
+    vehicle reported."""
     mission = read_mission(plan)
     last = last_waypoint(mission, vehicle.firmware)
+    wait_disarmed(vehicle, wall_timeout_s or timeout_s)
     _quiet(vehicle)
     vehicle.monitor.start_recording(tlog)
     mark = vehicle.monitor.mark()
     start = time.monotonic()
     vehicle.start_mission()
-    _wait_reached(vehicle, last, mark, timeout_s, wall_timeout_s or timeout_s)
+    _wait_reached(vehicle, last, mark, timeout_s, wall_timeout_s or timeout_s, stop_after_photos)
     time.sleep(1.0)  # the last photo messages, if any are still on the way
     vehicle.monitor.stop_recording()
     wall = time.monotonic() - start
     reached = [m.seq for m in vehicle.monitor.since(mark, "MISSION_ITEM_REACHED")]
-    feedback = vehicle.monitor.since(mark, "CAMERA_FEEDBACK")
-    captured = {m.image_index for m in vehicle.monitor.since(mark, "CAMERA_IMAGE_CAPTURED")}
     boots = [m.time_boot_ms for m in vehicle.monitor.since(mark, "GLOBAL_POSITION_INT")]
     return Flight(tlog=tlog, last=last, reached=max(reached, default=-1),
-                  photos=len(feedback) + len(captured), wall_s=wall,
+                  photos=_photos(vehicle, mark), wall_s=wall,
                   flight_s=(boots[-1] - boots[0]) / 1000 if len(boots) > 1 else 0.0,
                   texts=tuple(vehicle.monitor.texts(mark)))  # fmt: skip
 
 
+def wait_disarmed(vehicle: SitlVehicle, timeout_s: float) -> None:
+    """Wait (wall time) until ``vehicle`` is disarmed: landed after an earlier flight."""
+    end = time.monotonic() + timeout_s
+    while vehicle.monitor.armed() and time.monotonic() < end:
+        time.sleep(1.0)
+
+
+def _photos(vehicle: SitlVehicle, mark: int) -> int:
+    m = vehicle.monitor
+    captured = {c.image_index for c in m.since(mark, "CAMERA_IMAGE_CAPTURED")}
+    return len(m.since(mark, "CAMERA_FEEDBACK")) + len(captured)
+
+
 def _wait_reached(vehicle: SitlVehicle, last: int, mark: int, timeout_s: float,
-                  wall_timeout_s: float) -> None:  # fmt: skip
+                  wall_timeout_s: float, stop_after_photos: int | None) -> None:  # fmt: skip
     """Wait for MISSION_ITEM_REACHED ``last`` (messages from ``mark`` on) until ``timeout_s``
-    on the vehicle's clock (time_boot_ms of its positions) or ``wall_timeout_s``."""
+    on the vehicle's clock (time_boot_ms of its positions) or ``wall_timeout_s``; or until
+    ``stop_after_photos`` photos, then RTL."""
     m = vehicle.monitor
     wall_end = time.monotonic() + wall_timeout_s
     boot0 = None
     while time.monotonic() < wall_end:
-        if m.wait("MISSION_ITEM_REACHED", lambda r: r.seq >= last, 2.0, since=mark) is not None:
+        if m.wait("MISSION_ITEM_REACHED", lambda r: r.seq >= last, 0.5, since=mark) is not None:
+            return
+        if stop_after_photos is not None and _photos(vehicle, mark) >= stop_after_photos:
+            ack = m.command(MAV_CMD_NAV_RETURN_TO_LAUNCH)
+            assert ack is not None and ack.result == 0, f"RTL refused: {ack}"
+            time.sleep(2.0)  # on its way home: the track leaves the survey
             return
         boots = m.since(mark, "GLOBAL_POSITION_INT")
         if boots:
@@ -300,10 +322,11 @@ def _wait_reached(vehicle: SitlVehicle, last: int, mark: int, timeout_s: float,
                 return
 
 
-def check(tlog: Path, plan: Path, buildings: Path | None) -> dict:
-    """``mavplan check TLOG --plan PLAN [--obstacles BUILDINGS] --json``, parsed."""
+def check(tlog: Path | list[Path], plan: Path, buildings: Path | None, *extra: str) -> dict:
+    """``mavplan check TLOG... --plan PLAN [--obstacles BUILDINGS] EXTRA... --json``, parsed."""
+    logs = [str(t) for t in (tlog if isinstance(tlog, list) else [tlog])]
     obstacles = ["--obstacles", str(buildings)] if buildings is not None else []
-    code, out, err = cli("check", str(tlog), "--plan", str(plan), *obstacles, "--json")
+    code, out, err = cli("check", *logs, "--plan", str(plan), *obstacles, *extra, "--json")
     assert code == 0, err
     return json.loads(out)
 

@@ -122,6 +122,50 @@ def test_the_photos_taken_cover_the_ground_the_plan_covers(vehicle: SitlVehicle,
     assert abs(cov["ratio"] - cov["planned_ratio"]) <= COVERAGE_TOLERANCE, cov
 
 
+@pytest.mark.parametrize("vehicle", ["arducopter"], indirect=True)
+def test_a_flight_sent_home_halfway_leaves_gaps_that_its_refly_covers(
+    vehicle: SitlVehicle, tmp_path: Path, record_property
+) -> None:
+    """ArduCopter flies the city survey and is sent home (RTL) after half its photos: ``mavplan
+    check -o REFLY.plan`` counts the photos the vehicle sent and finds gaps; the re-fly plan,
+    uploaded and flown, keeps D_safe, and the two flights together cover the ground the plan
+    covers (within the same tolerance as one whole flight)."""
+    aoi, buildings = city_files(CITY[vehicle.kind])
+    altitude = CITIES[CITY[vehicle.kind]]["altitude"]
+    plan = plan_survey(aoi, buildings, vehicle, HOME, altitude, tmp_path / "survey.plan",
+                       rally=False)  # fmt: skip
+    assert upload(plan, vehicle)[0] == 0
+    planned = summarize(read_mission(plan))
+    timeout = 2 * planned.flight_time_s + 120
+    wall = 4 * timeout / SPEEDUP[vehicle.kind]
+    half = fly(vehicle, plan, timeout, tmp_path / "half.tlog", wall,
+               stop_after_photos=planned.photos // 2)  # fmt: skip
+    assert not half.complete and half.photos >= planned.photos // 2
+    refly = tmp_path / "refly.plan"
+    first = check(half.tlog, plan, buildings, "-o", str(refly))
+    record_property("half_flight", f"{half.photos} photos, coverage {first['coverage']['ratio']}, "
+                    f"{len(first['gaps'])} gaps, {first['gap_area_m2']} m²")  # fmt: skip
+    assert first["photos"]["taken"] == half.photos
+    assert first["gaps"] and first["coverage"]["ratio"] < 0.9
+    assert first["refly"]["photos"] > 0 and refly.is_file()
+
+    # Without its geofence: the re-fly plan's fence repeats every building as a keep-out polygon
+    # (13 polygons, 97 vertices on this city), more than ArduCopter holds (70).
+    code, _, err = upload(refly, vehicle, "--no-fence")
+    assert code == 0, err
+    again = fly(vehicle, refly, 2 * summarize(read_mission(refly)).flight_time_s + 120,
+                tmp_path / "refly.tlog", wall)  # fmt: skip
+    assert again.complete, f"the re-fly reached item {again.reached} of {again.last}"
+    both = check([half.tlog, again.tlog], plan, buildings)
+    cov = both["coverage"]
+    record_property("half_and_refly_coverage", f"{cov['ratio']}/{cov['planned_ratio']}")
+    assert both["photos"]["taken"] == half.photos + again.photos
+    assert abs(cov["ratio"] - cov["planned_ratio"]) <= COVERAGE_TOLERANCE, cov
+    alone = check(again.tlog, refly, buildings)
+    a = alone["closest_approach"]
+    assert a is None or a["distance_m"] >= alone["d_safe_m"], a
+
+
 def test_the_test_cities_in_tests_data_are_what_sitl_flight_writes(tmp_path: Path) -> None:
     """``tests/data/sitl_city`` is reproducible: ``python tests/sitl_flight.py`` writes it."""
     written = write_cities(tmp_path)
