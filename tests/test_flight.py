@@ -2,16 +2,21 @@
 
 For each vehicle (its build from ``MAVPLAN_SITL_ARDUCOPTER`` / ``_ARDUPLANE`` / ``_PX4``; without
 it the vehicle's tests are skipped, with the reason shown by ``pytest -ra``): a survey of a test
-city (``tests/sitl_flight.py``: buildings at and above the flight level, one below) with the
-real camera preset sony-a6000-16mm at 70 % / 70 % overlap is planned, uploaded with its
-geofence and two rally points (``mavplan upload``, verified), downloaded and compared, and
-flown from the ground until the last waypoint is reached. The vehicle's own telemetry, recorded
-as a ``.tlog``, goes through ``mavplan check --obstacles``; the figures are the vehicle's:
+city (``tests/data/sitl_city``, written by ``tests/sitl_flight.py``: buildings at and above the
+flight level, flown round, and below it) with the real camera preset sony-a6000-16mm at
+70 % / 70 % overlap is planned, uploaded with its geofence and two rally points (``mavplan
+upload``, verified), downloaded and compared, and flown from the ground until the last
+waypoint is reached. The vehicle's own telemetry, recorded as a ``.tlog``, goes through
+``mavplan check --obstacles``; the figures are the vehicle's:
 
 * the last waypoint is reached;
 * photos taken within 3 % (multirotor) / 5 % (fixed wing) of the plan's count;
 * the flown track keeps D_safe from every building at flight level (check's closest approach);
 * the ground the photos really taken cover is within 0.005 of the plan's coverage.
+
+ArduCopter is also sent home halfway through the survey: ``mavplan check -o REFLY.plan`` finds
+the gaps, and the re-fly, flown, covers them. Simulation speed: ArduPilot 20, PX4 5 (all SITL
+tests, ``test_sitl.py`` included, take ~5 minutes on two cores).
 
 Each test records its figures (``record_property``: in the JUnit XML with ``--junitxml``).
 """
