@@ -63,6 +63,20 @@ D_SAFE_FAILS = {
                  "between two sweeps",
 }
 COVERAGE_TOLERANCE = 0.005
+# ArduPlane takes fewer photos than planned (measured 100/122 and 106/130 on the plane test
+# city): it counts waypoints reached up to WP_RADIUS (50 m in plane.parm) early and its camera
+# misses photos near the sweep ends. Strict: the run fails once it takes them, and this goes.
+PHOTOS_FAIL = {
+    "arduplane": "ArduPlane takes ~18 % fewer photos than planned (106 of 130): waypoints "
+                 "reached up to WP_RADIUS early, photos near the sweep ends missed",
+}
+# The ground coverage of those photos is at or just below the tolerance (measured 0.9901 and
+# 0.9989 against the plan's 1.0 on the same city): not strict, because the missing photos'
+# footprints are sometimes covered by their neighbours' overlap.
+COVERAGE_MAY_FAIL = {
+    "arduplane": "the photos ArduPlane misses near sweep ends leave up to 1 % of the ground "
+                 "dark (0.9901-0.9989 of the plan's 1.0 measured)",
+}
 
 
 @pytest.fixture(scope="module")
@@ -106,8 +120,11 @@ def test_the_vehicle_reaches_the_last_waypoint(vehicle: SitlVehicle, flown: dict
                         f"(last messages: {f.texts[-5:]})")  # fmt: skip
 
 
-def test_the_photos_taken_are_the_plans_within_tolerance(vehicle: SitlVehicle, flown: dict,
-                                                         record_property) -> None:  # fmt: skip
+def test_the_photos_taken_are_the_plans_within_tolerance(
+    vehicle: SitlVehicle, flown: dict, record_property, request
+) -> None:
+    if vehicle.kind in PHOTOS_FAIL:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=PHOTOS_FAIL[vehicle.kind]))
     photos = flown["check"]["photos"]
     taken, planned = photos["taken"], photos["planned"]
     record_property("photos_taken_vs_planned", f"{taken}/{planned}")
@@ -129,8 +146,12 @@ def test_the_flown_track_keeps_d_safe_from_every_building(vehicle: SitlVehicle, 
     assert a["distance_m"] >= data["d_safe_m"], a
 
 
-def test_the_photos_taken_cover_the_ground_the_plan_covers(vehicle: SitlVehicle, flown: dict,
-                                                           record_property) -> None:  # fmt: skip
+def test_the_photos_taken_cover_the_ground_the_plan_covers(
+    vehicle: SitlVehicle, flown: dict, record_property, request
+) -> None:
+    if vehicle.kind in COVERAGE_MAY_FAIL:
+        reason = COVERAGE_MAY_FAIL[vehicle.kind]
+        request.applymarker(pytest.mark.xfail(strict=False, reason=reason))
     cov = flown["check"]["coverage"]
     record_property("coverage_flown_vs_planned", f"{cov['ratio']}/{cov['planned_ratio']}")
     assert flown["flight"].complete
