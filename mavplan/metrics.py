@@ -44,7 +44,7 @@ from shapely.geometry import LineString, box
 from shapely.geometry.base import BaseGeometry
 
 from .model import Plan, Sweep
-from .planning.problem import polygons_of
+from .planning.problem import polygons_of, snapped_polygons
 
 if TYPE_CHECKING:
     from .planning.free_space import FreeSpaceModel
@@ -323,7 +323,7 @@ def footprint_union(
     # In flight order the rectangles zigzag across the map; sorted west to east GEOS's cascaded
     # union merges neighbours first, several times faster on a city of spot sweeps.
     order = np.argsort(corners[:, :, 0].mean(axis=1), kind="stable")
-    return shapely.union_all(shapely.polygons(corners[order]))
+    return shapely.union_all(snapped_polygons(corners[order]))
 
 
 def ground_coverage(

@@ -424,3 +424,67 @@ def test_a_city_plans_the_same_twice_in_float_coordinates(planner):
     ]
     assert any(leg.kind == "connection" and len(leg.points) > 2 for leg in first.legs)
     assert {type(c) for leg in first.legs for p in leg.points for c in p} == {float}
+
+
+def two_regions(d_safe: float = 2.0):
+    """A 200 x 100 m AOI cut in two by a tall wall (x 95-105) across it; the flight space goes
+    round the wall's ends (D_safe 2 m), so both regions are flown."""
+    wall = LocalObstacle(box(95, -5, 105, 105), 100.0)
+    problem = Problem(box(0, 0, 200, 100), (wall,), (-20.0, -20.0),
+                      footprint_imaging(20, 30, 60), Vehicle(d_safe=d_safe))  # fmt: skip
+    return problem, extract_free_space(problem)
+
+
+def test_regions_on_one_band_grid_continue_each_others_spacing():
+    """Each region fitted on its own centres its bands on its own span (95 m: lines 7.5 m in
+    from its side), so the lines beside the wall are 25 m apart across it; on the AOI's grid
+    every line of both regions is on one 20 m lattice, and each region is still imaged."""
+    from mavplan.planning.sweep_fitting import fit_band_sweeps, sweep_strips
+
+    problem, fs = two_regions()
+    regions = sorted(shapely.get_parts(fs.target), key=lambda p: p.bounds[0])
+    assert len(regions) == 2
+    reach = 12.0
+
+    def xs(grid):
+        found = []
+        for region in regions:
+            bands = fit_band_sweeps(region, fs.flight, math.pi / 2, 20.0, reach, grid=grid)
+            found.append(sorted({round(a[0], 6) for band in bands for a, _ in band}))
+        return found
+
+    own_left, own_right = xs(None)
+    assert own_right[0] - own_left[-1] != pytest.approx(20.0)
+    left, right = xs(fs.aoi)
+    lattice = np.asarray(left + right)
+    assert np.allclose((lattice - lattice[0]) / 20.0, np.round((lattice - lattice[0]) / 20.0))
+    assert right[0] - left[-1] == pytest.approx(20.0)
+    for region in regions:
+        bands = fit_band_sweeps(region, fs.flight, math.pi / 2, 20.0, reach, grid=fs.aoi)
+        strips = sweep_strips([s for band in bands for s in band], 20.0, reach)
+        assert region.intersection(fs.reachable).difference(shapely.union_all(strips)).area < 1.0
+
+
+def test_photos_of_sweeps_one_footprint_apart_are_all_in_their_union():
+    """At 0 % side overlap neighbouring photo rectangles share their long edges but for float
+    noise; their union must still hold every one of them (a 500 x 600 m Table 1 map without
+    completion, where GEOS once dropped a 60 m wide strip of three whole sweeps)."""
+    import sys
+    from dataclasses import replace
+
+    from examples import ROOT
+
+    from mavplan.metrics import footprint_union
+    from mavplan.planning import footprint_sweep as fsw
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from maps import home_of, table1_map
+
+    area, buildings = table1_map(500, 600, 300, "low", 0)
+    problem = Problem(area, buildings, home_of(area), footprint_imaging(20, 30, 60),
+                      Vehicle(d_safe=10.0))  # fmt: skip
+    plan = FootprintSweepPlanner(replace(fsw.DEFAULT, complete_coverage=False)).plan(problem)
+    union = footprint_union(plan.sweeps, plan.trigger_distance, plan.footprint)
+    each = [footprint_union((s,), plan.trigger_distance, plan.footprint) for s in plan.sweeps]
+    missing = shapely.difference(np.asarray(each, dtype=object), union)
+    assert float(shapely.area(missing).max()) < 1e-3

@@ -172,13 +172,14 @@ def _best_direction(
     spacing = problem.imaging.spacing
     if config.direction == "span":
         angle = span_direction(fs.aoi)
-        return angle, fit_band_sweeps(region, fs.flight, angle, spacing, reach)
+        return angle, fit_band_sweeps(region, fs.flight, angle, spacing, reach, grid=fs.aoi)
     turn_m = turn_cost_m(problem.vehicle.cruise_speed)
     nearby_clusters = [c for c in fs.clusters if c.intersects(region)]
     candidates = candidate_directions(region, [region, *nearby_clusters])
 
     def fit(k: int) -> list[list[Segment]]:
-        return fit_band_sweeps(region, fs.flight, candidates[k], spacing, reach)
+        # One band grid over the AOI per direction: neighbouring regions' sweeps line up.
+        return fit_band_sweeps(region, fs.flight, candidates[k], spacing, reach, grid=fs.aoi)
 
     def fit_all(shortlist: Sequence[int]) -> list[Bands]:
         return [fit(k) for k in shortlist]

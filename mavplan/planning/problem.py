@@ -9,6 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
+import numpy as np
+import shapely
 from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
@@ -72,6 +74,36 @@ class Planner(Protocol):
     name: str
 
     def plan(self, problem: Problem) -> Plan: ...
+
+
+# Coordinates of photo and strip rectangles are rounded to this (see snapped_polygons).
+SNAP_M = 1e-6
+
+
+def snapped_polygons(rings: np.ndarray) -> np.ndarray:
+    """Polygons from rings (an array of shape (n, k, 2)), their coordinates rounded to
+    :data:`SNAP_M`.
+
+    Rectangles of sweeps one spacing apart (0 % side overlap) share their long edges but for
+    float noise (edges 1e-14 m apart). GEOS's union of many such rectangles can come out valid
+    but without some of them (seen with GEOS 3.14: a 60 × 600 m strip of three sweeps missing
+    from a 500 × 600 m map); rounded, nearly coinciding edges coincide exactly, which it unites
+    right (and uniting on a precision grid instead took 2.8 times as long).
+
+    Parameters
+    ----------
+    rings : closed or open rings, one per polygon.
+
+    Returns
+    -------
+    An object array of polygons.
+
+    Examples
+    --------
+    >>> snapped_polygons(np.array([[(0, 0), (1, 0), (1, 1e-9 + 1), (0, 1)]]))[0].bounds
+    (0.0, 0.0, 1.0, 1.0)
+    """
+    return shapely.polygons(np.round(np.asarray(rings, float) / SNAP_M) * SNAP_M)
 
 
 def polygons_of(geom: BaseGeometry) -> list[Polygon]:

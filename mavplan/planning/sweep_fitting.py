@@ -24,7 +24,7 @@ from shapely.geometry import LineString, Polygon, box
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import nearest_points
 
-from .problem import polygons_of
+from .problem import polygons_of, snapped_polygons
 
 XY = tuple[float, float]
 Interval = tuple[float, float]
@@ -41,9 +41,17 @@ def fit_band_sweeps(
     spacing: float,
     edge_reach: float,
     merge_gap: float | None = None,
+    grid: BaseGeometry | None = None,
 ) -> list[list[tuple[XY, XY]]]:
     """Sweeps per band, band by band across ``target``, each sweep west-to-east in the rotated
     frame (rotated by −angle about the origin, so sweeps are horizontal lines there).
+
+    The bands are one spacing apart, centred on ``target``'s span across the direction, or, with
+    ``grid`` (the AOI), those of the grid centred on ``grid``'s span (:func:`band_lines`) that
+    meet ``target``: regions fitted with the same grid and direction then continue each other's
+    spacing, so at 0 % overlap their sweeps leave no sliver between them. A region's edge band
+    may then hold only a thin part of it; its sweep lies on the band's centre line where that
+    crosses the part, else on the part's own mid-line, inside the region and the band either way.
 
     A sweep images ``edge_reach`` metres beyond each of its ends (photos are taken on both end
     lines: DO_SET_CAM_TRIGG_DIST param3 = 1 at start and stop), so it runs from x0 + edge_reach to
@@ -58,16 +66,14 @@ def fit_band_sweeps(
     flight_r = affinity.rotate(flight, -deg, origin=(0, 0))
     shapely.prepare(flight_r)
     minx, miny, maxx, maxy = target_r.bounds
-    span = maxy - miny
-    n_bands = max(1, math.ceil(span / spacing - 1e-9))
-    first = miny + (span - (n_bands - 1) * spacing) / 2
+    centres = band_lines(miny, maxy, spacing, None if grid is None else
+                         rotated_bounds(grid, -deg)[1::2])  # fmt: skip
     cos_a, sin_a = math.cos(angle), math.sin(angle)
     x_lo, x_hi = minx - spacing - 1, maxx + spacing + 1
 
     def unrotate(x: float, y: float) -> XY:
         return (x * cos_a - y * sin_a, x * sin_a + y * cos_a)
 
-    centres = first + spacing * np.arange(n_bands)
     strips = shapely.box(minx - 1, centres - spacing / 2, maxx + 1, centres + spacing / 2)
     # clip_by_rect is a linear pass per band, far cheaper than a general intersection of a
     # city-sized polygon with each strip; its output may be invalid (it says so), hence make_valid.
@@ -97,6 +103,45 @@ def fit_band_sweeps(
         merged = _merge(sweeps, flight_r, merge_gap)
         bands.append([(unrotate(a, y), unrotate(b, y)) for y, a, b in merged])
     return bands
+
+
+def band_lines(
+    lo: float, hi: float, spacing: float, grid: tuple[float, float] | None = None
+) -> np.ndarray:
+    """Centre lines (heights in the rotated frame) of the bands that cover [lo, hi].
+
+    Without ``grid``: ⌈(hi − lo) / spacing⌉ bands centred on [lo, hi]. With ``grid`` (lo, hi of a
+    larger span, the AOI's): the bands of the grid centred that way on ``grid``, from the first
+    whose band reaches above ``lo`` to the last that starts below ``hi`` — the same lines for
+    every region inside the grid's span.
+
+    Parameters
+    ----------
+    lo, hi : the span to cover.
+    spacing : band height.
+    grid : the span the band grid is centred on, or None for [lo, hi] itself.
+
+    Returns
+    -------
+    The centre heights, ascending (at least one).
+
+    Examples
+    --------
+    >>> band_lines(0.0, 50.0, 20.0).tolist()
+    [5.0, 25.0, 45.0]
+    >>> band_lines(30.0, 50.0, 20.0, grid=(0.0, 50.0)).tolist()
+    [25.0, 45.0]
+    """
+    g0, g1 = (lo, hi) if grid is None else grid
+    n_grid = max(1, math.ceil((g1 - g0) / spacing - 1e-9))
+    origin = g0 + ((g1 - g0) - (n_grid - 1) * spacing) / 2
+    if grid is None:
+        return origin + spacing * np.arange(n_grid)
+    # Band k spans origin + (k ± 1/2) · spacing; tolerances keep a band that only touches the
+    # span (an exact tiling) out.
+    first = math.floor((lo - origin) / spacing - 0.5 + 1e-9) + 1
+    last = math.ceil((hi - origin) / spacing + 0.5 - 1e-9) - 1
+    return origin + spacing * np.arange(first, max(first, last) + 1)
 
 
 class LineCutter:
@@ -501,7 +546,7 @@ def sweep_strips(sweeps: list[tuple[XY, XY]], across: float, edge_reach: float) 
     a = ends[:, 0] - u * edge_reach
     b = ends[:, 1] + u * edge_reach
     rings = np.stack([a - n, b - n, b + n, a + n, a - n], axis=1)
-    return shapely.polygons(rings)
+    return snapped_polygons(rings)
 
 
 def uncovered_parts(
