@@ -283,6 +283,8 @@ def _plan_rare_options(p: argparse.ArgumentParser) -> None:
     rare = p.add_argument_group("rarely needed [default]")
     _terse(rare, "--vehicle", choices=("multirotor", "fixedwing"), default="multirotor",
            help="[multirotor]")  # fmt: skip
+    _terse(rare, "--no-wall-passes", dest="wall_passes", action="store_false",
+           help="no passes by walls")  # fmt: skip
     _terse(rare, "--speed", type=_number("positive"), metavar="MPS",
            help="survey speed [5, fixed-wing 15]")  # fmt: skip
     _terse(rare, "--turn-radius", type=_number("nonnegative"), metavar="M",
@@ -538,6 +540,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
             home=args.home,
             home_alt_amsl=args.home_alt,
             planner=args.planner,
+            wall_passes=args.wall_passes,
             seed=args.seed,
             end_action=args.end,
             progress=bar,

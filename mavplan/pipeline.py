@@ -138,6 +138,7 @@ def plan_survey(
     dem: Dem | None = None,
     terrain_tolerance: float = 5.0,
     boundary: Polygon | None = None,
+    wall_passes: bool = True,
 ) -> Survey:
     """Plan ``area`` and build its mission. ``progress(stage, done, total)`` (e.g. a
     :class:`~mavplan.progress.TextProgress`) hears of the stages that run longer than
@@ -148,7 +149,8 @@ def plan_survey(
     the plan follows the terrain within ``terrain_tolerance`` metres and the mission is written
     in AMSL, home at the DEM's height there unless ``home_alt_amsl`` is given (default 0 without
     a DEM). ``boundary`` (lon, lat): the region the path may use, for a part of a larger
-    survey (:func:`local_problem`)."""
+    survey (:func:`local_problem`). ``wall_passes=False`` turns mavplan's passes beside walls
+    off (:func:`~mavplan.planners.get_planner`)."""
     stages = StageProgress(progress, total=4, after_s=progress_after_s)
     t0 = time.perf_counter()
     with stages("reading inputs"):
@@ -161,7 +163,7 @@ def plan_survey(
             )
     setup = time.perf_counter() - t0
     with stages(f"planning ({planner})"):
-        plan = get_planner(planner).plan(problem)
+        plan = get_planner(planner, wall_passes=wall_passes).plan(problem)
     plan.timings["inputs"] = setup
     terrain = None
     if dem is not None:

@@ -7,6 +7,7 @@ never import the baselines that are built from them.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 
 from .baselines import BcdPlanner, GridPlanner
 from .errors import InputError
@@ -21,14 +22,33 @@ PLANNERS: dict[str, Callable[[], Planner]] = {
 }
 
 
-def get_planner(name: str) -> Planner:
-    """A fresh planner by name; an unknown name is an input error listing the choices."""
+def get_planner(name: str, *, wall_passes: bool = True) -> Planner:
+    """A fresh planner by name; an unknown name is an input error listing the choices.
+
+    Parameters
+    ----------
+    name : a key of :data:`PLANNERS`.
+    wall_passes : False turns ``mavplan``'s wall passes off (:mod:`.planning.wall_passes`);
+        the other planners fly none either way.
+
+    Returns
+    -------
+    The planner.
+
+    Examples
+    --------
+    >>> get_planner("mavplan", wall_passes=False).config.wall_passes
+    False
+    """
     try:
-        return PLANNERS[name]()
+        planner = PLANNERS[name]()
     except KeyError:
         raise InputError(
             f"unknown planner '{name}'; choose one of: {', '.join(sorted(PLANNERS))}"
         ) from None
+    if not wall_passes and isinstance(planner, FootprintSweepPlanner):
+        planner = FootprintSweepPlanner(replace(planner.config, wall_passes=False), planner.name)
+    return planner
 
 
 __all__ = ["PLANNERS", "get_planner"]

@@ -63,6 +63,7 @@ from .sequence import (
     zamboni_gap,
 )
 from .sweep_fitting import complete_coverage, fit_band_sweeps
+from .wall_passes import WALL_PASS_DARK_SHARE, WALL_PASS_MIN_DARK_M2, wall_passes
 from .waypoint_graph import WaypointGraph, free_space, graph_context
 
 XY = tuple[float, float]
@@ -83,6 +84,13 @@ class SweepPlannerConfig:
     # The zone-crossing penalty made routes longer than plain Euclidean costs
     # (benchmarks/ablation.py), so it is off by default; kept to compare.
     obstacle_aware_order: bool = False
+    # Camera-on passes along the D_safe boundary where the sweeps leave ground beside a wall
+    # dark (multirotor): those imaging at least wall_pass_min_dark_m2 of it, and the next most
+    # imaging until the rest would image at most wall_pass_dark_share of the ground
+    # (:mod:`.wall_passes`).
+    wall_passes: bool = True
+    wall_pass_min_dark_m2: float = WALL_PASS_MIN_DARK_M2
+    wall_pass_dark_share: float = WALL_PASS_DARK_SHARE
 
 
 DEFAULT = SweepPlannerConfig()
@@ -93,6 +101,7 @@ PAPER = SweepPlannerConfig(
     complete_coverage=False,
     sequence=AntColony(),
     obstacle_aware_order=False,
+    wall_passes=False,
 )
 
 
@@ -136,6 +145,11 @@ def plan_footprint_sweeps(
         )
         sweeps += extra
         turnable += turns
+    if config.wall_passes and not problem.vehicle.is_fixed_wing:
+        passes = wall_passes(fs, sweeps, img.footprint_across, reach,
+                             config.wall_pass_min_dark_m2, config.wall_pass_dark_share)  # fmt: skip
+        sweeps += passes
+        turnable += [False] * len(passes)
     if not sweeps:
         raise PlanningError("no sweep fits in the free space; lower the altitude or --dsafe")
     lap("sweep_fitting")

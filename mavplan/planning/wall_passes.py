@@ -1,0 +1,322 @@
+"""Wall passes (after §3.4's sweeps): camera-on passes along the D_safe boundary of tall buildings.
+
+The band sweeps and coverage completion image the reachable free space, the paper's target.
+The ground inside the D_safe ring round a building too tall to overfly is ground to image too,
+but a sweep parallel to the wall passes it at whatever distance the band grid puts it, so a
+strip of ring beside the wall stays dark (a footprint reaches half its width into the ring only
+from a sweep on the ring's edge). Like the headland passes of field planners, a wall pass flies
+the edge of the flight space, where it borders a D_safe zone, but only on the stretches where
+its photos image dark ground: where a pass along a stretch of boundary would image at least
+``min_dark_m2`` of ground no sweep images (:data:`WALL_PASS_MIN_DARK_M2`), that stretch, cut to
+the dark ground's extent along it, becomes a sweep for the visiting-sequence stage like any
+other.
+
+The boundary is that of the flight space (the D_safe zones, clustered, with the clearance the
+free-space stage gave them), so a pass keeps the clearance rule by construction; it runs
+:data:`WALL_OFFSET_M` inside that boundary, straight along stretches that deviate from a line
+by at most :data:`STRAIGHT_TOL_M`, and is cut to where its line is in the flight space.
+
+Multirotor only: a fixed wing rounds the ends of a pass on its turn radius, and here that turn
+would be made beside a wall at exactly the clearance (see docs/algorithm.md).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
+from shapely.geometry.polygon import orient
+
+from .free_space import FreeSpaceModel
+from .problem import polygons_of
+from .sweep_fitting import (
+    MIN_SWEEP_M,
+    EdgeGrid,
+    ring_segments,
+    rotated_edges,
+    scan_intervals,
+    sweep_strips,
+)
+
+XY = tuple[float, float]
+Segment = tuple[XY, XY]
+
+# A wall pass that images at least this much dark ground (m²) is flown: a pass costs its
+# connection, a turn at each end and its photos; 100 m² is a 10 m strip of ring along 10 m of
+# wall, a sixth of the paper's 20 x 30 m footprint.
+WALL_PASS_MIN_DARK_M2 = 100.0
+# Passes that image less are flown too, those imaging most first, until what the others would
+# image is at most this share of the ground to image (half the issue's tolerance of 0.002).
+WALL_PASS_DARK_SHARE = 0.001
+# How far inside the flight space's boundary a pass runs (clear of the boundary for the
+# scanline and the tests of the path stage; the ground it leaves dark is this wide).
+WALL_OFFSET_M = 0.05
+# A stretch of boundary is flown as one straight pass if it deviates from a line by at most this
+# (less than WALL_OFFSET_M: the offset line stays inside the flight space).
+STRAIGHT_TOL_M = 0.02
+# Dark pieces smaller than this (m²) do not extend a pass (crumbs between photo rectangles).
+CRUMB_M2 = 0.5
+
+
+def wall_passes(
+    fs: FreeSpaceModel,
+    sweeps: list[Segment],
+    across: float,
+    edge_reach: float,
+    min_dark_m2: float = WALL_PASS_MIN_DARK_M2,
+    max_dark_share: float = WALL_PASS_DARK_SHARE,
+) -> list[Segment]:
+    """Passes along the flight space's boundary with the D_safe zones that image the ground to
+    image beside walls which ``sweeps`` leave dark.
+
+    Parameters
+    ----------
+    fs : the free space (``target`` the ground to image, ``flight`` where the vehicle may fly,
+        ``boundary`` the flight boundary, whose edges are not walls).
+    sweeps : every sweep so far (band sweeps and completion), (start, end) in ENU metres.
+    across : footprint width across the flight direction, metres.
+    edge_reach : how far beyond its end line a sweep's end photo images for sure, metres.
+    min_dark_m2 : a pass that images at least this much dark ground is flown.
+    max_dark_share : passes imaging less are flown too, most imaging first, until the dark
+        ground the rest would image is at most this share of the ground to image.
+
+    Returns
+    -------
+    The passes, (start, end) each, in boundary order; none when nothing beside a wall is dark.
+
+    Examples
+    --------
+    A 40 m tower in a 200 m square (tall: flown round) and sweeps every 20 m along x, clipped
+    at the tower's D_safe zone (10 m); the sweeps at y = 50 and 150 pass 9.1 m from the zone's
+    north and south edges, so a pass along each of those edges images the 9 m of ring beside it:
+
+    >>> from shapely.geometry import box
+    >>> from mavplan.camera import footprint_imaging
+    >>> from mavplan.model import Vehicle
+    >>> from mavplan.planning.free_space import extract_free_space
+    >>> from mavplan.planning.problem import LocalObstacle, Problem
+    >>> tower = LocalObstacle(box(80, 80, 120, 120), 100.0)
+    >>> problem = Problem(box(0, 0, 200, 200), (tower,), (-20.0, -20.0),
+    ...                   footprint_imaging(20, 20, 60), Vehicle(d_safe=10.0))
+    >>> fs = extract_free_space(problem)
+    >>> rows = [((0.0, y), (200.0, y)) for y in (10, 30, 50, 150, 170, 190)]
+    >>> rows += [((0.0, y), (69.0, y)) for y in (70, 90, 110, 130)]
+    >>> rows += [((131.0, y), (200.0, y)) for y in (70, 90, 110, 130)]
+    >>> passes = wall_passes(fs, rows, 20.0, 10.0)
+    >>> sorted(round(min(a[1], b[1])) for a, b in passes)
+    [69, 131]
+    """
+    dark = _dark_ground(fs.target, sweeps, across, edge_reach)
+    if not dark:
+        return []
+    runs = boundary_runs(fs.flight, fs.boundary)
+    if not len(runs):
+        return []
+    tree = shapely.STRtree(np.asarray(dark, dtype=object))
+    pieces = np.asarray(dark, dtype=object)
+    candidates = _candidates(runs, pieces, tree, across, edge_reach)
+    if not candidates:
+        return []
+    passes = _in_flight(candidates, fs.flight)
+    if not passes:
+        return []
+    budget = max_dark_share * fs.target.area
+    return _selected(passes, pieces, tree, across, edge_reach, min_dark_m2, budget)
+
+
+def _dark_ground(
+    target: BaseGeometry, sweeps: list[Segment], across: float, edge_reach: float
+) -> list[Polygon]:
+    """The pieces of ``target`` outside every sweep's strip (what it surely images)."""
+    strips = sweep_strips(sweeps, across, edge_reach)
+    rest = target if not len(strips) else target.difference(shapely.union_all(strips))
+    return [p for p in polygons_of(rest) if p.area >= CRUMB_M2]
+
+
+def boundary_runs(flight: BaseGeometry, boundary: BaseGeometry) -> np.ndarray:
+    """The straight stretches of the flight space's boundary with the D_safe zones.
+
+    Each ring of ``flight`` (exteriors counter-clockwise, holes clockwise: the flight space on
+    the left) is simplified to within :data:`STRAIGHT_TOL_M` (Douglas-Peucker, from its sharpest
+    corner, so no straight side is cut at the ring's first vertex); the simplified edges that do
+    not run along the flight boundary's own edge (``boundary``: the AOI grown, where no wall is)
+    are the runs.
+
+    Parameters
+    ----------
+    flight : where the vehicle may fly.
+    boundary : the flight boundary polygon.
+
+    Returns
+    -------
+    Rows (x0, y0, x1, y1), the flight space on the left of each.
+    """
+    rings = []
+    for part in polygons_of(flight):
+        part = orient(part, sign=1.0)
+        rings += [part.exterior, *part.interiors]
+    rows = [_simplified_edges(np.asarray(r.coords)) for r in rings]
+    edges = np.concatenate(rows) if rows else np.empty((0, 4))
+    if not len(edges):
+        return edges
+    mid = shapely.points((edges[:, :2] + edges[:, 2:]) / 2)
+    outer = shapely.get_exterior_ring(boundary)
+    shapely.prepare(outer)
+    keep = shapely.distance(outer, mid) > 10 * STRAIGHT_TOL_M
+    length = np.hypot(edges[:, 2] - edges[:, 0], edges[:, 3] - edges[:, 1])
+    return edges[keep & (length >= MIN_SWEEP_M)]
+
+
+def _simplified_edges(coords: np.ndarray) -> np.ndarray:
+    """The edges of a closed ring simplified to within STRAIGHT_TOL_M, starting at its
+    sharpest corner."""
+    pts = coords[:-1]
+    if len(pts) < 3:
+        return np.empty((0, 4))
+    prev, nxt = np.roll(pts, 1, axis=0), np.roll(pts, -1, axis=0)
+    a, b = pts - prev, nxt - pts
+    turn = np.abs(np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], (a * b).sum(axis=1)))
+    start = int(np.argmax(turn))
+    ring = np.concatenate([pts[start:], pts[:start], pts[start : start + 1]])
+    simple = np.asarray(shapely.simplify(shapely.linestrings(ring), STRAIGHT_TOL_M).coords)
+    return np.column_stack([simple[:-1], simple[1:]])
+
+
+def _candidates(
+    runs: np.ndarray, pieces: np.ndarray, tree: shapely.STRtree, across: float, edge_reach: float
+) -> list[Segment]:
+    """For each run, the passes along it that image its dark ground: the dark pieces within
+    half a footprint on its wall side, by their extent along the run, joined where less than
+    two edge reaches apart (one pass images both), each pass cut to image just that extent."""
+    p, q = runs[:, :2], runs[:, 2:]
+    length = np.hypot(*(q - p).T)
+    u = (q - p) / length[:, None]
+    n = np.column_stack([-u[:, 1], u[:, 0]])  # towards the flight space
+    line_p = p + n * WALL_OFFSET_M
+    # The wall side of each pass's strip (the flight side is free space, imaged already).
+    lo, hi = np.full(len(runs), -edge_reach), length + edge_reach
+    side = WALL_OFFSET_M - across / 2
+    rings = np.stack([line_p + u * lo[:, None], line_p + u * hi[:, None],
+                      line_p + u * hi[:, None] + n * side, line_p + u * lo[:, None] + n * side],
+                     axis=1)  # fmt: skip
+    rects = shapely.polygons(rings)
+    run_ix, piece_ix = tree.query(rects, predicate="intersects")
+    if not len(run_ix):
+        return []
+    seen = shapely.intersection(pieces[piece_ix], rects[run_ix])
+    big = shapely.area(seen) >= CRUMB_M2
+    run_ix, seen = run_ix[big], seen[big]
+    coords, owner = shapely.get_coordinates(seen, return_index=True)
+    along = ((coords - line_p[run_ix[owner]]) * u[run_ix[owner]]).sum(axis=1)
+    t0 = np.full(len(seen), np.inf)
+    t1 = np.full(len(seen), -np.inf)
+    np.minimum.at(t0, owner, along)
+    np.maximum.at(t1, owner, along)
+    out: list[Segment] = []
+    for r in np.unique(run_ix).tolist():
+        mine = np.flatnonzero(run_ix == r)
+        for a, b in _joined(t0[mine], t1[mine], 2 * edge_reach):
+            s0, s1 = _cut(a, b, float(length[r]), edge_reach)
+            if s1 > s0:
+                out.append((tuple((line_p[r] + u[r] * s0).tolist()),
+                            tuple((line_p[r] + u[r] * s1).tolist())))  # fmt: skip
+    return out
+
+
+def _joined(t0: np.ndarray, t1: np.ndarray, gap: float) -> list[tuple[float, float]]:
+    """Intervals [t0, t1] merged where less than ``gap`` apart, in order."""
+    out: list[list[float]] = []
+    for a, b in sorted(zip(t0.tolist(), t1.tolist())):
+        if out and a <= out[-1][1] + gap:
+            out[-1][1] = max(out[-1][1], b)
+        else:
+            out.append([a, b])
+    return [(a, b) for a, b in out]
+
+
+def _cut(a: float, b: float, length: float, edge_reach: float) -> tuple[float, float]:
+    """The part of a run [0, length] a pass flies to image [a, b] along it: edge_reach inside
+    both ends, at least MIN_SWEEP_M long, within the run."""
+    s0, s1 = a + edge_reach, b - edge_reach
+    if s1 - s0 < MIN_SWEEP_M:
+        mid = (a + b) / 2
+        s0, s1 = mid - MIN_SWEEP_M / 2, mid + MIN_SWEEP_M / 2
+    if length < MIN_SWEEP_M:
+        return 0.0, 0.0
+    shift = max(0.0, -s0) - max(0.0, s1 - length)
+    s0, s1 = max(0.0, s0 + shift), min(length, s1 + shift)
+    return s0, s1
+
+
+def _in_flight(candidates: list[Segment], flight: BaseGeometry) -> list[Segment]:
+    """Each candidate cut to the parts of its line inside ``flight`` (a pass ending at a sharp
+    concave corner of the flight space would poke out of it by its offset), those at least
+    MIN_SWEEP_M long."""
+    grid = EdgeGrid(flight)
+    out: list[Segment] = []
+    for a, b in candidates:
+        angle = math.atan2(b[1] - a[1], b[0] - a[0])
+        c, s = math.cos(angle), math.sin(angle)
+        x0, x1 = a[0] * c + a[1] * s, b[0] * c + b[1] * s
+        y = -a[0] * s + a[1] * c
+        pad = 1.0
+        window = (min(a[0], b[0]) - pad, min(a[1], b[1]) - pad,
+                  max(a[0], b[0]) + pad, max(a[1], b[1]) + pad)  # fmt: skip
+        found = grid.scanner(window, angle)(y, x0, x1)
+        if found is None:  # an edge along the line: the exact way
+            local = shapely.make_valid(shapely.clip_by_rect(flight, *window))
+            found = scan_intervals(rotated_edges(ring_segments(local), angle), y, x0, x1)
+        for f0, f1 in found:
+            if f1 - f0 >= MIN_SWEEP_M - 1e-9:
+                out.append(((f0 * c - y * s, f0 * s + y * c), (f1 * c - y * s, f1 * s + y * c)))
+    if out:
+        shapely.prepare(flight)
+        ok = shapely.covers(flight, shapely.linestrings(np.asarray(out, float)))
+        out = [seg for seg, keep in zip(out, ok.tolist()) if keep]
+    return out
+
+
+def _selected(
+    passes: list[Segment], pieces: np.ndarray, tree: shapely.STRtree, across: float,
+    edge_reach: float, min_dark_m2: float, budget_m2: float,
+) -> list[Segment]:  # fmt: skip
+    """The passes that each image at least ``min_dark_m2`` of dark ground no pass kept before
+    them images (tried by what they image alone, most first: the short passes round a zone's
+    rounded corner image much of what the sides' passes do); then, of the others, the most
+    imaging ones until what the rest would image is at most ``budget_m2``."""
+    strips = sweep_strips(passes, across, edge_reach)
+    strip_ix, piece_ix = tree.query(strips, predicate="intersects")
+    if not len(strip_ix):
+        return []
+    imaged = np.empty(len(passes), dtype=object)
+    imaged[:] = [shapely.Polygon()] * len(passes)
+    parts = shapely.intersection(pieces[piece_ix], strips[strip_ix])
+    for k in np.unique(strip_ix).tolist():
+        imaged[k] = shapely.union_all(parts[strip_ix == k])
+    alone = shapely.area(imaged)
+    near = shapely.STRtree(strips)
+    kept = np.zeros(len(passes), bool)
+
+    def gain(k: int) -> float:
+        others = near.query(imaged[k])
+        others = others[kept[others]]
+        if not len(others):
+            return float(alone[k])
+        return float(shapely.area(shapely.difference(imaged[k], shapely.union_all(strips[others]))))
+
+    order = np.argsort(-alone, kind="stable").tolist()
+    for k in order:
+        if alone[k] >= min_dark_m2:
+            kept[k] = gain(k) >= min_dark_m2
+    rest = sorted(((gain(k), k) for k in order if not kept[k] and alone[k] >= CRUMB_M2),
+                  reverse=True)  # fmt: skip
+    left = sum(g for g, _ in rest)
+    for g, k in rest:
+        if left <= budget_m2:
+            break
+        kept[k] = True
+        left -= g
+    return [p for p, keep in zip(passes, kept.tolist()) if keep]

@@ -1,0 +1,142 @@
+"""Wall passes: camera-on passes along the D_safe boundary where the sweeps leave the ground
+beside a wall dark, flown only where they image something, and always clear of the walls."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import shapely
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+from shapely import affinity
+from shapely.geometry import box
+
+from mavplan.camera import footprint_imaging
+from mavplan.metrics import plan_metrics, polyline
+from mavplan.model import Vehicle
+from mavplan.planners import get_planner
+from mavplan.planning.clearance import obstacle_set, path_violations
+from mavplan.planning.footprint_sweep import DEFAULT, FootprintSweepPlanner
+from mavplan.planning.free_space import extract_free_space
+from mavplan.planning.problem import LocalObstacle, Problem
+
+D_SAFE = 10.0
+PAPER_FOOTPRINT = footprint_imaging(20.0, 30.0, 60.0)  # F_w x F_l, 0 % overlap
+
+
+def ground(problem: Problem, plan):
+    m = plan_metrics(plan, speed=5.0, space=extract_free_space(problem), d_safe=D_SAFE)
+    return m.ground
+
+
+def violations(problem: Problem, plan) -> list:
+    return path_violations(obstacle_set(problem.obstacles, D_SAFE), polyline(plan))
+
+
+def towers_problem(vehicle: Vehicle | None = None) -> Problem:
+    """A 300 x 240 m square with two tall towers (flown round at 60 m), one rotated."""
+    towers = (LocalObstacle(box(60, 60, 130, 110), 120.0),
+              LocalObstacle(affinity.rotate(box(180, 120, 240, 190), 30), 90.0))  # fmt: skip
+    return Problem(box(0, 0, 300, 240), towers, (-20.0, -20.0), PAPER_FOOTPRINT,
+                   vehicle or Vehicle(d_safe=D_SAFE))  # fmt: skip
+
+
+def test_wall_passes_image_the_ground_beside_tall_walls_and_keep_clear_of_them() -> None:
+    problem = towers_problem()
+    without = get_planner("mavplan", wall_passes=False).plan(problem)
+    with_passes = get_planner("mavplan").plan(problem)
+    g0, g1 = ground(problem, without), ground(problem, with_passes)
+    assert g0.ground_coverage < g1.attainable - 0.002  # the sweeps alone leave walls dark
+    assert g1.ground_coverage >= g1.attainable - 0.002
+    assert g1.dark_beside_walls_m2 < g0.dark_beside_walls_m2
+    assert len(with_passes.sweeps) > len(without.sweeps)
+    assert violations(problem, with_passes) == []
+    # The extra sweeps run along the towers' D_safe zones, just outside them.
+    zones = extract_free_space(problem).blocked
+    before = {tuple(sorted((s.a[:2], s.b[:2]))) for s in without.sweeps}
+    extra = [s for s in with_passes.sweeps if tuple(sorted((s.a[:2], s.b[:2]))) not in before]
+    gaps = [zones.distance(shapely.LineString([s.a[:2], s.b[:2]])) for s in extra]
+    assert extra and min(gaps) > 0 and np.median(gaps) < 0.5
+
+
+def test_the_thresholds_decide_which_passes_are_flown() -> None:
+    """A pass is flown where it images at least wall_pass_min_dark_m2 of dark ground (fewer
+    passes for a higher threshold, none above any pass's gain), and the next most imaging ones
+    until the rest would image at most wall_pass_dark_share of the ground."""
+    problem = towers_problem()
+
+    def sweeps(m2: float, share: float) -> int:
+        config = replace(DEFAULT, wall_pass_min_dark_m2=m2, wall_pass_dark_share=share)
+        plan = FootprintSweepPlanner(config).plan(problem)
+        assert violations(problem, plan) == []
+        return len(plan.sweeps)
+
+    off = len(get_planner("mavplan", wall_passes=False).plan(problem).sweeps)
+    by_m2 = [sweeps(m2, 1.0) for m2 in (1.0, 100.0, 400.0, 1e9)]
+    assert by_m2[-1] == off
+    assert by_m2 == sorted(by_m2, reverse=True) and by_m2[0] > by_m2[2]
+    by_share = [sweeps(1e9, share) for share in (0.0, 0.001, 0.01, 1.0)]
+    assert by_share == sorted(by_share, reverse=True) and by_share[0] > off
+
+
+def test_a_fixed_wing_flies_no_wall_passes() -> None:
+    """Decided: multirotor only (a fixed wing turns at a pass's end beside the wall)."""
+    fixed = Vehicle("fixedwing", 15.0, 50.0, d_safe=D_SAFE)
+    problem = towers_problem(fixed)
+    plan = get_planner("mavplan").plan(problem)
+    assert plan == get_planner("mavplan", wall_passes=False).plan(problem)
+
+
+@st.composite
+def small_cities(draw):
+    """A random rectangle (rotated) with 1-8 box buildings, each tall or low."""
+    w, h = draw(st.floats(150, 400)), draw(st.floats(120, 300))
+    angle = draw(st.floats(0, 180))
+    buildings = []
+    for _ in range(draw(st.integers(1, 8))):
+        cx, cy = draw(st.floats(-20, w)), draw(st.floats(-20, h))
+        bw, bh = draw(st.floats(8, 60)), draw(st.floats(8, 60))
+        b = affinity.rotate(box(cx, cy, cx + bw, cy + bh), draw(st.floats(0, 90)))
+        height = draw(st.sampled_from([20.0, 45.0, 80.0, 150.0]))
+        buildings.append(LocalObstacle(affinity.rotate(b, angle, origin=(0, 0)), height))
+    camera = draw(st.sampled_from(["0 %", "camera"]))
+    return affinity.rotate(box(0, 0, w, h), angle, origin=(0, 0)), tuple(buildings), camera
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(city=small_cities())
+def test_on_random_maps_ground_coverage_reaches_the_attainable(city) -> None:
+    area, buildings, camera = city
+    img = PAPER_FOOTPRINT if camera == "0 %" else footprint_imaging(40.0, 27.0, 60.0, 70, 70)
+    home = tuple(np.asarray(area.exterior.coords[0]) + (-25.0, -25.0))
+    problem = Problem(area, buildings, home, img, Vehicle(d_safe=D_SAFE))
+    fs = extract_free_space(problem)
+    if not fs.flight.covers(shapely.Point(home)) or fs.reachable.area < 1.0:
+        return  # home in an obstacle's zone, or nothing to image: refused (tested elsewhere)
+    plan = get_planner("mavplan").plan(problem)
+    g = ground(problem, plan)
+    event(f"planned ({camera})")
+    assert g.ground_coverage >= g.attainable - 0.002
+    assert violations(problem, plan) == []
+
+
+def test_the_cli_turns_wall_passes_off(tmp_path) -> None:
+    """`mavplan plan --no-wall-passes` flies the sweeps alone: fewer of them, less ground."""
+    import json
+
+    from examples import MISSIONS
+
+    from mavplan.cli import main
+
+    data = MISSIONS / "helsinki_centre"
+    blocks = []
+    for flag in ([], ["--no-wall-passes"]):
+        out = tmp_path / f"h{len(flag)}.plan"
+        args = [str(data / "aoi.geojson"), "--obstacles", str(data / "buildings.geojson"),
+                "--footprint", "20", "30", "--altitude", "35", "-o", str(out), "--quiet"]
+        assert main(["plan", *args, *flag]) == 0
+        blocks.append(json.loads(out.read_text())["mavplan"])
+    on, off = blocks
+    assert on["sweeps"] > off["sweeps"]
+    assert on["ground_coverage"] > off["ground_coverage"]
