@@ -376,12 +376,7 @@ def ground_coverage(
     photos = footprint_union(sweeps, trigger_distance, footprint)
     dark = ground.difference(photos)
     near, far = min(footprint) / 2, max(footprint) / 2
-    # Ground out of the camera's reach from the flight space. The flight space's boundary has
-    # centimetre-long segments (the closing of passages narrower than MIN_PASSAGE_M) that make
-    # growing it several times slower; simplified by FLIGHT_SIMPLIFY_M first, the attainable
-    # area moves by a few m² per km².
-    flight = shapely.simplify(space.flight, FLIGHT_SIMPLIFY_M)
-    out_of_reach = ground.difference(flight.buffer(near, quad_segs=4))
+    out_of_reach = ground_out_of_reach(space, near)
     walls = shapely.union_all(space.keep_out) if space.keep_out else shapely.Polygon()
     pockets = _pocket_ground(out_of_reach, space.free_target, walls, d_safe)
     in_pockets, rest = _split(dark, pockets)
@@ -396,6 +391,33 @@ def ground_coverage(
         dark_slivers_m2=slivers.area,
         dark=DarkGround(beside, in_pockets, slivers),
     )
+
+
+def ground_out_of_reach(space: FreeSpaceModel, reach: float) -> BaseGeometry:
+    """The ground to image farther than ``reach`` from the flight space (``attainable`` is the
+    rest, with ``reach`` half the footprint's shorter side).
+
+    Parameters
+    ----------
+    space : the problem's free space (``target``, ``flight``).
+    reach : metres.
+
+    Returns
+    -------
+    A (Multi)Polygon, part of ``space.target``.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> space = SimpleNamespace(target=box(0, 0, 30, 10), flight=box(0, 0, 10, 10))
+    >>> round(ground_out_of_reach(space, 10.0).area)
+    100
+    """
+    # The flight space's boundary has centimetre-long segments (the closing of passages
+    # narrower than MIN_PASSAGE_M) that make growing it several times slower; simplified by
+    # FLIGHT_SIMPLIFY_M first, the attainable area moves by a few m² per km².
+    flight = shapely.simplify(space.flight, FLIGHT_SIMPLIFY_M)
+    return space.target.difference(flight.buffer(reach, quad_segs=4))
 
 
 def _pocket_ground(

@@ -22,6 +22,7 @@ would be made beside a wall at exactly the clearance (see docs/algorithm.md).
 
 from __future__ import annotations
 
+import heapq
 import math
 
 import numpy as np
@@ -30,6 +31,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 
+from ..metrics import ground_out_of_reach
 from .free_space import FreeSpaceModel
 from .problem import polygons_of
 from .sweep_fitting import (
@@ -48,8 +50,9 @@ Segment = tuple[XY, XY]
 # connection, a turn at each end and its photos; 100 m² is a 10 m strip of ring along 10 m of
 # wall, a sixth of the paper's 20 x 30 m footprint.
 WALL_PASS_MIN_DARK_M2 = 100.0
-# Passes that image less are flown too, those imaging most first, until what the others would
-# image is at most this share of the ground to image (half the issue's tolerance of 0.002).
+# Passes that image less are flown too, those imaging most first, until the ground left dark
+# is at most the ground out of reach plus this share of the ground to image (half the issue's
+# tolerance of 0.002 below the attainable).
 WALL_PASS_DARK_SHARE = 0.001
 # How far inside the flight space's boundary a pass runs (clear of the boundary for the
 # scanline and the tests of the path stage; the ground it leaves dark is this wide).
@@ -80,8 +83,9 @@ def wall_passes(
     across : footprint width across the flight direction, metres.
     edge_reach : how far beyond its end line a sweep's end photo images for sure, metres.
     min_dark_m2 : a pass that images at least this much dark ground is flown.
-    max_dark_share : passes imaging less are flown too, most imaging first, until the dark
-        ground the rest would image is at most this share of the ground to image.
+    max_dark_share : passes imaging less are flown too, most imaging first, until the ground
+        left dark is at most the ground out of reach (farther than ``across`` / 2 from the
+        flight space) plus this share of the ground to image.
 
     Returns
     -------
@@ -123,8 +127,12 @@ def wall_passes(
     passes = _in_flight(candidates, fs.flight)
     if not passes:
         return []
-    budget = max_dark_share * fs.target.area
-    return _selected(passes, pieces, tree, across, edge_reach, min_dark_m2, budget)
+    # The small passes are flown until the ground left dark (by the sweeps' and passes' strips)
+    # is at most the ground out of the camera's reach plus the share of the ground: until the
+    # kept passes image the excess of the dark ground over that.
+    allowed = ground_out_of_reach(fs, across / 2).area + max_dark_share * fs.target.area
+    excess = float(shapely.area(pieces).sum()) - allowed
+    return _selected(passes, pieces, tree, across, edge_reach, min_dark_m2, excess)
 
 
 def _dark_ground(
@@ -281,12 +289,13 @@ def _in_flight(candidates: list[Segment], flight: BaseGeometry) -> list[Segment]
 
 def _selected(
     passes: list[Segment], pieces: np.ndarray, tree: shapely.STRtree, across: float,
-    edge_reach: float, min_dark_m2: float, budget_m2: float,
+    edge_reach: float, min_dark_m2: float, excess_m2: float,
 ) -> list[Segment]:  # fmt: skip
     """The passes that each image at least ``min_dark_m2`` of dark ground no pass kept before
     them images (tried by what they image alone, most first: the short passes round a zone's
-    rounded corner image much of what the sides' passes do); then, of the others, the most
-    imaging ones until what the rest would image is at most ``budget_m2``."""
+    rounded corner image much of what the sides' passes do); then, of the others, the one that
+    images most of what no kept pass does, and so on, until the kept passes image
+    ``excess_m2``."""
     strips = sweep_strips(passes, across, edge_reach)
     strip_ix, piece_ix = tree.query(strips, predicate="intersects")
     if not len(strip_ix):
@@ -308,15 +317,25 @@ def _selected(
         return float(shapely.area(shapely.difference(imaged[k], shapely.union_all(strips[others]))))
 
     order = np.argsort(-alone, kind="stable").tolist()
+    imaged_m2 = 0.0  # by the kept passes, each counted for what no pass kept before images
     for k in order:
         if alone[k] >= min_dark_m2:
-            kept[k] = gain(k) >= min_dark_m2
-    rest = sorted(((gain(k), k) for k in order if not kept[k] and alone[k] >= CRUMB_M2),
-                  reverse=True)  # fmt: skip
-    left = sum(g for g, _ in rest)
-    for g, k in rest:
-        if left <= budget_m2:
+            g = gain(k)
+            if g >= min_dark_m2:
+                kept[k] = True
+                imaged_m2 += g
+    # Lazy greedy: a gain only shrinks as passes are kept, so a recomputed gain still at the
+    # top of the heap is the largest.
+    heap = [(-float(alone[k]), k) for k in order if not kept[k] and alone[k] >= CRUMB_M2]
+    heapq.heapify(heap)
+    while heap and imaged_m2 < excess_m2:
+        _, k = heapq.heappop(heap)
+        g = gain(k)
+        if heap and g < -heap[0][0] - 1e-9:
+            heapq.heappush(heap, (-g, k))
+            continue
+        if g < CRUMB_M2:
             break
         kept[k] = True
-        left -= g
+        imaged_m2 += g
     return [p for p, keep in zip(passes, kept.tolist()) if keep]
