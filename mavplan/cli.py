@@ -283,8 +283,6 @@ def _plan_rare_options(p: argparse.ArgumentParser) -> None:
     rare = p.add_argument_group("rarely needed [default]")
     _terse(rare, "--vehicle", choices=("multirotor", "fixedwing"), default="multirotor",
            help="[multirotor]")  # fmt: skip
-    _terse(rare, "--no-wall-passes", dest="wall_passes", action="store_false",
-           help="no passes by walls")  # fmt: skip
     _terse(rare, "--speed", type=_number("positive"), metavar="MPS",
            help="survey speed [5, fixed-wing 15]")  # fmt: skip
     _terse(rare, "--turn-radius", type=_number("nonnegative"), metavar="M",
@@ -309,6 +307,8 @@ def _plan_rare_options(p: argparse.ArgumentParser) -> None:
            help="[mavplan]")  # fmt: skip
     _terse(rare, "--seed", type=int, default=0, metavar="N", help="[0]")
     _terse(rare, "--end", choices=("rtl", "land"), default="rtl", help="[rtl]")
+    # The passes beside walls (mavplan's), on unless this is given.
+    _terse(rare, "--no-wall-passes", dest="wall_passes", action="store_false", help="")
     _terse(rare, "--height-key", default="height", metavar="KEY",
            help="height property [height]")  # fmt: skip
     _terse(rare, "--default-height", type=_number("nonnegative"), metavar="M",
