@@ -8,6 +8,7 @@ stage per module or package (this module only composes them):
 §3.2 free space        D_safe enlargement, clustering, H_min        :mod:`.free_space` (package)
 §3.3 direction         spans H_s/V_s, free-space tendency, cost     :mod:`.direction` (package)
 §3.4 sweep fitting     footprint-wide sweeps, coverage completion   :mod:`.sweep_fitting`
+                       passes beside walls                          :mod:`.wall_passes`
 §3.5 visiting order    TSP over sweeps by ant colony optimisation   :mod:`.sequence` (package)
 §3.6 waypoint graph    left / right / top avoidance (Eq. 7–8)       :mod:`.waypoint_graph` (package)
 §3.7 path search       p → sweeps → q, lead-ins for fixed-wing      :mod:`.path_search` (package)
@@ -16,7 +17,7 @@ stage per module or package (this module only composes them):
 :data:`PAPER` runs the stages as the paper describes them (box obstacles, direction along the
 larger span, ACO on Euclidean distances, no polish, no coverage completion); :data:`DEFAULT`
 adds what measured better (true footprints, direction chosen by cost among candidates and per
-region, coverage completion, 2-opt/or-opt polish); see ``benchmarks/ablation.py``.
+region, coverage completion, wall passes, 2-opt/or-opt polish); see ``benchmarks/ablation.py``.
 """
 
 from __future__ import annotations
