@@ -229,9 +229,12 @@ def test_plan_info_and_preview_show_ground_coverage_and_the_dark_ground(tmp_path
     assert (f"ground coverage {meta['ground_coverage']:.3f} (attainable "
             f"{meta['attainable']:.3f}), free-space coverage "
             f"{meta['free_space_coverage']:.3f}") in printed  # fmt: skip
-    # Spot sweeps wedged in a corner shorter than the acceptance radius are shrunk to one
-    # position (waypoint spacing): a few m² of free space less.
-    assert meta["ground_coverage"] < meta["attainable"] < 1
+    # Courtyards walled in by the blocks stay dark; beside the walls, the wall passes image
+    # what a footprint reaches from the flight space. Spot sweeps wedged in a corner shorter
+    # than the acceptance radius are shrunk to one position (waypoint spacing): a few m² of
+    # free space less.
+    assert meta["attainable"] < 1
+    assert meta["attainable"] - 0.002 <= meta["ground_coverage"] < 1
     assert 0.999 <= meta["free_space_coverage"] <= 1
     dark = meta["dark_ground_m2"]
     assert dark["unreachable_pockets"] > 0 and dark["beside_walls"] > 0

@@ -88,7 +88,7 @@ def snapped_polygons(rings: np.ndarray) -> np.ndarray:
     float noise (edges 1e-14 m apart). GEOS's union of many such rectangles can come out valid
     but without some of them (seen with GEOS 3.14: a 60 × 600 m strip of three sweeps missing
     from a 500 × 600 m map); rounded, nearly coinciding edges coincide exactly, which it unites
-    right (and uniting on a precision grid instead took 2.8 times as long).
+    right (uniting on a precision grid instead, ``grid_size``, is exact too but much slower).
 
     Parameters
     ----------
