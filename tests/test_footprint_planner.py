@@ -175,10 +175,15 @@ def test_spot_sweeps_point_along_their_approach_and_still_image_their_ground():
     # Spots are lengthened to the acceptance radius on the line they are entered along (or,
     # wedged in a corner, shrunk to one position, which makes no turn of its own); moving the
     # corners for waypoint spacing can leave the approach a few degrees off, less than a turn.
+    # (Wall passes off: short ones are not spots, and are flown along their wall.)
+    from dataclasses import replace
+
+    from mavplan.planning import footprint_sweep as fsw
+
     area, buildings = dense_city(3)
     problem = Problem(area, buildings, (-20.0, -20.0), footprint_imaging(20, 30, 60, 0, 0),
                       MULTIROTOR, 0)  # fmt: skip
-    plan = FootprintSweepPlanner().plan(problem)
+    plan = FootprintSweepPlanner(replace(fsw.DEFAULT, wall_passes=False)).plan(problem)
     legs = plan.legs
     from mavplan.planning.spacing import spacing_radius
 

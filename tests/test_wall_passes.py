@@ -23,6 +23,8 @@ from mavplan.planning.problem import LocalObstacle, Problem
 
 D_SAFE = 10.0
 PAPER_FOOTPRINT = footprint_imaging(20.0, 30.0, 60.0)  # F_w x F_l, 0 % overlap
+# Wide enough to reach the foot of a wall from the zone's edge (D_safe + tracking margin 2 m).
+WIDE_FOOTPRINT = footprint_imaging(30.0, 30.0, 60.0)
 
 
 def ground(problem: Problem, plan):
@@ -35,10 +37,11 @@ def violations(problem: Problem, plan) -> list:
 
 
 def towers_problem(vehicle: Vehicle | None = None) -> Problem:
-    """A 300 x 240 m square with two tall towers (flown round at 60 m), one rotated."""
+    """A 300 x 240 m square with two tall towers (flown round at 60 m), one rotated; 30 x 30 m
+    photos, no overlap."""
     towers = (LocalObstacle(box(60, 60, 130, 110), 120.0),
               LocalObstacle(affinity.rotate(box(180, 120, 240, 190), 30), 90.0))  # fmt: skip
-    return Problem(box(0, 0, 300, 240), towers, (-20.0, -20.0), PAPER_FOOTPRINT,
+    return Problem(box(0, 0, 300, 240), towers, (-20.0, -20.0), WIDE_FOOTPRINT,
                    vehicle or Vehicle(d_safe=D_SAFE))  # fmt: skip
 
 

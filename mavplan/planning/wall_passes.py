@@ -93,9 +93,11 @@ def wall_passes(
 
     Examples
     --------
-    A 40 m tower in a 200 m square (tall: flown round) and sweeps every 20 m along x, clipped
-    at the tower's D_safe zone (10 m); the sweeps at y = 50 and 150 pass 9.1 m from the zone's
-    north and south edges, so a pass along each of those edges images the 9 m of ring beside it:
+    A 40 m tower in a 200 m square (tall: flown round) and sweeps every 20 m along x, those
+    level with the tower stopped at its D_safe zone (10 m, plus the default 2 m tracking
+    margin). The ring round the tower stays dark: south and north the sweeps at y = 50 and 150
+    image up to 10 m from their line, east and west the stopped sweeps' end photos 10 m past
+    their ends. One pass along each side of the zone images it:
 
     >>> from shapely.geometry import box
     >>> from mavplan.camera import footprint_imaging
@@ -107,11 +109,11 @@ def wall_passes(
     ...                   footprint_imaging(20, 20, 60), Vehicle(d_safe=10.0))
     >>> fs = extract_free_space(problem)
     >>> rows = [((0.0, y), (200.0, y)) for y in (10, 30, 50, 150, 170, 190)]
-    >>> rows += [((0.0, y), (69.0, y)) for y in (70, 90, 110, 130)]
-    >>> rows += [((131.0, y), (200.0, y)) for y in (70, 90, 110, 130)]
+    >>> rows += [((0.0, y), (66.0, y)) for y in (70, 90, 110, 130)]
+    >>> rows += [((134.0, y), (200.0, y)) for y in (70, 90, 110, 130)]
     >>> passes = wall_passes(fs, rows, 20.0, 10.0)
-    >>> sorted(round(min(a[1], b[1])) for a, b in passes)
-    [69, 131]
+    >>> len(passes), sorted(round(a[1]) for a, b in passes if abs(a[1] - b[1]) < 1e-6)
+    (4, [67, 133])
     """
     dark = _dark_ground(fs.target, sweeps, across, edge_reach)
     if not dark:
