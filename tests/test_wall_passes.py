@@ -64,22 +64,23 @@ def test_wall_passes_image_the_ground_beside_tall_walls_and_keep_clear_of_them()
 
 
 def test_the_thresholds_decide_which_passes_are_flown() -> None:
-    """A pass is flown where it images at least wall_pass_min_dark_m2 of dark ground (fewer
-    passes for a higher threshold, none above any pass's gain), and the next most imaging ones
-    until the rest would image at most wall_pass_dark_share of the ground."""
+    """A pass is flown where it images at least wall_pass_min_dark_photos footprints of dark
+    ground (fewer passes for a higher threshold, none above any pass's gain), and the next
+    most imaging ones until the ground left dark is within wall_pass_dark_share of the
+    ground out of reach."""
     problem = towers_problem()
 
-    def sweeps(m2: float, share: float) -> int:
-        config = replace(DEFAULT, wall_pass_min_dark_m2=m2, wall_pass_dark_share=share)
+    def sweeps(photos: float, share: float) -> int:
+        config = replace(DEFAULT, wall_pass_min_dark_photos=photos, wall_pass_dark_share=share)
         plan = FootprintSweepPlanner(config).plan(problem)
         assert violations(problem, plan) == []
         return len(plan.sweeps)
 
     off = len(get_planner("mavplan", wall_passes=False).plan(problem).sweeps)
-    by_m2 = [sweeps(m2, 1.0) for m2 in (1.0, 100.0, 400.0, 1e9)]
-    assert by_m2[-1] == off
-    assert by_m2 == sorted(by_m2, reverse=True) and by_m2[0] > by_m2[2]
-    by_share = [sweeps(1e9, share) for share in (0.0, 0.001, 0.01, 1.0)]
+    by_bar = [sweeps(photos, 1.0) for photos in (0.001, 0.1, 0.5, 1e6)]
+    assert by_bar[-1] == off
+    assert by_bar == sorted(by_bar, reverse=True) and by_bar[0] > by_bar[2]
+    by_share = [sweeps(1e6, share) for share in (0.0, 0.001, 0.01, 1.0)]
     assert by_share == sorted(by_share, reverse=True) and by_share[0] > off
 
 

@@ -64,7 +64,7 @@ from .sequence import (
     zamboni_gap,
 )
 from .sweep_fitting import complete_coverage, fit_band_sweeps
-from .wall_passes import WALL_PASS_DARK_SHARE, WALL_PASS_MIN_DARK_M2, wall_passes
+from .wall_passes import WALL_PASS_DARK_SHARE, WALL_PASS_MIN_DARK_PHOTOS, wall_passes
 from .waypoint_graph import WaypointGraph, free_space, graph_context
 
 XY = tuple[float, float]
@@ -86,11 +86,11 @@ class SweepPlannerConfig:
     # (benchmarks/ablation.py), so it is off by default; kept to compare.
     obstacle_aware_order: bool = False
     # Camera-on passes along the D_safe boundary where the sweeps leave ground beside a wall
-    # dark (multirotor): those imaging at least wall_pass_min_dark_m2 of it, and the next most
-    # imaging until the rest would image at most wall_pass_dark_share of the ground
-    # (:mod:`.wall_passes`).
+    # dark (multirotor): those imaging at least wall_pass_min_dark_photos footprints of it,
+    # then the most imaging others until the ground left dark exceeds the ground out of reach
+    # by at most wall_pass_dark_share of the ground (:mod:`.wall_passes`).
     wall_passes: bool = True
-    wall_pass_min_dark_m2: float = WALL_PASS_MIN_DARK_M2
+    wall_pass_min_dark_photos: float = WALL_PASS_MIN_DARK_PHOTOS
     wall_pass_dark_share: float = WALL_PASS_DARK_SHARE
 
 
@@ -147,8 +147,11 @@ def plan_footprint_sweeps(
         sweeps += extra
         turnable += turns
     if config.wall_passes and not problem.vehicle.is_fixed_wing:
+        photo_m2 = img.footprint_across * img.footprint_along
         passes = wall_passes(fs, sweeps, img.footprint_across, reach,
-                             config.wall_pass_min_dark_m2, config.wall_pass_dark_share)  # fmt: skip
+                             config.wall_pass_min_dark_photos * photo_m2,
+                             config.wall_pass_dark_share,
+                             min(img.footprint_across, img.footprint_along) / 2)  # fmt: skip
         sweeps += passes
         turnable += [False] * len(passes)
     if not sweeps:

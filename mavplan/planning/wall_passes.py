@@ -46,9 +46,11 @@ from .sweep_fitting import (
 XY = tuple[float, float]
 Segment = tuple[XY, XY]
 
-# A wall pass that images at least this much dark ground (m²) is flown: a pass costs its
-# connection, a turn at each end and its photos; 100 m² is a 10 m strip of ring along 10 m of
-# wall, a sixth of the paper's 20 x 30 m footprint.
+# A wall pass that images at least this share of one photo's footprint of dark ground is
+# flown (the planner's default; wall_passes takes m²): a pass costs its connection, a turn at
+# each end and its photos. With the paper's 20 x 30 m footprint a sixth is 100 m², a 10 m strip
+# of ring along 10 m of wall; larger photos image more per pass, so the bar rises with them.
+WALL_PASS_MIN_DARK_PHOTOS = 1 / 6
 WALL_PASS_MIN_DARK_M2 = 100.0
 # Passes that image less are flown too, those imaging most first, until the ground left dark
 # is at most the ground out of reach plus this share of the ground to image (half the issue's
@@ -71,6 +73,7 @@ def wall_passes(
     edge_reach: float,
     min_dark_m2: float = WALL_PASS_MIN_DARK_M2,
     max_dark_share: float = WALL_PASS_DARK_SHARE,
+    reach: float | None = None,
 ) -> list[Segment]:
     """Passes along the flight space's boundary with the D_safe zones that image the ground to
     image beside walls which ``sweeps`` leave dark.
@@ -84,8 +87,11 @@ def wall_passes(
     edge_reach : how far beyond its end line a sweep's end photo images for sure, metres.
     min_dark_m2 : a pass that images at least this much dark ground is flown.
     max_dark_share : passes imaging less are flown too, most imaging first, until the ground
-        left dark is at most the ground out of reach (farther than ``across`` / 2 from the
-        flight space) plus this share of the ground to image.
+        left dark is at most the ground out of reach (farther than ``reach`` from the flight
+        space) plus this share of the ground to image.
+    reach : how far from the flight space ground counts as in reach for ``max_dark_share``
+        (default ``across`` / 2; the planner gives half the footprint's shorter side, the
+        measure of ``attainable`` in :mod:`mavplan.metrics`).
 
     Returns
     -------
@@ -132,7 +138,8 @@ def wall_passes(
     # The small passes are flown until the ground left dark (by the sweeps' and passes' strips)
     # is at most the ground out of the camera's reach plus the share of the ground: until the
     # kept passes image the excess of the dark ground over that.
-    allowed = ground_out_of_reach(fs, across / 2).area + max_dark_share * fs.target.area
+    reach = across / 2 if reach is None else reach
+    allowed = ground_out_of_reach(fs, reach).area + max_dark_share * fs.target.area
     excess = float(shapely.area(pieces).sum()) - allowed
     return _selected(passes, pieces, tree, across, edge_reach, min_dark_m2, excess)
 
