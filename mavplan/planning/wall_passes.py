@@ -6,10 +6,12 @@ but a sweep parallel to the wall passes it at whatever distance the band grid pu
 strip of ring beside the wall stays dark (a footprint reaches half its width into the ring only
 from a sweep on the ring's edge). Like the headland passes of field planners, a wall pass flies
 the edge of the flight space, where it borders a D_safe zone, but only on the stretches where
-its photos image dark ground: where a pass along a stretch of boundary would image at least
-``min_dark_m2`` of ground no sweep images (:data:`WALL_PASS_MIN_DARK_M2`), that stretch, cut to
-the dark ground's extent along it, becomes a sweep for the visiting-sequence stage like any
-other.
+its photos image dark ground: a pass along a stretch of boundary, cut to the dark ground's
+extent along it, is flown where it images at least ``min_dark_m2`` of ground no sweep images
+(the planner asks for :data:`WALL_PASS_MIN_DARK_PHOTOS` of a photo's footprint), and the next
+most imaging ones while the ground left dark exceeds the ground out of reach by more than
+``max_dark_share`` of the ground. The passes are sweeps for the visiting-sequence stage like
+any other.
 
 The boundary is that of the flight space (the D_safe zones, clustered, with the clearance the
 free-space stage gave them), so a pass keeps the clearance rule by construction; it runs
