@@ -63,6 +63,7 @@ from .sequence import (
     Zamboni,
     zamboni_gap,
 )
+from .spacing import spacing_radius
 from .sweep_fitting import complete_coverage, fit_band_sweeps
 from .wall_passes import WALL_PASS_DARK_SHARE, WALL_PASS_MIN_DARK_PHOTOS, wall_passes
 from .waypoint_graph import WaypointGraph, free_space, graph_context
@@ -151,7 +152,8 @@ def plan_footprint_sweeps(
         passes = wall_passes(fs, sweeps, img.footprint_across, reach,
                              config.wall_pass_min_dark_photos * photo_m2,
                              config.wall_pass_dark_share,
-                             min(img.footprint_across, img.footprint_along) / 2)  # fmt: skip
+                             min(img.footprint_across, img.footprint_along) / 2,
+                             spacing_radius(problem.vehicle))  # fmt: skip
         sweeps += passes
         turnable += [False] * len(passes)
     if not sweeps:

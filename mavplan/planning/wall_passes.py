@@ -76,6 +76,7 @@ def wall_passes(
     min_dark_m2: float = WALL_PASS_MIN_DARK_M2,
     max_dark_share: float = WALL_PASS_DARK_SHARE,
     reach: float | None = None,
+    end_gap: float = 0.0,
 ) -> list[Segment]:
     """Passes along the flight space's boundary with the D_safe zones that image the ground to
     image beside walls which ``sweeps`` leave dark.
@@ -94,6 +95,9 @@ def wall_passes(
     reach : how far from the flight space ground counts as in reach for ``max_dark_share``
         (default ``across`` / 2; the planner gives half the footprint's shorter side, the
         measure of ``attainable`` in :mod:`mavplan.metrics`).
+    end_gap : least distance from a pass's end to any other sweep's end (the autopilot's
+        waypoint spacing: the path cannot move sweep ends apart); a pass is shortened to keep
+        it, none is shorter than it, and one is dropped when less is left.
 
     Returns
     -------
@@ -131,7 +135,7 @@ def wall_passes(
         return []
     tree = shapely.STRtree(np.asarray(dark, dtype=object))
     pieces = np.asarray(dark, dtype=object)
-    candidates = _candidates(runs, pieces, tree, across, edge_reach)
+    candidates = _candidates(runs, pieces, tree, across, edge_reach, end_gap)
     if not candidates:
         return []
     passes = _in_flight(candidates, fs.flight)
@@ -143,7 +147,45 @@ def wall_passes(
     reach = across / 2 if reach is None else reach
     allowed = ground_out_of_reach(fs, reach).area + max_dark_share * fs.target.area
     excess = float(shapely.area(pieces).sum()) - allowed
-    return _selected(passes, pieces, tree, across, edge_reach, min_dark_m2, excess)
+    kept = _selected(passes, pieces, tree, across, edge_reach, min_dark_m2, excess)
+    return _spaced_ends(kept, sweeps, end_gap) if end_gap > 0 else kept
+
+
+def _spaced_ends(passes: list[Segment], sweeps: list[Segment], gap: float) -> list[Segment]:
+    """Each pass with its ends moved inwards along it until they are ``gap`` from every other
+    sweep's end and every end of the passes before it (a wall pass runs past the ends of the
+    sweeps that stop at the same boundary); those left shorter than ``gap`` (or MIN_SWEEP_M)
+    dropped."""
+    ends = np.asarray(sweeps, float).reshape(-1, 2) if sweeps else np.empty((0, 2))
+    out: list[Segment] = []
+    for a, b in passes:
+        p, q = np.asarray(a, float), np.asarray(b, float)
+        length = float(np.hypot(*(q - p)))
+        u = (q - p) / length
+        t0 = _clear_of(p, u, ends, gap)
+        t1 = _clear_of(q, -u, ends, gap)
+        if length - t0 - t1 < max(MIN_SWEEP_M, gap):
+            continue
+        p, q = p + u * t0, q - u * t1
+        out.append((tuple(p.tolist()), tuple(q.tolist())))
+        ends = np.vstack([ends, p, q])
+    return out
+
+
+def _clear_of(e: np.ndarray, u: np.ndarray, points: np.ndarray, gap: float) -> float:
+    """How far ``e`` moves along ``u`` until it is ``gap`` from every point (a few rounds: a
+    move can bring it near another)."""
+    t = 0.0
+    for _ in range(8):
+        w = e + u * t - points
+        d2 = (w * w).sum(axis=1)
+        near = np.flatnonzero(d2 < (gap - 1e-9) ** 2)
+        if not len(near):
+            return t
+        along = w[near] @ u
+        off2 = d2[near] - along**2
+        t += float((-along + np.sqrt(np.maximum(gap * gap - off2, 0.0))).max()) + 1e-6
+    return t
 
 
 def _dark_ground(
@@ -205,8 +247,9 @@ def _simplified_edges(coords: np.ndarray) -> np.ndarray:
 
 
 def _candidates(
-    runs: np.ndarray, pieces: np.ndarray, tree: shapely.STRtree, across: float, edge_reach: float
-) -> list[Segment]:
+    runs: np.ndarray, pieces: np.ndarray, tree: shapely.STRtree, across: float, edge_reach: float,
+    end_gap: float = 0.0,
+) -> list[Segment]:  # fmt: skip
     """For each run, the passes along it that image its dark ground: the dark pieces within
     half a footprint on its wall side, by their extent along the run, joined where less than
     two edge reaches apart (one pass images both), each pass cut to image just that extent."""
@@ -238,7 +281,11 @@ def _candidates(
     for r in np.unique(run_ix).tolist():
         mine = np.flatnonzero(run_ix == r)
         for a, b in _joined(t0[mine], t1[mine], 2 * edge_reach):
-            s0, s1 = _cut(a, b, float(length[r]), edge_reach)
+            # Ends at least end_gap inside the stretch: a connection leaving a pass bends at
+            # the boundary's next vertex, which the path cannot move away from the wall.
+            run = float(length[r]) - 2 * end_gap
+            s0, s1 = _cut(a - end_gap, b - end_gap, run, edge_reach, max(MIN_SWEEP_M, end_gap))
+            s0, s1 = s0 + end_gap, s1 + end_gap
             if s1 > s0:
                 out.append((tuple((line_p[r] + u[r] * s0).tolist()),
                             tuple((line_p[r] + u[r] * s1).tolist())))  # fmt: skip
@@ -256,14 +303,17 @@ def _joined(t0: np.ndarray, t1: np.ndarray, gap: float) -> list[tuple[float, flo
     return [(a, b) for a, b in out]
 
 
-def _cut(a: float, b: float, length: float, edge_reach: float) -> tuple[float, float]:
+def _cut(
+    a: float, b: float, length: float, edge_reach: float, shortest: float = MIN_SWEEP_M
+) -> tuple[float, float]:
     """The part of a run [0, length] a pass flies to image [a, b] along it: edge_reach inside
-    both ends, at least MIN_SWEEP_M long, within the run."""
+    both ends, at least ``shortest`` long (the waypoint spacing: the path would lengthen a
+    shorter sweep towards whatever is near it), within the run."""
     s0, s1 = a + edge_reach, b - edge_reach
-    if s1 - s0 < MIN_SWEEP_M:
+    if s1 - s0 < shortest:
         mid = (a + b) / 2
-        s0, s1 = mid - MIN_SWEEP_M / 2, mid + MIN_SWEEP_M / 2
-    if length < MIN_SWEEP_M:
+        s0, s1 = mid - shortest / 2, mid + shortest / 2
+    if length < shortest:
         return 0.0, 0.0
     shift = max(0.0, -s0) - max(0.0, s1 - length)
     s0, s1 = max(0.0, s0 + shift), min(length, s1 + shift)
