@@ -309,6 +309,9 @@ def _plan_rare_options(p: argparse.ArgumentParser) -> None:
     _terse(rare, "--end", choices=("rtl", "land"), default="rtl", help="[rtl]")
     # The passes beside walls (mavplan's), on unless this is given.
     _terse(rare, "--no-wall-passes", dest="wall_passes", action="store_false", help="")
+    # report (the default, first) or replan: what a fixed wing does with turns that, as flown,
+    # enter D_safe (docs/algorithm.md, flying the plan)
+    _terse(rare, "--flown-turns", choices=("report", "replan"), default="report")
     _terse(rare, "--height-key", default="height", metavar="KEY",
            help="height property [height]")  # fmt: skip
     _terse(rare, "--default-height", type=_number("nonnegative"), metavar="M",
@@ -512,13 +515,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         preview_kind(args.preview)  # a bad name fails before planning, not after
     imaging = _imaging(args)
     limits = _sortie_limits(args, kind)
-    speed = args.speed or DEFAULT_SPEED[args.vehicle]
-    turn = args.turn_radius if args.turn_radius is not None else DEFAULT_TURN_RADIUS[args.vehicle]
-    vehicle = Vehicle(
-        args.vehicle, speed, turn, args.takeoff_alt, args.hmin, args.hmax, args.dsafe,
-        args.firmware, acceptance_radius=args.acceptance_radius, climb_rate=args.climb_rate,
-        sink_rate=args.sink_rate, tracking_margin=args.tracking_margin,
-    )  # fmt: skip
+    vehicle = _plan_vehicle(args)
     area = read_area(args.aoi)
     obstacles = []
     if args.obstacles:
@@ -600,15 +597,28 @@ def cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _plan_vehicle(args: argparse.Namespace) -> Vehicle:
+    """The vehicle of ``plan``'s options (speed and turn radius defaulted per vehicle type)."""
+    speed = args.speed or DEFAULT_SPEED[args.vehicle]
+    turn = args.turn_radius if args.turn_radius is not None else DEFAULT_TURN_RADIUS[args.vehicle]
+    return Vehicle(
+        args.vehicle, speed, turn, args.takeoff_alt, args.hmin, args.hmax, args.dsafe,
+        args.firmware, acceptance_radius=args.acceptance_radius, climb_rate=args.climb_rate,
+        sink_rate=args.sink_rate, tracking_margin=args.tracking_margin,
+        flown_turns=args.flown_turns,
+    )  # fmt: skip
+
+
 def _warn_band(survey, args: argparse.Namespace, vehicle: Vehicle) -> None:
-    """The warning of :func:`terrain_band_warning` for a terrain survey, on stderr (its
-    sorties are draped as it is: the survey's figures say where its sweeps fly)."""
-    if survey.terrain is None:
-        return
-    warning = terrain_band_warning(
-        survey.mission.metadata["terrain"], args.altitude, args.terrain_tolerance, vehicle
-    )
-    if warning:
+    """The warnings on stderr: a fixed wing's breaches as flown (:func:`flown_warning`), and
+    :func:`terrain_band_warning` for a terrain survey (its sorties are draped as it is: the
+    survey's figures say where its sweeps fly)."""
+    warnings = [flown_warning(survey.mission.metadata.get("flown"))]
+    if survey.terrain is not None:
+        warnings.append(terrain_band_warning(
+            survey.mission.metadata["terrain"], args.altitude, args.terrain_tolerance, vehicle
+        ))  # fmt: skip
+    for warning in filter(None, warnings):
         print(f"mavplan: warning: {warning}", file=sys.stderr)
 
 
@@ -713,6 +723,37 @@ def _write_sorties(args, kind, survey, entries, obstacles, bar, dem=None) -> Non
           f"ground coverage {m.ground.ground_coverage:.3f} (attainable {m.ground.attainable:.3f})"
           f", free-space coverage {m.free_space_coverage:.3f}, "
           f"planned in {sum(survey.plan.timings.values()):.2f} s")
+
+
+def flown_warning(flown: dict | None) -> str | None:
+    """The warning for a fixed-wing plan whose track as flown (turns of the turn radius) enters
+    D_safe zones, or that dropped sweeps it could not fly; None when neither.
+
+    Examples
+    --------
+    >>> flown_warning({"breach_m": 0.0, "sweeps_dropped": 0}) is None
+    True
+    >>> flown_warning({"breach_m": 12.5, "inside_buildings_m": 0.0, "buildings": 1,
+    ...                "unflyable_connections": 1, "sweeps_dropped": 0})[:40]
+    'as flown (turns of the turn radius), the'
+    """
+    if not flown:
+        return None
+    parts = []
+    if flown.get("breach_m", 0.0) > 0:
+        parts.append(
+            f"as flown (turns of the turn radius), the track runs {flown['breach_m']:.0f} m "
+            f"within D_safe of {flown['buildings']} buildings ({flown['inside_buildings_m']:.0f} m "
+            f"inside them) in {flown['unflyable_connections']} connections (the plan's mavplan "
+            "block: flown.at); re-plan with --flown-turns replan, fly above the roofs, or use a "
+            "multirotor"
+        )
+    if flown.get("sweeps_dropped", 0) > 0:
+        parts.append(
+            f"{flown['sweeps_dropped']} sweeps a fixed wing cannot fly as flown were left out: "
+            "their ground is dark"
+        )
+    return "; ".join(parts) or None
 
 
 def terrain_band_warning(t: dict, altitude: float, tolerance: float, vehicle) -> str | None:

@@ -108,6 +108,9 @@ def autopilot_defaults(firmware: Firmware, kind: VehicleKind, cruise_speed: floa
     return FlightLimits(5.0, 3.0, 1.5, DEFAULT_TRACKING_MARGIN_M)
 
 
+# What a fixed-wing plan does with turns that, as flown, enter a D_safe zone.
+FlownTurns = Literal["report", "replan"]
+
 @dataclass(frozen=True)
 class Vehicle:
     """What the airframe and autopilot allow.
@@ -116,6 +119,9 @@ class Vehicle:
     clearance from obstacles (§3.2.2: 10 m). ``acceptance_radius``, ``climb_rate``,
     ``sink_rate`` and ``tracking_margin`` override the autopilot's defaults (None: the
     firmware's own, :func:`autopilot_defaults`); :attr:`limits` has the values in force.
+    ``flown_turns`` (fixed wing): where the turns as flown take the track into a D_safe zone,
+    ``"report"`` it (the plan's ``flown`` figures) or ``"replan"``: pull back the sweep ends
+    whose turns breach it and drop the sweeps it cannot fly (:mod:`.planning.flyable`).
     """
 
     kind: VehicleKind = "multirotor"
@@ -130,6 +136,7 @@ class Vehicle:
     climb_rate: float | None = None
     sink_rate: float | None = None
     tracking_margin: float | None = None
+    flown_turns: FlownTurns = "report"
 
     @property
     def is_fixed_wing(self) -> bool:
@@ -219,7 +226,8 @@ class Plan:
     flat ground) or ``"amsl"`` (a plan draped on a DEM, :mod:`mavplan.planning.terrain`; then
     ``altitude`` is the survey height above the ground). ``sweep_triggers``, when given, is
     each sweep's own trigger distance (in flight order), else every sweep uses
-    ``trigger_distance``.
+    ``trigger_distance``. ``dropped_sweeps``: sweeps a fixed wing could not fly as flown and
+    left out (``Vehicle.flown_turns == "replan"``), their ground left dark.
     """
 
     legs: tuple[Leg, ...]
@@ -235,6 +243,7 @@ class Plan:
     keep_out: tuple[Polygon, ...] = ()
     altitude_frame: AltitudeFrame = "home"
     sweep_triggers: tuple[float, ...] = ()
+    dropped_sweeps: int = 0
     timings: dict[str, float] = field(default_factory=dict, compare=False)
 
     @property

@@ -41,6 +41,7 @@ from .planning.terrain import (
     standing_obstacles,
     terrain_imaging,
 )
+from .planning.turns import flown_report
 from .progress import Progress
 
 # A planning stage that runs longer than this shows a progress line (on a terminal).
@@ -516,6 +517,8 @@ def survey_metadata(
         if frame is not None and ground.dark is not None:
             data["dark_ground"] = {reason: latlon_polygons(getattr(ground.dark, reason), frame)
                                    for reason in DARK_REASONS}  # fmt: skip
+    if problem.vehicle.is_fixed_wing and plan.altitude_frame == "home":
+        data["flown"] = flown_metadata(problem, plan, frame)
     if area is not None:  # [lat, lon] like every polygon in a .plan; outer ring only
         data["aoi"] = [[round(lat, 8), round(lon, 8)] for lon, lat in area.polygon.exterior.coords]
     if img.gsd_cm is not None:
@@ -523,6 +526,27 @@ def survey_metadata(
     if img.camera is not None:
         data["camera"] = img.camera.name
     return data
+
+
+def flown_metadata(problem: Problem, plan: Plan, frame: LocalFrame | None) -> dict:
+    """A fixed wing's path as flown (:func:`~mavplan.planning.turns.flown_report`): the metres
+    of its flown track within D_safe of buildings and inside them, and where (``at``: [lat, lon]
+    of a point of each unflyable connection, given ``frame``)."""
+    report = flown_report(problem, plan.legs)
+    out = {
+        "breach_m": round(report["breach_m"], 1),
+        "inside_buildings_m": round(report["inside_m"], 1),
+        "buildings": report["obstacles"],
+        "unflyable_connections": len(report["connections"]),
+        "flown_turns": problem.vehicle.flown_turns,
+        "sweeps_dropped": plan.dropped_sweeps,
+    }
+    if frame is not None and report["at"]:
+        xs, ys = zip(*report["at"])
+        lon, lat = frame.surface_to_geodetic(np.asarray(xs), np.asarray(ys))
+        out["at"] = [[round(float(a), 7), round(float(o), 7)]
+                     for a, o in zip(np.atleast_1d(lat), np.atleast_1d(lon))]  # fmt: skip
+    return out
 
 
 def latlon_polygons(geom, frame: LocalFrame) -> list[list[list[list[float]]]]:

@@ -325,3 +325,65 @@ def test_climb_and_sink_rates_default_to_the_autopilots_and_go_into_the_plan(
     # Read back from the file: positions rounded to 1e-7° (~1 cm).
     steep, _ = steep_legs(mission, frame, vehicle, tol=0.01)
     assert steep == []
+
+
+# --- fixed-wing turns re-planned as flown -------------------------------------------------------
+
+
+def _plane_plan(tmp_path, density: str, turns: str, capsys) -> tuple[dict, str]:
+    """`mavplan plan` of a Table 1 map (seed 0) for an ArduPlane at 80 m with ``--flown-turns
+    turns``: the written plan's ``flown`` figures and the warnings printed."""
+    area, buildings = table1_map(500, 600, 300.0, density, 0)
+    aoi, obstacles = tmp_path / "aoi.geojson", tmp_path / "b.geojson"
+    _write_geojson(aoi, [FRAME.geometry_to_lonlat(area)], [{}])
+    _write_geojson(obstacles, [FRAME.geometry_to_lonlat(b.footprint) for b in buildings],
+                   [{"height": b.height} for b in buildings])  # fmt: skip
+    out = tmp_path / f"{turns}.plan"
+    capsys.readouterr()
+    assert main(["plan", str(aoi), "--obstacles", str(obstacles), "--footprint", "60", "45",
+                 "--altitude", "80", "--side-overlap", "20", "--vehicle", "fixedwing",
+                 "--speed", "22", "--firmware", "ardupilot", "--flown-turns", turns,
+                 "-o", str(out), "--quiet"]) == 0  # fmt: skip
+    return read_mission(out).metadata, capsys.readouterr().err
+
+
+def test_a_fixed_wing_plan_reports_where_its_turns_as_flown_enter_d_safe(tmp_path, capsys):
+    """By default a fixed-wing plan over a city with buildings above flight level is kept and
+    its breaches as flown are reported: metres, buildings, where (lat, lon), and a warning."""
+    meta, err = _plane_plan(tmp_path, "low", "report", capsys)
+    flown = meta["flown"]
+    assert flown["breach_m"] > 0 and flown["buildings"] > 0
+    assert len(flown["at"]) == flown["unflyable_connections"] > 0
+    lat, lon = flown["at"][0]
+    assert abs(lat - 60.17) < 0.01 and abs(lon - 24.94) < 0.02
+    assert flown["sweeps_dropped"] == 0
+    assert "within D_safe" in err and "--flown-turns replan" in err
+
+
+def test_replanning_turns_as_flown_cuts_the_breaches_and_reports_the_ground_left_dark(
+    tmp_path, capsys
+):
+    """``--flown-turns replan`` turns round and pulls back the sweep ends whose turns enter
+    D_safe and drops the sweeps it cannot fly: on a city with a few buildings above flight level
+    the flown track keeps D_safe, and the plan says how many sweeps it left out and what the
+    coverage is without them."""
+    before, _ = _plane_plan(tmp_path, "low", "report", capsys)
+    after, err = _plane_plan(tmp_path, "low", "replan", capsys)
+    assert before["flown"]["breach_m"] > 0
+    assert after["flown"]["breach_m"] == after["flown"]["inside_buildings_m"] == 0
+    assert after["flown"]["unflyable_connections"] == 0 and "at" not in after["flown"]
+    assert after["flown"]["sweeps_dropped"] > 0
+    assert after["sweeps"] < before["sweeps"]
+    assert after["ground_coverage"] < before["ground_coverage"]
+    assert "left out" in err
+
+
+@pytest.mark.xfail(strict=True, reason="re-planning by sweep ends and dropping sweeps keeps "
+                   "D_safe as flown on a dense city only at ground coverage 0.01-0.31 "
+                   "(docs/benchmarks.md, fixed-wing turns as flown); Dubins-like connections "
+                   "are not done")  # fmt: skip
+def test_a_dense_city_fixed_wing_plan_is_flyable_as_flown_and_keeps_its_coverage(tmp_path, capsys):
+    """The goal: as flown, no metre within D_safe, with most of the ground still imaged."""
+    meta, _ = _plane_plan(tmp_path, "high", "replan", capsys)
+    assert meta["flown"]["breach_m"] == 0
+    assert meta["ground_coverage"] >= 0.9

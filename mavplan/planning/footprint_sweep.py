@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -45,6 +45,7 @@ from .direction import (
     turn_cost_m,
 )
 from .environment import ObstacleModelName, environment_model
+from .flyable import flyable_path, remembered
 from .free_space import FreeSpaceModel, extract_free_space, require_survey
 from .path_search import (
     assemble_plan,
@@ -172,14 +173,27 @@ def plan_footprint_sweeps(
     turnable_in_order = [] if problem.vehicle.is_fixed_wing else [turnable[i] for i in order.index]
     lap("sequence")
 
-    legs = build_path(problem, ordered, space, WaypointGraph(ctx), turnable_in_order)
+    dropped = 0
+    if problem.vehicle.is_fixed_wing and problem.vehicle.flown_turns == "replan":
+        # Re-planned until it is flyable as flown: the turns at sweep ends need room.
+        routes = remembered(WaypointGraph(ctx))
+        flyable = flyable_path(problem, ordered, lambda s: build_path(problem, s, space, routes))
+        legs, dropped = flyable.legs, flyable.dropped
+        if not any(leg.kind == "sweep" for leg in legs):
+            raise PlanningError(
+                "no sweep here can be flown by a fixed wing as flown (its turns enter D_safe "
+                "zones); fly above the roofs, use --flown-turns report, or a multirotor"
+            )
+    else:
+        legs = build_path(problem, ordered, space, WaypointGraph(ctx), turnable_in_order)
     lap("path_search")
 
     main_direction = fitted[0][0] if fitted else 0.0
-    return assemble_plan(
+    plan = assemble_plan(
         problem, legs, fs, planner=name, direction_deg=heading_deg(main_direction),
         timings=timings,
     )
+    return replace(plan, dropped_sweeps=dropped) if dropped else plan
 
 
 def _best_direction(

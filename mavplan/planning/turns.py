@@ -29,15 +29,31 @@ def flown_rule(problem: Problem) -> ObstacleSet:
 def unflyable(problem: Problem, legs: Sequence[Leg], rule: ObstacleSet | None = None) -> list[int]:
     """Indices of the connection legs whose flown track (with the turns into and out of them)
     breaks the clearance rule (default :func:`flown_rule`), ascending."""
+    return sorted(breach_points(problem, legs, rule))
+
+
+def breach_points(
+    problem: Problem, legs: Sequence[Leg], rule: ObstacleSet | None = None
+) -> dict[int, np.ndarray]:
+    """For each connection leg whose flown track breaks the clearance rule (default
+    :func:`flown_rule`), the (n, 2) midpoints of its flown segments that break it: where the
+    plane leaves the rule, for the re-planning (:mod:`.flyable`) to tell a sweep end's turn from
+    a connection's own bends."""
     rule = rule or flown_rule(problem)
     if len(rule) == 0:
-        return []
+        return {}
     points, leg_of = _flatten(problem.start, legs)
     track, owner = flown_track(points, problem.vehicle)
     if len(track) < 2:
-        return []
+        return {}
     ok = segments_clear(rule, track[:-1], track[1:])
-    return sorted({_owning_connection(legs, leg_of[j]) for j in owner[~ok].tolist()} - {-1})
+    mid = (track[:-1, :2] + track[1:, :2]) / 2
+    found: dict[int, list[np.ndarray]] = {}
+    for j in np.flatnonzero(~ok).tolist():
+        k = _owning_connection(legs, leg_of[int(owner[j])])
+        if k >= 0:
+            found.setdefault(k, []).append(mid[j])
+    return {k: np.asarray(v) for k, v in found.items()}
 
 
 def flown_breaches(problem: Problem, legs: Sequence[Leg], d_safe: float) -> tuple[float, int]:
@@ -48,6 +64,29 @@ def flown_breaches(problem: Problem, legs: Sequence[Leg], d_safe: float) -> tupl
     track, _ = flown_track(points, problem.vehicle)
     bad = path_violations(obstacle_set(problem_obstacles(problem), d_safe), track)
     return sum(v.length_m for v in bad), len(bad)
+
+
+def flown_report(problem: Problem, legs: Sequence[Leg]) -> dict:
+    """What a fixed wing's path still breaks as flown, for the plan to report: metres of flown
+    track within D_safe of the obstacles (``breach_m``) and inside them (``inside_m``), how many
+    obstacles (``obstacles``), the unflyable connection legs (``connections``) and one ENU point
+    (x, y) of each (``at``).
+
+    Examples
+    --------
+    >>> sorted(flown_report(problem, survey.plan.legs))  # doctest: +SKIP
+    ['at', 'breach_m', 'connections', 'inside_m', 'obstacles']
+    """
+    zone_m, entered = flown_breaches(problem, legs, problem.vehicle.d_safe)
+    inside_m, _ = flown_breaches(problem, legs, 0.0)
+    bad = breach_points(problem, legs)
+    return {
+        "breach_m": float(zone_m),
+        "inside_m": float(inside_m),
+        "obstacles": int(entered),
+        "connections": sorted(bad),
+        "at": [tuple(float(c) for c in bad[k][len(bad[k]) // 2]) for k in sorted(bad)],
+    }
 
 
 def _flatten(start: Point3, legs: Sequence[Leg]) -> tuple[np.ndarray, list[int]]:

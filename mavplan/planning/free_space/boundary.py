@@ -27,7 +27,11 @@ def flight_margin(problem: Problem) -> float:
 
 
 def fixed_wing_run(problem: Problem) -> float:
-    return max(problem.vehicle.turn_radius, MIN_FIXED_WING_RUN_M)
+    """A fixed wing's lead-in and overshoot: one turn radius; re-planned as flown
+    (``Vehicle.flown_turns``), at least its turn distance, so that it turns after the sweep."""
+    v = problem.vehicle
+    ahead = v.limits.acceptance_radius if v.flown_turns == "replan" else 0.0
+    return max(v.turn_radius, ahead, MIN_FIXED_WING_RUN_M)
 
 
 def flight_boundary(problem: Problem) -> Polygon:

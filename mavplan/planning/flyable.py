@@ -1,0 +1,201 @@
+"""A fixed wing's path re-planned until it is flyable as flown (issue 15, item 2).
+
+The path is planned as a polyline (:func:`.path_search.build_path`); a fixed wing flies it with
+turns of its turn radius started at the turn-anticipation distance (:mod:`.flown`), and most of
+the flown track's breaches of D_safe are the turns at sweep ends next to walls: a sweep runs up
+to the D_safe zone, and the turn out of it (overshoot, then an arc of the turn radius) needs room
+the sweep end does not leave. :func:`flyable_path` checks the path as flown
+(:func:`.turns.breach_points`) and, round by round, pulls back the sweep ends whose turns breach
+it (first flying the sweep the other way round: its turns change side), re-planning the
+connections; a sweep pulled back to less than :data:`MIN_SWEEP_RADII` turn radii, or with an end
+pulled back :data:`MAX_PULL_RADII` turn radii and still breaching, is dropped (its ground is left
+dark, which the coverage figures show). What is still unflyable after :data:`ROUNDS` rounds is
+returned, for the plan to report.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import Leg, Point3
+from .problem import Problem
+from .turns import breach_points
+from .waypoint_graph.base import Connections
+
+XY = tuple[float, float]
+
+# Rounds of checking and pulling back; each pulls a breaching sweep end back by STEP_RADII turn
+# radii, so a sweep end can retreat ROUNDS · STEP_RADII turn radii before its sweep is dropped.
+ROUNDS = 40
+STEP_RADII = 0.5
+# A sweep shorter than this many turn radii is dropped: its photos are not worth a turn that
+# cannot be flown.
+MIN_SWEEP_RADII = 0.5
+# A sweep end pulled back more than this many turn radii in all, and still breaching, is not
+# breaching for want of room at its turn: its sweep is dropped.
+MAX_PULL_RADII = 3.0
+# A breach within this many turn radii of a sweep end belongs to the turn at that end.
+NEAR_END_RADII = 3.0
+
+
+@dataclass(frozen=True)
+class FlyablePath:
+    """The re-planned path: its ``legs``, the ``sweeps`` they fly (first → second point, in
+    flight order), how many sweeps were ``dropped``, and the connections still unflyable with
+    where their flown track breaks the rule (``breaches``: leg index → (n, 2) points)."""
+
+    legs: tuple[Leg, ...]
+    sweeps: list[tuple[XY, XY]]
+    dropped: int
+    breaches: dict[int, np.ndarray]
+
+
+def flyable_path(
+    problem: Problem,
+    sweeps: Sequence[tuple[XY, XY]],
+    build: Callable[[list[tuple[XY, XY]]], tuple[Leg, ...]],
+    rounds: int = ROUNDS,
+) -> FlyablePath:
+    """``build(sweeps)`` (the legs from home through the sweeps back home), re-planned with
+    sweep ends pulled back until no connection's flown track breaks the clearance rule, or
+    ``rounds`` rounds are done (see the module docstring).
+
+    Parameters
+    ----------
+    problem : the planning problem (its vehicle a fixed wing; a multirotor's path is returned
+        as built).
+    sweeps : the sweeps in flight order.
+    build : plans the legs through a list of sweeps.
+    rounds : rounds of re-planning at most.
+
+    Returns
+    -------
+    FlyablePath
+
+    Examples
+    --------
+    >>> build = lambda s: build_path(problem, s, space)  # doctest: +SKIP
+    >>> flyable_path(problem, ordered, build).breaches  # doctest: +SKIP
+    {}
+    """
+    current = [((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))) for a, b in sweeps]
+    legs = build(current)
+    if not problem.vehicle.is_fixed_wing:
+        return FlyablePath(legs, current, 0, {})
+    radius = problem.vehicle.turn_radius
+    dropped = 0
+    turned: set[tuple[XY, XY]] = set()  # sweeps already flown the other way round
+    pulled: dict[XY, float] = {}  # how far each sweep end (by its position now) was pulled back
+    bad = breach_points(problem, legs)
+    for _ in range(rounds):
+        if not bad:
+            break
+        ends = _breaching_ends(legs, bad, radius)
+        current, ends = _turned_round(current, ends, turned)
+        current, gone = _pulled_back(current, ends, STEP_RADII * radius, MIN_SWEEP_RADII * radius,
+                                     pulled, MAX_PULL_RADII * radius)  # fmt: skip
+        dropped += gone
+        legs = build(current)
+        bad = breach_points(problem, legs)
+    return FlyablePath(legs, current, dropped, bad)
+
+
+def remembered(connections: Connections) -> Connections:
+    """``connections`` with the routes they planned kept, keyed by (from, to): the rounds of
+    :func:`flyable_path` re-plan only the connections whose ends moved."""
+    return _Remembered(connections, {})
+
+
+@dataclass(frozen=True)
+class _Remembered:
+    inner: Connections
+    routes: dict
+
+    def prepare(self, pairs: Sequence[tuple[XY, XY]]) -> Callable[[Point3, Point3], tuple]:
+        connect = self.inner.prepare(pairs)
+
+        def connector(a: Point3, b: Point3) -> tuple:
+            key = (tuple(a), tuple(b))
+            if key not in self.routes:
+                self.routes[key] = tuple(connect(a, b))
+            return self.routes[key]
+
+        return connector
+
+
+def _breaching_ends(
+    legs: Sequence[Leg], bad: dict[int, np.ndarray], radius: float
+) -> set[tuple[int, int]]:
+    """(sweep index, 0: its start / 1: its end) of the sweep ends whose turns take the flown
+    track of a connection in ``bad`` out of the rule: the ends near its breaches, or both ends
+    beside it when the breaches are in the connection's own bends."""
+    sweep_at = [k for k, leg in enumerate(legs) if leg.kind == "sweep"]
+    ends: set[tuple[int, int]] = set()
+    for k, points in bad.items():
+        before = sum(1 for j in sweep_at if j < k)  # sweeps flown before connection k
+        beside = []
+        if before > 0:
+            beside.append((before - 1, 1, legs[sweep_at[before - 1]].end))
+        if before < len(sweep_at):
+            beside.append((before, 0, legs[sweep_at[before]].start))
+        gaps = [float(np.min(np.hypot(points[:, 0] - p[0], points[:, 1] - p[1])))
+                for _, _, p in beside]  # fmt: skip
+        if gaps and min(gaps) <= NEAR_END_RADII * radius:  # the turn at the nearest end
+            i, e, _ = beside[int(np.argmin(gaps))]
+            ends.add((i, e))
+        else:  # in the connection's own bends: both ends move, and its route with them
+            ends.update((i, e) for i, e, _ in beside)
+    return ends
+
+
+def _turned_round(
+    sweeps: list[tuple[XY, XY]], ends: set[tuple[int, int]], turned: set[tuple[XY, XY]]
+) -> tuple[list[tuple[XY, XY]], set[tuple[int, int]]]:
+    """The sweeps with breaching ends not yet flown the other way round reversed (the turns
+    into and out of them change side: one may have room), and the ends left to pull back."""
+    out = list(sweeps)
+    left = set()
+    for i, e in ends:
+        a, b = sweeps[i]
+        if (a, b) in turned or (b, a) in turned:
+            left.add((i, e))
+        elif out[i] == (a, b):
+            out[i] = (b, a)
+            turned.add((b, a))
+    return out, left
+
+
+def _pulled_back(
+    sweeps: list[tuple[XY, XY]],
+    ends: set[tuple[int, int]],
+    step: float,
+    shortest: float,
+    pulled: dict[XY, float],
+    farthest: float,
+) -> tuple[list[tuple[XY, XY]], int]:
+    """``sweeps`` with the given ends moved ``step`` towards the other end, and those left
+    shorter than ``shortest``, or with an end pulled back more than ``farthest`` in all
+    (``pulled``, updated: the breach is not the turn's), dropped; and how many were dropped."""
+    out: list[tuple[XY, XY]] = []
+    gone = 0
+    for i, (a, b) in enumerate(sweeps):
+        length = math.dist(a, b)
+        cut = step * (((i, 0) in ends) + ((i, 1) in ends))
+        if cut == 0:
+            out.append((a, b))
+            continue
+        far = max(pulled.get(a, 0.0) * ((i, 0) in ends), pulled.get(b, 0.0) * ((i, 1) in ends))
+        if length - cut < shortest or far + step > farthest:
+            gone += 1
+            continue
+        ux, uy = (b[0] - a[0]) / length, (b[1] - a[1]) / length
+        if (i, 0) in ends:
+            a, pulled[a2] = (a2 := (a[0] + step * ux, a[1] + step * uy)), pulled.get(a, 0.0) + step
+        if (i, 1) in ends:
+            b, pulled[b2] = (b2 := (b[0] - step * ux, b[1] - step * uy)), pulled.get(b, 0.0) + step
+        out.append((a, b))
+    return out, gone
