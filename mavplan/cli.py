@@ -312,18 +312,16 @@ def _plan_rare_options(p: argparse.ArgumentParser) -> None:
     # report (the default, first) or replan: what a fixed wing does with turns that, as flown,
     # enter D_safe (docs/algorithm.md, flying the plan)
     _terse(rare, "--flown-turns", choices=("report", "replan"), default="report")
-    _terse(rare, "--height-key", default="height", metavar="KEY",
-           help="height property [height]")  # fmt: skip
+    _terse(rare, "--height-key", default="height", metavar="KEY", help="[height]")
     _terse(rare, "--default-height", type=_number("nonnegative"), metavar="M",
            help="where none [error]")  # fmt: skip
     _terse(rare, "--reserve", type=_percent, default=20.0, metavar="PCT",
-           help="of --endurance [20]")  # fmt: skip
+           help="[20 %]")  # fmt: skip
     _terse(rare, "--acceptance-radius", type=_number("positive"), metavar="M",
            help="[autopilot]")  # fmt: skip
-    _terse(rare, "--climb-rate", type=_number("positive"), metavar="MPS",
-           help="[autopilot]")  # fmt: skip
+    _terse(rare, "--climb-rate", type=_number("positive"), metavar="MPS", help="")
     _terse(rare, "--sink-rate", type=_number("positive"), metavar="MPS",
-           help="[autopilot]")  # fmt: skip
+           help="[both: autopilot]")  # fmt: skip
 
 
 def _add_info(sub) -> None:
