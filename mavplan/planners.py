@@ -28,7 +28,8 @@ def get_planner(name: str, *, wall_passes: bool = True) -> Planner:
     Parameters
     ----------
     name : a key of :data:`PLANNERS`.
-    wall_passes : False turns ``mavplan``'s wall passes off (:mod:`.planning.wall_passes`);
+    wall_passes : False turns ``mavplan``'s wall passes off
+        (:mod:`.planning.sweep_fitting.wall_passes`);
         the other planners fly none either way.
 
     Returns

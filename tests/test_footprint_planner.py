@@ -214,7 +214,7 @@ def test_spot_sweeps_point_along_their_approach_and_still_image_their_ground():
 def test_band_pieces_scanned_at_once_give_the_lines_one_at_a_time(seed):
     """The band fit scans every piece's line in one vectorised pass; it must give exactly the
     lines of the one-piece-at-a-time scan (notched pieces, pieces the centre line misses)."""
-    from mavplan.planning import sweep_fitting as sf
+    from mavplan.planning.sweep_fitting import bands as sf
 
     rng = np.random.default_rng(seed)
     shapes = []
@@ -242,7 +242,7 @@ def test_scanlines_at_once_give_the_intervals_line_by_line(seed):
     """The direction estimate scans all band lines of a region in one pass: the same interval
     lengths, in the same order, as scanning the lines one by one (holes, lines through
     vertices, lines missing the region)."""
-    from mavplan.planning import sweep_fitting as sf
+    from mavplan.planning.sweep_fitting import bands as sf
 
     rng = np.random.default_rng(seed)
     region = box(0, 0, 500, 300)
@@ -259,7 +259,7 @@ def test_scanlines_at_once_give_the_intervals_line_by_line(seed):
 @settings(max_examples=30, deadline=None)
 @given(seed=st.integers(0, 10_000), deg=st.floats(-360, 360))
 def test_rotated_bounds_are_those_of_the_rotated_geometry(seed, deg):
-    from mavplan.planning import sweep_fitting as sf
+    from mavplan.planning.sweep_fitting import bands as sf
 
     rng = np.random.default_rng(seed)
     piece = Polygon(rng.uniform(-3000, 3000, (int(rng.integers(3, 12)), 2))).convex_hull
@@ -269,7 +269,7 @@ def test_rotated_bounds_are_those_of_the_rotated_geometry(seed, deg):
 
 
 def test_a_band_line_gives_each_sweep_the_free_intervals_it_reaches():
-    from mavplan.planning import sweep_fitting as sf
+    from mavplan.planning.sweep_fitting import bands as sf
 
     rng = np.random.default_rng(3)
     region = box(0, 0, 900, 100)
@@ -304,7 +304,7 @@ def test_an_edge_grid_window_scans_as_the_region_clipped_to_it(seed):
     edges: the same intervals as scanning the region clipped to the window (lines at any
     angle, windows at the area's sides and over holes, lines through vertices and along edges,
     where the grid declines and the caller clips)."""
-    from mavplan.planning import sweep_fitting as sf
+    from mavplan.planning.sweep_fitting import bands as sf
 
     rng = np.random.default_rng(seed)
     region = _city_flight_space(rng)
@@ -349,7 +349,7 @@ def test_an_edge_grid_window_scans_as_the_region_clipped_to_it(seed):
 def test_a_completion_rounds_remainder_piece_by_piece_is_the_remainder_of_the_union(seed):
     """Each uncovered piece less the strips over it is what the union of the pieces less the
     union of the strips leaves (strips over no piece, over one, and over several)."""
-    from mavplan.planning import sweep_fitting as sf
+    from mavplan.planning.sweep_fitting import completion as sf
 
     rng = np.random.default_rng(seed)
     pieces = []
@@ -395,7 +395,7 @@ def test_ring_segments_are_every_rings_edges_in_ring_order():
     (the closing one included); lines and points in a collection have none."""
     from shapely.geometry import GeometryCollection, LineString, MultiPolygon
 
-    from mavplan.planning import sweep_fitting as sf
+    from mavplan.planning.sweep_fitting import bands as sf
 
     courtyard = box(0, 0, 40, 30).difference(box(10, 10, 20, 20)).difference(box(25, 5, 35, 15))
     region = GeometryCollection([MultiPolygon([courtyard, box(50, 0, 60, 10)]),

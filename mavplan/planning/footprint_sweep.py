@@ -7,8 +7,8 @@ stage per module or package (this module only composes them):
 §3.1 environment       buildings → 3D prisms                       :mod:`.environment` (package)
 §3.2 free space        D_safe enlargement, clustering, H_min        :mod:`.free_space` (package)
 §3.3 direction         spans H_s/V_s, free-space tendency, cost     :mod:`.direction` (package)
-§3.4 sweep fitting     footprint-wide sweeps, coverage completion   :mod:`.sweep_fitting`
-                       passes beside walls                          :mod:`.wall_passes`
+§3.4 sweep fitting     footprint-wide sweeps, completion            :mod:`.sweep_fitting`
+                       passes beside walls                          :mod:`.sweep_fitting`
 §3.5 visiting order    TSP over sweeps by ant colony optimisation   :mod:`.sequence` (package)
 §3.6 waypoint graph    left / right / top avoidance (Eq. 7–8)       :mod:`.waypoint_graph` (package)
 §3.7 path search       p → sweeps → q, lead-ins for fixed-wing      :mod:`.path_search` (package)
@@ -66,7 +66,11 @@ from .sequence import (
 )
 from .spacing import spacing_radius
 from .sweep_fitting import complete_coverage, fit_band_sweeps
-from .wall_passes import WALL_PASS_DARK_SHARE, WALL_PASS_MIN_DARK_PHOTOS, wall_passes
+from .sweep_fitting.wall_passes import (
+    WALL_PASS_DARK_SHARE,
+    WALL_PASS_MIN_DARK_PHOTOS,
+    wall_passes,
+)
 from .waypoint_graph import WaypointGraph, free_space, graph_context
 
 XY = tuple[float, float]
@@ -90,7 +94,7 @@ class SweepPlannerConfig:
     # Camera-on passes along the D_safe boundary where the sweeps leave ground beside a wall
     # dark (multirotor): those imaging at least wall_pass_min_dark_photos footprints of it,
     # then the most imaging others until the ground left dark exceeds the ground out of reach
-    # by at most wall_pass_dark_share of the ground (:mod:`.wall_passes`).
+    # by at most wall_pass_dark_share of the ground (:mod:`.sweep_fitting.wall_passes`).
     wall_passes: bool = True
     wall_pass_min_dark_photos: float = WALL_PASS_MIN_DARK_PHOTOS
     wall_pass_dark_share: float = WALL_PASS_DARK_SHARE

@@ -33,15 +33,17 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 
-from ..metrics import ground_out_of_reach
-from .free_space import FreeSpaceModel
-from .problem import polygons_of
-from .sweep_fitting import (
+from ...metrics import ground_out_of_reach
+from ..free_space import FreeSpaceModel
+from ..problem import polygons_of
+from .bands import (
     MIN_SWEEP_M,
     EdgeGrid,
     ring_segments,
     rotated_edges,
     scan_intervals,
+)
+from .completion import (
     sweep_strips,
 )
 
