@@ -647,13 +647,18 @@ def test_check_of_an_arducopter_sitl_flight_stopped_halfway(tmp_path: Path) -> N
                     if time.monotonic() > deadline:
                         raise
                     time.sleep(1.0)
+            # Armed on the ground, a copter disarms after DISARM_DELAY (sim time: a wall second
+            # is many at speedup), so the mission starts at once, again after any disarm.
             deadline = time.monotonic() + 120
-            while not rec.armed and time.monotonic() < deadline:  # EKF must settle first
-                rec.command(176, 1, 4)  # GUIDED
-                rec.command(400, 1)  # arm
-                time.sleep(1.0)
-            assert rec.armed, f"ArduCopter did not arm: {rec.texts[-5:]}"
-            rec.command(300)  # MAV_CMD_MISSION_START
+            while rec.feedback == 0 and time.monotonic() < deadline:
+                if not rec.armed:  # the EKF must settle first
+                    rec.command(176, 1, 4)  # GUIDED
+                    rec.command(400, 1)  # arm
+                    time.sleep(0.2)
+                    if rec.armed:
+                        rec.command(300)  # MAV_CMD_MISSION_START
+                time.sleep(0.2)
+            assert rec.feedback > 0, f"ArduCopter did not start the survey: {rec.texts[-8:]}"
             rec.wait(lambda: rec.feedback >= planned // 2, 240, "half the photos")
             rec.command(20)  # MAV_CMD_NAV_RETURN_TO_LAUNCH
             rec.wait(lambda: not rec.armed, 240, "landed and disarmed")
