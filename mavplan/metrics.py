@@ -321,7 +321,7 @@ def footprint_union(
     n = np.column_stack([-u[:, 1], u[:, 0]]) * (across / 2)
     corners = np.stack([o + u * lo - n, o + u * hi - n, o + u * hi + n, o + u * lo + n], axis=1)
     # In flight order the rectangles zigzag across the map; sorted west to east GEOS's cascaded
-    # union merges neighbours first, several times faster on a city of spot sweeps.
+    # union merges neighbours first, keeping its intermediate shapes small.
     order = np.argsort(corners[:, :, 0].mean(axis=1), kind="stable")
     return shapely.union_all(snapped_polygons(corners[order]))
 
@@ -414,8 +414,8 @@ def ground_out_of_reach(space: FreeSpaceModel, reach: float) -> BaseGeometry:
     100
     """
     # The flight space's boundary has centimetre-long segments (the closing of passages
-    # narrower than MIN_PASSAGE_M) that make growing it several times slower; simplified by
-    # FLIGHT_SIMPLIFY_M first, the attainable area moves by a few m² per km².
+    # narrower than MIN_PASSAGE_M) that make growing it slow; simplified by FLIGHT_SIMPLIFY_M
+    # first (far below the footprint's size), the attainable area barely moves.
     flight = shapely.simplify(space.flight, FLIGHT_SIMPLIFY_M)
     return space.target.difference(flight.buffer(reach, quad_segs=4))
 

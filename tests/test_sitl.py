@@ -17,6 +17,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
+from sitl_flight import assert_same_mission
 from sitl_vehicles import SitlVehicle, sitl_fixture
 
 from mavplan.cli import main
@@ -30,7 +31,6 @@ from mavplan.vehicle.upload import fence_items, rally_items, vehicle_lists
 HOME = (60.1700, 24.9400, 10.0, 0.0)  # lat, lon, alt AMSL, heading (the plane takes off north)
 KINDS = ("arducopter", "arduplane", "px4")
 vehicle = sitl_fixture(KINDS, HOME)
-FRAME_CLASS = {0: 0, 5: 0, 3: 3, 6: 3}
 # Items each autopilot holds at most (measured on these builds): more is refused with NO_SPACE.
 TOO_MANY_MISSION_ITEMS = 700  # ArduCopter holds 649 besides its home, ArduPlane 654
 TOO_MANY_FENCE_VERTICES = 100  # ArduCopter holds 70, ArduPlane 84, PX4 64
@@ -76,33 +76,6 @@ def _plan(city: Path, v: SitlVehicle, out: Path, rally: bool = True) -> Path:
         plan["rallyPoints"] = {"version": 2, "points": [list(p) for p in points]}
         out.write_text(json.dumps(plan, indent=2))
     return out
-
-
-def _assert_same_mission(sent: Mission, got: Mission, kind: str) -> None:
-    """What flies the survey is what was planned: commands, positions (1e-7°), altitudes
-    (1 cm), altitude frames, trigger distances, speeds, fence vertices, rally points (ArduPilot
-    keeps whole metres of a rally altitude)."""
-    assert [i.command for i in got.items] == [i.command for i in sent.items]
-    for k, (a, b) in enumerate(zip(sent.items, got.items), start=1):
-        where = f"item {k} (command {a.command}): {a} vs {b}"
-        if a.is_positional:
-            assert abs(a.lat - b.lat) <= 0.51e-7 and abs(a.lon - b.lon) <= 0.51e-7, where
-            assert abs(a.alt - b.alt) < 0.01, where
-            assert FRAME_CLASS[a.frame] == FRAME_CLASS[b.frame], where
-        if a.command == 206:  # DO_SET_CAM_TRIGG_DIST: distance, trigger once at once
-            assert math.isclose(a.params[0], b.params[0], rel_tol=1e-6), where
-            assert a.params[2] == b.params[2], where
-        if a.command == 178:  # DO_CHANGE_SPEED
-            assert math.isclose(a.params[1], b.params[1], rel_tol=1e-6), where
-    assert [p.inclusion for p in got.fence_polygons] == [p.inclusion for p in sent.fence_polygons]
-    for p, q in zip(sent.fence_polygons, got.fence_polygons):
-        assert len(p.vertices) == len(q.vertices)
-        assert all(abs(a - c) <= 0.51e-7 and abs(b - d) <= 0.51e-7
-                   for (a, b), (c, d) in zip(p.vertices, q.vertices))  # fmt: skip
-    assert len(got.rally_points) == len(sent.rally_points)
-    alt_tol = 1.0 if kind != "px4" else 1e-3
-    for (a, b, h), (c, d, g) in zip(sent.rally_points, got.rally_points):
-        assert abs(a - c) <= 0.51e-7 and abs(b - d) <= 0.51e-7 and abs(h - g) < alt_tol
 
 
 def _upload(plan: Path, v: SitlVehicle, *extra: str) -> int:
@@ -158,7 +131,7 @@ def test_city_mission_uploads_verified_and_downloads_the_same(
     fence_n = sum(len(p.vertices) for p in sent.fence_polygons)
     counts = f"{len(sent.items)} mission items, {fence_n} fence items, 2 rally points"
     assert out.strip().endswith(f"uploaded and verified ({vehicle.firmware}): {counts}")
-    _assert_same_mission(sent, _download(vehicle, tmp_path / "back.plan"), vehicle.kind)
+    assert_same_mission(sent, _download(vehicle, tmp_path / "back.plan"), vehicle.kind)
 
 
 def test_a_changed_field_in_what_the_vehicle_holds_is_reported(
@@ -237,7 +210,7 @@ def test_a_refused_upload_leaves_the_previous_mission(
         else:
             assert f"the vehicle holds fewer than {TOO_MANY_FENCE_VERTICES} geofence items" in err
         assert err.rstrip().endswith("previous mission, fence and rally points (verified)"), err
-        _assert_same_mission(sent, _download(vehicle, tmp_path / "back.plan"), vehicle.kind)
+        assert_same_mission(sent, _download(vehicle, tmp_path / "back.plan"), vehicle.kind)
 
 
 @pytest.mark.parametrize("vehicle", ["arducopter"], indirect=True)

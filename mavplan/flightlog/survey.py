@@ -230,19 +230,8 @@ def _areas(meta: dict, source: str) -> tuple[Polygon, ...]:
     rings = meta.get("survey_areas")
     if not isinstance(rings, list) or not rings:
         rings = [meta.get("aoi")]
-    areas = []
-    for ring in rings:
-        try:
-            poly = Polygon([(float(lon), float(lat)) for lat, lon in ring])
-        except (TypeError, ValueError):
-            poly = None
-        if poly is None or poly.is_empty or not poly.is_valid or poly.area <= 0:
-            raise InputError(
-                f"{source}: the plan has no valid survey area ('aoi' in its 'mavplan' block); "
-                "check it against the .plan mavplan wrote for the flight"
-            )
-        areas.append(poly)
-    return tuple(areas)
+    what = " has no valid survey area ('aoi' in its 'mavplan' block)"
+    return tuple(_ring_polygon(ring, source, what) for ring in rings)
 
 
 def _boundary(meta: dict, source: str) -> Polygon | None:
@@ -250,14 +239,20 @@ def _boundary(meta: dict, source: str) -> Polygon | None:
     ring = meta.get("flight_boundary")
     if ring is None:
         return None
+    what = "'s 'flight_boundary' (in its 'mavplan' block) is not a valid [lat, lon] ring"
+    return _ring_polygon(ring, source, what)
+
+
+def _ring_polygon(ring, source: str, what: str) -> Polygon:
+    """A [lat, lon] ring of the plan's block as a lon/lat polygon; InputError saying ``what``
+    when it is not a valid one."""
     try:
         poly = Polygon([(float(lon), float(lat)) for lat, lon in ring])
     except (TypeError, ValueError):
         poly = None
     if poly is None or poly.is_empty or not poly.is_valid or poly.area <= 0:
         raise InputError(
-            f"{source}: the plan's 'flight_boundary' (in its 'mavplan' block) is not a valid "
-            "[lat, lon] ring; check it against the .plan mavplan wrote for the flight"
+            f"{source}: the plan{what}; check it against the .plan mavplan wrote for the flight"
         )
     return poly
 

@@ -86,9 +86,9 @@ def snapped_polygons(rings: np.ndarray) -> np.ndarray:
 
     Rectangles of sweeps one spacing apart (0 % side overlap) share their long edges but for
     float noise (edges 1e-14 m apart). GEOS's union of many such rectangles can come out valid
-    but without some of them (seen with GEOS 3.14: a 60 × 600 m strip of three sweeps missing
-    from a 500 × 600 m map); rounded, nearly coinciding edges coincide exactly, which it unites
-    right (uniting on a precision grid instead, ``grid_size``, is exact too but much slower).
+    but without some of them (with GEOS 3.14, whole sweeps' strips went missing); rounded,
+    nearly coinciding edges coincide exactly, which it unites right (uniting on a precision
+    grid instead, ``grid_size``, is exact too but slower).
 
     Parameters
     ----------

@@ -446,8 +446,8 @@ def _fit_profile(
     lo_a, hi_a = _slope_limited(s, lo, hi, limits)
     s_min = -limits.sink if limits.sink is not None else -math.inf
     s_max = limits.climb if limits.climb is not None else math.inf
-    # Plain lists: this loop visits every sample, and list indexing is several times faster
-    # than numpy scalar indexing.
+    # Plain lists: this loop visits every sample one by one, and indexing a list avoids
+    # numpy's per-scalar overhead.
     S, LO, HI, T, V = (a.tolist() for a in (s, lo_a, hi_a, target, vertex))
     n = len(S)
     za = min(max(T[0], LO[0]), HI[0])
