@@ -63,12 +63,7 @@ def arducopter(binary: str, workdir: Path, instance: int, home: tuple[float, flo
         try:
             yield proc
         finally:
-            proc.terminate()
-            try:
-                proc.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+            _stop(proc)
 
 
 @contextlib.contextmanager
@@ -87,12 +82,7 @@ def px4_sih(build: Path, workdir: Path, instance: int, home: tuple[float, float,
         try:
             yield proc
         finally:
-            proc.terminate()
-            try:
-                proc.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+            _stop(proc)
 
 
 class Recorder:
@@ -230,3 +220,13 @@ class Recorder:
             self._thread.join(timeout=5)
         self.file.close()
         self.link.close()
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    """Terminate ``proc``; kill it if it has not exited 15 s later."""
+    proc.terminate()
+    try:
+        proc.wait(timeout=15)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
