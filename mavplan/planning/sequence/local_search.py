@@ -206,20 +206,30 @@ def _disjoint(spans: list[tuple[int, int]], lo: int, hi: int) -> bool:
 # 2-opt
 
 
-def _two_opt(y, x, r: _Route, nbrs, params: LocalSearchParams) -> int:
-    """2-opt passes to convergence, with don't-look bits after the first pass when the costs
-    are symmetric (a move's gain then depends only on the two connections it replaces)."""
+def _to_convergence(run_pass, widen) -> int:
+    """Passes of ``run_pass(active)`` until one finds nothing with every node looked at: after a
+    pass that changed the route, the next looks only at ``widen(touched)`` (don't-look bits, or
+    ``None`` for a full pass); a full pass confirms the end. Returns the moves found."""
     found = 0
     active = None
     while True:
-        f, touched = _two_opt_pass(y, x, r, nbrs, params, active)
-        found += f
-        if f == 0:
+        moved, touched = run_pass(active)
+        found += moved
+        if moved == 0:
             if active is None:
                 return found
             active = None
         else:
-            active = touched if r.symmetric else None
+            active = widen(touched)
+
+
+def _two_opt(y, x, r: _Route, nbrs, params: LocalSearchParams) -> int:
+    """2-opt passes to convergence, with don't-look bits after the first pass when the costs
+    are symmetric (a move's gain then depends only on the two connections it replaces)."""
+    return _to_convergence(
+        lambda active: _two_opt_pass(y, x, r, nbrs, params, active),
+        lambda touched: touched if r.symmetric else None,
+    )
 
 
 def _two_opt_moves(xv, yv, n: int, nbrs, active):
@@ -358,19 +368,14 @@ def _or_opt(y, x, r: _Route, nbrs, params: LocalSearchParams) -> int:
     blocks, the next looks only at blocks by the nodes whose connections changed and their
     nearest in ``nbrs`` (so the moves into the new gaps are found from the blocks' side too); a
     full pass confirms the end."""
-    found = 0
-    active = None
-    while True:
-        moved, touched = _or_opt_pass(y, x, r, nbrs, params, active)
-        found += moved
-        if moved == 0:
-            if active is None:
-                return found
-            active = None
-        else:
-            active = touched.copy()
-            active[nbrs[1][touched].ravel()] = True
-            active[nbrs[0][touched].ravel()] = True
+
+    def widen(touched: np.ndarray) -> np.ndarray:
+        active = touched.copy()
+        active[nbrs[1][touched].ravel()] = True
+        active[nbrs[0][touched].ravel()] = True
+        return active
+
+    return _to_convergence(lambda active: _or_opt_pass(y, x, r, nbrs, params, active), widen)
 
 
 def _or_opt_candidates(y, x, r: _Route, nbrs, params: LocalSearchParams, active=None):
