@@ -16,7 +16,9 @@ Definitions (stable: benchmarks and the docs rely on them):
   flies round: buildings too tall to overfly, no-fly zones, the AOI's holes; D_safe rings
   included) under the union of the photo footprints, measured exactly (polygons, not a raster).
   **attainable** is the share of that ground within half the footprint's shorter side of where
-  the vehicle may fly (the free space at flight level connected to home). The rest of the
+  the vehicle may fly (the free space at flight level connected to home, and the pockets it
+  reaches over the roofs unless :attr:`~mavplan.model.Vehicle.roof_crossing` is off:
+  ``FreeSpaceModel.flyable``). The rest of the
   ground, **dark**, is split by reason (:class:`GroundCoverage`): *unreachable pockets* (ground
   out of reach in a courtyard enclosed by keep-out footprints, or in a piece that holds free
   space not connected to home, within a D_safe ring of it), *beside walls* (within D_safe +
@@ -339,7 +341,7 @@ def ground_coverage(
     ----------
     sweeps, trigger_distance, footprint : the photos, as :func:`footprint_union` takes them.
     space : the problem's free space (:func:`mavplan.planning.free_space.extract_free_space`):
-        ``target`` is the ground to image, ``flight`` where the vehicle may fly, ``free_target``
+        ``target`` is the ground to image, ``flyable`` where the vehicle may fly, ``free_target``
         the AOI outside every D_safe zone, ``keep_out`` the footprints flown round.
     d_safe : the clearance, metres (the "beside walls" zone reaches D_safe + half the
         footprint's longer side from a keep-out footprint).
@@ -394,12 +396,13 @@ def ground_coverage(
 
 
 def ground_out_of_reach(space: FreeSpaceModel, reach: float) -> BaseGeometry:
-    """The ground to image farther than ``reach`` from the flight space (``attainable`` is the
+    """The ground to image farther than ``reach`` from where the vehicle may fly (the flight
+    space and the pockets it reaches over the roofs, ``space.flyable``; ``attainable`` is the
     rest, with ``reach`` half the footprint's shorter side).
 
     Parameters
     ----------
-    space : the problem's free space (``target``, ``flight``).
+    space : the problem's free space (``target``, ``flyable``).
     reach : metres.
 
     Returns
@@ -409,14 +412,14 @@ def ground_out_of_reach(space: FreeSpaceModel, reach: float) -> BaseGeometry:
     Examples
     --------
     >>> from types import SimpleNamespace
-    >>> space = SimpleNamespace(target=box(0, 0, 30, 10), flight=box(0, 0, 10, 10))
+    >>> space = SimpleNamespace(target=box(0, 0, 30, 10), flyable=box(0, 0, 10, 10))
     >>> round(ground_out_of_reach(space, 10.0).area)
     100
     """
     # The flight space's boundary has centimetre-long segments (the closing of passages
     # narrower than MIN_PASSAGE_M) that make growing it slow; simplified by FLIGHT_SIMPLIFY_M
     # first (far below the footprint's size), the attainable area barely moves.
-    flight = shapely.simplify(space.flight, FLIGHT_SIMPLIFY_M)
+    flight = shapely.simplify(space.flyable, FLIGHT_SIMPLIFY_M)
     return space.target.difference(flight.buffer(reach, quad_segs=4))
 
 

@@ -122,6 +122,10 @@ class Vehicle:
     ``flown_turns`` (fixed wing): where the turns as flown take the track into a D_safe zone,
     ``"report"`` it (the plan's ``flown`` figures) or ``"replan"``: pull back the sweep ends
     whose turns breach it and drop the sweeps it cannot fly (:mod:`.planning.flyable`).
+    ``roof_crossing``: whether the vehicle may climb over buildings too tall to overfly at
+    survey altitude (the paper's top avoidance, §3.6) — on connections, and to reach the
+    courtyards and pockets they enclose; False keeps every leg at survey altitude, round
+    them, and leaves the pockets dark.
     """
 
     kind: VehicleKind = "multirotor"
@@ -137,6 +141,7 @@ class Vehicle:
     sink_rate: float | None = None
     tracking_margin: float | None = None
     flown_turns: FlownTurns = "report"
+    roof_crossing: bool = True
 
     @property
     def is_fixed_wing(self) -> bool:

@@ -17,7 +17,8 @@ stage per module or package (this module only composes them):
 :data:`PAPER` runs the stages as the paper describes them (box obstacles, direction along the
 larger span, ACO on Euclidean distances, no polish, no coverage completion); :data:`DEFAULT`
 adds what measured better (true footprints, direction chosen by cost among candidates and per
-region, coverage completion, wall passes, 2-opt/or-opt polish); see ``benchmarks/ablation.py``.
+region, coverage completion, wall passes, pockets reached over the roofs, 2-opt/or-opt polish);
+see ``benchmarks/ablation.py``.
 """
 
 from __future__ import annotations
@@ -98,6 +99,10 @@ class SweepPlannerConfig:
     wall_passes: bool = True
     wall_pass_min_dark_photos: float = WALL_PASS_MIN_DARK_PHOTOS
     wall_pass_dark_share: float = WALL_PASS_DARK_SHARE
+    # Courtyards and other pockets walled in by buildings too tall to overfly: flown into over
+    # the roofs (top avoidance, §3.6) and surveyed at survey altitude where the vehicle may
+    # cross roofs (Vehicle.roof_crossing; FreeSpaceModel.over_roofs).
+    pockets: bool = True
 
 
 DEFAULT = SweepPlannerConfig()
@@ -109,6 +114,7 @@ PAPER = SweepPlannerConfig(
     sequence=AntColony(),
     obstacle_aware_order=False,
     wall_passes=False,
+    pockets=False,
 )
 
 
@@ -131,6 +137,8 @@ def plan_footprint_sweeps(
     modelled = environment_model(problem, config.obstacle_model)
     lap("environment")
     fs = extract_free_space(modelled)
+    if config.pockets:
+        fs = fs.with_pockets()
     require_survey(fs)
     lap("free_space")
 

@@ -7,7 +7,7 @@ computed once per plan and handed to every later stage.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol
 
 from shapely.geometry import Polygon
@@ -26,8 +26,13 @@ class FreeSpaceModel:
     footprint's smaller side of ``flight`` (the rings inside D_safe zones are imaged where sweeps
     pass by, but a footprint narrower than 2·D_safe cannot reach the foot of a wall).
     ``flight``: where legs at survey altitude may go: the part of (boundary minus clusters)
-    connected to home — a pocket walled in by obstacles is not flown into. ``free_target``:
-    the part of the AOI outside every cluster (where sweeps fit without touching an obstacle).
+    connected to home, without crossing a roof. ``free_target``: the part of the AOI outside
+    every cluster (where sweeps fit without touching an obstacle). ``over_roofs``: the flight
+    space of the *pockets* (courtyards and other free space walled in by obstacles too tall to
+    overfly) the vehicle reaches over the roofs (the top avoidance of §3.6, when
+    :attr:`~mavplan.model.Vehicle.roof_crossing` and the walls' tops + D_safe are within
+    H_max); empty otherwise. ``reachable_over_roofs``: ``reachable`` with those pockets flown.
+    A planner that surveys the pockets plans in :meth:`with_pockets`.
     """
 
     aoi: Polygon
@@ -39,6 +44,30 @@ class FreeSpaceModel:
     target: BaseGeometry
     reachable: BaseGeometry
     free_target: BaseGeometry
+    over_roofs: BaseGeometry = Polygon()
+    reachable_over_roofs: BaseGeometry | None = None
+
+    @property
+    def flyable(self) -> BaseGeometry:
+        """Everywhere the vehicle may fly at survey altitude: ``flight`` and the pockets it
+        reaches over the roofs (what ``attainable`` is measured from)."""
+        return self.flight if self.over_roofs.is_empty else self.flight.union(self.over_roofs)
+
+    def with_pockets(self) -> FreeSpaceModel:
+        """The model with the pockets reached over the roofs flown like the rest: ``flight``
+        is :attr:`flyable`, ``reachable`` is ``reachable_over_roofs``.
+
+        Examples
+        --------
+        >>> from shapely.geometry import box
+        >>> m = FreeSpaceModel(box(0, 0, 1, 1), (), (), Polygon(), box(0, 0, 1, 1),
+        ...                    box(0, 0, 1, 1), box(0, 0, 1, 1), box(0, 0, 1, 1), box(0, 0, 1, 1))
+        >>> m.with_pockets() is m
+        True
+        """
+        if self.over_roofs.is_empty:
+            return self
+        return replace(self, flight=self.flyable, reachable=self.reachable_over_roofs)
 
 
 class FreeSpaceExtractor(Protocol):

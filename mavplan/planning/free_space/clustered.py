@@ -14,10 +14,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
+import numpy as np
 import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
+from ..clearance import CLIMB_MARGIN_M
 from ..problem import Problem, polygons_of
 from .base import FreeSpaceModel
 from .boundary import flight_boundary
@@ -87,12 +91,21 @@ def extract_free_space(problem: Problem, min_passage: float = MIN_PASSAGE_M) -> 
         target = aoi
     boundary = flight_boundary(problem)
     reach = min(problem.imaging.footprint_across, problem.imaging.footprint_along) / 2
+    over_roofs: BaseGeometry = Polygon()
     if keep_out:
         flight, pockets = _home_component(boundary.difference(blocked), problem.home)
         free_target = aoi.difference(blocked)
         reachable = _within_reach(free_target, flight, pockets, reach)
+        reached = _reached_over_roofs(problem, pockets, min_passage)
+        over_roofs = shapely.union_all(reached) if reached else Polygon()
+        others = [p for p in pockets if not any(p is r for r in reached)]
+        reachable_over_roofs = (
+            _within_reach(free_target, flight.union(over_roofs), others, reach)
+            if reached else reachable
+        )  # fmt: skip
     else:
         flight, free_target, reachable = boundary, aoi, aoi
+        reachable_over_roofs = reachable
     return FreeSpaceModel(
         aoi=aoi,
         keep_out=keep_out,
@@ -103,6 +116,8 @@ def extract_free_space(problem: Problem, min_passage: float = MIN_PASSAGE_M) -> 
         target=target,
         reachable=reachable,
         free_target=free_target,
+        over_roofs=over_roofs,
+        reachable_over_roofs=reachable_over_roofs,
     )
 
 
@@ -117,6 +132,38 @@ def _home_component(
     here = shapely.Point(home)
     nearest = min(range(len(parts)), key=lambda i: parts[i].distance(here))
     return parts[nearest], parts[:nearest] + parts[nearest + 1 :]
+
+
+def _reached_over_roofs(
+    problem: Problem, pockets: list[Polygon], min_passage: float
+) -> list[Polygon]:
+    """The pockets a multirotor reaches over the roofs (§3.6's top avoidance): every
+    keep-out footprint walling it in (within the clearance and a closed passage of it) is a
+    building whose top + D_safe + :data:`~mavplan.planning.clearance.CLIMB_MARGIN_M` is within
+    H_max — not a no-fly zone or a hole of the AOI — and that is at least ``min_passage``
+    wide somewhere (the free space's own rule for a passage; narrower slivers are left out).
+    None when the vehicle does not cross roofs
+    (:attr:`~mavplan.model.Vehicle.roof_crossing`) or is a fixed wing (it cannot descend into a
+    courtyard and turn there)."""
+    v = problem.vehicle
+    if not pockets or not v.roof_crossing or v.is_fixed_wing:
+        return []
+    holes = [Polygon(ring) for ring in problem.area.interiors]
+    blocking = problem.blocking_obstacles()
+    walls = np.asarray([*holes, *(o.footprint for o in blocking)], dtype=object)
+    heights = np.array([math.inf] * len(holes) + [o.height for o in blocking], float)
+    ceiling = v.h_max - v.d_safe - CLIMB_MARGIN_M
+    tree = shapely.STRtree(walls)
+    near = v.clearance * 1.2 + min_passage + 1.0  # the inflation's factor, rounded up
+    room = min_passage / 2
+    reached = []
+    for pocket in pockets:
+        if pocket.buffer(-room, quad_segs=2).is_empty:
+            continue  # a sliver: no room to arrive at a waypoint in it
+        around = tree.query(pocket, predicate="dwithin", distance=near)
+        if len(around) and float(heights[around].max()) <= ceiling:
+            reached.append(pocket)
+    return reached
 
 
 def _within_reach(

@@ -13,7 +13,7 @@ from shapely.geometry.base import BaseGeometry
 
 from ...errors import PlanningError
 from ...model import Point3
-from ..clearance import altitude_clear, is_clear
+from ..clearance import CLIMB_MARGIN_M, altitude_clear, is_clear
 from ..flown import flown_profile, slopes
 from ..spacing import spaced, spacing_radius
 from .around import _around_cluster, _visibility_route
@@ -24,8 +24,6 @@ from .visibility import (
     is_free,
 )
 
-# Flown this far above top + D_safe when climbing over (altimeter noise, the rule is strict).
-CLIMB_MARGIN_M = 0.5
 
 
 def plan_connection(
@@ -62,6 +60,8 @@ def plan_connection(
     if met is None:
         met = _met_clusters(ctx, a2, b2)
     found: list[tuple[Option, tuple[Point3, ...]]] = []
+    # A pilot who will not fly over roofs (Vehicle.roof_crossing) gets no top option.
+    over_roofs = ctx.problem.vehicle.roof_crossing
     if len(met) == 1:
         k = int(met[0])
         sides = (
@@ -81,7 +81,7 @@ def plan_connection(
                     break
         level = ctx.tops[k] + ctx.d_safe + CLIMB_MARGIN_M
         shortest = _length(found[0][1]) if found else math.inf
-        if exhaustive or _top_bound(a, b, level) < shortest:
+        if over_roofs and (exhaustive or _top_bound(a, b, level) < shortest):
             top = _top_route(ctx, met, a, b, level)
             if top is not None and (exhaustive or _length(top) < shortest):
                 found.append(("top", top))
@@ -91,7 +91,7 @@ def plan_connection(
             visibility = _visibility_route(ctx, a, b)
         if visibility is not None:
             found.append(("visibility", visibility))
-        if len(met) > 1:
+        if len(met) > 1 and over_roofs:
             tallest = float(np.max(ctx.tops[met])) + ctx.d_safe
             level = max(altitude_clear(ctx.obstacles, a, b), tallest) + CLIMB_MARGIN_M
             shortest = _length(visibility) if visibility is not None else math.inf
@@ -229,16 +229,26 @@ def _top_route(
     def at(s: float, z: float) -> Point3:
         return (float(a2[0] + s * u[0]), float(a2[1] + s * u[1]), float(z))
 
-    if not (is_free(ctx.space, a2, at(tc, 0)[:2]) and is_free(ctx.space, at(td, 0)[:2], b2)):
-        return None
     vehicle = ctx.problem.vehicle
-    climb, sink = slopes(vehicle)
     in_place = not vehicle.is_fixed_wing
+    # At survey altitude a → c and d → b must stay in the free space; where one does not (an
+    # end in a narrow pocket, the line leaving it before the walls), a multirotor climbs
+    # (descends) there in place, the whole way.
+    free_a, free_b = is_free(ctx.space, a2, at(tc, 0)[:2]), is_free(ctx.space, at(td, 0)[:2], b2)
+    if not ((free_a and free_b) or in_place):
+        return None
+    climb, sink = slopes(vehicle)
     radius = spacing_radius(vehicle)
     span = float(np.hypot(*u))
-    ups = _climbs(a, lambda s, z: at(s / span, z), tc * span, level, climb, radius, in_place)
-    downs = _climbs(b, lambda s, z: at(1 - s / span, z), (1 - td) * span, level, sink, radius,
-                    in_place)  # fmt: skip
+    ups = (
+        _climbs(a, lambda s, z: at(s / span, z), tc * span, level, climb, radius, in_place)
+        if free_a else [[(a[0], a[1], float(level))]]
+    )  # fmt: skip
+    downs = (
+        _climbs(b, lambda s, z: at(1 - s / span, z), (1 - td) * span, level, sink, radius,
+                in_place)
+        if free_b else [[(b[0], b[1], float(level))]]
+    )  # fmt: skip
     for up in ups:
         for down in downs:
             points = _dedupe((a, *up, *down[::-1], b))

@@ -167,6 +167,10 @@ def free_space(region: BaseGeometry) -> FreeSpace:
     outer = outer.buffer(_TOLERANCE_M, quad_segs=1)
     shapely.prepare(outer)
     rings = [Polygon(r) for p in parts for r in p.interiors]
+    if len(parts) > 1 and rings:
+        # A part may lie in another's hole (a courtyard flown into over the roofs): the
+        # obstacles are what no part covers, a hole with that part cut out.
+        rings = polygons_of(shapely.union_all(rings).difference(shapely.union_all(parts)))
     holes = shapely.buffer(np.asarray(rings, dtype=object), -_TOLERANCE_M, quad_segs=1)
     holes = holes[~shapely.is_empty(holes)] if len(rings) else np.empty(0, dtype=object)
     shapely.prepare(holes)
