@@ -17,7 +17,7 @@ from shapely.geometry.base import BaseGeometry
 
 from ..clearance import ObstacleSet, segments_clear
 from ..free_space import FreeSpaceModel, extract_free_space
-from ..problem import Problem
+from ..problem import Problem, polygons_of
 from .base import XY, Pair, _p3
 from .visibility import (
     FreeSpace,
@@ -35,6 +35,9 @@ _ON_RING_M = 1e-6
 # A point this far inside a hull's ring is surely not on it (1000 x _ON_RING_M: rounding in
 # the two distance computations cannot tell them apart).
 _DEEP_M = 1e-3
+
+# A point this close to a part of the flight space is in it (the visibility tolerance).
+_PART_M = 1e-3
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,6 +63,25 @@ class GraphContext:
     tolerant: BaseGeometry
     # Hull k shrunk by _DEEP_M, prepared (:func:`_deep_inside`).
     cores: np.ndarray
+    # The flight space's parts, prepared, when it has several (pockets flown into over the
+    # roofs, FreeSpaceModel.over_roofs): no path at survey altitude joins two of them.
+    parts: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=object))
+
+
+def apart(ctx: GraphContext, a2: XY, b2: XY) -> bool:
+    """Whether ``a2`` and ``b2`` lie in different parts of the flight space (then only a
+    climb over the roofs joins them).
+
+    Examples
+    --------
+    >>> apart(ctx, (0.0, 0.0), (1.0, 0.0))  # doctest: +SKIP
+    False
+    """
+    if len(ctx.parts) < 2:
+        return False
+    at_a = shapely.dwithin(ctx.parts, shapely.Point(a2), _PART_M)
+    at_b = shapely.dwithin(ctx.parts, shapely.Point(b2), _PART_M)
+    return not bool((at_a & at_b).any())
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,6 +150,9 @@ def graph_context(
     shapely.prepare(clusters)
     boundary = model.boundary.buffer(_ON_RING_M)
     shapely.prepare(boundary)
+    parts = np.asarray(polygons_of(free_space_2d.region), dtype=object)
+    parts = parts if len(parts) > 1 else np.empty(0, dtype=object)
+    shapely.prepare(parts)
     return GraphContext(
         problem=problem,
         space=free_space_2d,
@@ -142,6 +167,7 @@ def graph_context(
         h_max=problem.vehicle.h_max,
         tolerant=tolerant_region(free_space_2d),
         cores=cores,
+        parts=parts,
     )
 
 

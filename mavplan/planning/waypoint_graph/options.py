@@ -18,12 +18,18 @@ from ..flown import flown_profile, slopes
 from ..spacing import spaced, spacing_radius
 from .around import _around_cluster, _visibility_route
 from .base import XY, Connection, Option, _dedupe, _length, _lift, _p3
-from .context import _ON_RING_M, GraphContext, SearchCache, StraightTests, _met_clusters
+from .context import (
+    _ON_RING_M,
+    GraphContext,
+    SearchCache,
+    StraightTests,
+    _met_clusters,
+    apart,
+)
 from .routes import _flat_clear, _flat_route_ok
 from .visibility import (
     is_free,
 )
-
 
 
 def plan_connection(
@@ -86,9 +92,12 @@ def plan_connection(
             if top is not None and (exhaustive or _length(top) < shortest):
                 found.append(("top", top))
     if not any(option in ("left", "right") for option, _ in found):
-        visibility = _around_cluster(ctx, int(met[0]), a, b, cache) if len(met) == 1 else None
-        if visibility is None:
-            visibility = _visibility_route(ctx, a, b)
+        # Between a pocket flown into over the roofs and the rest there is no way round.
+        visibility = None
+        if not apart(ctx, a2, b2):
+            visibility = _around_cluster(ctx, int(met[0]), a, b, cache) if len(met) == 1 else None
+            if visibility is None:
+                visibility = _visibility_route(ctx, a, b)
         if visibility is not None:
             found.append(("visibility", visibility))
         if len(met) > 1 and over_roofs:
