@@ -380,7 +380,7 @@ def ground_coverage(
     near, far = min(footprint) / 2, max(footprint) / 2
     out_of_reach = ground_out_of_reach(space, near)
     walls = shapely.union_all(space.keep_out) if space.keep_out else shapely.Polygon()
-    pockets = _pocket_ground(out_of_reach, space.free_target, walls, d_safe)
+    pockets = _pocket_ground(out_of_reach, space.free_target, walls, d_safe, space.over_roofs)
     in_pockets, rest = _split(dark, pockets)
     near_walls = walls.buffer(d_safe + far, quad_segs=4) if space.keep_out else walls
     beside, slivers = _split(rest, near_walls)
@@ -424,15 +424,21 @@ def ground_out_of_reach(space: FreeSpaceModel, reach: float) -> BaseGeometry:
 
 
 def _pocket_ground(
-    out_of_reach: BaseGeometry, free_target: BaseGeometry, walls: BaseGeometry, d_safe: float
+    out_of_reach: BaseGeometry,
+    free_target: BaseGeometry,
+    walls: BaseGeometry,
+    d_safe: float,
+    over_roofs: BaseGeometry,
 ) -> BaseGeometry:
     """The ground of the pockets, out of the camera's reach: courtyards enclosed by the keep-out
-    footprints ``walls`` (holes of their union), and pieces of ``out_of_reach`` that hold free
-    space (which then is not connected to home: a courtyard behind a gateway too narrow to fly
-    through), within a D_safe ring's reach of that free space (which keeps the foot of the outer
-    wall out, where such a gateway joins it to the courtyard's ground)."""
-    yards = shapely.MultiPolygon([shapely.Polygon(ring) for part in polygons_of(walls)
-                                  for ring in part.interiors])  # fmt: skip
+    footprints ``walls`` (holes of their union) that the vehicle does not fly into over the
+    roofs (``over_roofs``: in those, the ground out of reach is the foot of their walls), and
+    pieces of ``out_of_reach`` that hold free space (which then is not connected to home: a
+    courtyard behind a gateway too narrow to fly through), within a D_safe ring's reach of that
+    free space (which keeps the foot of the outer wall out, where such a gateway joins it to the
+    courtyard's ground)."""
+    rings = [shapely.Polygon(ring) for part in polygons_of(walls) for ring in part.interiors]
+    yards = shapely.MultiPolygon([y for y in rings if not y.intersects(over_roofs)])
     pieces = np.asarray(polygons_of(out_of_reach), dtype=object)
     if not len(pieces):
         return shapely.Polygon()

@@ -37,13 +37,14 @@ D_SAFE = 10.0
 FOOTPRINT = (20.0, 20.0)  # across x along: a square photo, orientation does not matter
 
 
-def square_problem(*buildings) -> Problem:
+def square_problem(*buildings, roof_crossing: bool = True) -> Problem:
     """A 200 x 200 m AOI with tall buildings (100 m: flown round at 60 m), home outside; the
     clearance is D_safe alone (no tracking margin), which the figures below reason with."""
     obstacles = tuple(LocalObstacle(b, 100.0) for b in buildings)
     return Problem(box(0, 0, 200, 200), obstacles, (-20.0, -20.0),
                    footprint_imaging(*FOOTPRINT, 60.0),
-                   Vehicle(d_safe=D_SAFE, tracking_margin=0.0))  # fmt: skip
+                   Vehicle(d_safe=D_SAFE, tracking_margin=0.0,
+                           roof_crossing=roof_crossing))  # fmt: skip
 
 
 def rows(*spec) -> tuple[Sweep, ...]:
@@ -90,12 +91,13 @@ def test_tower_in_a_square_leaves_the_ground_beside_its_walls_dark() -> None:
 def test_a_courtyard_walled_in_by_a_tall_block_is_reported_as_an_unreachable_pocket() -> None:
     """A 100 x 100 m block (tall) round a 40 x 40 m courtyard. Sweeps cover everything up to 10 m
     from the block: the 10 m ring round it (4400 m²) is dark beside its walls, and the courtyard
-    (1600 m²), free space not connected to home, is an unreachable pocket."""
+    (1600 m²), free space not connected to home, is an unreachable pocket for a vehicle that
+    does not cross roofs."""
     block = box(50, 50, 150, 150).difference(box(80, 80, 120, 120))
     full = [(y, 0.0, 200.0) for y in (10, 30, 170, 190)]
     split = [(y, x0, x1) for y in (50, 70, 90, 110, 130, 150)
              for x0, x1 in ((0.0, 30.0), (170.0, 200.0))]  # fmt: skip
-    problem = square_problem(block)
+    problem = square_problem(block, roof_crossing=False)
     g = measure(problem, rows(*full, *split))
     assert g.ground_m2 == pytest.approx(40_000 - 8_400)
     assert g.dark_unreachable_pockets_m2 == pytest.approx(40 * 40)
@@ -110,6 +112,12 @@ def test_a_courtyard_walled_in_by_a_tall_block_is_reported_as_an_unreachable_poc
     # The planner's own figure does not see the courtyard: its target is the reachable free space.
     space = extract_free_space(problem)
     assert space.reachable.intersection(courtyard).area == 0
+    # Crossing the roofs, the vehicle reaches the courtyard: its ground is attainable but for
+    # the foot of its walls, and dark beside them while no sweep images it.
+    over = measure(square_problem(block), rows(*full, *split))
+    assert over.ground_m2 - over.attainable_m2 < 400 * 1.5 + 160 * 1.5
+    assert over.dark_unreachable_pockets_m2 == pytest.approx(0, abs=1e-6)
+    assert over.dark_m2 == pytest.approx(g.dark_m2)
 
 
 def test_a_courtyard_behind_a_gateway_too_narrow_to_fly_through_is_a_pocket_too() -> None:
@@ -122,7 +130,7 @@ def test_a_courtyard_behind_a_gateway_too_narrow_to_fly_through_is_a_pocket_too(
     full = [(y, 0.0, 200.0) for y in (10, 30, 170, 190)]
     split = [(y, x0, x1) for y in (50, 70, 90, 110, 130, 150)
              for x0, x1 in ((0.0, 30.0), (170.0, 200.0))]  # fmt: skip
-    g = measure(square_problem(block), rows(*full, *split))
+    g = measure(square_problem(block, roof_crossing=False), rows(*full, *split))
     gate = 6 * 30
     assert g.dark_m2 == pytest.approx(4400 + 1600 + gate)
     assert 1600 < g.dark_unreachable_pockets_m2 < 1600 + gate / 2
