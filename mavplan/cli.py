@@ -309,6 +309,9 @@ def _plan_rare_options(p: argparse.ArgumentParser) -> None:
     _terse(rare, "--end", choices=("rtl", "land"), default="rtl", help="[rtl]")
     # The passes beside walls (mavplan's), on unless this is given.
     _terse(rare, "--no-wall-passes", dest="wall_passes", action="store_false", help="")
+    # Never climb over buildings too tall to overfly: round them; the courtyards they enclose
+    # stay dark (unreachable pockets). On unless this is given.
+    _terse(rare, "--no-roof-crossing", dest="roof_crossing", action="store_false", help="")
     # report (the default, first) or replan: what a fixed wing does with turns that, as flown,
     # enter D_safe (docs/algorithm.md, flying the plan)
     _terse(rare, "--flown-turns", choices=("report", "replan"), default="report")
@@ -603,7 +606,7 @@ def _plan_vehicle(args: argparse.Namespace) -> Vehicle:
         args.vehicle, speed, turn, args.takeoff_alt, args.hmin, args.hmax, args.dsafe,
         args.firmware, acceptance_radius=args.acceptance_radius, climb_rate=args.climb_rate,
         sink_rate=args.sink_rate, tracking_margin=args.tracking_margin,
-        flown_turns=args.flown_turns,
+        flown_turns=args.flown_turns, roof_crossing=args.roof_crossing,
     )  # fmt: skip
 
 

@@ -499,6 +499,8 @@ def survey_metadata(
         "acceptance_radius_m": r(limits.acceptance_radius),
         "climb_rate_mps": r(limits.climb_rate),
         "sink_rate_mps": r(limits.sink_rate),
+        # Whether it climbs over buildings too tall to overfly (connections, courtyards).
+        "roof_crossing": problem.vehicle.roof_crossing,
         "sweeps": metrics.sweeps,
         "photos": metrics.photos,
         "free_space_coverage": r(metrics.free_space_coverage or 0.0, 4),

@@ -113,6 +113,7 @@ def survey_settings(mission: Mission, source: str = "<plan>") -> SurveySettings:
         acceptance_radius=_optional(meta, "acceptance_radius_m"),
         climb_rate=_optional(meta, "climb_rate_mps"),
         sink_rate=_optional(meta, "sink_rate_mps"),
+        roof_crossing=bool(meta.get("roof_crossing", True)),
     )
     lat, lon, alt = mission.home
     ends = [it.command for it in mission.items if it.command in (NAV_LAND, NAV_RETURN_TO_LAUNCH)]

@@ -224,6 +224,9 @@ def info_table(mission: Mission, file: str = "") -> str:
             ("acceptance radius", m("acceptance_radius_m", "{:g} m")),
             ("climb / sink", f"{meta['climb_rate_mps']:g} / {meta['sink_rate_mps']:g} m/s"
              if "climb_rate_mps" in meta and "sink_rate_mps" in meta else None),
+            ("roof crossing", ("on: climbs over tall buildings, into courtyards"
+                               if meta["roof_crossing"] else "off: round tall buildings only")
+             if "roof_crossing" in meta else None),
         ]),
         ("timings", [
             ("est. flight time", f"{s.flight_time_s / 60:.1f} min"),
