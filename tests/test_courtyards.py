@@ -1,0 +1,172 @@
+"""Courtyards and pockets walled in by buildings too tall to overfly: reached over the roofs
+(the top avoidance of §3.6, climbs and descents as the vehicle flies them) and imaged at survey
+altitude where they leave room to fly with D_safe; with ``--no-roof-crossing``
+(``Vehicle.roof_crossing=False``) they stay dark, reported as unreachable pockets."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import examples
+import pytest
+import shapely
+from qgc_rules import assert_qgc_plan
+from shapely.geometry import box, mapping
+from sitl_flight import assert_same_mission
+
+sys.path.insert(0, str(examples.ROOT / "benchmarks"))
+from maps import home_of, perimeter_blocks  # noqa: E402
+
+from mavplan.camera import footprint_imaging  # noqa: E402
+from mavplan.cli import main  # noqa: E402
+from mavplan.formats import read_mission  # noqa: E402
+from mavplan.formats.qgc_plan import dumps_plan, loads_plan  # noqa: E402
+from mavplan.geodesy import LocalFrame  # noqa: E402
+from mavplan.metrics import plan_metrics, polyline  # noqa: E402
+from mavplan.model import Vehicle  # noqa: E402
+from mavplan.planners import get_planner  # noqa: E402
+from mavplan.planning.clearance import obstacle_set, path_violations  # noqa: E402
+from mavplan.planning.flown import flown_profile, slopes  # noqa: E402
+from mavplan.planning.free_space import extract_free_space  # noqa: E402
+from mavplan.planning.problem import LocalObstacle, Problem  # noqa: E402
+
+D_SAFE = 10.0
+ALTITUDE = 30.0
+WALL_M = 25.0  # too tall to overfly at 30 m with D_safe 10 m
+# A 100 x 100 m block round a 60 x 60 m courtyard, in a 200 x 200 m AOI; home outside.
+COURTYARD = box(70, 70, 130, 130)
+BLOCK = box(50, 50, 150, 150).difference(COURTYARD)
+
+
+def block_problem(roof_crossing: bool = True, courtyard=COURTYARD) -> Problem:
+    block = box(50, 50, 150, 150).difference(courtyard)
+    return Problem(box(0, 0, 200, 200), (LocalObstacle(block, WALL_M, "block"),), (-20.0, -20.0),
+                   footprint_imaging(20.0, 30.0, ALTITUDE),
+                   Vehicle(d_safe=D_SAFE, roof_crossing=roof_crossing))  # fmt: skip
+
+
+def measured(problem: Problem, plan):
+    return plan_metrics(plan, speed=5.0, space=extract_free_space(problem), d_safe=D_SAFE).ground
+
+
+def violations(problem: Problem, plan) -> tuple[list, list]:
+    """The clearance rule's breaches of the planned path and of the path as flown (climbs and
+    descents at the vehicle's rates, a multirotor climbing in place where it must)."""
+    obstacles = obstacle_set(problem.obstacles, D_SAFE)
+    points = polyline(plan)
+    flown = flown_profile(points, *slopes(problem.vehicle), True)
+    return path_violations(obstacles, points), path_violations(obstacles, flown)
+
+
+def test_a_courtyard_is_flown_into_over_the_roofs_and_imaged() -> None:
+    """The courtyard's flight space (60 m less a D_safe + margin zone of ~13 m each side) is
+    reached over the block's roof; sweeps there image its ground up to half a footprint (10 m)
+    beyond it: all of the courtyard but the foot of its walls."""
+    problem = block_problem()
+    plan = get_planner("mavplan").plan(problem)
+    g = measured(problem, plan)
+    assert g.ground_coverage >= g.attainable - 0.002
+    assert g.dark_unreachable_pockets_m2 == pytest.approx(0, abs=1e-6)
+    pocket = extract_free_space(problem).over_roofs
+    assert pocket.within(COURTYARD) and pocket.area > 30 * 30
+    imaged = COURTYARD.difference(g.dark.beside_walls).difference(g.dark.slivers)
+    assert imaged.area >= pocket.buffer(10.0).intersection(COURTYARD).area - 1.0
+    # It climbs over the roof (top + D_safe) to get there and back, and keeps clear.
+    assert max(p[2] for p in polyline(plan)) >= WALL_M + D_SAFE
+    assert violations(problem, plan) == ([], [])
+    # Photos are taken in the courtyard.
+    assert any(shapely.Point(s.a[:2]).within(COURTYARD) for s in plan.sweeps)
+
+
+def test_without_roof_crossing_the_courtyard_is_an_unreachable_pocket() -> None:
+    problem = block_problem(roof_crossing=False)
+    plan = get_planner("mavplan").plan(problem)
+    g = measured(problem, plan)
+    assert extract_free_space(problem).over_roofs.is_empty
+    assert max(p[2] for p in polyline(plan)) == pytest.approx(ALTITUDE)
+    assert g.dark_unreachable_pockets_m2 == pytest.approx(COURTYARD.area)
+    assert g.ground_m2 - g.attainable_m2 > COURTYARD.area
+    assert g.ground_coverage >= g.attainable - 0.002
+    assert not any(shapely.Point(s.a[:2]).within(COURTYARD) for s in plan.sweeps)
+    assert violations(problem, plan) == ([], [])
+    # The paper's planner does not fly into pockets: crossing roofs on, it leaves the courtyard
+    # dark though it is attainable, and says so.
+    on = block_problem()
+    paper = measured(on, get_planner("paper").plan(on))
+    assert paper.ground_coverage < paper.attainable - 0.002
+
+
+def test_a_courtyard_too_narrow_to_fly_in_stays_dark_with_its_reason() -> None:
+    """A 24 x 24 m courtyard leaves no flight space inside two ~13 m zones: not flown into,
+    its ground out of reach is an unreachable pocket, crossing roofs or not."""
+    narrow = box(88, 88, 112, 112)
+    for roof_crossing in (True, False):
+        problem = block_problem(roof_crossing, courtyard=narrow)
+        assert extract_free_space(problem).over_roofs.is_empty
+        g = measured(problem, get_planner("mavplan").plan(problem))
+        assert g.dark_unreachable_pockets_m2 == pytest.approx(narrow.area)
+
+
+@pytest.mark.parametrize("altitude", [30.0, 35.0])
+def test_on_perimeter_blocks_the_courtyards_are_imaged(altitude: float) -> None:
+    area, buildings = perimeter_blocks(400, 300, seed=0)
+    plans = {}
+    for roof_crossing in (True, False):
+        problem = Problem(area, buildings, home_of(area), footprint_imaging(20, 30, altitude),
+                          Vehicle(d_safe=D_SAFE, roof_crossing=roof_crossing))  # fmt: skip
+        plan = get_planner("mavplan").plan(problem)
+        assert violations(problem, plan) == ([], [])
+        plans[roof_crossing] = (measured(problem, plan), extract_free_space(problem))
+    (on, space), (off, _) = plans[True], plans[False]
+    assert not space.over_roofs.is_empty
+    assert on.ground_coverage >= on.attainable - 0.002
+    assert off.ground_coverage >= off.attainable - 0.002
+    assert on.attainable > off.attainable and on.covered_m2 > off.covered_m2
+    assert on.dark_unreachable_pockets_m2 < off.dark_unreachable_pockets_m2
+    # The pockets' flight space is imaged (what lies beyond it within reach, up to the walls,
+    # is the foot of the walls, where the attainable share counts it).
+    dark = on.dark.beside_walls.union(on.dark.slivers).union(on.dark.unreachable_pockets)
+    pockets = space.over_roofs.intersection(space.target)
+    assert pockets.intersection(dark).area < 1e-3 * pockets.area
+
+
+def _write_block(tmp_path: Path) -> tuple[Path, Path, str]:
+    frame = LocalFrame(60.17, 24.94, 0.0)
+
+    def feature(geom, **props) -> dict:
+        return {"type": "Feature", "properties": props,
+                "geometry": mapping(frame.geometry_to_lonlat(geom))}  # fmt: skip
+
+    aoi, obstacles = tmp_path / "aoi.geojson", tmp_path / "block.geojson"
+    aoi.write_text(json.dumps({"type": "FeatureCollection",
+                               "features": [feature(box(0, 0, 200, 200))]}))  # fmt: skip
+    obstacles.write_text(json.dumps({"type": "FeatureCollection",
+                                     "features": [feature(BLOCK, height=WALL_M)]}))  # fmt: skip
+    lon, lat = frame.surface_to_geodetic(-20.0, -20.0)
+    return aoi, obstacles, f"{float(lat):.7f},{float(lon):.7f}"
+
+
+def test_the_cli_flies_into_courtyards_unless_told_not_to_cross_roofs(tmp_path, capsys):
+    aoi, obstacles, home = _write_block(tmp_path)
+    metas = {}
+    for extra in ([], ["--no-roof-crossing"]):
+        out = tmp_path / f"block{len(extra)}.plan"
+        assert main(["plan", str(aoi), "--obstacles", str(obstacles), "--footprint", "20", "30",
+                     "--altitude", f"{ALTITUDE:g}", "--home", home, "--dsafe", f"{D_SAFE:g}",
+                     "--firmware", "ardupilot", *extra, "-o", str(out)]) == 0  # fmt: skip
+        mission = read_mission(out)
+        assert_qgc_plan(out.read_text(), mission)
+        assert_same_mission(loads_plan(dumps_plan(mission)), mission, "ardupilot")
+        metas[bool(extra)] = mission.metadata
+        assert main(["info", str(out)]) == 0
+        rows = {line[2:].split("  ", 1)[0]: line.split("  ", 2)[-1].strip()
+                for line in capsys.readouterr().out.splitlines() if line.startswith("  ")}
+        assert rows["roof crossing"].startswith("off" if extra else "on")
+    on, off = metas[False], metas[True]
+    assert on["roof_crossing"] is True and off["roof_crossing"] is False
+    assert on["ground_coverage"] >= on["attainable"] - 0.002
+    assert on["dark_ground_m2"]["unreachable_pockets"] == pytest.approx(0, abs=1)
+    assert off["dark_ground_m2"]["unreachable_pockets"] > 0.9 * COURTYARD.area
+    assert on["ground_coverage"] > off["ground_coverage"]
