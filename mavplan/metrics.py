@@ -10,7 +10,7 @@ Definitions (stable: benchmarks and the docs rely on them):
   and one on its end line (DO_SET_CAM_TRIGG_DIST with param3 = 1 at start and at stop).
 * **free-space coverage** (the paper's C_ratio) — fraction of the cells of a raster of the target
   region (the reachable free space: the AOI outside every D_safe zone, within reach of where the
-  vehicle may fly) whose centre lies under at least one photo footprint. A planning figure: the
+  vehicle may fly, the pockets it reaches over the roofs included) whose centre lies under at least one photo footprint. A planning figure: the
   D_safe rings round tall buildings are not in it.
 * **ground coverage** — share of the *ground to image* (the AOI minus the footprints the plan
   flies round: buildings too tall to overfly, no-fly zones, the AOI's holes; D_safe rings
@@ -512,9 +512,10 @@ def plan_metrics(
 ) -> PlanMetrics:
     """The figures of ``plan``. ``target``: the region of the free-space coverage (raster of
     ``resolution`` m); ``space`` (the problem's free space, with the clearance ``d_safe``):
-    ground coverage too, and ``target`` defaults to its reachable free space."""
+    ground coverage too, and ``target`` defaults to its reachable free space (the pockets the
+    vehicle reaches over the roofs included)."""
     if space is not None and target is None:
-        target = space.reachable
+        target = space.reachable_all
     pts = polyline(plan)
     sweep_len = sum(leg.length for leg in plan.legs if leg.kind == "sweep")
     total = path_length(pts)

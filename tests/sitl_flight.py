@@ -134,6 +134,38 @@ def city_map(directory: Path, home: tuple[float, ...], *, size_m: tuple[float, f
     return aoi_path, buildings
 
 
+def courtyard_map(directory: Path, home: tuple[float, ...], *, altitude: float,
+                  origin_m: tuple[float, float] = (30.0, 30.0), size_m: float = 160.0,
+                  block_m: float = 100.0, yard_m: float = 60.0,
+                  above_m: float = 5.0) -> tuple[Path, Path, list[list[float]]]:  # fmt: skip
+    """Write a perimeter block round a courtyard: ``courtyard-aoi.geojson`` (a ``size_m``
+    square, its south-west corner ``origin_m`` (north, east) from home) and
+    ``courtyard-buildings.geojson`` (four buildings ``above_m`` above the flight level
+    ``altitude`` round a ``yard_m`` square courtyard, the block ``block_m`` square, centred in
+    the AOI) in ``directory``.
+
+    Returns
+    -------
+    (Path, Path, ring)
+        The AOI, the buildings and the courtyard's ring ([lon, lat]).
+    """
+    n0, e0 = origin_m
+    lo, hi = (size_m - block_m) / 2, (size_m + block_m) / 2
+    y0, y1 = (size_m - yard_m) / 2, (size_m + yard_m) / 2
+    sides = [(lo, lo, y0, hi), (y1, lo, hi, hi), (y0, lo, y1, y0), (y0, y1, y1, hi)]
+    features = [{"type": "Feature", "properties": {"name": f"w{k + 1}",
+                                                   "height": altitude + above_m},
+                 "geometry": {"type": "Polygon", "coordinates": [
+                     ring(home, n0 + a, e0 + b, n0 + c, e0 + e)]}}
+                for k, (a, b, c, e) in enumerate(sides)]  # fmt: skip
+    aoi = directory / "courtyard-aoi.geojson"
+    buildings = directory / "courtyard-buildings.geojson"
+    aoi.write_text(json.dumps({"type": "Polygon", "coordinates": [
+        ring(home, n0, e0, n0 + size_m, e0 + size_m)]}))  # fmt: skip
+    buildings.write_text(json.dumps({"type": "FeatureCollection", "features": features}))
+    return aoi, buildings, ring(home, n0 + y0, e0 + y0, n0 + y1, e0 + y1)
+
+
 def city_files(name: str) -> tuple[Path, Path]:
     """The AOI and buildings of the test city ``name`` (:data:`CITIES`) in ``tests/data``."""
     return CITY_DIR / f"{name}-aoi.geojson", CITY_DIR / f"{name}-buildings.geojson"

@@ -14,7 +14,9 @@ waypoint is reached. The vehicle's own telemetry, recorded as a ``.tlog``, goes 
 * the flown track keeps D_safe from every building at flight level (check's closest approach);
 * the ground the photos really taken cover is within 0.005 of the plan's coverage.
 
-ArduCopter is also sent home halfway through the survey: ``mavplan check -o REFLY.plan`` finds
+ArduCopter also flies a perimeter block's courtyard, walls above the flight level, reached
+over the roofs (its track held to the clearance rule itself), and is sent home halfway through
+the survey: ``mavplan check -o REFLY.plan`` finds
 the gaps, and the re-fly, flown, covers them. Simulation speed: ArduPilot 20, PX4 5 (all SITL
 tests, ``test_sitl.py`` included, take ~5 minutes on two cores).
 
@@ -26,7 +28,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
+from shapely.geometry import Point, Polygon
 from sitl_flight import (
     CITIES,
     CITY_DIR,
@@ -34,6 +38,7 @@ from sitl_flight import (
     assert_same_mission,
     check,
     city_files,
+    courtyard_map,
     download,
     fly,
     plan_survey,
@@ -42,8 +47,13 @@ from sitl_flight import (
 )
 from sitl_vehicles import SitlVehicle, sitl_fixture
 
+from mavplan.flightlog.logs import read_flight_log
 from mavplan.formats import read_mission
+from mavplan.geodesy import LocalFrame
+from mavplan.inputs import read_obstacles
 from mavplan.mission.summary import summarize
+from mavplan.planning.clearance import obstacle_set, path_violations
+from mavplan.planning.problem import LocalObstacle
 
 KINDS = ("arducopter", "arduplane", "px4")
 # PX4's speed factor also scales its mission protocol's timeouts (see sitl_vehicles.SPEEDUP):
@@ -200,6 +210,60 @@ def test_a_flight_sent_home_halfway_leaves_gaps_that_its_refly_covers(
     alone = check(again.tlog, refly, buildings)
     a = alone["closest_approach"]
     assert a is None or a["distance_m"] >= alone["d_safe_m"], a
+
+
+@pytest.mark.parametrize("vehicle", ["arducopter"], indirect=True)
+def test_a_courtyard_is_flown_into_over_the_roofs_and_imaged(
+    vehicle: SitlVehicle, tmp_path: Path, record_property
+) -> None:
+    """ArduCopter flies a survey of a perimeter block whose walls stand 5 m above the flight
+    level round a 60 m courtyard: it climbs over the roof, descends into the courtyard and
+    images it. Photos within 3 %; the flown track keeps the clearance rule (within D_safe of a
+    wall only at its top + D_safe or higher; below the roofs, in the courtyard, D_safe from the
+    walls); the photos taken cover the ground the plan covers, the courtyard's included."""
+    altitude = 40.0
+    aoi, buildings, yard_ring = courtyard_map(tmp_path, HOME, altitude=altitude)
+    plan = plan_survey(aoi, buildings, vehicle, HOME, altitude, tmp_path / "courtyard.plan",
+                       rally=False)  # fmt: skip
+    sent = read_mission(plan)
+    meta = sent.metadata
+    assert meta["roof_crossing"] and meta["dark_ground_m2"]["unreachable_pockets"] == 0
+    assert meta["ground_coverage"] >= meta["attainable"] - 0.002
+    assert upload(plan, vehicle)[0] == 0
+    assert_same_mission(sent, download(vehicle, tmp_path / "held.plan"), vehicle.kind)
+    timeout = 2 * summarize(sent).flight_time_s + 120
+    flight = fly(vehicle, plan, timeout, tmp_path / "courtyard.tlog",
+                 4 * timeout / SPEEDUP[vehicle.kind])  # fmt: skip
+    assert flight.complete, f"reached item {flight.reached} of {flight.last}"
+    result = check(flight.tlog, plan, buildings)
+    photos, cov, a = result["photos"], result["coverage"], result["closest_approach"]
+    record_property("courtyard", f"{photos['taken']}/{photos['planned']} photos, coverage "
+                    f"{cov['ratio']}/{cov['planned_ratio']}, closest below the roofs "
+                    f"{a and a['distance_m']} m")  # fmt: skip
+    assert abs(photos["taken"] - photos["planned"]) <= PHOTO_TOLERANCE[vehicle.kind] * photos[
+        "planned"]
+    assert abs(cov["ratio"] - cov["planned_ratio"]) <= COVERAGE_TOLERANCE, cov
+    # It flew below the roofs (in the courtyard), D_safe from the walls.
+    assert a is not None and a["vehicle_alt_m"] < altitude + 5 and a["distance_m"] >= 10.0, a
+    track, lonlat, photo_at, walls = flown_in_frame(flight.tlog, buildings)
+    assert path_violations(obstacle_set(walls, result["d_safe_m"]), track) == []
+    yard = Polygon(yard_ring)
+    in_yard = sum(yard.contains(Point(p)) for p in photo_at)
+    record_property("courtyard_photos", in_yard)
+    assert in_yard > 0 and any(yard.contains(Point(p)) for p in lonlat)
+
+
+def flown_in_frame(tlog: Path, buildings: Path):
+    """The flown track (e, n, z above home, in the frame at :data:`HOME`) and its (lon, lat),
+    the photos' positions (lon, lat) and the buildings (LocalObstacle, ENU) of a flight."""
+    log = read_flight_log(tlog)
+    frame = LocalFrame(HOME[0], HOME[1], 0.0)
+    e, n, _ = frame.to_enu(log.track.lon, log.track.lat, 0.0)
+    track = [tuple(p) for p in np.column_stack([e, n, log.track.alt])]
+    walls = [LocalObstacle(frame.geometry_to_enu(o.footprint), o.height)
+             for o in read_obstacles(buildings)]  # fmt: skip
+    lonlat = list(zip(log.track.lon, log.track.lat))
+    return track, lonlat, list(zip(log.photos.lon, log.photos.lat)), walls
 
 
 def test_the_test_cities_in_tests_data_are_what_sitl_flight_writes(tmp_path: Path) -> None:

@@ -232,7 +232,7 @@ def coverage_target(
     for area in settings.areas:
         local, problem = local_problem(Area(area), keep, settings.imaging, settings.vehicle,
                                        settings.home, settings.seed, settings.boundary)  # fmt: skip
-        reachable = extract_free_space(problem).reachable
+        reachable = extract_free_space(problem).reachable_all
         parts.append(frame.geometry_to_enu(local.geometry_to_lonlat(reachable)))
     return frame, shapely.union_all(parts)
 

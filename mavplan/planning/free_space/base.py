@@ -53,6 +53,12 @@ class FreeSpaceModel:
         reaches over the roofs (what ``attainable`` is measured from)."""
         return self.flight if self.over_roofs.is_empty else self.flight.union(self.over_roofs)
 
+    @property
+    def reachable_all(self) -> BaseGeometry:
+        """The reachable free space, the pockets reached over the roofs included (the target
+        the free-space coverage of every planner is measured on)."""
+        return self.reachable if self.reachable_over_roofs is None else self.reachable_over_roofs
+
     def with_pockets(self) -> FreeSpaceModel:
         """The model with the pockets reached over the roofs flown like the rest: ``flight``
         is :attr:`flyable`, ``reachable`` is ``reachable_over_roofs``.
@@ -67,7 +73,7 @@ class FreeSpaceModel:
         """
         if self.over_roofs.is_empty:
             return self
-        return replace(self, flight=self.flyable, reachable=self.reachable_over_roofs)
+        return replace(self, flight=self.flyable, reachable=self.reachable_all)
 
 
 class FreeSpaceExtractor(Protocol):
