@@ -10,8 +10,9 @@ Definitions (stable: benchmarks and the docs rely on them):
   and one on its end line (DO_SET_CAM_TRIGG_DIST with param3 = 1 at start and at stop).
 * **free-space coverage** (the paper's C_ratio) — fraction of the cells of a raster of the target
   region (the reachable free space: the AOI outside every D_safe zone, within reach of where the
-  vehicle may fly, the pockets it reaches over the roofs included) whose centre lies under at least one photo footprint. A planning figure: the
-  D_safe rings round tall buildings are not in it.
+  vehicle may fly, the pockets it reaches over the roofs included) whose centre lies under at
+  least one photo footprint. A planning figure: the D_safe rings round tall buildings are not
+  in it.
 * **ground coverage** — share of the *ground to image* (the AOI minus the footprints the plan
   flies round: buildings too tall to overfly, no-fly zones, the AOI's holes; D_safe rings
   included) under the union of the photo footprints, measured exactly (polygons, not a raster).

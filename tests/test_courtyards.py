@@ -170,3 +170,21 @@ def test_the_cli_flies_into_courtyards_unless_told_not_to_cross_roofs(tmp_path, 
     assert on["dark_ground_m2"]["unreachable_pockets"] == pytest.approx(0, abs=1)
     assert off["dark_ground_m2"]["unreachable_pockets"] > 0.9 * COURTYARD.area
     assert on["ground_coverage"] > off["ground_coverage"]
+
+
+def test_sorties_cut_in_a_courtyard_go_home_over_the_roofs(tmp_path) -> None:
+    """A survey cut into sorties: a sortie that ends or starts in the courtyard flies its
+    transit over the roof (the planned transits are checked against the clearance rule)."""
+    aoi, obstacles, home = _write_block(tmp_path)
+    out = tmp_path / "s.plan"
+    assert main(["plan", str(aoi), "--obstacles", str(obstacles), "--footprint", "20", "30",
+                 "--altitude", f"{ALTITUDE:g}", "--home", home, "--endurance", "4",
+                 "--reserve", "10", "--quiet", "-o", str(out)]) == 0  # fmt: skip
+    sorties = sorted(tmp_path.glob("s-*.plan"))
+    assert len(sorties) > 1
+    top = []
+    for path in sorties:
+        mission = read_mission(path)
+        assert_qgc_plan(path.read_text(), mission)
+        top.append(max(it.alt for it in mission.items if it.is_positional))
+    assert max(top) >= WALL_M + D_SAFE

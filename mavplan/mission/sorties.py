@@ -60,10 +60,18 @@ from ..metrics import (
 from ..model import Leg, Plan, Point3, Vehicle
 from ..planning.clearance import obstacle_set, path_violations, problem_obstacles
 from ..planning.free_space import extract_free_space, fixed_wing_run
-from ..planning.path_search import merged_routes
-from ..planning.problem import Problem
+from ..planning.path_search import clearance_obstacles, merged_routes
+from ..planning.problem import Problem, polygons_of
 from ..planning.terrain import TerrainReport
-from ..planning.waypoint_graph import FreeSpace, connect, free_space
+from ..planning.waypoint_graph import (
+    FreeSpace,
+    GraphContext,
+    apart,
+    connect,
+    free_space,
+    graph_context,
+    plan_connection,
+)
 from .builder import EndAction, build_mission
 from .items import Mission
 from .summary import summarize
@@ -656,7 +664,7 @@ def plan_sorties(
     table = route_table(route, costs)
     takeoff = vehicle.takeoff_altitude or plan.altitude
     fixed = Fixed(3 + limits.home_items + (takeoff != plan.altitude), max(takeoff, plan.altitude))
-    transits = Transits(problem, free_space(extract_free_space(problem).flight))
+    transits = Transits(problem, free_space(extract_free_space(problem).flyable))
     if terrain is not None:  # climbs to the route's highest point above home once draped
         pts = route.points
         z = pts[:, 2] + terrain.rise(pts[:, 0], pts[:, 1])
@@ -723,13 +731,16 @@ def _better(a: list[Sortie], b: list[Sortie]) -> bool:
 class Transits:
     """The planned transits between home and points of the route, planned once each: shortest
     connections through the flight space at survey altitude (:func:`connect`), corners merged as
-    the planner merges them (multirotor); the way back is the way out reversed."""
+    the planner merges them (multirotor); the way back is the way out reversed. A point in a
+    pocket flown into over the roofs (``space`` is the flight space with the pockets,
+    ``FreeSpaceModel.flyable``) is joined by the waypoint graph's connection, which climbs."""
 
     def __init__(self, problem: Problem, space: FreeSpace) -> None:
         self.problem = problem
         self.space = space
         self.home = problem.start
         self.routes: dict[Point3, tuple[Point3, ...]] = {}
+        self._context: GraphContext | None = None
 
     def known(self, p: Sequence[float]) -> tuple[Point3, ...] | None:
         """The planned transit from home to ``p``, or None."""
@@ -742,6 +753,8 @@ class Transits:
             return
         z = self.problem.altitude
         home = self.problem.home
+        over = [p for p in todo if self._over_roofs(p)]
+        todo = [p for p in todo if p not in over]
         found = []
         for p in todo:
             corners = connect(self.space, home, p[:2])
@@ -750,6 +763,21 @@ class Transits:
             found = merged_routes(self.problem, found, self.space)
         for p, route in zip(todo, found):
             self.routes[p] = (self.home, *route[1:-1], p)
+        for p in over:
+            route = plan_connection(self._graph(), (*home, z), (p[0], p[1], z)).points
+            self.routes[p] = (self.home, *route[1:-1], p)
+
+    def _over_roofs(self, p: Point3) -> bool:
+        """Whether ``p`` lies in another part of the flight space than home (a pocket)."""
+        return len(polygons_of(self.space.region)) > 1 and apart(self._graph(), self.problem.home,
+                                                                 p[:2])  # fmt: skip
+
+    def _graph(self) -> GraphContext:
+        if self._context is None:
+            model = extract_free_space(self.problem).with_pockets()
+            self._context = graph_context(self.problem, self.space,
+                                          clearance_obstacles(self.problem), model=model)
+        return self._context
 
 
 def _p3(p: Sequence[float]) -> Point3:

@@ -21,6 +21,12 @@ where c and d are the two intermediate points of each option. Here, for one obst
   multirotor climbs (descends) in place, partly or all the way; a fixed wing has no way over.
   The route is checked as flown (:func:`.flown.flown_profile`).
 
+**Pockets** (courtyards walled in by buildings too tall to overfly, flown into over the roofs:
+``FreeSpaceModel.over_roofs``) make the flight space several parts; between two of them
+(:func:`apart`) no way round is searched, only the top option; where a pocket's end cannot
+reach the walls in its free space along the straight line, a multirotor climbs (descends) in
+place there, the whole way. ``Vehicle.roof_crossing=False`` offers no top option at all.
+
 An option is valid only if its path stays in the 2D free space where it flies at survey altitude,
 inside the flight boundary everywhere, and breaks the clearance rule
 (:mod:`.clearance`) nowhere. When no side option exists or is valid (an endpoint inside the hull,
@@ -54,6 +60,7 @@ from .context import (
     GraphContext,
     SearchCache,
     StraightTests,
+    apart,
     graph_context,
     prepare_straight,
 )
@@ -88,6 +95,7 @@ __all__ = [
     "StraightTests",
     "TangentGraph",
     "WaypointGraph",
+    "apart",
     "connect",
     "connection",
     "free_space",

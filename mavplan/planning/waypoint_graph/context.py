@@ -111,6 +111,9 @@ class SearchCache:
     """
 
     cluster_spaces: dict[int, tuple[FreeSpace, TangentGraph | None]] = field(default_factory=dict)
+    # The flight boundary as a free space (a pocket's way over everything, when the straight
+    # line leaves the boundary).
+    boundary: FreeSpace | None = None
 
 
 def graph_context(

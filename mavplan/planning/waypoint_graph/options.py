@@ -27,9 +27,7 @@ from .context import (
     apart,
 )
 from .routes import _flat_clear, _flat_route_ok
-from .visibility import (
-    is_free,
-)
+from .visibility import connect, free_space, is_free
 
 
 def plan_connection(
@@ -108,6 +106,10 @@ def plan_connection(
                 top = _top_route(ctx, met, a, b, level)
                 if top is not None:
                     found.append(("top", top))
+    if not found and over_roofs and apart(ctx, a2, b2):
+        over = _over_everything(ctx, a, b, cache)
+        if over is not None:
+            found.append(("top", over))
     if not found:
         raise PlanningError(
             f"no collision-free connection from ({a[0]:.1f}, {a[1]:.1f}) to ({b[0]:.1f}, "
@@ -117,6 +119,31 @@ def plan_connection(
     costed = tuple((option, _length(points)) for option, points in found)
     best = min(range(len(found)), key=lambda i: costed[i][1])
     return _result(found[best][1], found[best][0], costed)
+
+
+def _over_everything(
+    ctx: GraphContext, a: Point3, b: Point3, cache: SearchCache
+) -> tuple[Point3, ...] | None:
+    """A pocket's way out (or in) where the straight top route leaves the flight boundary (a
+    concave AOI): climb in place at a, follow the shortest path inside the flight boundary at
+    the lowest level clear of every obstacle along it (+ :data:`CLIMB_MARGIN_M`), descend in
+    place at b; None above H_max, or if it breaks the clearance rule as flown."""
+    if cache.boundary is None:
+        cache.boundary = free_space(ctx.boundary)
+    corners = connect(cache.boundary, a[:2], b[:2])
+    if len(corners) < 2:
+        return None
+    level = max(altitude_clear(ctx.obstacles, p, q) for p, q in zip(corners, corners[1:]))
+    level = max(level + CLIMB_MARGIN_M, a[2], b[2])
+    if not math.isfinite(level) or level > ctx.h_max + 1e-9:
+        return None
+    points = _dedupe((a, *_lift(corners, level, level), b))
+    vehicle = ctx.problem.vehicle
+    radius = spacing_radius(vehicle)
+    if not all(spaced(p, q, radius) for p, q in zip(points, points[1:])):
+        return None
+    flown = flown_profile(points, *slopes(vehicle), True)
+    return points if is_clear(ctx.obstacles, flown) else None
 
 
 def _top_bound(a: Point3, b: Point3, level: float) -> float:
