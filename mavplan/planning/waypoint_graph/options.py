@@ -90,22 +90,7 @@ def plan_connection(
             if top is not None and (exhaustive or _length(top) < shortest):
                 found.append(("top", top))
     if not any(option in ("left", "right") for option, _ in found):
-        # Between a pocket flown into over the roofs and the rest there is no way round.
-        visibility = None
-        if not apart(ctx, a2, b2):
-            visibility = _around_cluster(ctx, int(met[0]), a, b, cache) if len(met) == 1 else None
-            if visibility is None:
-                visibility = _visibility_route(ctx, a, b)
-        if visibility is not None:
-            found.append(("visibility", visibility))
-        if len(met) > 1 and over_roofs:
-            tallest = float(np.max(ctx.tops[met])) + ctx.d_safe
-            level = max(altitude_clear(ctx.obstacles, a, b), tallest) + CLIMB_MARGIN_M
-            shortest = _length(visibility) if visibility is not None else math.inf
-            if exhaustive or _top_bound(a, b, level) < shortest:
-                top = _top_route(ctx, met, a, b, level)
-                if top is not None:
-                    found.append(("top", top))
+        found += _fallbacks(ctx, met, a, b, cache, exhaustive)
     if not found and over_roofs and apart(ctx, a2, b2):
         over = _over_everything(ctx, a, b, cache)
         if over is not None:
@@ -119,6 +104,36 @@ def plan_connection(
     costed = tuple((option, _length(points)) for option, points in found)
     best = min(range(len(found)), key=lambda i: costed[i][1])
     return _result(found[best][1], found[best][0], costed)
+
+
+def _fallbacks(
+    ctx: GraphContext,
+    met: np.ndarray,
+    a: Point3,
+    b: Point3,
+    cache: SearchCache,
+    exhaustive: bool,
+) -> list[tuple[Option, tuple[Point3, ...]]]:
+    """Where neither side option is valid: the visibility path (round the one cluster met, else
+    through the whole free space) and, when several clusters are met, "top over everything"."""
+    found: list[tuple[Option, tuple[Point3, ...]]] = []
+    visibility = None
+    # Between a pocket flown into over the roofs and the rest there is no way round.
+    if not apart(ctx, a[:2], b[:2]):
+        visibility = _around_cluster(ctx, int(met[0]), a, b, cache) if len(met) == 1 else None
+        if visibility is None:
+            visibility = _visibility_route(ctx, a, b)
+    if visibility is not None:
+        found.append(("visibility", visibility))
+    if len(met) > 1 and ctx.problem.vehicle.roof_crossing:
+        tallest = float(np.max(ctx.tops[met])) + ctx.d_safe
+        level = max(altitude_clear(ctx.obstacles, a, b), tallest) + CLIMB_MARGIN_M
+        shortest = _length(visibility) if visibility is not None else math.inf
+        if exhaustive or _top_bound(a, b, level) < shortest:
+            top = _top_route(ctx, met, a, b, level)
+            if top is not None:
+                found.append(("top", top))
+    return found
 
 
 def _over_everything(
