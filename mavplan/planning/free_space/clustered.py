@@ -141,7 +141,7 @@ def _reached_over_roofs(
     building whose top + D_safe + :data:`~mavplan.planning.clearance.CLIMB_MARGIN_M` is within
     H_max — not a no-fly zone or a hole of the AOI — and that is at least ``min_passage``
     wide somewhere (the free space's own rule for a passage; narrower slivers are left out).
-    None when the vehicle does not cross roofs
+    Empty when the vehicle does not cross roofs
     (:attr:`~mavplan.model.Vehicle.roof_crossing`) or is a fixed wing (it cannot descend into a
     courtyard and turn there)."""
     v = problem.vehicle
@@ -158,7 +158,7 @@ def _reached_over_roofs(
     reached = []
     for pocket in pockets:
         if pocket.buffer(-room, quad_segs=2).is_empty:
-            continue  # a sliver: no room to arrive at a waypoint in it
+            continue  # a sliver, narrower than a passage everywhere
         around = tree.query(pocket, predicate="dwithin", distance=near)
         if len(around) and float(heights[around].max()) <= ceiling:
             reached.append(pocket)
