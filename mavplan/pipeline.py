@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import shapely
 from shapely.geometry import Point, Polygon
+from shapely.geometry.base import BaseGeometry
 
 from . import __version__
 from .camera import Imaging
@@ -30,7 +31,12 @@ from .mission.sorties import Sortie, SortieLimits, plan_sorties
 from .model import Area, Obstacle, Plan, Vehicle
 from .planners import get_planner
 from .planning.direction import minimum_width_direction, widths_for_directions
-from .planning.free_space import extract_free_space, flight_boundary, flight_margin
+from .planning.free_space import (
+    FreeSpaceModel,
+    extract_free_space,
+    flight_boundary,
+    flight_margin,
+)
 from .planning.problem import LocalObstacle, Problem, polygons_of
 from .planning.terrain import (
     GroundModel,
@@ -180,14 +186,15 @@ def plan_survey(
         )
     plan.timings["mission"] = time.perf_counter() - t0
     with stages("coverage check"):
+        space = extract_free_space(problem)
         metrics = plan_metrics(
             plan,
             speed=vehicle.cruise_speed,
             fixed_wing=vehicle.is_fixed_wing,
-            space=extract_free_space(problem),
+            space=space,
             d_safe=vehicle.clearance,
         )
-    metadata = survey_metadata(problem, plan, metrics, area, frame)
+    metadata = survey_metadata(problem, plan, metrics, area, frame, space)
     if terrain is not None:
         metadata["terrain"] = terrain_metadata(terrain, dem.name)
     mission = replace(mission, metadata=metadata)
@@ -309,7 +316,7 @@ def terrain_metadata(terrain: TerrainSurvey, dem_name: str) -> dict:
 # The figures of a survey's block that describe the whole survey, not one of its sorties.
 WHOLE_SURVEY_KEYS = ("sweeps", "photos", "free_space_coverage", "turns", "path_overlap_m",
                      "planned_path_length_m", "ground_coverage", "attainable", "ground_m2",
-                     "dark_ground_m2", "dark_ground")  # fmt: skip
+                     "dark_ground_m2", "dark_ground", "pockets_flown")  # fmt: skip
 
 
 def survey_sorties(
@@ -465,12 +472,14 @@ def survey_metadata(
     metrics: PlanMetrics,
     area: Area | None = None,
     frame: LocalFrame | None = None,
+    space: FreeSpaceModel | None = None,
 ) -> dict:
     """What a mission file cannot say in MAVLink terms but a surveyor wants to see again.
 
     With ground coverage in ``metrics``: its figures, and with ``frame`` (the plan's ENU frame)
     the dark ground's polygons by reason (``dark_ground``, [lat, lon] rings, outer ring first)
-    for previews."""
+    for previews. With the problem's free ``space``: how many pockets (courtyards) the plan
+    flies into over the roofs (``pockets_flown``, when it could reach any)."""
     img = problem.imaging
     limits = problem.vehicle.limits
 
@@ -509,6 +518,8 @@ def survey_metadata(
         "planned_path_length_m": r(metrics.path_length_m, 1),
         "obstacles_blocking": len(problem.blocking_obstacles()),
     }
+    if space is not None and not space.over_roofs.is_empty:
+        data["pockets_flown"] = pockets_flown(plan, space.over_roofs)
     ground = metrics.ground
     if ground is not None:
         data["ground_coverage"] = r(ground.ground_coverage, 4)
@@ -528,6 +539,28 @@ def survey_metadata(
     if img.camera is not None:
         data["camera"] = img.camera.name
     return data
+
+
+def pockets_flown(plan: Plan, pockets: BaseGeometry) -> int:
+    """How many of the ``pockets`` (the flight space reached over the roofs) hold a sweep of
+    ``plan``.
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> from mavplan.model import Leg
+    >>> leg = Leg(((1.0, 1.0, 30.0), (2.0, 1.0, 30.0)), "sweep")
+    >>> plan = Plan((leg,), leg.start, leg.end, 30.0, 20.0, 30.0, (20.0, 30.0), "x", 0.0,
+    ...             box(0, 0, 9, 9))
+    >>> pockets_flown(plan, shapely.MultiPolygon([box(0, 0, 3, 3), box(5, 5, 8, 8)]))
+    1
+    """
+    parts = np.asarray(polygons_of(pockets), dtype=object)
+    if not len(parts) or not plan.sweeps:
+        return 0
+    mids = shapely.points([s.midpoint[:2] for s in plan.sweeps])
+    _, part = shapely.STRtree(parts).query(mids, predicate="within")
+    return len(set(part.tolist()))
 
 
 def flown_metadata(problem: Problem, plan: Plan, frame: LocalFrame | None) -> dict:

@@ -164,8 +164,10 @@ def test_the_cli_flies_into_courtyards_unless_told_not_to_cross_roofs(tmp_path, 
         rows = {line[2:].split("  ", 1)[0]: line.split("  ", 2)[-1].strip()
                 for line in capsys.readouterr().out.splitlines() if line.startswith("  ")}
         assert rows["roof crossing"].startswith("off" if extra else "on")
+        assert rows.get("courtyards flown") == (None if extra else "1 (reached over the roofs)")
     on, off = metas[False], metas[True]
     assert on["roof_crossing"] is True and off["roof_crossing"] is False
+    assert on["pockets_flown"] == 1 and "pockets_flown" not in off
     assert on["ground_coverage"] >= on["attainable"] - 0.002
     assert on["dark_ground_m2"]["unreachable_pockets"] == pytest.approx(0, abs=1)
     assert off["dark_ground_m2"]["unreachable_pockets"] > 0.9 * COURTYARD.area

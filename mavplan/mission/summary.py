@@ -209,6 +209,7 @@ def info_table(mission: Mission, file: str = "") -> str:
             ("ground coverage", m("ground_coverage", "{:.4f}")),
             ("attainable", m("attainable", "{:.4f}")),
             ("dark ground", dark_ground_text(meta.get("dark_ground_m2"))),
+            ("courtyards flown", m("pockets_flown", "{} (reached over the roofs)")),
             ("free-space coverage", m("free_space_coverage", "{:.4f}")),
             ("turns", m("turns")),
             ("path overlapping", m("path_overlap_m", "{:g} m")),
