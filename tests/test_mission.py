@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 from shapely.geometry import Point, Polygon, box
 
@@ -12,6 +13,7 @@ from mavplan.geodesy import LocalFrame
 from mavplan.mission.builder import build_mission
 from mavplan.mission.dialect import vehicle_items
 from mavplan.mission.items import Mission, MissionItem
+from mavplan.mission.summary import summarize
 from mavplan.model import Vehicle
 from mavplan.planning.problem import Problem
 
@@ -36,16 +38,35 @@ def test_multirotor_item_sequence():
     assert {it.alt for it in mission.items if it.command == 16} == {60.0}
 
 
-def test_fixed_wing_keeps_the_camera_on_through_the_overshoot():
+def _metres(a: MissionItem, b: MissionItem) -> float:
+    """Horizontal distance between two positional items (FRAME's ENU)."""
+    (ax, ay), (bx, by) = [np.ravel(FRAME.to_enu(i.lon, i.lat, 0.0)[:2]) for i in (a, b)]
+    return math.hypot(bx - ax, by - ay)
+
+
+def test_fixed_wing_photographs_each_sweep_from_start_to_end_in_equal_steps():
     fw = Vehicle(kind="fixedwing", cruise_speed=16, turn_radius=40)
-    items = mission_for(fw).items
+    mission = mission_for(fw)
+    items = mission.items
     assert items[0].params[0] == 15.0  # takeoff pitch for ArduPlane
     assert items[1].params[:2] == (0.0, 16.0)  # airspeed
     cmds = [it.command for it in items]
-    for i, cmd in enumerate(cmds):
-        if cmd == 206 and items[i].params[0] > 0:
-            # lead-in WP, sweep start WP, 206 on, sweep end WP, overshoot WP, 206 off
-            assert cmds[i - 2 : i + 4] == [16, 16, 206, 16, 16, 206]
+    nominal = footprint_imaging(40, 30, 60, 20, 70).trigger_distance
+    on = [i for i, cmd in enumerate(cmds) if cmd == 206 and items[i].params[0] > 0]
+    assert on
+    photos = 0
+    for i in on:
+        # lead-in WP, sweep start WP, 206 on, sweep end WP, 206 off (one last photo), overshoot
+        assert cmds[i - 2 : i + 4] == [16, 16, 206, 16, 206, 16]
+        assert items[i + 2].params[:3] == (0.0, 0.0, 1.0)
+        # Whole steps of at most the nominal trigger distance (+ the centimetre rounding), the
+        # last ending just past the sweep end: the stop item's photo is the sweep's last.
+        length, step = _metres(items[i - 1], items[i + 1]), items[i].params[0]
+        assert step <= nominal + 0.02
+        steps = math.ceil(length / step)
+        assert 0 < steps * step - length <= 0.01 * steps + 0.05
+        photos += steps + 1
+    assert summarize(mission).photos == photos
 
 
 def test_ardupilot_gets_home_as_seq_0_px4_does_not():

@@ -7,8 +7,12 @@ Item sequence (``shared/reference/survey-mavlink-notes.md`` §A.3 and §C):
 * per sweep: a waypoint at its start, DO_SET_CAM_TRIGG_DIST (trigger distance, 0, 1) — param3 = 1
   takes the first photo on the start line — a waypoint at its end, DO_SET_CAM_TRIGG_DIST (0, 0, 1)
   — stop, with one last photo on the end line;
-  fixed-wing sweeps have their lead-in / overshoot waypoints around them and the camera stops after
-  the overshoot, since a fixed-wing autopilot counts a waypoint as reached well before it;
+  fixed-wing sweeps have their lead-in / overshoot waypoints around them, the camera on from the
+  sweep's start to its end only: the overshoot continues the sweep's line, so the autopilot
+  passes the sweep end at its finish line (ArduPlane's turn distance scales with the turn angle,
+  0 here) and turns only at the overshoot, which it counts reached up to its turn distance
+  early — a camera on along the overshoot would be stopped about there, short of the photos
+  planned on it;
 * RTL (default) or LAND at home.
 """
 
@@ -49,6 +53,9 @@ FENCE_SIMPLIFY_M = 1.0
 # immediately": ArduPilot ≥ 4.1, PX4): the sweep's far edge is imaged from its end, so sweeps can
 # stop half a footprint short of the area's edge (mavlink PR #746 added param3 for this).
 CAMERA_STOP = (0.0, 0.0, 1.0, 0.0)
+# How much longer than its sweep a fixed wing's trigger steps are in all (evened_trigger):
+# more than the sweep's length changes when its ends are written in 1e-7 degrees.
+EVEN_TRIGGER_SLACK_M = 0.05
 # ArduPlane wants a minimum pitch for NAV_TAKEOFF (param1, degrees); PX4 ignores it.
 FIXED_WING_TAKEOFF_PITCH_DEG = 15.0
 
@@ -102,21 +109,18 @@ def build_mission(
 
     if last is None:
         waypoint(plan.start)
-    camera_on = False
     triggers = iter(plan.sweep_triggers)
     for leg in plan.legs:
-        if camera_on and leg.kind != "overshoot":
-            items.append(_command(DO_SET_CAM_TRIGG_DIST, CAMERA_STOP))
-            camera_on = False
         if leg.kind == "sweep":
             waypoint(leg.start)
             distance = next(triggers, plan.trigger_distance)
+            if vehicle.is_fixed_wing:
+                distance = evened_trigger(_length(leg.points), distance)
             items.append(_command(DO_SET_CAM_TRIGG_DIST, (distance, 0.0, 1.0, 0.0)))
-            camera_on = True
         for p in leg.points[1:]:
             waypoint(p)
-    if camera_on:
-        items.append(_command(DO_SET_CAM_TRIGG_DIST, CAMERA_STOP))
+        if leg.kind == "sweep":
+            items.append(_command(DO_SET_CAM_TRIGG_DIST, CAMERA_STOP))
     if end_action == "land":
         items.append(
             MissionItem(NAV_LAND, nav_frame, (0.0, 0.0, 0.0, NAN), home_lat, home_lon, base)
@@ -134,6 +138,37 @@ def build_mission(
         hover_speed=vehicle.cruise_speed if not vehicle.is_fixed_wing else 5.0,
         fence_polygons=fence,
     )
+
+
+def evened_trigger(length: float, trigger_distance: float) -> float:
+    """The trigger distance a fixed wing's sweep of ``length`` metres is flown with: the sweep
+    cut into as many equal steps as ``trigger_distance`` needs, each rounded up to the
+    centimetre after adding :data:`EVEN_TRIGGER_SLACK_M` to the length, so that the steps are
+    no longer than ``trigger_distance`` but for that rounding (the overlap holds) and the last
+    one ends just past the sweep end.
+
+    The camera's distance trigger fires a little late each time (it checks the distance a
+    few times a second), and the trigger-stop item's last photo on the end line is lost when it
+    comes within the camera's trigger duration (CAM1_DURATION) of a distance photo: measured
+    on ArduPlane SITL, a sweep ending 0.3 m after its last planned distance photo got one
+    photo there, not two. With equal steps the stop item's photo is the sweep's last one.
+
+    Examples
+    --------
+    >>> evened_trigger(141.3, 17.625)
+    15.71
+    >>> evened_trigger(10.0, 17.625)
+    10.06
+    """
+    if trigger_distance <= 0 or length <= 0:
+        return trigger_distance
+    steps = max(1, math.ceil(length / trigger_distance - 1e-9))
+    return math.ceil((length + EVEN_TRIGGER_SLACK_M) / steps * 100.0) / 100.0
+
+
+def _length(points) -> float:
+    pts = np.asarray(points, float).reshape(-1, 3)
+    return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
 
 
 def _command(command: int, params: tuple[float, float, float, float]) -> MissionItem:
