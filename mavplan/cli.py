@@ -312,9 +312,9 @@ def _plan_rare_options(p: argparse.ArgumentParser) -> None:
     # Never climb over buildings too tall to overfly: round them; the courtyards they enclose
     # stay dark (unreachable pockets). On unless this is given.
     _terse(rare, "--no-roof-crossing", dest="roof_crossing", action="store_false", help="")
-    # report (the default, first) or replan: what a fixed wing does with turns that, as flown,
-    # enter D_safe (docs/algorithm.md, flying the plan)
-    _terse(rare, "--flown-turns", choices=("report", "replan"), default="report")
+    # replan (the default) or report: what a fixed wing does with turns that, as flown, enter
+    # D_safe (docs/algorithm.md, flying the plan)
+    _terse(rare, "--flown-turns", choices=("report", "replan"), default="replan")
     _terse(rare, "--height-key", default="height", metavar="KEY", help="[height]")
     _terse(rare, "--default-height", type=_number("nonnegative"), metavar="M",
            help="where none [error]")  # fmt: skip
@@ -746,8 +746,11 @@ def flown_warning(flown: dict | None) -> str | None:
             f"as flown (turns of the turn radius), the track runs {flown['breach_m']:.0f} m "
             f"within D_safe of {flown['buildings']} buildings ({flown['inside_buildings_m']:.0f} m "
             f"inside them) in {flown['unflyable_connections']} connections (the plan's mavplan "
-            "block: flown.at); re-plan with --flown-turns replan, fly above the roofs, or use a "
-            "multirotor"
+            "block: flown.at); "
+            + ("re-planning them away would leave more ground dark than it may (0.5 %): fly "
+               "above the roofs, or use a multirotor" if flown.get("flown_turns") == "replan"
+               else "re-plan with --flown-turns replan, fly above the roofs, or use a "
+               "multirotor")
         )
     if flown.get("sweeps_dropped", 0) > 0:
         parts.append(

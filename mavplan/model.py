@@ -52,7 +52,8 @@ class FlightLimits:
     wing: how far before a 90° corner it starts to turn). ``climb_rate`` / ``sink_rate``: the
     vertical speeds it climbs and descends at while flying a mission at cruise speed.
     ``tracking_margin``: how far the flown track may stray from the planned line (corner
-    rounding, tracking error), added to D_safe horizontally.
+    rounding, tracking error; a fixed wing: beyond its flown model, :mod:`.planning.flown`),
+    added to D_safe horizontally.
     """
 
     acceptance_radius: float
@@ -64,6 +65,10 @@ class FlightLimits:
 # Horizontal tracking margin the planner adds to D_safe unless told otherwise: ArduCopter SITL
 # flew a D_safe 10 m plan 9.63 m from a building at a waypoint corner.
 DEFAULT_TRACKING_MARGIN_M = 2.0
+# ArduPlane's tracking margin: its L1 guidance comes out of a sharp turn wider than the flown
+# model's arc of the turn radius and converges back onto the leg more slowly (ArduPlane SITL,
+# after a 135° turn: 7.25 m from a building the flown model kept 12 m from, with 2 m).
+ARDUPLANE_TRACKING_MARGIN_M = 8.0
 # A fixed wing's consecutive waypoints are kept at least this far apart: PX4's fixed-wing
 # NAV_ACC_RAD default.
 FIXED_WING_WAYPOINT_SPACING_M = 10.0
@@ -95,18 +100,24 @@ def autopilot_defaults(firmware: Firmware, kind: VehicleKind, cruise_speed: floa
     descent is one the aircraft follows without diving. PX4's multicopter climbs in missions at
     MPC_Z_V_AUTO_UP/DN (3 / 1.5 m/s, equal to the MPC_Z_VEL_MAX_UP/DN limits); its fixed wing
     at its target rates FW_T_CLMB_R_SP / FW_T_SINK_R_SP (3 / 2 m/s), below FW_T_CLMB_MAX 5 and
-    at FW_T_SINK_MIN 2 (the PX4 build's parameter metadata).
+    at FW_T_SINK_MIN 2 (the PX4 build's parameter metadata). The tracking margin is
+    :data:`DEFAULT_TRACKING_MARGIN_M`, ArduPlane's :data:`ARDUPLANE_TRACKING_MARGIN_M`.
     """
     fixed_wing = kind == "fixedwing"
     if firmware == "ardupilot" and fixed_wing:
         l1 = _ARDUPLANE_L1_PERIOD_S * _ARDUPLANE_L1_DAMPING * cruise_speed / math.pi
-        return FlightLimits(min(_ARDUPLANE_WP_RADIUS_M, l1), 5.0, 2.0, DEFAULT_TRACKING_MARGIN_M)
+        return FlightLimits(min(_ARDUPLANE_WP_RADIUS_M, l1), 5.0, 2.0, ARDUPLANE_TRACKING_MARGIN_M)
     if firmware == "ardupilot":
         return FlightLimits(2.0, 2.5, 1.5, DEFAULT_TRACKING_MARGIN_M)
     if fixed_wing:
         return FlightLimits(10.0, 3.0, 2.0, DEFAULT_TRACKING_MARGIN_M)
     return FlightLimits(5.0, 3.0, 1.5, DEFAULT_TRACKING_MARGIN_M)
 
+
+# The acceptance radius (metres) an ArduPlane sweep end is written with
+# (Vehicle.flies_to_sweep_ends): reached within it or once past its finish line, never a turn
+# distance early.
+SWEEP_END_ACCEPTANCE_M = 1.0
 
 # What a fixed-wing plan does with turns that, as flown, enter a D_safe zone.
 FlownTurns = Literal["report", "replan"]
@@ -140,7 +151,7 @@ class Vehicle:
     climb_rate: float | None = None
     sink_rate: float | None = None
     tracking_margin: float | None = None
-    flown_turns: FlownTurns = "report"
+    flown_turns: FlownTurns = "replan"
     roof_crossing: bool = True
 
     @property
@@ -158,6 +169,15 @@ class Vehicle:
             "tracking_margin": self.tracking_margin,
         }
         return replace(base, **{k: float(v) for k, v in given.items() if v is not None})
+
+    @property
+    def flies_to_sweep_ends(self) -> bool:
+        """Whether the aircraft flies each sweep to its end before it turns: an ArduPlane
+        mission gives every sweep end an acceptance radius of its own (NAV_WAYPOINT param2,
+        :data:`SWEEP_END_ACCEPTANCE_M`), which replaces the turn anticipation there
+        (``Plane::verify_nav_wp``), so the camera runs to the end and the turn starts there.
+        PX4's fixed-wing guidance is not known to keep it: there the turn stays anticipated."""
+        return self.is_fixed_wing and self.firmware == "ardupilot"
 
     @property
     def waypoint_spacing(self) -> float:

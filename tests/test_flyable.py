@@ -22,7 +22,7 @@ from mavplan.formats import read_mission, write_mission
 from mavplan.geodesy import LocalFrame
 from mavplan.metrics import polyline
 from mavplan.mission.items import DO_SET_CAM_TRIGG_DIST
-from mavplan.model import Area, Obstacle, Vehicle
+from mavplan.model import Area, Leg, Obstacle, Vehicle
 from mavplan.pipeline import plan_survey
 from mavplan.planning.clearance import obstacle_set, path_violations, problem_obstacles
 from mavplan.planning.flown import flown_profile, flown_track, slopes, turn_anticipation
@@ -387,3 +387,81 @@ def test_a_dense_city_fixed_wing_plan_is_flyable_as_flown_and_keeps_its_coverage
     meta, _ = _plane_plan(tmp_path, "high", "replan", capsys)
     assert meta["flown"]["breach_m"] == 0
     assert meta["ground_coverage"] >= 0.9
+
+
+# --- fixed-wing sweeps flown to their ends, and the default plan over the plane test city -------
+
+SITL_CITY = ROOT / "tests" / "data" / "sitl_city"
+
+
+def _city_plane_plan(tmp_path, firmware: str, *options: str):
+    """`mavplan plan` of the plane test city (tests/data/sitl_city, the SITL flight tests') for a
+    fixed wing with the real camera the flight tests use, read back."""
+    out = tmp_path / f"city-{firmware}.plan"
+    assert main(["plan", str(SITL_CITY / "plane-aoi.geojson"), "--obstacles",
+                 str(SITL_CITY / "plane-buildings.geojson"), "--camera", "sony-a6000-16mm",
+                 "--altitude", "60", "--vehicle", "fixedwing", "--firmware", firmware,
+                 "--home", "60.17,24.94", *options, "-o", str(out), "--quiet"]) == 0  # fmt: skip
+    return read_mission(out)
+
+
+@pytest.mark.parametrize(("firmware", "accept"), [("ardupilot", 1.0), ("px4", 0.0)])
+def test_an_arduplane_mission_flies_each_sweep_to_its_end(tmp_path, firmware, accept):
+    """ArduPlane counts a waypoint reached a turn distance early unless the item has an
+    acceptance radius of its own: every sweep end (the waypoint before the camera stops) carries
+    one on ArduPilot, so the camera runs to the end; PX4's items keep 0, as do the others."""
+    items = _city_plane_plan(tmp_path, firmware).items
+    ends = [i - 1 for i, it in enumerate(items)
+            if it.command == DO_SET_CAM_TRIGG_DIST and it.params[0] == 0]  # fmt: skip
+    assert ends and all(items[i].command == 16 and items[i].params[1] == accept for i in ends)
+    others = [it for i, it in enumerate(items) if it.command == 16 and i not in ends]
+    assert others and all(it.params[1] == 0.0 for it in others)
+
+
+def test_a_turn_at_a_waypoint_flown_to_starts_there_and_swings_wide():
+    """A waypoint the plane flies to before turning (``exact``) is passed through, and the turn
+    after it swings outside the corner instead of cutting inside it."""
+    corner = [(0.0, 0.0, 80.0), (300.0, 0.0, 80.0), (300.0, 300.0, 80.0)]
+    plane = Vehicle("fixedwing", 22.0, 50.0, firmware="ardupilot")
+    track, _ = flown_track(corner, plane, exact=[False, True, False])
+    assert _closest_to(track, 300, 0) == pytest.approx(0.0, abs=1e-6)
+    assert track[:, 0].max() > 300 + 40  # swings 50 m wide, then closes onto the leg
+    assert track[-1].tolist() == [300.0, 300.0, 80.0]
+
+
+def test_two_sweeps_flown_one_after_the_other_closer_than_a_u_turn_are_unflyable():
+    """Two parallel sweeps 30 m apart flown back to back in opposite directions need a U-turn
+    of 15 m radius; a plane of 50 m turn radius enters the second far beside its line: the
+    connection between them is unflyable, though no building is near."""
+    plane = Vehicle("fixedwing", 22.0, 50.0, firmware="ardupilot")
+    far = LocalObstacle(box(2000, 2000, 2050, 2050), 100.0, "far away")
+    problem = Problem(box(0, 0, 300, 400), (far,), (150.0, -200.0),
+                      footprint_imaging(40, 30, 60, 20, 70), plane)  # fmt: skip
+    z = 60.0
+
+    def legs(x2: float):
+        return (Leg(((150.0, -200.0, z), (0.0, -100.0, z)), "connection"),
+                Leg(((0.0, -100.0, z), (0.0, 0.0, z)), "lead_in"),
+                Leg(((0.0, 0.0, z), (0.0, 300.0, z)), "sweep"),
+                Leg(((0.0, 300.0, z), (0.0, 400.0, z)), "overshoot"),
+                Leg(((0.0, 400.0, z), (x2, 400.0, z)), "connection"),
+                Leg(((x2, 400.0, z), (x2, 300.0, z)), "lead_in"),
+                Leg(((x2, 300.0, z), (x2, 0.0, z)), "sweep"),
+                Leg(((x2, 0.0, z), (150.0, -200.0, z)), "connection"))  # fmt: skip
+
+    assert 4 in unflyable(problem, legs(30.0))
+    assert 4 not in unflyable(problem, legs(120.0))
+
+
+def test_the_default_fixed_wing_plan_of_the_plane_test_city_is_flyable_at_full_coverage(
+    tmp_path,
+):
+    """The plan the ArduPlane flight test flies (tests/test_flight.py): by default re-planned
+    as flown — no metre within D_safe, no connection unflyable — with all its ground imaged
+    (the two short sweeps between buildings it left out are imaged by their neighbours)."""
+    meta = _city_plane_plan(tmp_path, "ardupilot").metadata
+    assert meta["flown"]["flown_turns"] == "replan"
+    assert meta["flown"]["breach_m"] == 0 and meta["flown"]["unflyable_connections"] == 0
+    assert meta["ground_coverage"] >= 0.995
+    report = _city_plane_plan(tmp_path, "ardupilot", "--flown-turns", "report").metadata
+    assert report["flown"]["breach_m"] > 0  # the plan as it was: the turn into b2

@@ -26,7 +26,7 @@ import shapely
 from shapely.geometry import Polygon
 
 from ..geodesy import LocalFrame
-from ..model import Plan, Point3, Vehicle
+from ..model import SWEEP_END_ACCEPTANCE_M, Plan, Point3, Vehicle
 from .items import (
     DO_CHANGE_SPEED,
     DO_SET_CAM_TRIGG_DIST,
@@ -97,19 +97,22 @@ def build_mission(
     ]
     last: Point3 | None = None if takeoff_alt != plan.start[2] else plan.start
 
-    def waypoint(p: Point3) -> None:
+    def waypoint(p: Point3, accept: float = 0.0) -> None:
         nonlocal last
         if last is not None and math.dist(p, last) < 1e-6:
             return
         lon, lat = _lonlat(frame, [p])[0]
         items.append(
-            MissionItem(NAV_WAYPOINT, nav_frame, (0.0, 0.0, 0.0, NAN), lat, lon, p[2])
+            MissionItem(NAV_WAYPOINT, nav_frame, (0.0, accept, 0.0, NAN), lat, lon, p[2])
         )
         last = p
 
     if last is None:
         waypoint(plan.start)
     triggers = iter(plan.sweep_triggers)
+    # ArduPlane flies to a sweep end written with an acceptance radius of its own, and turns
+    # there (the flown model's Vehicle.flies_to_sweep_ends): the camera runs to the end.
+    end_accept = SWEEP_END_ACCEPTANCE_M if vehicle.flies_to_sweep_ends else 0.0
     for leg in plan.legs:
         if leg.kind == "sweep":
             waypoint(leg.start)
@@ -117,8 +120,10 @@ def build_mission(
             if vehicle.is_fixed_wing:
                 distance = evened_trigger(_length(leg.points), distance)
             items.append(_command(DO_SET_CAM_TRIGG_DIST, (distance, 0.0, 1.0, 0.0)))
-        for p in leg.points[1:]:
+        for p in leg.points[1:-1]:
             waypoint(p)
+        if len(leg.points) > 1:
+            waypoint(leg.points[-1], end_accept if leg.kind == "sweep" else 0.0)
         if leg.kind == "sweep":
             items.append(_command(DO_SET_CAM_TRIGG_DIST, CAMERA_STOP))
     if end_action == "land":

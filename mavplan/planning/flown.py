@@ -128,11 +128,16 @@ def turn_anticipation(vehicle: Vehicle, turn_deg: float) -> float:
 
 
 def flown_track(
-    points: Sequence[Point3] | np.ndarray, vehicle: Vehicle
+    points: Sequence[Point3] | np.ndarray,
+    vehicle: Vehicle,
+    exact: Sequence[bool] | np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The polyline a fixed wing flies through ``points`` (ENU), horizontally: turns on arcs of
     its turn radius started at the turn-anticipation distance (:func:`turn_anticipation`), and
     the altitude it flies along that track (:func:`flown_profile` of the planned altitudes).
+    ``exact`` (per point): the waypoints the aircraft flies to before it turns (its own
+    acceptance radius, :attr:`~mavplan.model.Vehicle.flies_to_sweep_ends`): the turn there
+    starts at the waypoint, and a sharp one swings wide past it.
 
     Returns (the (m, 3) track, for each of its m − 1 segments the index of the waypoint it is
     flown towards or turns at, in ``points`` with consecutive duplicates kept).
@@ -147,12 +152,15 @@ def flown_track(
     pts = np.asarray(points, float).reshape(-1, 3)
     if len(pts) < 3 or vehicle.turn_radius <= 0:
         return flown_profile(pts, *slopes(vehicle), in_place=False), np.arange(max(len(pts) - 1, 0))
-    xy, z_at, owner = _turns(pts, vehicle)
+    at = np.zeros(len(pts), bool) if exact is None else np.asarray(exact, bool)
+    xy, z_at, owner = _turns(pts, vehicle, at)
     planned = np.column_stack([xy, z_at])
     return _profile_keeping(planned, owner, vehicle)
 
 
-def _turns(pts: np.ndarray, vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _turns(
+    pts: np.ndarray, vehicle: Vehicle, exact: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Horizontal track points, the planned altitude at each, and the waypoint each segment
     after a point is flown towards (see :func:`flown_track`)."""
     radius = vehicle.turn_radius
@@ -170,7 +178,7 @@ def _turns(pts: np.ndarray, vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray, n
         theta = math.atan2(cross, float(np.dot(u_in, u_out)))
         if abs(math.degrees(theta)) < _STRAIGHT_DEG:
             continue
-        d = turn_anticipation(vehicle, math.degrees(theta))
+        d = 0.0 if exact[keep[i]] else turn_anticipation(vehicle, math.degrees(theta))
         run = max(0.0, float(np.dot(w[i, :2] - pos, u_in)) - d)
         start = pos + run * u_in
         if run > 0:

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..model import Leg, Point3
 from .problem import Problem
-from .turns import breach_points
+from .turns import breach_points, flown_breaches
 from .waypoint_graph.base import Connections
 
 XY = tuple[float, float]
@@ -59,6 +59,8 @@ def flyable_path(
     sweeps: Sequence[tuple[XY, XY]],
     build: Callable[[list[tuple[XY, XY]]], tuple[Leg, ...]],
     rounds: int = ROUNDS,
+    cover: Callable[[list[tuple[XY, XY]]], float] | None = None,
+    budget: float = 0.0,
 ) -> FlyablePath:
     """``build(sweeps)`` (the legs from home through the sweeps back home), re-planned with
     sweep ends pulled back until no connection's flown track breaks the clearance rule, or
@@ -71,6 +73,9 @@ def flyable_path(
     sweeps : the sweeps in flight order.
     build : plans the legs through a list of sweeps.
     rounds : rounds of re-planning at most.
+    cover : the ground (m²) a list of sweeps images; with it, a sweep end is pulled back (or
+        its sweep dropped) only while the ground given up in all stays within ``budget`` m²,
+        and an end that would cost more is left where it is, its breach reported.
 
     Returns
     -------
@@ -91,17 +96,39 @@ def flyable_path(
     turned: set[tuple[XY, XY]] = set()  # sweeps already flown the other way round
     pulled: dict[XY, float] = {}  # how far each sweep end (by its position now) was pulled back
     bad = breach_points(problem, legs)
+    frozen: set[XY] = set()  # sweep ends whose pulling back would cost more ground than is left
+    left = budget  # ground (m²) the re-planning may still give up
+    best = (_zone_metres(problem, legs), legs, current, 0, bad)
     for _ in range(rounds):
         if not bad:
             break
         ends = _breaching_ends(legs, bad, radius)
+        before = list(current)
         current, ends = _turned_round(current, ends, turned)
-        current, gone = _pulled_back(current, ends, STEP_RADII * radius, MIN_SWEEP_RADII * radius,
-                                     pulled, MAX_PULL_RADII * radius)  # fmt: skip
+        ends = {(i, e) for i, e in ends if current[i][e] not in frozen}
+        if cover is None:
+            current, gone = _pulled_back(current, ends, STEP_RADII * radius,
+                                         MIN_SWEEP_RADII * radius, pulled, MAX_PULL_RADII * radius)
+        else:
+            current, gone, left = _pulled_back_within(current, ends, radius, pulled, cover,
+                                                      left, frozen)  # fmt: skip
+        if current == before:
+            break
         dropped += gone
         legs = build(current)
         bad = breach_points(problem, legs)
+        metres = _zone_metres(problem, legs)
+        if metres <= best[0]:
+            best = (metres, legs, current, dropped, bad)
+    # A sweep turned round can take another turn into a zone: the round that left the fewest
+    # metres within D_safe is kept.
+    _, legs, current, dropped, bad = best
     return FlyablePath(legs, current, dropped, bad)
+
+
+def _zone_metres(problem: Problem, legs: Sequence[Leg]) -> float:
+    """Metres of the flown track within D_safe of the obstacles (:func:`.turns.flown_breaches`)."""
+    return flown_breaches(problem, legs, problem.vehicle.d_safe)[0]
 
 
 def remembered(connections: Connections) -> Connections:
@@ -167,6 +194,36 @@ def _turned_round(
             out[i] = (b, a)
             turned.add((b, a))
     return out, left
+
+
+def _pulled_back_within(
+    sweeps: list[tuple[XY, XY]],
+    ends: set[tuple[int, int]],
+    radius: float,
+    pulled: dict[XY, float],
+    cover: Callable[[list[tuple[XY, XY]]], float],
+    left: float,
+    frozen: set[XY],
+) -> tuple[list[tuple[XY, XY]], int, float]:
+    """:func:`_pulled_back` end by end (last sweep first: a dropped sweep shifts no index still
+    to come), each kept only if the ground it gives up (``cover`` before − after) fits in what
+    is ``left`` of the budget; an end that does not fit goes into ``frozen``. Returns the
+    sweeps, how many were dropped and the budget left."""
+    out, gone = list(sweeps), 0
+    area = cover(out)
+    for i, e in sorted(ends, reverse=True):
+        trial_pulled = dict(pulled)
+        trial, lost = _pulled_back(out, {(i, e)}, STEP_RADII * radius, MIN_SWEEP_RADII * radius,
+                                   trial_pulled, MAX_PULL_RADII * radius)  # fmt: skip
+        trial_area = cover(trial)
+        if area - trial_area > left + 1e-9:
+            frozen.add(out[i][e])
+            continue
+        left -= max(area - trial_area, 0.0)
+        out, area, gone = trial, trial_area, gone + lost
+        pulled.clear()
+        pulled.update(trial_pulled)
+    return out, gone, left
 
 
 def _pulled_back(

@@ -105,6 +105,11 @@ class SweepPlannerConfig:
     pockets: bool = True
 
 
+# The share of the target a fixed wing's re-planning as flown (planning/flyable.py) may give up
+# to pull back or drop sweeps whose turns it cannot fly; breaches it cannot remove within it
+# are reported.
+REPLAN_COVERAGE_BUDGET = 0.005
+
 DEFAULT = SweepPlannerConfig()
 PAPER = SweepPlannerConfig(
     obstacle_model="box",
@@ -189,7 +194,9 @@ def plan_footprint_sweeps(
     if problem.vehicle.is_fixed_wing and problem.vehicle.flown_turns == "replan":
         # Re-planned until it is flyable as flown: the turns at sweep ends need room.
         routes = remembered(WaypointGraph(ctx))
-        flyable = flyable_path(problem, ordered, lambda s: build_path(problem, s, space, routes))
+        flyable = flyable_path(problem, ordered, lambda s: build_path(problem, s, space, routes),
+                               cover=_imaged_ground(problem, fs.target),
+                               budget=REPLAN_COVERAGE_BUDGET * fs.target.area)  # fmt: skip
         legs, dropped = flyable.legs, flyable.dropped
         if not any(leg.kind == "sweep" for leg in legs):
             raise PlanningError(
@@ -252,6 +259,33 @@ def _visiting_sequence(
     if problem.vehicle.is_fixed_wing:
         orderer = Zamboni(zamboni_gap(problem.vehicle.turn_radius, problem.imaging.spacing))
     return orderer.order(stage)
+
+
+def _imaged_ground(problem: Problem, target: Polygon):
+    """The area of ``target`` that a list of sweeps (pairs of end points) images: each sweep's
+    footprint strip, the footprint's width across and half its length beyond either end."""
+    img = problem.imaging
+    half_across, half_along = img.footprint_across / 2, img.footprint_along / 2
+    shapely.prepare(target)
+
+    def area(sweeps: list) -> float:
+        strips = []
+        for a, b in sweeps:
+            (ax, ay), (bx, by) = a[:2], b[:2]
+            length = math.hypot(bx - ax, by - ay)
+            if length <= 0:
+                continue
+            ux, uy = (bx - ax) / length, (by - ay) / length
+            px, py = -uy * half_across, ux * half_across
+            sx, sy = ax - ux * half_along, ay - uy * half_along
+            ex, ey = bx + ux * half_along, by + uy * half_along
+            strips.append(Polygon([(sx + px, sy + py), (ex + px, ey + py), (ex - px, ey - py),
+                                   (sx - px, sy - py)]))  # fmt: skip
+        if not strips:
+            return 0.0
+        return float(shapely.intersection(shapely.union_all(strips), target).area)
+
+    return area
 
 
 def _obstacle_aware_cost(fs: FreeSpaceModel, near_m: float):

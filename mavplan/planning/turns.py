@@ -43,7 +43,7 @@ def breach_points(
     if len(rule) == 0:
         return {}
     points, leg_of = _flatten(problem.start, legs)
-    track, owner = flown_track(points, problem.vehicle)
+    track, owner = flown_track(points, problem.vehicle, _exact(problem, legs, leg_of))
     if len(track) < 2:
         return {}
     ok = segments_clear(rule, track[:-1], track[1:])
@@ -53,15 +53,80 @@ def breach_points(
         k = _owning_connection(legs, leg_of[int(owner[j])])
         if k >= 0:
             found.setdefault(k, []).append(mid[j])
+    off_line = max(problem.imaging.spacing / 2, problem.vehicle.limits.tracking_margin)
+    for k, start in _missed_entries(legs, track, off_line, problem.vehicle.turn_radius):
+        found.setdefault(k, []).append(start)
     return {k: np.asarray(v) for k, v in found.items()}
+
+
+def _missed_entries(
+    legs: Sequence[Leg], track: np.ndarray, off_line: float, radius: float
+) -> list[tuple[int, np.ndarray]]:
+    """(connection before it, its start) of each sweep whose start the flown track passes
+    farther than ``off_line`` from (the turn into it ends beyond its start: its first photos
+    are taken beside its line), and of each sweep entered the other way round from the sweep
+    before it with their lines closer than two turn radii: a U-turn the aircraft cannot fly
+    (:func:`_tight_u_turns`)."""
+    out = _tight_u_turns(legs, radius)
+    a, b = track[:-1, :2], track[1:, :2]
+    d = b - a
+    dd = np.maximum((d * d).sum(1), 1e-12)
+    for k, leg in enumerate(legs):
+        if leg.kind != "sweep" or k == 0:
+            continue
+        s = np.asarray(leg.start[:2], float)
+        t = np.clip(((s - a) * d).sum(1) / dd, 0.0, 1.0)
+        if float(np.min(np.hypot(*(a + t[:, None] * d - s).T))) > off_line:
+            j = k - 1
+            while j >= 0 and legs[j].kind != "connection":
+                j -= 1
+            if j >= 0:
+                out.append((j, s))
+    return out
+
+
+def _tight_u_turns(legs: Sequence[Leg], radius: float) -> list[tuple[int, np.ndarray]]:
+    """(connection between them, the second's start) of each two sweeps flown one after the
+    other in opposite directions (more than 120° apart) on lines less than 2 · ``radius``
+    apart: the turn from one onto the other is tighter than the aircraft turns, and it enters
+    the second far beside its line (ArduPlane SITL: 20-60 m beside it, the sweep's photos
+    with it)."""
+    sweeps = [k for k, leg in enumerate(legs) if leg.kind == "sweep"]
+    out = []
+    for i, j in zip(sweeps, sweeps[1:]):
+        p, q = np.asarray(legs[i].start[:2], float), np.asarray(legs[i].end[:2], float)
+        r, s = np.asarray(legs[j].start[:2], float), np.asarray(legs[j].end[:2], float)
+        u, w = _unit2(q - p), _unit2(s - r)
+        across = abs(float(u[0] * (r - q)[1] - u[1] * (r - q)[0]))
+        if float(np.dot(u, w)) < -0.5 and across < 2 * radius:
+            k = next((c for c in range(i + 1, j) if legs[c].kind == "connection"), -1)
+            if k >= 0:
+                out.append((k, r))
+    return out
+
+
+def _unit2(v: np.ndarray) -> np.ndarray:
+    return v / max(float(np.hypot(v[0], v[1])), 1e-12)
+
+
+def _exact(problem: Problem, legs: Sequence[Leg], leg_of: list[int]) -> np.ndarray:
+    """Per point of the flattened path: a sweep end the aircraft flies to before it turns
+    (:attr:`~mavplan.model.Vehicle.flies_to_sweep_ends`)."""
+    out = np.zeros(len(leg_of), bool)
+    if not problem.vehicle.flies_to_sweep_ends:
+        return out
+    for j, k in enumerate(leg_of):
+        nxt = leg_of[j + 1] if j + 1 < len(leg_of) else -2
+        out[j] = k >= 0 and legs[k].kind == "sweep" and nxt != k
+    return out
 
 
 def flown_breaches(problem: Problem, legs: Sequence[Leg], d_safe: float) -> tuple[float, int]:
     """(metres, obstacles): how far the flown track of ``legs`` runs within ``d_safe`` of the
     obstacles below their height + ``d_safe`` (0: inside the buildings themselves), and how
     many obstacles it enters so."""
-    points, _ = _flatten(problem.start, legs)
-    track, _ = flown_track(points, problem.vehicle)
+    points, leg_of = _flatten(problem.start, legs)
+    track, _ = flown_track(points, problem.vehicle, _exact(problem, legs, leg_of))
     bad = path_violations(obstacle_set(problem_obstacles(problem), d_safe), track)
     return sum(v.length_m for v in bad), len(bad)
 

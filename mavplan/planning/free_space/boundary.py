@@ -14,6 +14,10 @@ from ..problem import Problem
 MULTIROTOR_END_MARGIN_M = 3.0
 # Fixed-wing lead-in / overshoot never shorter than this, even for a tiny turn radius.
 MIN_FIXED_WING_RUN_M = 10.0
+# A fixed wing's lead-in and overshoot in turn radii: ArduPlane SITL, out of the turn onto a
+# sweep, was still 8-10 m beside its line (rolled 15-19°) after a lead-in of one turn radius
+# and on it after about two.
+FIXED_WING_RUN_RADII = 2.0
 
 
 def flight_margin(problem: Problem) -> float:
@@ -27,11 +31,12 @@ def flight_margin(problem: Problem) -> float:
 
 
 def fixed_wing_run(problem: Problem) -> float:
-    """A fixed wing's lead-in and overshoot: one turn radius; re-planned as flown
-    (``Vehicle.flown_turns``), at least its turn distance, so that it turns after the sweep."""
+    """A fixed wing's lead-in and overshoot: :data:`FIXED_WING_RUN_RADII` turn radii (room to
+    settle on the sweep's line); re-planned as flown (``Vehicle.flown_turns``), at least its
+    turn distance, so that it turns after the sweep."""
     v = problem.vehicle
     ahead = v.limits.acceptance_radius if v.flown_turns == "replan" else 0.0
-    return max(v.turn_radius, ahead, MIN_FIXED_WING_RUN_M)
+    return max(FIXED_WING_RUN_RADII * v.turn_radius, ahead, MIN_FIXED_WING_RUN_M)
 
 
 def flight_boundary(problem: Problem) -> Polygon:
