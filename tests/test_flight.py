@@ -65,28 +65,14 @@ vehicle = sitl_fixture(KINDS, HOME, speedup=SPEEDUP)
 CITY = {"arducopter": "copter", "px4": "copter", "arduplane": "plane"}
 PHOTO_TOLERANCE = {"arducopter": 0.03, "px4": 0.03, "arduplane": 0.05}
 # Vehicles that do not keep D_safe today, with what they were measured to do (the assertion is
-# not weakened; strict: the run fails once the vehicle keeps D_safe, and this entry must go).
-D_SAFE_FAILS = {
-    "arduplane": "ArduPlane flies its turns wider than the plan's turn arcs: on the plane test "
-                 "city its track crosses the north-west corner of b2 (75 m tall) at 60.7 m "
-                 "(closest approach 0.0 m, D_safe 10 m, at 60.17369, 24.94121), on a loop "
-                 "between two sweeps",
-}
+# not weakened; strict: the run fails once the vehicle keeps D_safe, and its entry must go).
+D_SAFE_FAILS: dict[str, str] = {}
 COVERAGE_TOLERANCE = 0.005
-# ArduPlane takes fewer photos than planned (measured 100/122 and 106/130 on the plane test
-# city): it counts waypoints reached up to WP_RADIUS (50 m in plane.parm) early and its camera
-# misses photos near the sweep ends. Strict: the run fails once it takes them, and this goes.
-PHOTOS_FAIL = {
-    "arduplane": "ArduPlane takes ~18 % fewer photos than planned (106 of 130): waypoints "
-                 "reached up to WP_RADIUS early, photos near the sweep ends missed",
-}
-# The ground coverage of those photos is at or just below the tolerance (measured 0.9901 and
-# 0.9989 against the plan's 1.0 on the same city): not strict, because the missing photos'
-# footprints are sometimes covered by their neighbours' overlap.
-COVERAGE_MAY_FAIL = {
-    "arduplane": "the photos ArduPlane misses near sweep ends leave up to 1 % of the ground "
-                 "dark (0.9901-0.9989 of the plan's 1.0 measured)",
-}
+# Vehicles that take fewer photos than planned beyond the tolerance (strict, as above).
+PHOTOS_FAIL: dict[str, str] = {}
+# Vehicles whose photos may miss the plan's ground coverage by more than the tolerance (not
+# strict: the missing photos' footprints are sometimes covered by their neighbours' overlap).
+COVERAGE_MAY_FAIL: dict[str, str] = {}
 
 
 @pytest.fixture(scope="module")
