@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -86,7 +87,9 @@ def test_no_waypoint_is_within_the_acceptance_radius_of_the_one_before(vehicle, 
     read back keeps its consecutive waypoints the autopilot's acceptance radius apart (PX4
     copter 5 m: its trajectory's look-ahead; ArduCopter 2 m: WPNAV_RADIUS; fixed wing 10 m,
     PX4's NAV_ACC_RAD), and the path stays clear."""
-    survey = dense_survey(vehicle, seed)
+    # The plan as fitted (its coverage is the claim here): re-planning a fixed wing's turns may
+    # give up some ground (tested below).
+    survey = dense_survey(replace(vehicle, flown_turns="report"), seed)
     radius = vehicle.waypoint_spacing
     assert radius == {"multirotor": {"px4": 5.0, "ardupilot": 2.0}, "fixedwing": {"px4": 10.0,
                       "ardupilot": 10.0}}[vehicle.kind][vehicle.firmware]  # fmt: skip
@@ -360,26 +363,26 @@ def test_a_fixed_wing_plan_reports_where_its_turns_as_flown_enter_d_safe(tmp_pat
     assert "within D_safe" in err and "--flown-turns replan" in err
 
 
-def test_replanning_turns_as_flown_cuts_the_breaches_and_reports_the_ground_left_dark(
-    tmp_path, capsys
+@pytest.mark.parametrize("density", ["low", "medium"])
+def test_replanning_turns_as_flown_never_flies_closer_and_gives_up_at_most_its_budget(
+    tmp_path, capsys, density
 ):
-    """``--flown-turns replan`` turns round and pulls back the sweep ends whose turns enter
-    D_safe and drops the sweeps it cannot fly: on a city with a few buildings above flight level
-    the flown track keeps D_safe, and the plan says how many sweeps it left out and what the
-    coverage is without them."""
-    before, _ = _plane_plan(tmp_path, "low", "report", capsys)
-    after, err = _plane_plan(tmp_path, "low", "replan", capsys)
+    """``--flown-turns replan`` (the default) turns round, pulls back or drops sweeps whose
+    turns enter D_safe only while the ground given up stays within 0.5 % of the target: on a
+    city with buildings above flight level its flown track is never longer within D_safe than
+    the plan as fitted, its ground coverage at most 0.005 lower, and what is left is reported."""
+    before, _ = _plane_plan(tmp_path, density, "report", capsys)
+    after, err = _plane_plan(tmp_path, density, "replan", capsys)
     assert before["flown"]["breach_m"] > 0
-    assert after["flown"]["breach_m"] == after["flown"]["inside_buildings_m"] == 0
-    assert after["flown"]["unflyable_connections"] == 0 and "at" not in after["flown"]
-    assert after["flown"]["sweeps_dropped"] > 0
-    assert after["sweeps"] < before["sweeps"]
-    assert after["ground_coverage"] < before["ground_coverage"]
-    assert "left out" in err
+    assert after["flown"]["flown_turns"] == "replan"
+    assert after["flown"]["breach_m"] <= before["flown"]["breach_m"]
+    assert after["ground_coverage"] >= before["ground_coverage"] - 0.005 - 1e-4
+    if after["flown"]["breach_m"] > 0:
+        assert "more ground dark than it may" in err
 
 
-@pytest.mark.xfail(strict=True, reason="re-planning by sweep ends and dropping sweeps keeps "
-                   "D_safe as flown on a dense city only at ground coverage 0.01-0.31 "
+@pytest.mark.xfail(strict=True, reason="re-planning by sweep ends within 0.5 % of the ground "
+                   "leaves 2-3 km of the flown track in buildings on a dense city "
                    "(docs/benchmarks.md, fixed-wing turns as flown); Dubins-like connections "
                    "are not done")  # fmt: skip
 def test_a_dense_city_fixed_wing_plan_is_flyable_as_flown_and_keeps_its_coverage(tmp_path, capsys):
