@@ -12,7 +12,11 @@ Item sequence (``shared/reference/survey-mavlink-notes.md`` §A.3 and §C):
   passes the sweep end at its finish line (ArduPlane's turn distance scales with the turn angle,
   0 here) and turns only at the overshoot, which it counts reached up to its turn distance
   early — a camera on along the overshoot would be stopped about there, short of the photos
-  planned on it;
+  planned on it. An ArduPlane sweep end also carries an acceptance radius of its own
+  (param2 = ``SWEEP_END_ACCEPTANCE_M``, :attr:`~mavplan.model.Vehicle.flies_to_sweep_ends`): a
+  sweep ending at a wall, with no room for an overshoot, is flown to its end too, and the turn
+  starts there, as the flown model has it. Fixed-wing trigger distances are the sweep's length in
+  equal steps (:func:`evened_trigger`);
 * RTL (default) or LAND at home.
 """
 
