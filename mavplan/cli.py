@@ -298,7 +298,7 @@ def _plan_rare_options(p: argparse.ArgumentParser) -> None:
     _terse(rare, "--dsafe", type=_number("nonnegative"), default=10.0, metavar="M",
            help="D_safe [10]")  # fmt: skip
     _terse(rare, "--tracking-margin", type=_number("nonnegative"), metavar="M",
-           help="+ D_safe [2; ArduPlane 8]")  # fmt: skip
+           help="+ D_safe [2/8]")  # fmt: skip
     _terse(rare, "--hmin", type=_number("nonnegative"), default=25.0, metavar="M",
            help="[25]")  # fmt: skip
     _terse(rare, "--hmax", type=_number("positive"), default=150.0, metavar="M",
