@@ -15,6 +15,7 @@ from mavplan.camera import footprint_imaging
 from mavplan.metrics import covered_mask, plan_metrics
 from mavplan.model import Vehicle
 from mavplan.planning.free_space import extract_free_space
+from mavplan.planning.free_space.boundary import FIXED_WING_RUN_RADII
 from mavplan.planning.problem import LocalObstacle, Problem
 
 U_SHAPE = Polygon(
@@ -100,7 +101,7 @@ def test_fixed_wing_gets_lead_in_and_overshoot_aligned_with_each_sweep():
             d_sweep = np.subtract(sweep.end, sweep.start)[:2]
             assert d_lead[0] * d_sweep[1] - d_lead[1] * d_sweep[0] == pytest.approx(0, abs=1e-6)
             assert np.dot(d_lead, d_sweep) > 0
-            assert np.linalg.norm(d_lead) == pytest.approx(40.0)
+            assert np.linalg.norm(d_lead) == pytest.approx(FIXED_WING_RUN_RADII * 40.0)
 
 
 @st.composite
