@@ -6,9 +6,8 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-import pytest
 import shapely
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 from shapely import affinity
 from shapely.geometry import box
@@ -109,14 +108,20 @@ def small_cities(draw):
     return affinity.rotate(box(0, 0, w, h), angle, origin=(0, 0)), tuple(buildings), camera
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "0.0002 below attainable - 0.002 (0.0022 below attainable): a 150 x 120 m AOI with an "
-    "11 x 8 m tall building in its corner, 0 %: ground coverage 0.9943, attainable 0.9966. "
-    "Its zone's straight sides (8 and 11 m) are shorter than the waypoint spacing kept at "
-    "both ends of a pass (2 x 5.05 m), so no pass fits beside it"))
+def close_steps(plan, radius: float) -> list[float]:
+    """Horizontal steps between consecutive points of the flown path shorter than ``radius``
+    (a climb or descent in place is no step)."""
+    step = np.hypot(*np.diff(polyline(plan)[:, :2], axis=0).T)
+    return [float(d) for d in step if 1e-3 < d < radius - 1e-3]
+
+
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(city=small_cities())
+@example(city=(box(0, 0, 150, 120), (LocalObstacle(box(0, 0, 11, 8), 80.0),), "0 %"))
 def test_on_random_maps_ground_coverage_reaches_the_attainable(city) -> None:
+    """Ground coverage reaches the attainable less 0.002, clear of the walls, waypoints the
+    autopilot's spacing apart. The example: a small tall building in the AOI's corner, whose
+    D_safe zone's straight sides (8 and 11 m) are too short to hold a wall pass inside them."""
     area, buildings, camera = city
     img = PAPER_FOOTPRINT if camera == "0 %" else footprint_imaging(40.0, 27.0, 60.0, 70, 70)
     home = tuple(np.asarray(area.exterior.coords[0]) + (-25.0, -25.0))
@@ -129,6 +134,7 @@ def test_on_random_maps_ground_coverage_reaches_the_attainable(city) -> None:
     event(f"planned ({camera})")
     assert g.ground_coverage >= g.attainable - 0.002
     assert violations(problem, plan) == []
+    assert close_steps(plan, problem.vehicle.waypoint_spacing) == []
 
 
 def test_the_cli_turns_wall_passes_off(tmp_path) -> None:

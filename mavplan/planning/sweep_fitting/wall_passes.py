@@ -137,10 +137,18 @@ def wall_passes(
         return []
     tree = shapely.STRtree(np.asarray(dark, dtype=object))
     pieces = np.asarray(dark, dtype=object)
-    candidates = _candidates(runs, pieces, tree, across, edge_reach, end_gap)
+    grid = EdgeGrid(fs.flight)
+    # Runs too short to hold a pass inside them (ends end_gap inside it) may have one across
+    # their ends, where the line goes on in the flight space.
+    shortest = max(MIN_SWEEP_M, end_gap)
+    short = np.hypot(*(runs[:, 2:] - runs[:, :2]).T) < 2 * end_gap + shortest
+    reach_out = np.zeros((len(runs), 2))
+    if end_gap > 0 and short.any():
+        reach_out[short] = _line_reach(runs[short], grid, fs.flight, 2 * end_gap + shortest)
+    candidates, owner = _candidates(runs, pieces, tree, across, edge_reach, end_gap, reach_out)
     if not candidates:
         return []
-    passes = _in_flight(candidates, fs.flight)
+    passes, owner = _in_flight(candidates, owner, fs.flight, grid)
     if not passes:
         return []
     # The small passes are flown until the ground left dark (by the sweeps' and passes' strips)
@@ -150,22 +158,28 @@ def wall_passes(
     allowed = ground_out_of_reach(fs, reach).area + max_dark_share * fs.target.area
     excess = float(shapely.area(pieces).sum()) - allowed
     kept = _selected(passes, pieces, tree, across, edge_reach, min_dark_m2, excess)
-    return _spaced_ends(kept, sweeps, end_gap) if end_gap > 0 else kept
+    if end_gap <= 0:
+        return [passes[k] for k in kept]
+    return _spaced_ends([passes[k] for k in kept], [runs[owner[k]] for k in kept], sweeps, end_gap)
 
 
-def _spaced_ends(passes: list[Segment], sweeps: list[Segment], gap: float) -> list[Segment]:
+def _spaced_ends(
+    passes: list[Segment], runs: list[np.ndarray], sweeps: list[Segment], gap: float
+) -> list[Segment]:
     """Each pass with its ends moved inwards along it until they are ``gap`` from every other
-    sweep's end and every end of the passes before it (a wall pass runs past the ends of the
-    sweeps that stop at the same boundary); those left shorter than ``gap`` (or MIN_SWEEP_M)
-    dropped."""
+    sweep's end, every end of the passes before it (a wall pass runs past the ends of the
+    sweeps that stop at the same boundary) and both ends of its own stretch of boundary
+    (``runs``, one per pass: a pass across a stretch's end stays across it); those left
+    shorter than ``gap`` (or MIN_SWEEP_M) dropped."""
     ends = np.asarray(sweeps, float).reshape(-1, 2) if sweeps else np.empty((0, 2))
     out: list[Segment] = []
-    for a, b in passes:
+    for (a, b), run in zip(passes, runs):
         p, q = np.asarray(a, float), np.asarray(b, float)
         length = float(np.hypot(*(q - p)))
         u = (q - p) / length
-        t0 = _clear_of(p, u, ends, gap)
-        t1 = _clear_of(q, -u, ends, gap)
+        near = np.vstack([ends, np.reshape(run, (2, 2))])
+        t0 = _clear_of(p, u, near, gap)
+        t1 = _clear_of(q, -u, near, gap)
         if length - t0 - t1 < max(MIN_SWEEP_M, gap):
             continue
         p, q = p + u * t0, q - u * t1
@@ -250,11 +264,13 @@ def _simplified_edges(coords: np.ndarray) -> np.ndarray:
 
 def _candidates(
     runs: np.ndarray, pieces: np.ndarray, tree: shapely.STRtree, across: float, edge_reach: float,
-    end_gap: float = 0.0,
-) -> list[Segment]:  # fmt: skip
+    end_gap: float, reach_out: np.ndarray,
+) -> tuple[list[Segment], list[int]]:  # fmt: skip
     """For each run, the passes along it that image its dark ground: the dark pieces within
     half a footprint on its wall side, by their extent along the run, joined where less than
-    two edge reaches apart (one pass images both), each pass cut to image just that extent."""
+    two edge reaches apart (one pass images both), each pass cut to image just that extent
+    (inside the run, or across its ends where the run is too short: :func:`_across_ends`).
+    Returns the passes and the run of each."""
     p, q = runs[:, :2], runs[:, 2:]
     length = np.hypot(*(q - p).T)
     u = (q - p) / length[:, None]
@@ -269,7 +285,7 @@ def _candidates(
     rects = shapely.polygons(rings)
     run_ix, piece_ix = tree.query(rects, predicate="intersects")
     if not len(run_ix):
-        return []
+        return [], []
     seen = shapely.intersection(pieces[piece_ix], rects[run_ix])
     big = shapely.area(seen) >= CRUMB_M2
     run_ix, seen = run_ix[big], seen[big]
@@ -280,18 +296,60 @@ def _candidates(
     np.minimum.at(t0, owner, along)
     np.maximum.at(t1, owner, along)
     out: list[Segment] = []
+    owner: list[int] = []
+    shortest = max(MIN_SWEEP_M, end_gap)
     for r in np.unique(run_ix).tolist():
         mine = np.flatnonzero(run_ix == r)
         for a, b in _joined(t0[mine], t1[mine], 2 * edge_reach):
             # Ends at least end_gap inside the stretch: a connection leaving a pass bends at
             # the boundary's next vertex, which the path cannot move away from the wall.
             run = float(length[r]) - 2 * end_gap
-            s0, s1 = _cut(a - end_gap, b - end_gap, run, edge_reach, max(MIN_SWEEP_M, end_gap))
+            s0, s1 = _cut(a - end_gap, b - end_gap, run, edge_reach, shortest)
             s0, s1 = s0 + end_gap, s1 + end_gap
+            if s1 <= s0 and end_gap > 0:
+                ends = _allowed_ends(float(length[r]), end_gap, *reach_out[r])
+                s0, s1 = _across_ends(a, b, ends, edge_reach, shortest)
             if s1 > s0:
                 out.append((tuple((line_p[r] + u[r] * s0).tolist()),
                             tuple((line_p[r] + u[r] * s1).tolist())))  # fmt: skip
-    return out
+                owner.append(r)
+    return out, owner
+
+
+def _allowed_ends(
+    length: float, gap: float, before: float, after: float
+) -> list[tuple[float, float]]:
+    """Where along a run [0, length] (extended by ``before`` and ``after`` where its line goes
+    on in the flight space) a pass may end: at least ``gap`` from both ends of the run (a
+    connection leaving the pass bends at the boundary's vertex there) and from where the line
+    leaves the flight space. Beyond a run's end the line goes on only past a corner where the
+    D_safe zone turns away from it (a rounded zone corner), and the first bend of a connection
+    from a point there lies on the zone's boundary about as far from it as the run's end is."""
+    spans = [(-before + gap, -gap), (gap, length - gap), (length + gap, length + after - gap)]
+    return [(lo, hi) for lo, hi in spans if hi >= lo]
+
+
+def _across_ends(
+    a: float, b: float, ends: list[tuple[float, float]], edge_reach: float, shortest: float
+) -> tuple[float, float]:
+    """The shortest pass [s0, s1] along a run, at least ``shortest`` long, with both ends in
+    ``ends`` (:func:`_allowed_ends`), that images [a, b] (s0 ≤ a + edge_reach, s1 ≥ b −
+    edge_reach), or else images most of it; (0, 0) when no two ends are far enough apart.
+    For a stretch too short to hold a pass inside it (a small building's side, a rounded
+    corner's chord), the pass runs across one or both of its ends."""
+    want0, want1 = a + edge_reach, b - edge_reach
+    starts = {v for lo, hi in ends for v in (lo, hi, min(max(want0, lo), hi))}
+    stops = {v for lo, hi in ends for v in (lo, hi, min(max(want1, lo), hi))}
+    best, pick = None, (0.0, 0.0)
+    for s0 in sorted(starts):
+        for s1 in sorted(stops):
+            if s1 - s0 < shortest - 1e-9:
+                continue
+            dark = max(0.0, s0 - want0) + max(0.0, want1 - s1)  # [a, b] left out
+            key = (round(dark, 6), s1 - s0)
+            if best is None or key < best:
+                best, pick = key, (s0, s1)
+    return pick
 
 
 def _joined(t0: np.ndarray, t1: np.ndarray, gap: float) -> list[tuple[float, float]]:
@@ -322,43 +380,77 @@ def _cut(
     return s0, s1
 
 
-def _in_flight(candidates: list[Segment], flight: BaseGeometry) -> list[Segment]:
+def _line_intervals(
+    grid: EdgeGrid, flight: BaseGeometry, a: XY, b: XY, pad: float = 1.0
+) -> tuple[list[tuple[float, float]], float, float, float]:
+    """The intervals of the line a → b inside ``flight``, in the line's rotated frame (x along
+    it at height y): (intervals, angle, y, x0 of a)."""
+    angle = math.atan2(b[1] - a[1], b[0] - a[0])
+    c, s = math.cos(angle), math.sin(angle)
+    x0, x1 = a[0] * c + a[1] * s, b[0] * c + b[1] * s
+    y = -a[0] * s + a[1] * c
+    window = (min(a[0], b[0]) - pad, min(a[1], b[1]) - pad,
+              max(a[0], b[0]) + pad, max(a[1], b[1]) + pad)  # fmt: skip
+    found = grid.scanner(window, angle)(y, x0, x1)
+    if found is None:  # an edge along the line: the exact way
+        local = shapely.make_valid(shapely.clip_by_rect(flight, *window))
+        found = scan_intervals(rotated_edges(ring_segments(local), angle), y, x0, x1)
+    return found, angle, y, x0
+
+
+def _line_reach(
+    runs: np.ndarray, grid: EdgeGrid, flight: BaseGeometry, most: float
+) -> np.ndarray:
+    """Per run, how far (up to ``most``) the line a pass along it flies (WALL_OFFSET_M into
+    the flight space) goes on inside the flight space before the run's start and past its end:
+    rows (before, after)."""
+    out = np.zeros((len(runs), 2))
+    for k, (x0, y0, x1, y1) in enumerate(runs.tolist()):
+        length = math.hypot(x1 - x0, y1 - y0)
+        ux, uy = (x1 - x0) / length, (y1 - y0) / length
+        nx, ny = -uy * WALL_OFFSET_M, ux * WALL_OFFSET_M
+        a = (x0 + nx - ux * most, y0 + ny - uy * most)
+        b = (x1 + nx + ux * most, y1 + ny + uy * most)
+        found, _, _, start = _line_intervals(grid, flight, a, b)
+        lo, hi = start + most, start + most + length  # the run's ends along the line
+        for f0, f1 in found:
+            if f0 <= lo + 1e-6 and f1 >= hi - 1e-6:
+                out[k] = (lo - f0, f1 - hi)
+    return np.minimum(out, most)
+
+
+def _in_flight(
+    candidates: list[Segment], owner: list[int], flight: BaseGeometry, grid: EdgeGrid
+) -> tuple[list[Segment], list[int]]:
     """Each candidate cut to the parts of its line inside ``flight`` (a pass ending at a sharp
     concave corner of the flight space would poke out of it by its offset), those at least
-    MIN_SWEEP_M long."""
-    grid = EdgeGrid(flight)
+    MIN_SWEEP_M long, with the run of each."""
     out: list[Segment] = []
-    for a, b in candidates:
-        angle = math.atan2(b[1] - a[1], b[0] - a[0])
+    runs: list[int] = []
+    for (a, b), r in zip(candidates, owner):
+        found, angle, y, _ = _line_intervals(grid, flight, a, b)
         c, s = math.cos(angle), math.sin(angle)
-        x0, x1 = a[0] * c + a[1] * s, b[0] * c + b[1] * s
-        y = -a[0] * s + a[1] * c
-        pad = 1.0
-        window = (min(a[0], b[0]) - pad, min(a[1], b[1]) - pad,
-                  max(a[0], b[0]) + pad, max(a[1], b[1]) + pad)  # fmt: skip
-        found = grid.scanner(window, angle)(y, x0, x1)
-        if found is None:  # an edge along the line: the exact way
-            local = shapely.make_valid(shapely.clip_by_rect(flight, *window))
-            found = scan_intervals(rotated_edges(ring_segments(local), angle), y, x0, x1)
         for f0, f1 in found:
             if f1 - f0 >= MIN_SWEEP_M - 1e-9:
                 out.append(((f0 * c - y * s, f0 * s + y * c), (f1 * c - y * s, f1 * s + y * c)))
+                runs.append(r)
     if out:
         shapely.prepare(flight)
-        ok = shapely.covers(flight, shapely.linestrings(np.asarray(out, float)))
-        out = [seg for seg, keep in zip(out, ok.tolist()) if keep]
-    return out
+        ok = shapely.covers(flight, shapely.linestrings(np.asarray(out, float))).tolist()
+        out = [seg for seg, keep in zip(out, ok) if keep]
+        runs = [r for r, keep in zip(runs, ok) if keep]
+    return out, runs
 
 
 def _selected(
     passes: list[Segment], pieces: np.ndarray, tree: shapely.STRtree, across: float,
     edge_reach: float, min_dark_m2: float, excess_m2: float,
-) -> list[Segment]:  # fmt: skip
+) -> list[int]:  # fmt: skip
     """The passes that each image at least ``min_dark_m2`` of dark ground no pass kept before
     them images (tried by what they image alone, most first: the short passes round a zone's
     rounded corner image much of what the sides' passes do); then, of the others, the one that
     images most of what no kept pass does, and so on, until the kept passes image
-    ``excess_m2``."""
+    ``excess_m2``. Returns the indices of the kept passes, in order."""
     strips = sweep_strips(passes, across, edge_reach)
     strip_ix, piece_ix = tree.query(strips, predicate="intersects")
     if not len(strip_ix):
@@ -401,4 +493,4 @@ def _selected(
             break
         kept[k] = True
         imaged_m2 += g
-    return [p for p, keep in zip(passes, kept.tolist()) if keep]
+    return np.flatnonzero(kept).tolist()
