@@ -17,6 +17,10 @@ Maps (``benchmarks/maps.py``, seeded; seed s is the map's and the planner's seed
 * ``Table 3 shapes``: square, rectangle, convex, L-shaped, irregular, medium density, 60 m;
 * ``perimeter blocks WxH``: :func:`maps.perimeter_blocks`, flown at 30 m (every wall is flown
   round) and the larger size also at 35 m (walls over 25 m are);
+* maps it was not tuned on (seeds from 100): ``grid with towers``: :func:`maps.grid_towers`, a
+  Manhattan-like grid (buildings 15–45 m, a tenth towers of 80–160 m) flown at 60 m;
+  ``low-rise with tall blocks``: :func:`maps.lowrise_towers`, terraced rows of 7–13 m with 3–6
+  blocks of 30–70 m, flown at 25 m;
 * real maps: Helsinki centre (``missions/helsinki_centre``) at 60 m and 35 m; Rotterdam
   Delfshaven (``../shared/data/rotterdam_delfshaven``, when present: its licence is not stated,
   so it is read from there, never copied; home 20 m beyond its south-west corner) at 35 m and
@@ -49,11 +53,15 @@ ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
 from maps import (  # noqa: E402
+    GRID_ALTITUDE_M,
+    LOWRISE_ALTITUDE_M,
     PERIMETER_ALTITUDE_M,
     PERIMETER_SIZES,
     SHAPES,
     TABLE1_SIZES,
+    grid_towers,
     home_of,
+    lowrise_towers,
     perimeter_blocks,
     shape_map,
     table1_map,
@@ -77,6 +85,7 @@ SHARED = ROOT.parent / "shared" / "data"
 DOCS = ROOT / "docs" / "benchmarks.md"
 BEGIN, END = "<!-- ground_coverage:begin -->", "<!-- ground_coverage:end -->"
 DARK = ("beside_walls", "unreachable_pockets", "slivers")
+NEW_SEEDS = 100  # the first seed of the maps the planner was not tuned on
 
 
 @dataclass
@@ -135,6 +144,14 @@ def cases(seeds: int, quick: bool) -> list[Case]:
         out.append(Case(f"perimeter blocks {w:.0f}x{h:.0f} ({alt:.0f} m)",
                         lambda st, w=w, h=h, alt=alt: [
             local(*perimeter_blocks(w, h, seed=s), st, alt, s)
+            for s in range(seeds)]))  # fmt: skip
+    # Generators the planner was not tuned on, on seeds no other benchmark uses.
+    new_size = (400.0, 300.0) if quick else (600.0, 500.0)
+    for label, make, alt in (("grid with towers", grid_towers, GRID_ALTITUDE_M),
+                             ("low-rise with tall blocks", lowrise_towers, LOWRISE_ALTITUDE_M)):
+        out.append(Case(f"{label} {new_size[0]:.0f}x{new_size[1]:.0f} ({alt:.0f} m)",
+                        lambda st, make=make, alt=alt: [
+            local(*make(*new_size, seed=NEW_SEEDS + s), st, alt, NEW_SEEDS + s)
             for s in range(seeds)]))  # fmt: skip
     for folder, home, alts in (
         (ROOT / "missions" / "helsinki_centre", (60.1655, 24.9385), (60.0, 35.0)),

@@ -324,3 +324,112 @@ def perimeter_blocks(
     return area, tuple(
         LocalObstacle(b, z, f"pb{i}") for i, (b, z) in enumerate(buildings)
     )
+
+
+GRID_ALTITUDE_M = 60.0
+LOWRISE_ALTITUDE_M = 25.0
+
+
+def grid_towers(
+    width: float,
+    height: float,
+    *,
+    seed: int = 0,
+    block: tuple[float, float] = (60.0, 80.0),
+    block_long: tuple[float, float] = (150.0, 250.0),
+    street: tuple[float, float] = (18.0, 30.0),
+    lot: tuple[float, float] = (15.0, 40.0),
+    heights: tuple[float, float] = (15.0, 45.0),
+    tower_share: float = 0.1,
+    tower_height: tuple[float, float] = (80.0, 160.0),
+    angle: float = 29.0,
+) -> tuple[Polygon, tuple[LocalObstacle, ...]]:
+    """A Manhattan-like grid with towers in a ``width`` × ``height`` m AOI: long blocks (``block``
+    deep, ``block_long`` long) between streets, each cut across into lots of ``lot`` width, one
+    building per lot and half block deep (two rows back to back, 1 m apart), ``heights`` tall,
+    a ``tower_share`` of them towers (``tower_height``); the grid turned by ``angle`` degrees and
+    clipped to the AOI (a building whose clipped part is under 50 m² is left out).
+
+    Examples
+    --------
+    >>> area, buildings = grid_towers(500, 400, seed=1)
+    >>> area.bounds, len(buildings) > 50, max(b.height for b in buildings) > 80
+    ((0.0, 0.0, 500.0, 400.0), True, True)
+    """
+    rng = np.random.default_rng(30_000 + seed)
+    area = box(0.0, 0.0, width, height)
+    reach = float(np.hypot(width, height))
+    cx, cy = width / 2, height / 2
+    out: list[tuple[Polygon, float]] = []
+    for y0, y1 in _spans(rng, 2 * reach, block, street):
+        for x0, x1 in _spans(rng, 2 * reach, block_long, street):
+            cuts = [x0]
+            while cuts[-1] < x1 - lot[0]:
+                cuts.append(min(x1, cuts[-1] + rng.uniform(*lot)))
+            cuts[-1] = x1
+            mid = (y0 + y1) / 2
+            for u, v in zip(cuts[:-1], cuts[1:]):
+                for b0, b1 in ((y0, mid - 0.5), (mid + 0.5, y1)):
+                    tall = rng.random() < tower_share
+                    z = rng.uniform(*(tower_height if tall else heights))
+                    rect = box(u - reach + cx, b0 - reach + cy, v - reach + cx, b1 - reach + cy)
+                    rect = affinity.rotate(rect, angle, origin=(cx, cy)).intersection(area)
+                    if rect.area >= 50.0 and rect.geom_type == "Polygon":
+                        out.append((rect, float(z)))
+    return area, tuple(LocalObstacle(b, z, f"gt{i}") for i, (b, z) in enumerate(out))
+
+
+def lowrise_towers(
+    width: float,
+    height: float,
+    *,
+    seed: int = 0,
+    rows: tuple[float, float] = (30.0, 80.0),
+    depth: tuple[float, float] = (8.0, 11.0),
+    street: tuple[float, float] = (12.0, 20.0),
+    garden: tuple[float, float] = (15.0, 25.0),
+    heights: tuple[float, float] = (7.0, 13.0),
+    towers: tuple[int, int] = (3, 6),
+    tower_side: tuple[float, float] = (15.0, 60.0),
+    tower_height: tuple[float, float] = (30.0, 70.0),
+) -> tuple[Polygon, tuple[LocalObstacle, ...]]:
+    """A Dutch low-rise district with a few tall blocks in a ``width`` × ``height`` m AOI:
+    terraced rows (``rows`` long, ``depth`` deep, ``heights`` tall) in pairs back to back across
+    gardens, between streets, with gaps of 4–10 m between rows along a street; then
+    ``towers`` tall blocks (sides ``tower_side``, ``tower_height`` tall, rotated 0–90°) placed
+    where they fit wholly inside the AOI, the rows they overlap (grown by 3 m) removed.
+
+    Examples
+    --------
+    >>> area, buildings = lowrise_towers(500, 400, seed=1)
+    >>> tall = [b for b in buildings if b.height >= 30]
+    >>> area.bounds, 3 <= len(tall) <= 6, len(buildings) > 40
+    ((0.0, 0.0, 500.0, 400.0), True, True)
+    """
+    rng = np.random.default_rng(40_000 + seed)
+    area = box(0.0, 0.0, width, height)
+    houses: list[tuple[Polygon, float]] = []
+    y = rng.uniform(*street) / 2
+    while y + 2 * depth[1] + garden[1] < height:
+        d0, d1, g = rng.uniform(*depth), rng.uniform(*depth), rng.uniform(*garden)
+        for b0, b1 in ((y, y + d0), (y + d0 + g, y + d0 + g + d1)):
+            x = rng.uniform(0.0, 10.0)
+            while x + rows[0] <= width:
+                x1 = min(width, x + rng.uniform(*rows))
+                houses.append((box(x, b0, x1, b1), float(rng.uniform(*heights))))
+                x = x1 + rng.uniform(4.0, 10.0)
+        y += d0 + g + d1 + rng.uniform(*street)
+    tall: list[tuple[Polygon, float]] = []
+    for _ in range(200):
+        if len(tall) >= int(rng.integers(towers[0], towers[1] + 1)):
+            break
+        w, h = rng.uniform(*tower_side, size=2)
+        px, py = rng.uniform(0, width), rng.uniform(0, height)
+        b = affinity.rotate(box(px, py, px + w, py + h), float(rng.uniform(0, 90)), origin=(px, py))
+        if area.contains(b) and not any(b.distance(t) < 20.0 for t, _ in tall):
+            tall.append((b, float(rng.uniform(*tower_height))))
+    cleared = shapely.union_all([t.buffer(3.0) for t, _ in tall]) if tall else Polygon()
+    kept = [(b, z) for b, z in houses if not b.intersects(cleared)]
+    return area, tuple(
+        LocalObstacle(b, z, f"lr{i}") for i, (b, z) in enumerate(kept + tall)
+    )
