@@ -16,7 +16,11 @@ any other.
 The boundary is that of the flight space (the D_safe zones, clustered, with the clearance the
 free-space stage gave them), so a pass keeps the clearance rule by construction; it runs
 :data:`WALL_OFFSET_M` inside that boundary, straight along stretches that deviate from a line
-by at most :data:`STRAIGHT_TOL_M`, and is cut to where its line is in the flight space.
+by at most :data:`STRAIGHT_TOL_M`, and is cut to where its line is in the flight space. Its
+ends keep the autopilot's waypoint spacing from its stretch's ends (where a connection leaving
+it bends); a stretch too short for that (a small building's side, a rounded corner's chord)
+gets its pass across its ends instead, on along its line past a corner where the zone turns
+away from it.
 
 Multirotor only: a fixed wing rounds the ends of a pass on its turn radius, and here that turn
 would be made beside a wall at exactly the clearance (see docs/algorithm.md).
