@@ -10,7 +10,7 @@ import shapely
 from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 from shapely import affinity
-from shapely.geometry import box
+from shapely.geometry import Polygon, box
 
 from mavplan.camera import footprint_imaging
 from mavplan.metrics import plan_metrics, polyline
@@ -118,10 +118,15 @@ def close_steps(plan, radius: float) -> list[float]:
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(city=small_cities())
 @example(city=(box(0, 0, 150, 120), (LocalObstacle(box(0, 0, 11, 8), 80.0),), "0 %"))
+@example(city=(box(0, 0, 150, 120), (
+    LocalObstacle(box(0, 0, 8, 8), 20.0),
+    LocalObstacle(Polygon([(17.153, 2.35), (14.65, 18.153), (-1.153, 15.65), (1.35, -0.153)]),
+                  150.0)), "camera"))  # fmt: skip
 def test_on_random_maps_ground_coverage_reaches_the_attainable(city) -> None:
     """Ground coverage reaches the attainable less 0.002, clear of the walls, waypoints the
     autopilot's spacing apart. The example: a small tall building in the AOI's corner, whose
-    D_safe zone's straight sides (8 and 11 m) are too short to hold a wall pass inside them."""
+    D_safe zone's straight sides (8 and 11 m) are too short to hold a wall pass inside them; a
+    tall one at the corner, whose zone the flight boundary cuts, seen from its rounded corners."""
     area, buildings, camera = city
     img = PAPER_FOOTPRINT if camera == "0 %" else footprint_imaging(40.0, 27.0, 60.0, 70, 70)
     home = tuple(np.asarray(area.exterior.coords[0]) + (-25.0, -25.0))

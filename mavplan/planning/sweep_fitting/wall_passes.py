@@ -184,7 +184,7 @@ def _spaced_ends(
         near = np.vstack([ends, np.reshape(run, (2, 2))])
         t0 = _clear_of(p, u, near, gap)
         t1 = _clear_of(q, -u, near, gap)
-        if length - t0 - t1 < max(MIN_SWEEP_M, gap):
+        if length - t0 - t1 < max(MIN_SWEEP_M, gap) - 1e-9:  # a pass just that long stays
             continue
         p, q = p + u * t0, q - u * t1
         out.append((tuple(p.tolist()), tuple(q.tolist())))
@@ -329,7 +329,8 @@ def _allowed_ends(
     leaves the flight space. Beyond a run's end the line goes on only past a corner where the
     D_safe zone turns away from it (a rounded zone corner), and the first bend of a connection
     from a point there lies on the zone's boundary about as far from it as the run's end is."""
-    spans = [(-before + gap, -gap), (gap, length - gap), (length + gap, length + after - gap)]
+    inner = (max(gap, gap - before), min(length - gap, length + after - gap))
+    spans = [(-before + gap, -gap), inner, (length + gap, length + after - gap)]
     return [(lo, hi) for lo, hi in spans if hi >= lo]
 
 
@@ -406,9 +407,10 @@ def _line_reach(
     runs: np.ndarray, grid: EdgeGrid, flight: BaseGeometry, most: float
 ) -> np.ndarray:
     """Per run, how far (up to ``most``) the line a pass along it flies (WALL_OFFSET_M into
-    the flight space) goes on inside the flight space before the run's start and past its end:
-    rows (before, after)."""
-    out = np.zeros((len(runs), 2))
+    the flight space) goes on inside the flight space before the run's start and past its end,
+    on the stretch of it in the flight space through the run's middle: rows (before, after),
+    negative where that stretch ends inside the run (at the flight boundary's edge)."""
+    out = np.full((len(runs), 2), -np.inf)
     for k, (x0, y0, x1, y1) in enumerate(runs.tolist()):
         length = math.hypot(x1 - x0, y1 - y0)
         ux, uy = (x1 - x0) / length, (y1 - y0) / length
@@ -418,7 +420,7 @@ def _line_reach(
         found, _, _, start = _line_intervals(grid, flight, a, b)
         lo, hi = start + most, start + most + length  # the run's ends along the line
         for f0, f1 in found:
-            if f0 <= lo + 1e-6 and f1 >= hi - 1e-6:
+            if f0 <= (lo + hi) / 2 <= f1:
                 out[k] = (lo - f0, f1 - hi)
     return np.minimum(out, most)
 
