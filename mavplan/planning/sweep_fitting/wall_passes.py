@@ -164,29 +164,41 @@ def wall_passes(
     kept = _selected(passes, pieces, tree, across, edge_reach, min_dark_m2, excess)
     if end_gap <= 0:
         return [passes[k] for k in kept]
-    return _spaced_ends([passes[k] for k in kept], [runs[owner[k]] for k in kept], sweeps, end_gap)
+    spans = [_allowed_ends(float(np.hypot(*(runs[r, 2:] - runs[r, :2]))), end_gap, *reach_out[r])
+             for r in (owner[k] for k in kept)]  # fmt: skip
+    return _spaced_ends([passes[k] for k in kept], [runs[owner[k]] for k in kept], spans,
+                        sweeps, end_gap)  # fmt: skip
 
 
 def _spaced_ends(
-    passes: list[Segment], runs: list[np.ndarray], sweeps: list[Segment], gap: float
-) -> list[Segment]:
+    passes: list[Segment], runs: list[np.ndarray], spans: list[list[tuple[float, float]]],
+    sweeps: list[Segment], gap: float,
+) -> list[Segment]:  # fmt: skip
     """Each pass with its ends moved inwards along it until they are ``gap`` from every other
     sweep's end, every end of the passes before it (a wall pass runs past the ends of the
     sweeps that stop at the same boundary) and both ends of its own stretch of boundary
-    (``runs``, one per pass: a pass across a stretch's end stays across it); those left
-    shorter than ``gap`` (or MIN_SWEEP_M) dropped."""
+    (``runs``, one per pass: a pass across a stretch's end stays across it). A pass that would
+    be left shorter than ``gap`` (or MIN_SWEEP_M) has them moved outwards instead, where they
+    stay in its stretch's ``spans`` (:func:`_allowed_ends`: a pass beside a short sweep just as
+    long, a completion sweep a few metres off the wall, is lengthened past its ends); else it
+    is dropped."""
     ends = np.asarray(sweeps, float).reshape(-1, 2) if sweeps else np.empty((0, 2))
     out: list[Segment] = []
-    for (a, b), run in zip(passes, runs):
+    for (a, b), run, allowed in zip(passes, runs, spans):
         p, q = np.asarray(a, float), np.asarray(b, float)
         length = float(np.hypot(*(q - p)))
         u = (q - p) / length
         near = np.vstack([ends, np.reshape(run, (2, 2))])
         t0 = _clear_of(p, u, near, gap)
         t1 = _clear_of(q, -u, near, gap)
-        if length - t0 - t1 < max(MIN_SWEEP_M, gap) - 1e-9:  # a pass just that long stays
-            continue
-        p, q = p + u * t0, q - u * t1
+        if length - t0 - t1 >= max(MIN_SWEEP_M, gap) - 1e-9:  # a pass just that long stays
+            p, q = p + u * t0, q - u * t1
+        else:
+            p = p - u * (_clear_of(p, -u, near, gap) if t0 > 0 else 0.0)
+            q = q + u * (_clear_of(q, u, near, gap) if t1 > 0 else 0.0)
+            along = [float((e - run[:2]) @ u) for e in (p, q)]  # on the stretch, from its start
+            if not all(any(lo - 1e-9 <= t <= hi + 1e-9 for lo, hi in allowed) for t in along):
+                continue
         out.append((tuple(p.tolist()), tuple(q.tolist())))
         ends = np.vstack([ends, p, q])
     return out
