@@ -84,6 +84,30 @@ def test_the_thresholds_decide_which_passes_are_flown() -> None:
     assert by_share == sorted(by_share, reverse=True) and by_share[0] > off
 
 
+def test_a_zone_side_shorter_than_the_waypoint_spacings_gets_a_pass_across_its_end() -> None:
+    """An 11 x 8 m tall building in the AOI's corner: its zone's straight sides are shorter
+    than a pass whose ends keep the waypoint spacing inside them, so the pass beside the north
+    side runs on along its line past the rounded corner, its end a spacing beyond the side's."""
+    vehicle = Vehicle(d_safe=D_SAFE)
+    problem = Problem(box(0, 0, 150, 120), (LocalObstacle(box(0, 0, 11, 8), 80.0),),
+                      (125.0, -25.0), PAPER_FOOTPRINT, vehicle)  # fmt: skip
+    without = get_planner("mavplan", wall_passes=False).plan(problem)
+    plan = get_planner("mavplan").plan(problem)
+    g0, g1 = ground(problem, without), ground(problem, plan)
+    assert g0.ground_coverage < g0.attainable - 0.002 <= g1.ground_coverage
+    assert violations(problem, plan) == []
+    before = {(s.a[:2], s.b[:2]) for s in without.sweeps}
+    extra = [s for s in plan.sweeps if (s.a[:2], s.b[:2]) not in before]
+    zone = extract_free_space(problem).blocked
+    top = zone.bounds[3]  # the zone's north side, about as long as the building's (11 m)
+    side = np.asarray(zone.exterior.coords)
+    side_end = side[side[:, 1] > top - 0.01, 0].max()
+    north = [s for s in extra if abs(s.a[1] - top) < 0.1 and abs(s.b[1] - top) < 0.1]
+    assert north, extra
+    east = max(max(s.a[0], s.b[0]) for s in north)
+    assert east >= side_end + vehicle.waypoint_spacing
+
+
 def test_a_fixed_wing_flies_no_wall_passes() -> None:
     """Decided: multirotor only (a fixed wing turns at a pass's end beside the wall)."""
     fixed = Vehicle("fixedwing", 15.0, 50.0, d_safe=D_SAFE)
