@@ -153,6 +153,12 @@ def wall_passes(
     if not candidates:
         return []
     passes, owner = _in_flight(candidates, owner, fs.flight, grid)
+    length = np.hypot(*(runs[:, 2:] - runs[:, :2]).T)
+    spans = [_allowed_ends(float(length[r]), end_gap, *reach_out[r]) for r in owner]
+    if end_gap > 0:  # each clear of the sweeps' ends first, so that the choice sees it as flown
+        passes, keep = _spaced_ends(passes, [runs[r] for r in owner], spans, sweeps, end_gap,
+                                    alone=True)  # fmt: skip
+        owner, spans = [owner[k] for k in keep], [spans[k] for k in keep]
     if not passes:
         return []
     # The small passes are flown until the ground left dark (by the sweeps' and passes' strips)
@@ -164,16 +170,15 @@ def wall_passes(
     kept = _selected(passes, pieces, tree, across, edge_reach, min_dark_m2, excess)
     if end_gap <= 0:
         return [passes[k] for k in kept]
-    spans = [_allowed_ends(float(np.hypot(*(runs[r, 2:] - runs[r, :2]))), end_gap, *reach_out[r])
-             for r in (owner[k] for k in kept)]  # fmt: skip
-    return _spaced_ends([passes[k] for k in kept], [runs[owner[k]] for k in kept], spans,
-                        sweeps, end_gap)  # fmt: skip
+    spaced, _ = _spaced_ends([passes[k] for k in kept], [runs[owner[k]] for k in kept],
+                             [spans[k] for k in kept], sweeps, end_gap)  # fmt: skip
+    return spaced
 
 
 def _spaced_ends(
     passes: list[Segment], runs: list[np.ndarray], spans: list[list[tuple[float, float]]],
-    sweeps: list[Segment], gap: float,
-) -> list[Segment]:  # fmt: skip
+    sweeps: list[Segment], gap: float, alone: bool = False,
+) -> tuple[list[Segment], list[int]]:  # fmt: skip
     """Each pass with its ends moved inwards along it until they are ``gap`` from every other
     sweep's end, every end of the passes before it (a wall pass runs past the ends of the
     sweeps that stop at the same boundary) and both ends of its own stretch of boundary
@@ -181,10 +186,12 @@ def _spaced_ends(
     be left shorter than ``gap`` (or MIN_SWEEP_M) has them moved outwards instead, where they
     stay in its stretch's ``spans`` (:func:`_allowed_ends`: a pass beside a short sweep just as
     long, a completion sweep a few metres off the wall, is lengthened past its ends); else it
-    is dropped."""
+    is dropped. ``alone``: each clear of the sweeps' ends only, not of the passes before it.
+    Returns the passes and the index of each among ``passes``."""
     ends = np.asarray(sweeps, float).reshape(-1, 2) if sweeps else np.empty((0, 2))
     out: list[Segment] = []
-    for (a, b), run, allowed in zip(passes, runs, spans):
+    index: list[int] = []
+    for k, ((a, b), run, allowed) in enumerate(zip(passes, runs, spans)):
         p, q = np.asarray(a, float), np.asarray(b, float)
         length = float(np.hypot(*(q - p)))
         u = (q - p) / length
@@ -200,8 +207,10 @@ def _spaced_ends(
             if not all(any(lo - 1e-9 <= t <= hi + 1e-9 for lo, hi in allowed) for t in along):
                 continue
         out.append((tuple(p.tolist()), tuple(q.tolist())))
-        ends = np.vstack([ends, p, q])
-    return out
+        index.append(k)
+        if not alone:
+            ends = np.vstack([ends, p, q])
+    return out, index
 
 
 def _clear_of(e: np.ndarray, u: np.ndarray, points: np.ndarray, gap: float) -> float:
