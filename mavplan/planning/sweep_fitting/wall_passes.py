@@ -141,24 +141,7 @@ def wall_passes(
         return []
     tree = shapely.STRtree(np.asarray(dark, dtype=object))
     pieces = np.asarray(dark, dtype=object)
-    grid = EdgeGrid(fs.flight)
-    # Runs too short to hold a pass inside them (ends end_gap inside it) may have one across
-    # their ends, where the line goes on in the flight space.
-    shortest = max(MIN_SWEEP_M, end_gap)
-    short = np.hypot(*(runs[:, 2:] - runs[:, :2]).T) < 2 * end_gap + shortest
-    reach_out = np.zeros((len(runs), 2))
-    if end_gap > 0 and short.any():
-        reach_out[short] = _line_reach(runs[short], grid, fs.flight, 2 * end_gap + shortest)
-    candidates, owner = _candidates(runs, pieces, tree, across, edge_reach, end_gap, reach_out)
-    if not candidates:
-        return []
-    passes, owner = _in_flight(candidates, owner, fs.flight, grid)
-    length = np.hypot(*(runs[:, 2:] - runs[:, :2]).T)
-    spans = [_allowed_ends(float(length[r]), end_gap, *reach_out[r]) for r in owner]
-    if end_gap > 0:  # each clear of the sweeps' ends first, so that the choice sees it as flown
-        passes, keep = _spaced_ends(passes, [runs[r] for r in owner], spans, sweeps, end_gap,
-                                    alone=True)  # fmt: skip
-        owner, spans = [owner[k] for k in keep], [spans[k] for k in keep]
+    passes, owner, spans = _passes(fs, runs, pieces, tree, sweeps, across, edge_reach, end_gap)
     if not passes:
         return []
     # The small passes are flown until the ground left dark (by the sweeps' and passes' strips)
@@ -173,6 +156,34 @@ def wall_passes(
     spaced, _ = _spaced_ends([passes[k] for k in kept], [runs[owner[k]] for k in kept],
                              [spans[k] for k in kept], sweeps, end_gap)  # fmt: skip
     return spaced
+
+
+def _passes(
+    fs: FreeSpaceModel, runs: np.ndarray, pieces: np.ndarray, tree: shapely.STRtree,
+    sweeps: list[Segment], across: float, edge_reach: float, end_gap: float,
+) -> tuple[list[Segment], list[int], list[list[tuple[float, float]]]]:  # fmt: skip
+    """The candidate passes (:func:`_candidates`) cut to the flight space and, with an
+    ``end_gap``, each clear of the sweeps' ends (so that the choice sees it as flown); with
+    the run of each and its run's allowed ends (:func:`_allowed_ends`)."""
+    grid = EdgeGrid(fs.flight)
+    # Runs too short to hold a pass inside them (ends end_gap inside it) may have one across
+    # their ends, where the line goes on in the flight space.
+    shortest = max(MIN_SWEEP_M, end_gap)
+    length = np.hypot(*(runs[:, 2:] - runs[:, :2]).T)
+    short = length < 2 * end_gap + shortest
+    reach_out = np.zeros((len(runs), 2))
+    if end_gap > 0 and short.any():
+        reach_out[short] = _line_reach(runs[short], grid, fs.flight, 2 * end_gap + shortest)
+    candidates, owner = _candidates(runs, pieces, tree, across, edge_reach, end_gap, reach_out)
+    if not candidates:
+        return [], [], []
+    passes, owner = _in_flight(candidates, owner, fs.flight, grid)
+    spans = [_allowed_ends(float(length[r]), end_gap, *reach_out[r]) for r in owner]
+    if end_gap > 0:
+        passes, keep = _spaced_ends(passes, [runs[r] for r in owner], spans, sweeps, end_gap,
+                                    alone=True)  # fmt: skip
+        owner, spans = [owner[k] for k in keep], [spans[k] for k in keep]
+    return passes, owner, spans
 
 
 def _spaced_ends(
