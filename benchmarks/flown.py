@@ -48,7 +48,17 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 import shapely  # noqa: E402
 from paper_tables import machine, uptime, write_section  # noqa: E402
 from shapely.geometry import box, mapping, shape  # noqa: E402
-from sitl_flight import CITIES, HOME, check, city_files, cli, fly, offset, upload  # noqa: E402
+from sitl_flight import (  # noqa: E402
+    CITIES,  # fmt: skip
+    HOME,
+    check,
+    city_files,
+    cli,
+    fly,
+    launch_home,
+    offset,
+    upload,
+)
 from sitl_vehicles import KINDS, sitl_binary, sitl_vehicle, skip_reason  # noqa: E402
 
 from mavplan.formats import read_mission  # noqa: E402
@@ -150,7 +160,8 @@ def fly_case(case: Case, kind: str, workdir: Path, picture: Path | None) -> dict
                planned_s=summary.flight_time_s)  # fmt: skip
     start = time.monotonic()
     (workdir / "sitl").mkdir(exist_ok=True)
-    with sitl_vehicle(kind, home, workdir / "sitl", SPEEDUP[kind]) as vehicle:
+    row["launch_heading_deg"] = launch_home(plan, home)[3] if kind == "arduplane" else None
+    with sitl_vehicle(kind, launch_home(plan, home), workdir / "sitl", SPEEDUP[kind]) as vehicle:
         code, _, err = upload(plan, vehicle)
         if code != 0 and "geofence items" in err:  # more fence vertices than the vehicle holds
             row["fence"] = sum(len(f.vertices) for f in read_mission(plan).fence_polygons)

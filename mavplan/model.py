@@ -253,6 +253,8 @@ class Plan:
     each sweep's own trigger distance (in flight order), else every sweep uses
     ``trigger_distance``. ``dropped_sweeps``: sweeps a fixed wing could not fly as flown and
     left out (``Vehicle.flown_turns == "replan"``), their ground left dark.
+    ``launch_heading_deg`` (fixed wing): the heading to launch along, degrees clockwise from
+    north; the first leg is then its climb-out's straight run (:mod:`.planning.launch`).
     """
 
     legs: tuple[Leg, ...]
@@ -269,6 +271,7 @@ class Plan:
     altitude_frame: AltitudeFrame = "home"
     sweep_triggers: tuple[float, ...] = ()
     dropped_sweeps: int = 0
+    launch_heading_deg: float | None = None
     timings: dict[str, float] = field(default_factory=dict, compare=False)
 
     @property

@@ -20,7 +20,7 @@ from shapely.geometry.base import BaseGeometry
 
 from . import __version__
 from .camera import Imaging
-from .errors import InputError
+from .errors import InputError, PlanningError
 from .geodesy import LocalFrame, frame_at_centroid
 from .inputs.terrain import Dem
 from .metrics import DARK_REASONS, PlanMetrics, plan_metrics
@@ -28,7 +28,7 @@ from .mission.builder import EndAction, build_mission
 from .mission.fleet import plan_fleet
 from .mission.items import Mission
 from .mission.sorties import Sortie, SortieLimits, plan_sorties
-from .model import Area, Obstacle, Plan, Vehicle
+from .model import Area, Leg, Obstacle, Plan, Vehicle
 from .planners import get_planner
 from .planning.direction import minimum_width_direction, widths_for_directions
 from .planning.free_space import (
@@ -37,6 +37,7 @@ from .planning.free_space import (
     flight_boundary,
     flight_margin,
 )
+from .planning.launch import Launch, choose_launch, climb_out, climb_run, closest_approach
 from .planning.problem import LocalObstacle, Problem, polygons_of
 from .planning.terrain import (
     GroundModel,
@@ -47,7 +48,7 @@ from .planning.terrain import (
     standing_obstacles,
     terrain_imaging,
 )
-from .planning.turns import flown_report
+from .planning.turns import flown_report, flown_rule
 from .progress import Progress
 
 # A planning stage that runs longer than this shows a progress line (on a terminal).
@@ -172,6 +173,8 @@ def plan_survey(
     with stages(f"planning ({planner})"):
         plan = get_planner(planner, wall_passes=wall_passes).plan(problem)
     plan.timings["inputs"] = setup
+    if vehicle.is_fixed_wing and dem is None:
+        plan = with_launch(problem, plan, frame)
     terrain = None
     if dem is not None:
         t0 = time.perf_counter()
@@ -199,6 +202,68 @@ def plan_survey(
         metadata["terrain"] = terrain_metadata(terrain, dem.name)
     mission = replace(mission, metadata=metadata)
     return Survey(frame, problem, plan, mission, metrics, terrain)
+
+
+def with_launch(problem: Problem, plan: Plan, frame: LocalFrame) -> Plan:
+    """``plan`` (a fixed wing's) with its launch heading
+    (:func:`~mavplan.planning.launch.choose_launch`) and the climb-out's straight run as its
+    first leg, so that the mission flies it (a waypoint at the climb's end, straight ahead)
+    and the path's checks see it.
+
+    Raises
+    ------
+    PlanningError
+        No launch heading has a clear climb-out from home.
+
+    Examples
+    --------
+    >>> with_launch(problem, plan, frame).launch_heading_deg  # doctest: +SKIP
+    0.0
+    """
+    launch = _launch(problem, plan)
+    if launch is None:
+        vehicle = problem.vehicle
+        takeoff = vehicle.takeoff_altitude or plan.altitude
+        lon, lat = frame.surface_to_geodetic(plan.start[0], plan.start[1])
+        raise PlanningError(
+            f"no clear fixed-wing climb-out from home at {float(lat):.5f},{float(lon):.5f}: on "
+            f"every launch heading the {climb_run(vehicle, takeoff):.0f} m climb to {takeoff:g} m "
+            f"passes within {vehicle.clearance:g} m of a building above it; move --home to open "
+            "ground, give the aircraft's steeper --climb-rate, or fly a multirotor"
+        )
+    run = Leg((plan.start, launch.end), "connection")
+    return replace(plan, legs=(run, *plan.legs), launch_heading_deg=launch.heading_deg)
+
+
+def _launch(problem: Problem, plan: Plan) -> Launch | None:
+    """The launch of ``plan`` from its start, turning onto its first two waypoints."""
+    start = plan.start
+    ahead = [p for leg in plan.legs for p in leg.points if math.dist(p[:2], start[:2]) > 1e-6]
+    takeoff = problem.vehicle.takeoff_altitude or plan.altitude
+    rule = flown_rule(problem)
+    return choose_launch(start[:2], takeoff, ahead[:2] or [start], problem.vehicle, rule)
+
+
+def launch_metadata(problem: Problem, plan: Plan) -> dict:
+    """The launch figures for the plan's ``mavplan`` block: the heading, the climb-out's length
+    and its closest approach to a building above it (None: no building near).
+
+    Examples
+    --------
+    >>> sorted(launch_metadata(problem, plan))  # doctest: +SKIP
+    ['clearance_m', 'climb_out_m', 'heading_deg']
+    """
+    first = plan.legs[0]
+    ahead = [p for leg in plan.legs[1:] for p in leg.points
+             if math.dist(p[:2], first.end[:2]) > 1e-6][:2]  # fmt: skip
+    _, track = climb_out(plan.start[:2], plan.launch_heading_deg, first.end[2], ahead,
+                         problem.vehicle)  # fmt: skip
+    clearance = closest_approach(flown_rule(problem), track)
+    return {
+        "heading_deg": plan.launch_heading_deg,
+        "climb_out_m": round(climb_run(problem.vehicle, first.end[2]), 1),
+        "clearance_m": round(clearance, 2) if math.isfinite(clearance) else None,
+    }
 
 
 def terrain_problem(
@@ -532,6 +597,9 @@ def survey_metadata(
                                    for reason in DARK_REASONS}  # fmt: skip
     if problem.vehicle.is_fixed_wing and plan.altitude_frame == "home":
         data["flown"] = flown_metadata(problem, plan, frame)
+    if plan.launch_heading_deg is not None:
+        data["launch_heading_deg"] = plan.launch_heading_deg
+        data["launch"] = launch_metadata(problem, plan)
     if area is not None:  # [lat, lon] like every polygon in a .plan; outer ring only
         data["aoi"] = [[round(lat, 8), round(lon, 8)] for lon, lat in area.polygon.exterior.coords]
     if img.gsd_cm is not None:

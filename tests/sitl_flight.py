@@ -179,6 +179,14 @@ def write_cities(directory: Path = CITY_DIR) -> list[Path]:
             for p in city_map(directory, HOME, name=name, **args)]  # fmt: skip
 
 
+def launch_home(plan: Path, home: tuple[float, ...]) -> tuple[float, float, float, float]:
+    """``home`` (lat, lon, alt AMSL, heading) with the heading the plan's fixed wing launches
+    along (its ``mavplan`` block's ``launch_heading_deg``; none: ``home``'s own): the heading
+    the SITL plane is armed facing, as a pilot sets it on the field."""
+    heading = json.loads(plan.read_text()).get("mavplan", {}).get("launch_heading_deg")
+    return (*home[:3], float(home[3] if heading is None else heading))
+
+
 def plan_survey(aoi: Path, buildings: Path | None, vehicle: SitlVehicle,
                 home: tuple[float, ...], altitude: float, out: Path, *extra: str,
                 rally: bool = True) -> Path:  # fmt: skip

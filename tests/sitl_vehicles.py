@@ -463,13 +463,15 @@ def _tcp_monitor(port: int, process: subprocess.Popen) -> Monitor:
     return Monitor(f"tcp:127.0.0.1:{port}")
 
 
-def sitl_fixture(kinds: str | Sequence[str], home: tuple[float, float, float, float],
+def sitl_fixture(kinds: str | Sequence[str], home,
                  scope: str = "module",
                  speedup: float | dict[str, float] | None = None):  # fmt: skip
     """A pytest fixture giving a booted :class:`SitlVehicle` at ``home``, started once per
     ``scope``: of one kind, or parametrized over several (tests then run grouped by vehicle,
     one SITL at a time). A kind whose build is not configured is skipped with the reason.
-    ``speedup``: one for all kinds, or per kind (a kind not named: :data:`SPEEDUP`)."""
+    ``speedup``: one for all kinds, or per kind (a kind not named: :data:`SPEEDUP`).
+    ``home``: (lat, lon, alt AMSL, heading), or a function of (kind, tmp_path_factory) giving
+    it (e.g. the heading a plane is to launch along, from its plan)."""
     kinds = (kinds,) if isinstance(kinds, str) else tuple(kinds)
 
     @pytest.fixture(scope=scope, params=kinds, ids=kinds)
@@ -479,7 +481,8 @@ def sitl_fixture(kinds: str | Sequence[str], home: tuple[float, float, float, fl
             pytest.skip(skip_reason(kind))
         workdir = tmp_path_factory.mktemp(f"sitl-{kind}")
         speed = speedup.get(kind) if isinstance(speedup, dict) else speedup
-        with sitl_vehicle(kind, home, workdir, speed) as v:
+        where = home(kind, tmp_path_factory) if callable(home) else home
+        with sitl_vehicle(kind, where, workdir, speed) as v:
             yield v
 
     return vehicle

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -41,6 +42,7 @@ from sitl_flight import (
     courtyard_map,
     download,
     fly,
+    launch_home,
     plan_survey,
     upload,
     write_cities,
@@ -60,7 +62,22 @@ KINDS = ("arducopter", "arduplane", "px4")
 # 10 is what a flight of this size needs to stay short, and what a verified upload still
 # survives on two cores.
 SPEEDUP = {"arducopter": 20.0, "arduplane": 20.0, "px4": 5.0}
-vehicle = sitl_fixture(KINDS, HOME, speedup=SPEEDUP)
+
+
+def _home(kind: str, tmp_path_factory) -> tuple[float, float, float, float]:
+    """Where the SITL ``kind`` starts: :data:`HOME`; the plane facing the launch heading of
+    its city survey's plan (the heading a pilot lines it up on)."""
+    if kind != "arduplane":
+        return HOME
+    d = tmp_path_factory.mktemp("launch")
+    aoi, buildings = city_files(CITY[kind])
+    plane = SimpleNamespace(kind=kind, firmware="ardupilot")
+    plan = plan_survey(aoi, buildings, plane, HOME, CITIES[CITY[kind]]["altitude"],
+                       d / "survey.plan", rally=False)  # fmt: skip
+    return launch_home(plan, HOME)
+
+
+vehicle = sitl_fixture(KINDS, _home, speedup=SPEEDUP)
 # The test city per vehicle (tests/data/sitl_city/, sitl_flight.CITIES).
 CITY = {"arducopter": "copter", "px4": "copter", "arduplane": "plane"}
 PHOTO_TOLERANCE = {"arducopter": 0.03, "px4": 0.03, "arduplane": 0.05}
