@@ -113,17 +113,21 @@ def local_problem(
     # One vectorised transform for all footprints (a call per geometry repeats its set-up).
     footprints = frame.geometry_to_enu(np.array([o.footprint for o in obstacles], dtype=object))
     region = local_area if local_boundary is None else local_area.union(local_boundary)
-    near = shapely.intersects(footprints, region.buffer(NEARBY_OBSTACLE_M)) if obstacles else []
-    local_obstacles = tuple(
-        LocalObstacle(fp, o.height, o.name)
-        for o, fp, keep in zip(obstacles, footprints, near)
-        if keep
-    )
     if home is None:
         lon, lat = area.polygon.exterior.coords[0][:2]
     else:
         lat, lon = home
     e, n, _ = frame.to_enu(lon, lat, 0.0)
+    near_region = region.buffer(NEARBY_OBSTACLE_M)
+    if vehicle.is_fixed_wing:  # the climb-out from home, wherever home is (planning.launch)
+        near_region = near_region.union(Point(float(e), float(n)).buffer(launch_reach(vehicle,
+                                                                        imaging.altitude)))
+    near = shapely.intersects(footprints, near_region) if obstacles else []
+    local_obstacles = tuple(
+        LocalObstacle(fp, o.height, o.name)
+        for o, fp, keep in zip(obstacles, footprints, near)
+        if keep
+    )
     problem = Problem(local_area, local_obstacles, (float(e), float(n)), imaging, vehicle, seed,
                       local_boundary)  # fmt: skip
     _check_footprint(problem)
@@ -233,6 +237,19 @@ def with_launch(problem: Problem, plan: Plan, frame: LocalFrame) -> Plan:
         )
     run = Leg((plan.start, launch.end), "connection")
     return replace(plan, legs=(run, *plan.legs), launch_heading_deg=launch.heading_deg)
+
+
+def launch_reach(vehicle: Vehicle, altitude: float) -> float:
+    """How far from home a fixed wing's climb-out and its turn can reach: the climb run
+    (:func:`~mavplan.planning.launch.climb_run`) plus a turn's diameter and the clearance.
+
+    Examples
+    --------
+    >>> launch_reach(Vehicle("fixedwing", 15.0, 50.0, firmware="ardupilot"), 60.0)
+    338.0
+    """
+    takeoff = vehicle.takeoff_altitude or altitude
+    return climb_run(vehicle, takeoff) + 2 * vehicle.turn_radius + vehicle.clearance
 
 
 def _launch(problem: Problem, plan: Plan) -> Launch | None:

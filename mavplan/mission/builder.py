@@ -111,7 +111,7 @@ def build_mission(
         )
         last = p
 
-    if last is None:
+    if last is None and plan.launch_heading_deg is None:  # a launch flies on from its climb
         waypoint(plan.start)
     triggers = iter(plan.sweep_triggers)
     # ArduPlane flies to a sweep end written with an acceptance radius of its own, and turns

@@ -158,6 +158,22 @@ def terrain_text(terrain) -> str | None:
         return "(unreadable)"
 
 
+def launch_text(launch: dict | None) -> str | None:
+    """``info``'s launch row: the heading a fixed wing is armed facing, and its climb-out.
+
+    Examples
+    --------
+    >>> launch_text({"heading_deg": 345.0, "climb_out_m": 220.0, "clearance_m": 19.5})[:40]
+    "345° (into the wind is the pilot's call;"
+    """
+    if not launch:
+        return None
+    near = launch.get("clearance_m")
+    to = f", {near:g} m from the nearest building" if near is not None else ""
+    return (f"{launch['heading_deg']:g}° (into the wind is the pilot's call; clear climb-out "
+            f"{launch['climb_out_m']:g} m{to})")
+
+
 def info_table(mission: Mission, file: str = "") -> str:
     """``mavplan info``'s text: aligned ``label  value`` rows in groups (mission, survey,
     vehicle, timings). The survey group comes from the ``mavplan`` block, so a mission mavplan
@@ -220,6 +236,7 @@ def info_table(mission: Mission, file: str = "") -> str:
             ("type", "fixed-wing" if fixed_wing else "multirotor"),
             ("speed", f"{s.speed_mps:.1f} m/s"),
             ("home", f"{lat:.7f}, {lon:.7f}, {alt:g} m AMSL"),
+            ("launch heading", launch_text(meta.get("launch"))),
             ("D_safe", m("d_safe_m", "{:g} m")),
             ("tracking margin", m("tracking_margin_m", "{:g} m (added to D_safe)")),
             ("acceptance radius", m("acceptance_radius_m", "{:g} m")),

@@ -83,9 +83,12 @@ def climb_out(
     x0, y0 = float(home[0]), float(home[1])
     lift = (x0 + LAUNCH_GROUND_RUN_M * math.sin(a), y0 + LAUNCH_GROUND_RUN_M * math.cos(a), 0.0)
     end = (x0 + run * math.sin(a), y0 + run * math.cos(a), float(takeoff_altitude))
-    points = [(x0, y0, 0.0), lift, end, *[tuple(map(float, p)) for p in ahead]]
+    # The ground roll is flat, then the climb from lift-off (a straight line on to the climb's
+    # end: flown_track would merge the two and spread the climb over the roll).
+    points = [lift, end, *[tuple(map(float, p)) for p in ahead]]
     # The mission's first waypoint is the climb's end: the turn is anticipated before it.
-    track, _ = flown_track(points, vehicle)
+    flown, _ = flown_track(points, vehicle)
+    track = np.vstack([[x0, y0, 0.0], flown])
     return end, track
 
 
