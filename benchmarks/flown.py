@@ -120,7 +120,13 @@ CASES = (
     Case("helsinki_centre (clipped)", M / "helsinki_centre/aoi.geojson",
          M / "helsinki_centre/buildings.geojson",
          ("--camera", "sony-a6000-16mm", "--altitude", "60"), (60.1655, 24.9385, 10.0, 0.0),
-         clip=(24.9385, 60.1655, 24.9425, 60.1695)),
+         clip=(24.9385, 60.1655, 24.9425, 60.1695), kinds=MULTIROTORS),
+    # The plane launches from open ground 150 m south of the multirotors' home: from there no
+    # launch heading has a clear climb-out (``mavplan plan`` refuses it).
+    Case("helsinki_centre (clipped)", M / "helsinki_centre/aoi.geojson",
+         M / "helsinki_centre/buildings.geojson",
+         ("--camera", "sony-a6000-16mm", "--altitude", "60"), (60.1641525, 24.9385, 10.0, 0.0),
+         clip=(24.9385, 60.1655, 24.9425, 60.1695), kinds=("arduplane",)),
     Case("dense test city", *city_files("dense-copter"), _city_imaging("dense-copter"), HOME,
          kinds=MULTIROTORS, picture=True),
     Case("dense test city", *city_files("dense-plane"), _city_imaging("dense-plane"), HOME,

@@ -33,6 +33,8 @@ LAUNCH_HEADING_STEP_DEG = 5.0
 # along the heading (ArduPlane SITL's ``plane`` model lifts off within ~30 m; assumed, with
 # margin, for a catapult or hand launch too).
 LAUNCH_GROUND_RUN_M = 40.0
+# The climb-out's closest approach is measured at points this far apart along it.
+CLEARANCE_SAMPLE_M = 2.0
 
 
 class Launch(NamedTuple):
@@ -127,8 +129,8 @@ def _length_to(track: np.ndarray, target: Point3) -> float:
 
 def closest_approach(rule: ObstacleSet, track: np.ndarray) -> float:
     """The closest horizontal approach of ``track`` (ENU, (m, 3)) to an obstacle of ``rule``
-    that reaches above it there (each segment against the footprints taller than its lower
-    end); inf when none does.
+    that reaches above it there (sampled every :data:`CLEARANCE_SAMPLE_M`, as a flight log's
+    positions are); inf when none does.
 
     Examples
     --------
@@ -136,18 +138,24 @@ def closest_approach(rule: ObstacleSet, track: np.ndarray) -> float:
     >>> from mavplan.planning.clearance import obstacle_set
     >>> from mavplan.planning.problem import LocalObstacle
     >>> rule = obstacle_set([LocalObstacle(box(30, -5, 40, 5), 50.0)], 18.0)
-    >>> closest_approach(rule, np.array([[0.0, 20, 10], [100, 20, 60]]))
+    >>> closest_approach(rule, np.array([[0.0, 20, 10], [100, 20, 60]]))  # above 50 m at 80
     15.0
     """
-    best = math.inf
-    if len(rule) == 0:
-        return best
+    if len(rule) == 0 or len(track) == 0:
+        return math.inf
+    points = _samples(np.asarray(track, float), CLEARANCE_SAMPLE_M)
+    near = shapely.distance(shapely.points(points[:, :2])[:, None], rule.footprints[None, :])
+    above = rule.heights[None, :] > points[:, 2:3]
+    return float(np.min(np.where(above, near, np.inf)))
+
+
+def _samples(track: np.ndarray, step: float) -> np.ndarray:
+    """Points along ``track`` at most ``step`` metres apart (its vertices included)."""
+    out = [track[:1]]
     for p, q in zip(track[:-1], track[1:]):
-        tall = rule.heights > min(p[2], q[2])
-        if tall.any():
-            seg = shapely.LineString([p[:2], q[:2]])
-            best = min(best, float(np.min(shapely.distance(seg, rule.footprints[tall]))))
-    return best
+        n = max(1, math.ceil(float(np.linalg.norm(q - p)) / step))
+        out.append(p + (q - p) * (np.arange(1, n + 1)[:, None] / n))
+    return np.vstack(out)
 
 
 __all__ = ["LAUNCH_GROUND_RUN_M", "LAUNCH_HEADING_STEP_DEG", "Launch", "choose_launch",
