@@ -10,8 +10,10 @@ import pytest
 from sitl_flight import ring
 
 from mavplan.cli import main
+from mavplan.formats import read_mission
 from mavplan.geodesy import LocalFrame
 from mavplan.inputs import read_obstacles
+from mavplan.mission.flown import flight_pieces
 from mavplan.model import Vehicle
 from mavplan.planning.clearance import obstacle_set, path_violations
 from mavplan.planning.launch import climb_out
@@ -75,6 +77,10 @@ def test_the_launch_heading_turns_away_from_a_tower_ahead_and_keeps_d_safe(tmp_p
     assert path_violations(rule, north) != []  # straight ahead would have hit the tower
     assert main(["info", str(out)]) == 0
     assert f"launch heading       {heading:g}°" in capsys.readouterr().out
+    # The path the mission flies (mavplan check's prediction) climbs out along it, not over home.
+    first = flight_pieces(read_mission(out))[0].points
+    assert first[0] == (HOME[0], HOME[1], 0.0)
+    assert first[1] == pytest.approx((*wps[0][:2], ALTITUDE))
 
 
 def test_a_home_boxed_in_by_tall_buildings_is_refused_in_one_line(tmp_path, capsys):

@@ -46,12 +46,16 @@ class PathPiece:
 def flight_pieces(mission: Mission) -> list[PathPiece]:
     """The flown path from the mission items, split where the camera goes on or off.
 
-    From home on the ground: the takeoff climb, every positional item in order (items at 0, 0
+    From home on the ground: the takeoff climb (a fixed wing's with a launch heading: along
+    the line to its first waypoint), every positional item in order (items at 0, 0
     mean "here" and are skipped, as in :mod:`mavplan.mission.summary`), then RTL back over home
     (at the last altitude) and down, or LAND. Altitudes are above home: frame 0 (AMSL, as
     ``.waypoints`` store some items) is converted with the home altitude.
     """
     home_lat, home_lon, home_alt = mission.home
+    # A fixed wing with a launch heading climbs out along it to the first waypoint (straight
+    # ahead, :mod:`mavplan.planning.launch`), not over home.
+    launched = mission.metadata.get("launch_heading_deg") is not None
     pieces: list[PathPiece] = []
     current: list[LatLonAlt] = [(home_lat, home_lon, 0.0)]
     kind: PieceKind = "connection"
@@ -86,6 +90,8 @@ def flight_pieces(mission: Mission) -> list[PathPiece]:
                 target = (home_lat, home_lon)
             add((target[0], target[1], current[-1][2]))
             add((target[0], target[1], 0.0))
+        elif item.command == NAV_TAKEOFF and launched:
+            continue
         elif item.is_positional and not (item.lat == 0 and item.lon == 0):
             amsl = item.frame in (FRAME_GLOBAL, FRAME_GLOBAL_INT)
             alt = item.alt - home_alt if amsl else item.alt
@@ -93,7 +99,8 @@ def flight_pieces(mission: Mission) -> list[PathPiece]:
                 alt = current[-1][2]
             add((float(item.lat), float(item.lon), float(alt)))
         elif item.command == NAV_TAKEOFF:
-            add((current[-1][0], current[-1][1], float(item.alt)))
+            if not launched:
+                add((current[-1][0], current[-1][1], float(item.alt)))
     if len(current) > 1:
         pieces.append(PathPiece(kind, tuple(current), trigger))
     return pieces
