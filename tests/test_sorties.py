@@ -43,7 +43,8 @@ CAMERA = "sony-a6000-16mm"
 # The Helsinki example with 77 % side overlap: one mission of ~95 minutes (the survey).
 LONG = ["--side-overlap", "77", "--altitude", "60"]
 # The Helsinki example flown by a fixed-wing at 33 m: one mission of ~800 items.
-MANY_ITEMS = ["--vehicle", "fixedwing", "--altitude", "33"]
+# A fixed wing launches from open ground south of the example's home (no clear climb-out there).
+MANY_ITEMS = ["--vehicle", "fixedwing", "--altitude", "33", "--home", "60.1641525,24.9385"]
 
 
 def plan_cli(tmp_path: Path, name: str, *options: str) -> tuple[int, str, str]:

@@ -934,7 +934,8 @@ def build_sortie(problem: Problem, plan: Plan, frame: LocalFrame, route: Route,
     if cj.tail:
         legs.append(Leg((_p3(route.points[cj.stop]), cj.tail[0]), "overshoot"))
     legs.append(Leg((transits.known(p_out) or (problem.start, p_out))[::-1], "connection"))
-    sortie = replace(plan, legs=tuple(legs), timings={})
+    # A sortie flies from home on its own transit: no launch heading of its own (not planned).
+    sortie = replace(plan, legs=tuple(legs), timings={}, launch_heading_deg=None)
     check_clearance(problem, sortie)
     report = None
     if terrain is not None:
