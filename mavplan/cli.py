@@ -312,6 +312,8 @@ def _plan_rare_options(p: argparse.ArgumentParser) -> None:
     # Never climb over buildings too tall to overfly: round them; the courtyards they enclose
     # stay dark (unreachable pockets). On unless this is given.
     _terse(rare, "--no-roof-crossing", dest="roof_crossing", action="store_false", help="")
+    # No geofence in the mission (one that fits the autopilot's fence store otherwise).
+    _terse(rare, "--no-fence", action="store_true", help="")
     # replan (the default) or report: what a fixed wing does with turns that, as flown, enter
     # D_safe (docs/algorithm.md, flying the plan)
     _terse(rare, "--flown-turns", choices=("report", "replan"), default="replan")
@@ -544,6 +546,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
             progress=bar,
             dem=dem,
             terrain_tolerance=args.terrain_tolerance,
+            with_fence=not args.no_fence,
         )
         if limits.limited or args.vehicles > 1:
             with StageProgress(bar, total=1)("sorties"):

@@ -151,6 +151,7 @@ def plan_survey(
     terrain_tolerance: float = 5.0,
     boundary: Polygon | None = None,
     wall_passes: bool = True,
+    with_fence: bool = True,
 ) -> Survey:
     """Plan ``area`` and build its mission. ``progress(stage, done, total)`` (e.g. a
     :class:`~mavplan.progress.TextProgress`) hears of the stages that run longer than
@@ -162,7 +163,9 @@ def plan_survey(
     in AMSL, home at the DEM's height there unless ``home_alt_amsl`` is given (default 0 without
     a DEM). ``boundary`` (lon, lat): the region the path may use, for a part of a larger
     survey (:func:`local_problem`). ``wall_passes=False`` turns mavplan's passes beside walls
-    off (:func:`~mavplan.planners.get_planner`)."""
+    off (:func:`~mavplan.planners.get_planner`). ``with_fence=False``: a mission without a
+    geofence (one that fits the autopilot's fence store is written otherwise,
+    :func:`mavplan.mission.fence.fit_fence`)."""
     stages = StageProgress(progress, total=4, after_s=progress_after_s)
     t0 = time.perf_counter()
     with stages("reading inputs"):
@@ -189,7 +192,8 @@ def plan_survey(
     t0 = time.perf_counter()
     with stages("mission items"):
         mission = build_mission(
-            plan, frame, vehicle, home_alt_amsl=home_alt_amsl or 0.0, end_action=end_action
+            plan, frame, vehicle, home_alt_amsl=home_alt_amsl or 0.0, end_action=end_action,
+            with_fence=with_fence,
         )
     plan.timings["mission"] = time.perf_counter() - t0
     with stages("coverage check"):
@@ -432,7 +436,8 @@ def survey_sorties(
     plan, terrain = _cut_plan(survey)
     sorties = plan_sorties(survey.problem, plan, survey.frame, survey.mission, limits,
                            home_alt_amsl=home_alt_amsl, end_action=end_action,
-                           terrain=terrain)  # fmt: skip
+                           terrain=terrain,
+                           with_fence=bool(survey.mission.fence_polygons))  # fmt: skip
     if len(sorties) == 1:
         return [replace(sorties[0], plan=survey.plan, mission=survey.mission)]
     return [_labelled(survey, s, sortie=[k, len(sorties)]) for k, s in enumerate(sorties, 1)]

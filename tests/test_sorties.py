@@ -44,7 +44,10 @@ CAMERA = "sony-a6000-16mm"
 LONG = ["--side-overlap", "77", "--altitude", "60"]
 # The Helsinki example flown by a fixed-wing at 33 m: one mission of ~800 items.
 # A fixed wing launches from open ground south of the example's home (no clear climb-out there).
-MANY_ITEMS = ["--vehicle", "fixedwing", "--altitude", "33", "--home", "60.1641525,24.9385"]
+# Without a geofence: at 33 m its keep-out polygons round Helsinki's buildings are more than
+# PX4's fence store holds (mavplan plan says so; tests/test_fence.py), and the cut is the subject.
+MANY_ITEMS = ["--vehicle", "fixedwing", "--altitude", "33", "--home", "60.1641525,24.9385",
+              "--no-fence"]
 
 
 def plan_cli(tmp_path: Path, name: str, *options: str) -> tuple[int, str, str]:

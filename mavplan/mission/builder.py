@@ -31,6 +31,7 @@ from shapely.geometry import Polygon
 
 from ..geodesy import LocalFrame
 from ..model import SWEEP_END_ACCEPTANCE_M, Plan, Point3, Vehicle
+from .fence import FENCE_STORAGE, fit_fence
 from .items import (
     DO_CHANGE_SPEED,
     DO_SET_CAM_TRIGG_DIST,
@@ -193,20 +194,35 @@ def _lonlat(frame: LocalFrame, points) -> list[tuple[float, float]]:
 def _fence(plan: Plan, frame: LocalFrame, vehicle: Vehicle) -> tuple[FencePolygon, ...]:
     """Inclusion: the flight boundary grown by D_safe. Exclusion: every keep-out footprint that
     reaches into the boundary (buildings above flight level, no-fly zones, AOI holes), except
-    buildings the path climbs over (the waypoint graph's "top" option, paper Eq. 7–8): fence
-    polygons have no height on PX4 or ArduPilot, so an exclusion there would be breached by the
-    planned flight itself. Those buildings are kept clear by the planned altitudes alone."""
-    inclusion = plan.boundary.buffer(vehicle.d_safe, quad_segs=2)
-    polygons = [FencePolygon(_ring_latlon(frame, _outer(inclusion)), True)]
+    buildings the path climbs over (the waypoint graph's "top" option, paper Eq. 7-8) or passes
+    within its tracking margin: fence polygons have no height on PX4 or ArduPilot, so an
+    exclusion there would be breached by the planned flight itself. Those buildings are kept
+    clear by the planned altitudes alone. Fitted to the fence store of ``vehicle``'s autopilot
+    (:func:`mavplan.mission.fence.fit_fence`)."""
+    keep_clear = _keep_clear(plan, vehicle.limits.tracking_margin)
+    inclusion = _outer(plan.boundary.buffer(vehicle.d_safe, quad_segs=2))
+    if not inclusion.covers(keep_clear):
+        inclusion = _outer(shapely.union(inclusion, keep_clear))
     exclusions = [_outer(f) for f in plan.keep_out if f.intersects(plan.boundary)]
-    lines = [[(x, y) for x, y, _ in leg.points] for leg in plan.legs if len(leg.points) >= 2]
-    if lines and exclusions:
-        path = shapely.MultiLineString(lines)
-        shapely.prepare(path)  # one index of the path for all the exclusions
-        crossed = shapely.intersects(path, np.asarray(exclusions, dtype=object))
+    if exclusions:
+        shapely.prepare(keep_clear)  # one index of the path for all the exclusions
+        crossed = shapely.intersects(keep_clear, np.asarray(exclusions, dtype=object))
         exclusions = [e for e, hit in zip(exclusions, crossed) if not hit]
+    storage = FENCE_STORAGE[vehicle.firmware, vehicle.kind]
+    inclusion, exclusions = fit_fence(inclusion, exclusions, keep_clear, storage)
+    polygons = [FencePolygon(_ring_latlon(frame, inclusion), True)]
     polygons += [FencePolygon(_ring_latlon(frame, e), False) for e in exclusions]
     return tuple(polygons)
+
+
+def _keep_clear(plan: Plan, margin: float):
+    """The planned path (home, every leg, RTL's straight line home) grown by ``margin``: what
+    the fence holds and no keep-out polygon of it touches."""
+    lines = [[(x, y) for x, y, _ in leg.points] for leg in plan.legs if len(leg.points) >= 2]
+    lines.append([plan.end[:2], plan.start[:2]])
+    path = shapely.MultiLineString([line for line in lines if len(set(line)) >= 2])
+    return path.buffer(max(margin, 0.01), quad_segs=4) if not path.is_empty else \
+        shapely.Point(plan.start[:2]).buffer(max(margin, 0.01))  # fmt: skip
 
 
 def _outer(geom) -> Polygon:

@@ -611,6 +611,7 @@ def plan_sorties(
     home_alt_amsl: float = 0.0,
     end_action: EndAction = "rtl",
     terrain: SortieTerrain | None = None,
+    with_fence: bool = True,
 ) -> list[Sortie]:
     """``plan`` (its ``mission`` built by :func:`~mavplan.mission.builder.build_mission`) as
     sorties within ``limits`` (module docstring); the plan itself as one sortie when it fits.
@@ -674,7 +675,8 @@ def plan_sorties(
     def build(room: tuple[float, float]) -> list[Sortie]:
         picked = _pick(route, costs, table, fixed, transits, room, limits, terrain)
         return [build_sortie(problem, plan, frame, route, transits, (i, j), limits,
-                             home_alt_amsl=home_alt_amsl, end_action=end_action, terrain=terrain)
+                             home_alt_amsl=home_alt_amsl, end_action=end_action, terrain=terrain,
+                             with_fence=with_fence)
                 for i, j in picked]  # fmt: skip
 
     return fitted(build, limits, FIT_TRIES if terrain is None else DRAPED_FIT_TRIES)
@@ -919,7 +921,8 @@ def _no_fit(table: RouteTable, ends: Ends, fixed: Fixed, limits: SortieLimits,
 def build_sortie(problem: Problem, plan: Plan, frame: LocalFrame, route: Route,
                  transits: Transits, cuts: tuple[int, int], limits: SortieLimits, *,
                  home_alt_amsl: float = 0.0, end_action: EndAction = "rtl",
-                 terrain: SortieTerrain | None = None) -> Sortie:  # fmt: skip
+                 terrain: SortieTerrain | None = None,
+                 with_fence: bool = True) -> Sortie:  # fmt: skip
     """The sortie from cut ``cuts[0]`` to cut ``cuts[1]`` of ``route``: transit from home, the
     lead-in where it resumes inside a fixed-wing sweep, the route between, the overshoot where
     it stops inside one, transit home; checked against the clearance rule, then (with
@@ -941,7 +944,7 @@ def build_sortie(problem: Problem, plan: Plan, frame: LocalFrame, route: Route,
     if terrain is not None:
         sortie, report = terrain.drape(sortie)
     mission = build_mission(sortie, frame, problem.vehicle, home_alt_amsl=home_alt_amsl,
-                            end_action=end_action)  # fmt: skip
+                            end_action=end_action, with_fence=with_fence)  # fmt: skip
     figures = summarize(mission)
     return Sortie(sortie, mission, figures.flight_time_s, len(mission.items) + limits.home_items,
                   report)  # fmt: skip
