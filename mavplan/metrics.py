@@ -29,9 +29,11 @@ Definitions (stable: benchmarks and the docs rely on them):
   the strip one *spacing* wide centred on it, extended by half a footprint at each end. Adjacent
   sweeps at exactly the spacing do not overlap (planned side overlap is not counted), so this
   measures redundant flying only; ``overlap_ratio`` divides it by the total sweep length.
-* **estimated flight time** — horizontal path at cruise speed, plus per turn the time to slow down
-  and speed up again scaled by the turn angle (θ/180° · v/a), plus climb and descent at
-  :data:`CLIMB_RATE_MPS` / :data:`DESCENT_RATE_MPS`.
+* **estimated flight time** — every segment at the longer of its horizontal length at cruise
+  speed and its climb or descent at the autopilot's vertical rates, plus per turn of a
+  multirotor the time to slow down and speed up again scaled by the turn angle (θ/180° ·
+  :func:`corner_stop_s`, from the autopilot's acceleration and jerk limits); a fixed wing flies
+  its turns at cruise speed.
 """
 
 from __future__ import annotations
@@ -53,10 +55,7 @@ if TYPE_CHECKING:
     from .planning.free_space import FreeSpaceModel
 
 TURN_THRESHOLD_DEG = 10.0
-CLIMB_RATE_MPS = 2.5
-DESCENT_RATE_MPS = 1.5
 MULTIROTOR_ACCEL_MPS2 = 1.0
-FIXED_WING_ACCEL_MPS2 = 0.5
 # The reasons dark ground is told apart by (fields of DarkGround), and how they read.
 DARK_REASONS: dict[str, str] = {
     "beside_walls": "beside walls",
@@ -491,14 +490,119 @@ def path_overlap(plan: Plan) -> float:
     return max(0.0, (total - union) / plan.spacing)
 
 
-def flight_time(points: np.ndarray, speed: float, fixed_wing: bool, altitude: float) -> float:
-    accel = FIXED_WING_ACCEL_MPS2 if fixed_wing else MULTIROTOR_ACCEL_MPS2
-    turns = turn_angles_deg(points)
-    turn_penalty = float((turns[turns > TURN_THRESHOLD_DEG] / 180.0).sum()) * speed / accel
-    horizontal = path_length(points[:, :2]) if len(points) else 0.0
-    return (
-        horizontal / speed + turn_penalty + altitude / CLIMB_RATE_MPS + altitude / DESCENT_RATE_MPS
-    )
+# S-curve limits of a multirotor's waypoint navigation (horizontal acceleration m/s², jerk
+# m/s³), the autopilots' defaults: ArduCopter WPNAV_ACCEL 250 cm/s², WPNAV_JERK 1 m/s³; PX4
+# MPC_ACC_HOR 3 m/s², MPC_JERK_AUTO 4 m/s³.
+MULTIROTOR_SCURVE = {"ardupilot": (2.5, 1.0), "px4": (3.0, 4.0)}
+
+
+def corner_stop_s(firmware: str, fixed_wing: bool, speed: float) -> float:
+    """Seconds a full stop at a waypoint and the speed-up after it add to flying through at
+    ``speed``: a jerk-limited (S-curve) change of speed by ``speed`` takes t = v/A + A/J, or
+    2·√(v/J) when it never reaches A, and covers v·t/2, so the stop and the start lose t/2
+    each. A fixed wing does not slow down for a turn: 0.
+
+    Examples
+    --------
+    >>> round(corner_stop_s("ardupilot", False, 5.0), 2), round(corner_stop_s("px4", False, 5.0), 2)
+    (4.47, 2.42)
+    >>> corner_stop_s("ardupilot", True, 22.0)
+    0.0
+    """
+    if fixed_wing:
+        return 0.0
+    accel, jerk = MULTIROTOR_SCURVE.get(firmware, MULTIROTOR_SCURVE["px4"])
+    if speed >= accel * accel / jerk:
+        return speed / accel + accel / jerk
+    return 2.0 * math.sqrt(speed / jerk)
+
+
+# Climb rate of a multirotor's take-off where it differs from its mission climb rate: PX4's
+# MPC_TKO_SPEED (1.5 m/s; ArduCopter takes off at WPNAV_SPEED_UP, its climb rate).
+TAKEOFF_RATE_MPS = {"px4": 1.5}
+
+
+def takeoff_rate(firmware: str, fixed_wing: bool, climb_rate: float) -> float:
+    """The vertical speed of the take-off climb (m/s): :data:`TAKEOFF_RATE_MPS` of a
+    multirotor's autopilot, else ``climb_rate``.
+
+    Examples
+    --------
+    >>> takeoff_rate("px4", False, 3.0), takeoff_rate("ardupilot", False, 2.5)
+    (1.5, 2.5)
+    """
+    return climb_rate if fixed_wing else TAKEOFF_RATE_MPS.get(firmware, climb_rate)
+
+
+# PX4 holds a multirotor at each waypoint until it heads within MIS_YAW_ERR (12°) of the next
+# leg (MPC_YAW_MODE 0: towards the waypoint; MIS_YAW_TMT -1: no timeout), turning at up to
+# MPC_YAWRAUTO_MAX (60 °/s) with MPC_YAWRAUTO_ACC (20 °/s²): the PX4 build's parameter metadata.
+PX4_YAW_ERR_DEG = 12.0
+PX4_YAW_RATE_DPS = 60.0
+PX4_YAW_ACCEL_DPS2 = 20.0
+
+
+def turn_seconds(angles_deg: np.ndarray, speed: float, fixed_wing: bool,
+                 firmware: str) -> np.ndarray:  # fmt: skip
+    """Seconds each heading change (degrees) adds to flying straight on at ``speed``.
+
+    Below :data:`TURN_THRESHOLD_DEG`: none. A fixed wing flies its turns at cruise speed:
+    none. ArduCopter slows down into a turn: θ/180° of :func:`corner_stop_s`. PX4 stops at the
+    waypoint and turns to the next leg before going on (:data:`PX4_YAW_ERR_DEG`): the longer of
+    the full stop and the yaw (rate- and acceleration-limited) to within the yaw error; a turn
+    smaller than that error costs what ArduCopter's does.
+
+    Examples
+    --------
+    >>> [round(float(t), 2) for t in turn_seconds(np.array([5.0, 90, 180]), 5.0, False, "px4")]
+    [0.0, 3.95, 5.8]
+    >>> [round(float(t), 2) for t in turn_seconds(np.array([90.0]), 5.0, False, "ardupilot")]
+    [2.24]
+    """
+    angles = np.asarray(angles_deg, float)
+    stop = corner_stop_s(firmware, fixed_wing, speed)
+    out = np.where(angles > TURN_THRESHOLD_DEG, angles / 180.0 * stop, 0.0)
+    if firmware == "px4" and not fixed_wing:
+        yaw = np.maximum(angles - PX4_YAW_ERR_DEG, 0.0)
+        rate, accel = PX4_YAW_RATE_DPS, PX4_YAW_ACCEL_DPS2
+        # beyond rate²/accel degrees the yaw reaches its full rate
+        yaw_s = np.where(yaw >= rate * rate / accel, yaw / rate + rate / accel,
+                         2.0 * np.sqrt(yaw / accel))  # fmt: skip
+        out = np.where(angles > max(TURN_THRESHOLD_DEG, PX4_YAW_ERR_DEG),
+                       np.maximum(stop, yaw_s), out)  # fmt: skip
+    return out
+
+
+def flight_time(points: np.ndarray, speed: float, fixed_wing: bool, altitude: float,
+                firmware: str = "px4") -> float:  # fmt: skip
+    """Seconds to fly the polyline ``points`` (n, 3), plus a climb to ``altitude`` and the
+    descent from it (0 when ``points`` hold the take-off and the landing).
+
+    Each segment takes the longest of its horizontal length at ``speed`` and its climb or
+    descent at the autopilot's own vertical rates (:func:`mavplan.model.autopilot_defaults`);
+    each heading change adds :func:`turn_seconds` (a multirotor slows down into a turn, PX4
+    also turns to the next leg at the waypoint; a fixed wing flies it at cruise speed).
+
+    Examples
+    --------
+    >>> pts = np.array([[0.0, 0, 0], [0, 0, 50], [100, 0, 50], [100, 100, 50]])
+    >>> round(flight_time(pts, 5.0, False, 0.0, "ardupilot"), 2)   # 20 s up, 40 s, one 90° turn
+    62.24
+    >>> round(flight_time(pts, 15.0, True, 0.0, "ardupilot"), 2)   # ArduPlane climbs at 5 m/s
+    23.33
+    """
+    from .model import autopilot_defaults
+
+    limits = autopilot_defaults(firmware, "fixedwing" if fixed_wing else "multirotor", speed)
+    seconds = altitude / limits.climb_rate + altitude / limits.sink_rate
+    if len(points) < 2:
+        return seconds
+    step = np.diff(np.asarray(points, float), axis=0)
+    horizontal = np.hypot(step[:, 0], step[:, 1]) / speed
+    vertical = np.where(step[:, 2] > 0, step[:, 2] / limits.climb_rate,
+                        -step[:, 2] / limits.sink_rate)  # fmt: skip
+    turn_penalty = float(turn_seconds(turn_angles_deg(points), speed, fixed_wing, firmware).sum())
+    return seconds + float(np.maximum(horizontal, vertical).sum()) + turn_penalty
 
 
 def plan_metrics(
@@ -510,6 +614,7 @@ def plan_metrics(
     resolution: float | None = None,
     space: FreeSpaceModel | None = None,
     d_safe: float = 0.0,
+    firmware: str = "px4",
 ) -> PlanMetrics:
     """The figures of ``plan``. ``target``: the region of the free-space coverage (raster of
     ``resolution`` m); ``space`` (the problem's free space, with the clearance ``d_safe``):
@@ -531,7 +636,7 @@ def plan_metrics(
         path_overlap_m=overlap,
         overlap_ratio=overlap / sweep_len if sweep_len > 0 else 0.0,
         free_space_coverage=None if target is None else coverage_ratio(plan, target, resolution),
-        flight_time_s=flight_time(pts, speed, fixed_wing, plan.altitude),
+        flight_time_s=flight_time(pts, speed, fixed_wing, plan.altitude, firmware),
         ground=None if space is None else ground_coverage(
             plan.sweeps, plan.trigger_distance, plan.footprint, space, d_safe),
     )  # fmt: skip

@@ -202,6 +202,7 @@ def plan_survey(
             plan,
             speed=vehicle.cruise_speed,
             fixed_wing=vehicle.is_fixed_wing,
+            firmware=vehicle.firmware,
             space=space,
             d_safe=vehicle.clearance,
         )

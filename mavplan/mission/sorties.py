@@ -50,12 +50,9 @@ import numpy as np
 from ..errors import InputError, PlanningError
 from ..geodesy import LocalFrame
 from ..metrics import (
-    CLIMB_RATE_MPS,
-    DESCENT_RATE_MPS,
-    FIXED_WING_ACCEL_MPS2,
-    MULTIROTOR_ACCEL_MPS2,
-    TURN_THRESHOLD_DEG,
+    takeoff_rate,
     turn_angles_deg,
+    turn_seconds,
 )
 from ..model import Leg, Plan, Point3, Vehicle
 from ..planning.clearance import obstacle_set, path_violations, problem_obstacles
@@ -375,10 +372,11 @@ def cut_step(trigger_distance: float, speed: float) -> float:
 class RouteCosts:
     """Prefix sums over a :class:`Route` that give any stretch's share of a sortie's flight time
     and items in constant time: horizontal length ``length`` (n), turn seconds ``turns`` (n + 1:
-    vertices before k), waypoints ``waypoints`` (n + 1: marked vertices before k)."""
+    vertices before k), waypoints ``waypoints`` (n + 1: marked vertices before k);
+    ``turn_model``: what the turn seconds depend on (:func:`costs_turns`)."""
 
     speed: float
-    accel: float
+    turn_model: tuple[float, bool, str]
     length: np.ndarray
     turns: np.ndarray
     waypoints: np.ndarray
@@ -386,33 +384,39 @@ class RouteCosts:
 
 def route_costs(route: Route, vehicle: Vehicle) -> RouteCosts:
     """The :class:`RouteCosts` of ``route`` flown by ``vehicle``."""
-    accel = FIXED_WING_ACCEL_MPS2 if vehicle.is_fixed_wing else MULTIROTOR_ACCEL_MPS2
     pts = route.points
     seg = np.hypot(*np.diff(pts[:, :2], axis=0).T) if len(pts) > 1 else np.zeros(0)
-    per_vertex = _vertex_turns_s(pts, vehicle.cruise_speed, accel)
+    per_vertex = _vertex_turns_s(pts, costs_turns(vehicle))
     return RouteCosts(
         speed=vehicle.cruise_speed,
-        accel=accel,
+        turn_model=costs_turns(vehicle),
         length=np.concatenate([[0.0], np.cumsum(seg)]),
         turns=np.concatenate([[0.0], np.cumsum(per_vertex)]),
         waypoints=np.concatenate([[0], np.cumsum(route.waypoint)]),
     )
 
 
-def turn_penalty_s(points: Sequence[Sequence[float]], speed: float, accel: float) -> float:
+def costs_turns(vehicle: Vehicle) -> tuple[float, bool, str]:
+    """What the flight-time estimate's turn seconds depend on: (speed, fixed wing, firmware)."""
+    return (vehicle.cruise_speed, vehicle.is_fixed_wing, vehicle.firmware)
+
+
+def turn_penalty_s(points: Sequence[Sequence[float]], turn_model: tuple[float, bool, str]) -> float:
     """The turn seconds of the flight-time estimate (:func:`mavplan.metrics.flight_time`) over
-    the polyline ``points``: θ/180° · v/a per heading change θ over the threshold.
+    the polyline ``points``: :func:`mavplan.metrics.turn_seconds` of each heading change,
+    ``turn_model`` being (speed, fixed wing, firmware).
 
     Examples
     --------
-    >>> turn_penalty_s([(0, 0, 50), (100, 0, 50), (100, 50, 50)], 5.0, 1.0)
-    2.5
+    >>> round(turn_penalty_s([(0, 0, 50), (100, 0, 50), (100, 50, 50)], (5.0, False,
+    ...                                                                  "ardupilot")), 2)
+    2.24
     """
     angles = turn_angles_deg(np.asarray(points, float).reshape(-1, 3))
-    return float((angles[angles > TURN_THRESHOLD_DEG] / 180.0).sum()) * speed / accel
+    return float(turn_seconds(angles, *turn_model).sum())
 
 
-def _vertex_turns_s(points: np.ndarray, speed: float, accel: float) -> np.ndarray:
+def _vertex_turns_s(points: np.ndarray, turn_model: tuple[float, bool, str]) -> np.ndarray:
     """Per vertex, the turn seconds of :func:`turn_penalty_s` charged there (a turn across a
     vertical climb is charged at the climb's foot)."""
     out = np.zeros(len(points))
@@ -424,13 +428,22 @@ def _vertex_turns_s(points: np.ndarray, speed: float, accel: float) -> np.ndarra
         return out
     h = np.arctan2(d[moving, 1], d[moving, 0])
     turn = np.degrees(np.abs((np.diff(h) + np.pi) % (2 * np.pi) - np.pi))
-    out[moving[:-1] + 1] = np.where(turn > TURN_THRESHOLD_DEG, turn / 180.0, 0.0) * speed / accel
+    out[moving[:-1] + 1] = turn_seconds(turn, *turn_model)
     return out
 
 
-def climb_s(top: float) -> float:
-    """Climb to ``top`` and descent from it, seconds (the flight-time estimate's rates)."""
-    return top / CLIMB_RATE_MPS + top / DESCENT_RATE_MPS
+def climb_s(top: float, vehicle: Vehicle) -> float:
+    """Take-off climb to ``top`` and the descent from it, seconds (the flight-time estimate's
+    rates: :func:`mavplan.metrics.takeoff_rate`, the autopilot's sink rate).
+
+    Examples
+    --------
+    >>> climb_s(30.0, Vehicle(firmware="px4")), climb_s(30.0, Vehicle(firmware="ardupilot"))
+    (40.0, 32.0)
+    """
+    limits = vehicle.limits
+    up = takeoff_rate(vehicle.firmware, vehicle.is_fixed_wing, limits.climb_rate)
+    return top / up + top / limits.sink_rate
 
 
 @dataclass(frozen=True)
@@ -457,10 +470,12 @@ class Ends:
 class Fixed:
     """What every sortie has: ``items`` (take-off, speed, end action, the home item, a waypoint
     over home when the take-off height is not the survey altitude) and the lowest top of its
-    climb, ``top`` (take-off height or survey altitude)."""
+    climb, ``top`` (take-off height or survey altitude); ``climb_s_per_m``: seconds of climb
+    and descent per metre of top (:func:`climb_s`)."""
 
     items: int
     top: float
+    climb_s_per_m: float
 
 
 def head_cost(route: Route, costs: RouteCosts, cut: Cut, transit: Sequence[Point3] | None,
@@ -473,7 +488,7 @@ def head_cost(route: Route, costs: RouteCosts, cut: Cut, transit: Sequence[Point
     line = _dedup([*(transit or (home, cut.head[0] if cut.head else target)), *cut.head, target])
     seconds = _horizontal(line) / costs.speed
     if not lower and s + 1 < len(route.points):
-        seconds += turn_penalty_s([*line, tuple(route.points[s + 1])], costs.speed, costs.accel)
+        seconds += turn_penalty_s([*line, tuple(route.points[s + 1])], costs.turn_model)
     return seconds, len(line) - 2
 
 
@@ -487,7 +502,7 @@ def tail_cost(route: Route, costs: RouteCosts, cut: Cut, transit: Sequence[Point
     line = _dedup([start, *cut.tail, *(transit or (cut.tail[-1] if cut.tail else start, home))])
     seconds = _horizontal(line) / costs.speed
     if not lower and e >= 1:
-        seconds += turn_penalty_s([tuple(route.points[e - 1]), *line], costs.speed, costs.accel)
+        seconds += turn_penalty_s([tuple(route.points[e - 1]), *line], costs.turn_model)
     return seconds, len(line) - 1
 
 
@@ -545,7 +560,7 @@ def sortie_costs(table: RouteTable, ends: Ends, fixed: Fixed, i: int,
         peak = np.maximum.accumulate(table.z[r:table.stop[js[-1]] + 1])[table.stop[js] - r]
         top = np.maximum(peak, fixed.top)
     top = np.maximum(top, np.maximum(ends.head_top[i], ends.tail_top[js]))
-    seconds = seconds + climb_s(1.0) * top
+    seconds = seconds + fixed.climb_s_per_m * top
     items = (fixed.items + ends.head_items[i] + table.start_items[i] + table.end_items[js]
              + ends.tail_items[js])  # fmt: skip
     return seconds, items
@@ -562,7 +577,7 @@ def choose_cuts(table: RouteTable, ends: Ends, fixed: Fixed, usable_s: float,
     best = np.full(m + 1, math.inf)
     best[0] = 0.0
     prev = np.full(m + 1, -1)
-    least_climb = climb_s(fixed.top)
+    least_climb = fixed.climb_s_per_m * fixed.top
     for i in range(m):
         if not math.isfinite(best[i]):
             continue
@@ -648,10 +663,10 @@ def plan_sorties(
     >>> frame = LocalFrame(60.17, 24.94, 0.0)
     >>> mission = build_mission(plan, frame, problem.vehicle)
     >>> round(summarize(mission).flight_time_s / 60, 1)
-    23.8
+    24.5
     >>> sorties = plan_sorties(problem, plan, frame, mission, SortieLimits(600.0, 0.2))
     >>> [(round(s.flight_time_s / 60, 1), s.items) for s in sorties]
-    [(5.6, 12), (6.2, 12), (6.7, 12), (7.2, 12), (7.7, 12)]
+    [(6.0, 12), (6.5, 12), (7.8, 16), (8.0, 16), (7.9, 12)]
     """
     check_limits(limits)
     whole = summarize(mission)
@@ -664,7 +679,8 @@ def plan_sorties(
     costs = route_costs(route, vehicle)
     table = route_table(route, costs)
     takeoff = vehicle.takeoff_altitude or plan.altitude
-    fixed = Fixed(3 + limits.home_items + (takeoff != plan.altitude), max(takeoff, plan.altitude))
+    fixed = Fixed(3 + limits.home_items + (takeoff != plan.altitude), max(takeoff, plan.altitude),
+                  climb_s(1.0, vehicle))
     transits = Transits(problem, free_space(extract_free_space(problem).flyable))
     if terrain is not None:  # climbs to the route's highest point above home once draped
         pts = route.points

@@ -8,12 +8,13 @@ and the next one with 0, and photos are counted along that stretch as the autopi
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
 from ..geodesy import LocalFrame
-from ..metrics import CLIMB_RATE_MPS, DARK_REASONS, DESCENT_RATE_MPS, flight_time
+from ..metrics import DARK_REASONS, flight_time, takeoff_rate
+from ..model import autopilot_defaults
 from .items import (
     DO_CHANGE_SPEED,
     DO_SET_CAM_TRIGG_DIST,
@@ -22,6 +23,7 @@ from .items import (
     NAV_LAND,
     NAV_RETURN_TO_LAUNCH,
     NAV_TAKEOFF,
+    NAV_WAYPOINT,
     Mission,
 )
 
@@ -90,8 +92,7 @@ def summarize(mission: Mission) -> MissionSummary:
     arr = np.asarray(points)
     max_alt = float(arr[:, 2].max()) if len(arr) else 0.0
     length = cumulative[-1]
-    time_s = flight_time(arr[1:], speed, fixed_wing, 0.0) if len(arr) > 2 else 0.0
-    time_s += max_alt / CLIMB_RATE_MPS + max_alt / DESCENT_RATE_MPS
+    time_s = mission_time(arr, speed, fixed_wing, mission.firmware)
     return MissionSummary(
         items=len(mission.items),
         waypoints=waypoints,
@@ -105,6 +106,74 @@ def summarize(mission: Mission) -> MissionSummary:
         fence_polygons=len(mission.fence_polygons),
         rally_points=len(mission.rally_points),
     )
+
+
+def mission_time(points: np.ndarray, speed: float, fixed_wing: bool, firmware: str) -> float:
+    """Seconds from lift-off at home to touch-down: the flown polyline ``points`` (from home on
+    the ground, :func:`summarize`'s) at ``speed`` (:func:`mavplan.metrics.flight_time`), then
+    down from its last altitude at the autopilot's sink rate (the landing after RTL or LAND; a
+    fixed wing's too, after it circles home).
+
+    Examples
+    --------
+    >>> pts = np.array([[0.0, 0, 0], [0, 0, 30], [300, 0, 30], [0, 0, 30]])
+    >>> round(mission_time(pts, 15.0, True, "ardupilot"), 1)   # 6 s up, 40 s, 15 s down
+    61.0
+    """
+    if len(points) < 2:
+        return 0.0
+    landed = np.vstack([points, [[*points[-1, :2], 0.0]]])
+    return flight_time_to_end(landed, speed, fixed_wing, firmware)
+
+
+def flight_time_to_end(points: np.ndarray, speed: float, fixed_wing: bool,
+                       firmware: str) -> float:  # fmt: skip
+    """Seconds along ``points`` (from home on the ground): a first vertical segment is the
+    take-off, climbed at :func:`mavplan.metrics.takeoff_rate`; the rest is
+    :func:`mavplan.metrics.flight_time`.
+
+    Examples
+    --------
+    >>> pts = np.array([[0.0, 0, 0], [0, 0, 30], [100, 0, 30]])
+    >>> flight_time_to_end(pts, 5.0, False, "px4")   # 20 s up at PX4's 1.5 m/s, 20 s along
+    40.0
+    """
+    rise = float(points[1, 2] - points[0, 2])
+    if np.hypot(*(points[1, :2] - points[0, :2])) < SAME_POINT_M and rise > 0:
+        kind = "fixedwing" if fixed_wing else "multirotor"
+        climb = autopilot_defaults(firmware, kind, speed).climb_rate
+        up = rise / takeoff_rate(firmware, fixed_wing, climb)
+        return up + flight_time(points[1:], speed, fixed_wing, 0.0, firmware)
+    return flight_time(points, speed, fixed_wing, 0.0, firmware)
+
+
+def time_to_last_waypoint_s(mission: Mission) -> float:
+    """The flight-time estimate of :func:`summarize` from lift-off to the mission's last
+    waypoint (not the way home after it, nor the landing): what a flight log's time in the air
+    up to that waypoint is compared with.
+
+    Examples
+    --------
+    >>> from mavplan.mission.items import MissionItem
+    >>> m = Mission(items=(MissionItem(22, 3, (0, 0, 0, 0), 60.0, 25.0, 30.0),
+    ...                    MissionItem(16, 3, (0, 0, 0, 0), 60.0009, 25.0, 30.0),
+    ...                    MissionItem(20, 2, (0, 0, 0, 0))), home=(60.0, 25.0, 0.0))
+    >>> round(time_to_last_waypoint_s(m))   # PX4: 20 s up, 100 m at 5 m/s
+    40
+    """
+    last = max((k for k, it in enumerate(mission.items) if it.command == NAV_WAYPOINT),
+               default=None)  # fmt: skip
+    if last is None:
+        return 0.0
+    cut = summarize(replace(mission, items=mission.items[: last + 1]))
+    kind = "fixedwing" if mission.vehicle_type == MAV_TYPE_FIXED_WING else "multirotor"
+    sink = autopilot_defaults(mission.firmware, kind, cut.speed_mps).sink_rate
+    return cut.flight_time_s - _last_altitude(mission, last) / sink
+
+
+def _last_altitude(mission: Mission, k: int) -> float:
+    item = mission.items[k]
+    return item.alt - mission.home[2] if item.frame == FRAME_GLOBAL else item.alt
 
 
 # Points closer than this are one: a waypoint at home and the RTL that follows it differ by the
