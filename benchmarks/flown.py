@@ -9,10 +9,10 @@ Each case is planned with ``mavplan plan`` (with its geofence), uploaded verifie
 and PX4 SIH, a quadrotor; ``tests/sitl_vehicles.py``, the builds from ``MAVPLAN_SITL_*`` as in
 ``docs/upload.md``), flown from the ground until its last waypoint is reached, recorded as a
 ``.tlog`` of the vehicle's own telemetry and judged by ``mavplan check --obstacles --json``.
-Per case and vehicle: planned vs flown path length and time (the plan's estimate against the
-time in the air), photos planned vs taken, the closest approach of the flown track to a
-building at flight level (against D_safe) and the ground coverage of the photos really taken
-against the plan's.
+Per case and vehicle: planned vs flown path length and time (the plan's estimate to the last
+waypoint against the time in the air up to it), photos planned vs taken, the closest approach
+of the flown track to a building at flight level (against D_safe) and the ground coverage of
+the photos really taken against the plan's.
 
 The cases (:data:`CASES`): the bundled examples with the commands of their READMEs — ``field``,
 ``concave``, ``flown_block`` and ``helsinki_centre`` clipped to a 222 × 445 m part round Hotelli
@@ -62,7 +62,7 @@ from sitl_flight import (  # noqa: E402
 from sitl_vehicles import KINDS, sitl_binary, sitl_vehicle, skip_reason  # noqa: E402
 
 from mavplan.formats import read_mission  # noqa: E402
-from mavplan.mission.summary import summarize  # noqa: E402
+from mavplan.mission.summary import summarize, time_to_last_waypoint_s  # noqa: E402
 
 DOCS = ROOT / "docs" / "benchmarks.md"
 IMG = ROOT / "docs" / "img"
@@ -161,17 +161,16 @@ def fly_case(case: Case, kind: str, workdir: Path, picture: Path | None) -> dict
                        "--home-alt", f"{home[2]:g}", "-o", str(plan), "--quiet")  # fmt: skip
     if code != 0:
         return {**row, "error": "plan: " + err.strip().splitlines()[-1]}
-    summary = summarize(read_mission(plan))
+    mission = read_mission(plan)
+    summary = summarize(mission)
     row.update(items=summary.items, planned_m=summary.path_length_m,
-               planned_s=summary.flight_time_s)  # fmt: skip
+               planned_s=summary.flight_time_s, planned_last_s=time_to_last_waypoint_s(mission),
+               fence_items=sum(len(f.vertices) for f in mission.fence_polygons))  # fmt: skip
     start = time.monotonic()
     (workdir / "sitl").mkdir(exist_ok=True)
     row["launch_heading_deg"] = launch_home(plan, home)[3] if kind == "arduplane" else None
     with sitl_vehicle(kind, launch_home(plan, home), workdir / "sitl", SPEEDUP[kind]) as vehicle:
         code, _, err = upload(plan, vehicle)
-        if code != 0 and "geofence items" in err:  # more fence vertices than the vehicle holds
-            row["fence"] = sum(len(f.vertices) for f in read_mission(plan).fence_polygons)
-            code, _, err = upload(plan, vehicle, "--no-fence")
         if code != 0:
             return {**row, "error": "upload: " + err.strip().splitlines()[-1]}
         timeout = 2 * summary.flight_time_s + 120  # on the vehicle's clock
@@ -241,9 +240,10 @@ def _num(v, fmt: str) -> str:
 
 def table(rows: list[dict]) -> str:
     """The markdown table of ``rows``."""
-    head = ("| case | vehicle | items | length planned / flown (km) | time planned / in the air "
-            "(min) | photos planned / taken | closest approach (m), D_safe | coverage planned / "
-            "flown | last waypoint |\n|---|---|---|---|---|---|---|---|---|")
+    head = ("| case | vehicle | items, fence items | length planned / flown (km) | time planned: "
+            "whole mission, to the last waypoint / in the air to it (min) | photos planned / "
+            "taken | closest approach (m), D_safe | coverage planned / flown | last waypoint |"
+            "\n|---|---|---|---|---|---|---|---|---|")
     lines = [head]
     for r in rows:
         if "error" in r:
@@ -254,19 +254,16 @@ def table(rows: list[dict]) -> str:
         clear += f" ({r['clearance_at']})" if r["clearance_at"] else " (no building above)"
         below = " **below D_safe**" if r["clearance_m"] is not None and \
             r["clearance_m"] < r["d_safe_m"] else ""  # fmt: skip
-        fence = "¹" if r.get("fence") else ""
+        last = r.get("planned_last_s")
+        ratio = f" ({last / r['flown_s']:.2f})" if last and r["flown_s"] else ""
         lines.append(
-            f"| {r['case']} | {r['vehicle']}{fence} | {r['items']} | "
+            f"| {r['case']} | {r['vehicle']} | {r['items']}, {r.get('fence_items', '—')} | "
             f"{r['planned_m'] / 1000:.2f} / {r['flown_m'] / 1000:.2f} | "
-            f"{r['planned_s'] / 60:.1f} / {r['flown_s'] / 60:.1f} | "
+            f"{r['planned_s'] / 60:.1f}, {_num(last and last / 60, '{:.1f}')} / "
+            f"{r['flown_s'] / 60:.1f}{ratio} | "
             f"{r['photos_planned']} / {r['photos_taken']} | {clear}, {r['d_safe_m']:g}{below} | "
             f"{_num(r['coverage_planned'], '{:.4f}')} / {r['coverage_flown']:.4f} | "
             f"{'reached' if r['reached'] else 'NOT reached'} |")  # fmt: skip
-    notes = sorted({f"{r['vehicle']}: {r['fence']}" for r in rows if r.get("fence")})
-    if notes:
-        lines += ["", "¹ flown without its geofence (`--no-fence`): the plan's fence has more "
-                  f"vertices than the vehicle holds ({', '.join(notes)} vertices; ArduCopter "
-                  "SITL holds 70, PX4 64)."]
     return "\n".join(lines)
 
 
@@ -299,8 +296,11 @@ def docs_body(rows: list[dict], argv: list[str], elapsed_s: float | None) -> str
         + f". Simulation speed ArduPilot "
         f"{SPEEDUP['arducopter']:g}, PX4 {SPEEDUP['px4']:g}. Length flown: the vehicle's own "
         "track (GLOBAL_POSITION_INT) from the mission start to the last waypoint; time in the "
-        "air: its airborne time in that log; coverage: the ground the photos really taken "
-        "cover (free-space target of `mavplan check`), against the plan's.",
+        "air: its airborne time in that log, the plan's estimate to the same waypoint beside it "
+        "(`time_to_last_waypoint_s`; in brackets estimate / flown: above 1 is conservative), the "
+        "whole mission's (with the way home and the landing) before it; fence items: the "
+        "plan's geofence, uploaded with the mission; coverage: the ground the photos really "
+        "taken cover (free-space target of `mavplan check`), against the plan's.",
         "",
         table(rows),
     ]
