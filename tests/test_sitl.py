@@ -6,7 +6,8 @@ build is not configured (``MAVPLAN_SITL_ARDUCOPTER``, ``_ARDUPLANE``, ``_PX4``; 
 them from ``../shared/sitl``). On each: a city survey planned here (a small AOI with three
 buildings, one above flight level) with its geofence and two rally points uploads verified,
 downloads back as the same mission, a refused upload (NO_SPACE) leaves the previous lists, and
-a change of one field in what the vehicle holds is reported by name. ArduCopter also flies it.
+a change of one field in what the vehicle holds is reported by name. The dense test city, whose
+fence is fitted to each vehicle's store, uploads verified too. ArduCopter also flies it.
 """
 
 from __future__ import annotations
@@ -17,12 +18,13 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
-from sitl_flight import assert_same_mission
+from sitl_flight import CITIES, assert_same_mission, city_files, plan_survey
 from sitl_vehicles import SitlVehicle, sitl_fixture
 
 from mavplan.cli import main
 from mavplan.formats import read_mission, write_mission
 from mavplan.mission.dialect import vehicle_items
+from mavplan.mission.fence import FENCE_STORAGE
 from mavplan.mission.items import FencePolygon, Mission, MissionItem
 from mavplan.mission.summary import summarize
 from mavplan.vehicle.echo import FENCE, MISSION, RALLY, list_difference, show
@@ -131,6 +133,27 @@ def test_city_mission_uploads_verified_and_downloads_the_same(
     fence_n = sum(len(p.vertices) for p in sent.fence_polygons)
     counts = f"{len(sent.items)} mission items, {fence_n} fence items, 2 rally points"
     assert out.strip().endswith(f"uploaded and verified ({vehicle.firmware}): {counts}")
+    assert_same_mission(sent, _download(vehicle, tmp_path / "back.plan"), vehicle.kind)
+
+
+def test_the_dense_city_goes_up_with_its_geofence_fitted_to_the_vehicle(
+    vehicle: SitlVehicle, tmp_path: Path, capsys
+) -> None:
+    """The dense test city (14 buildings above flight level at 40 m: 79 fence items as a
+    rounded boundary and a keep-out box per building, more than ArduCopter or PX4 holds) is
+    planned with its fence fitted to the vehicle's store, uploaded with it and verified."""
+    aoi, buildings = city_files("dense-copter")
+    plan = plan_survey(aoi, buildings, vehicle, HOME, CITIES["dense-copter"]["altitude"],
+                       tmp_path / "dense.plan")  # fmt: skip
+    sent = read_mission(plan)
+    kind = "fixedwing" if vehicle.kind == "arduplane" else "multirotor"
+    counts = [len(p.vertices) for p in sent.fence_polygons]
+    assert FENCE_STORAGE[vehicle.firmware, kind].fits(counts)
+    assert sum(not p.inclusion for p in sent.fence_polygons) >= 10
+    capsys.readouterr()
+    assert _upload(plan, vehicle) == 0
+    out = capsys.readouterr().out
+    assert f"{sum(counts)} fence items, 2 rally points" in out.strip().splitlines()[-1]
     assert_same_mission(sent, _download(vehicle, tmp_path / "back.plan"), vehicle.kind)
 
 
