@@ -152,9 +152,9 @@ def fit_fence(inclusion: Polygon, exclusions: Sequence[Polygon], keep_clear: Bas
     need = [min(stages), *counts]
     raise PlanningError(
         f"the geofence needs {sum(need)} items (an inclusion polygon of {need[0]} vertices and "
-        f"{len(counts)} keep-out polygons of {sum(need[1:])} round buildings above flight "
-        f"level), more than {storage.limit_text()}; plan with --no-fence and fly without a "
-        "geofence, or plan a smaller area"
+        f"{len(counts)} keep-out polygons of {sum(need[1:])}: buildings above flight level, "
+        f"no-fly zones), more than {storage.limit_text()}; plan with --no-fence and fly "
+        "without a geofence, or plan a smaller area"
     )
 
 
