@@ -61,6 +61,7 @@ from sitl_flight import (  # noqa: E402
 )
 from sitl_vehicles import KINDS, sitl_binary, sitl_vehicle, skip_reason  # noqa: E402
 
+from mavplan.flightlog.analysis import AIRBORNE_M  # noqa: E402
 from mavplan.formats import read_mission  # noqa: E402
 from mavplan.mission.summary import summarize, time_to_last_waypoint_s  # noqa: E402
 
@@ -175,7 +176,8 @@ def fly_case(case: Case, kind: str, workdir: Path, picture: Path | None) -> dict
             return {**row, "error": "upload: " + err.strip().splitlines()[-1]}
         timeout = 2 * summary.flight_time_s + 120  # on the vehicle's clock
         flight = fly(vehicle, plan, timeout, workdir / "flight.tlog", 8 * timeout / SPEEDUP[kind])
-    row.update(reached=flight.complete, wall_s=time.monotonic() - start)
+    row.update(reached=flight.complete, wall_s=time.monotonic() - start,
+               flown_last_s=lift_off_to_waypoint_s(flight.tlog, flight.last))
     try:
         result = check(flight.tlog, plan, buildings)
     except AssertionError as e:
@@ -197,6 +199,28 @@ def fly_case(case: Case, kind: str, workdir: Path, picture: Path | None) -> dict
         if code == 0:
             _shrink(picture)
     return row
+
+
+def lift_off_to_waypoint_s(tlog: Path, seq: int) -> float | None:
+    """Seconds on the vehicle's clock from lift-off (its first position above AIRBORNE_M) to
+    its reaching item ``seq`` (MISSION_ITEM_REACHED, or MISSION_CURRENT moving past it: PX4's
+    GCS stream drops most of its MISSION_ITEM_REACHED); None if the log has not both. The
+    log's time in the air runs on past that for as long as the harness takes to stop the
+    recording (a second of wall time: 20 s of ArduPilot's at speed-up 20)."""
+    from pymavlink import mavutil
+
+    log = mavutil.mavlink_connection(str(tlog))
+    now = lift = None
+    kinds = ["GLOBAL_POSITION_INT", "MISSION_ITEM_REACHED", "MISSION_CURRENT"]
+    while (msg := log.recv_match(type=kinds)) is not None:
+        if msg.get_type() == "GLOBAL_POSITION_INT":
+            now = msg.time_boot_ms / 1000.0
+            if lift is None and msg.relative_alt / 1000.0 > AIRBORNE_M:
+                lift = now
+        elif lift is not None and now is not None and (
+                msg.seq > seq if msg.get_type() == "MISSION_CURRENT" else msg.seq >= seq):
+            return now - lift
+    return None
 
 
 def _shrink(png: Path) -> None:
@@ -241,7 +265,7 @@ def _num(v, fmt: str) -> str:
 def table(rows: list[dict]) -> str:
     """The markdown table of ``rows``."""
     head = ("| case | vehicle | items, fence items | length planned / flown (km) | time planned: "
-            "whole mission, to the last waypoint / in the air to it (min) | photos planned / "
+            "whole mission, to the last waypoint / flown to it (min) | photos planned / "
             "taken | closest approach (m), D_safe | coverage planned / flown | last waypoint |"
             "\n|---|---|---|---|---|---|---|---|---|")
     lines = [head]
@@ -254,13 +278,13 @@ def table(rows: list[dict]) -> str:
         clear += f" ({r['clearance_at']})" if r["clearance_at"] else " (no building above)"
         below = " **below D_safe**" if r["clearance_m"] is not None and \
             r["clearance_m"] < r["d_safe_m"] else ""  # fmt: skip
-        last = r.get("planned_last_s")
-        ratio = f" ({last / r['flown_s']:.2f})" if last and r["flown_s"] else ""
+        last, flown_last = r.get("planned_last_s"), r.get("flown_last_s")
+        ratio = f" ({last / flown_last:.2f})" if last and flown_last else ""
         lines.append(
             f"| {r['case']} | {r['vehicle']} | {r['items']}, {r.get('fence_items', '—')} | "
             f"{r['planned_m'] / 1000:.2f} / {r['flown_m'] / 1000:.2f} | "
             f"{r['planned_s'] / 60:.1f}, {_num(last and last / 60, '{:.1f}')} / "
-            f"{r['flown_s'] / 60:.1f}{ratio} | "
+            f"{_num(flown_last and flown_last / 60, '{:.1f}')}{ratio} | "
             f"{r['photos_planned']} / {r['photos_taken']} | {clear}, {r['d_safe_m']:g}{below} | "
             f"{_num(r['coverage_planned'], '{:.4f}')} / {r['coverage_flown']:.4f} | "
             f"{'reached' if r['reached'] else 'NOT reached'} |")  # fmt: skip
@@ -295,10 +319,11 @@ def docs_body(rows: list[dict], argv: list[str], elapsed_s: float | None) -> str
         + (f"; {elapsed_s / 60:.1f} min wall" if elapsed_s else "")
         + f". Simulation speed ArduPilot "
         f"{SPEEDUP['arducopter']:g}, PX4 {SPEEDUP['px4']:g}. Length flown: the vehicle's own "
-        "track (GLOBAL_POSITION_INT) from the mission start to the last waypoint; time in the "
-        "air: its airborne time in that log, the plan's estimate to the same waypoint beside it "
-        "(`time_to_last_waypoint_s`; in brackets estimate / flown: above 1 is conservative), the "
-        "whole mission's (with the way home and the landing) before it; fence items: the "
+        "track (GLOBAL_POSITION_INT) from the mission start to the last waypoint; time flown: "
+        "from lift-off to reaching the last waypoint on the vehicle's clock, the plan's "
+        "estimate to the same waypoint beside it (`time_to_last_waypoint_s`; in brackets "
+        "estimate / flown: above 1 is conservative), the whole mission's (with the way home and "
+        "the landing) before it; fence items: the "
         "plan's geofence, uploaded with the mission; coverage: the ground the photos really "
         "taken cover (free-space target of `mavplan check`), against the plan's.",
         "",

@@ -522,16 +522,25 @@ def corner_stop_s(firmware: str, fixed_wing: bool, speed: float) -> float:
 TAKEOFF_RATE_MPS = {"px4": 1.5}
 
 
-def takeoff_rate(firmware: str, fixed_wing: bool, climb_rate: float) -> float:
-    """The vertical speed of the take-off climb (m/s): :data:`TAKEOFF_RATE_MPS` of a
-    multirotor's autopilot, else ``climb_rate``.
+def takeoff_s(rise: float, speed: float, fixed_wing: bool, firmware: str) -> float:
+    """Seconds of the take-off climb by ``rise`` metres.
+
+    A multirotor climbs over home at its take-off rate (:data:`TAKEOFF_RATE_MPS`, else its
+    climb rate); a fixed wing at its climb rate (flying on while it climbs; the way from where
+    it levels off to the first waypoint is not counted).
 
     Examples
     --------
-    >>> takeoff_rate("px4", False, 3.0), takeoff_rate("ardupilot", False, 2.5)
-    (1.5, 2.5)
+    >>> takeoff_s(30.0, 5.0, False, "px4"), takeoff_s(30.0, 5.0, False, "ardupilot")
+    (20.0, 12.0)
+    >>> takeoff_s(30.0, 15.0, True, "ardupilot")   # TECS_CLMB_MAX 5 m/s
+    6.0
     """
-    return climb_rate if fixed_wing else TAKEOFF_RATE_MPS.get(firmware, climb_rate)
+    from .model import autopilot_defaults
+
+    kind = "fixedwing" if fixed_wing else "multirotor"
+    climb = autopilot_defaults(firmware, kind, speed).climb_rate
+    return rise / (climb if fixed_wing else TAKEOFF_RATE_MPS.get(firmware, climb))
 
 
 # PX4 holds a multirotor at each waypoint until it heads within MIS_YAW_ERR (12°) of the next

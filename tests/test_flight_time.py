@@ -3,7 +3,7 @@ function of the mission and the autopilot (issue 15: ArduPlane flew half the est
 
 Missions here are written item by item, so the expected times follow from the public model:
 distance at the mission's speed, the climb and the descent at the autopilot's rates
-(:func:`mavplan.model.autopilot_defaults`, :func:`mavplan.metrics.takeoff_rate`) and the turns
+(:func:`mavplan.model.autopilot_defaults`, :func:`mavplan.metrics.takeoff_s`) and the turns
 (:func:`mavplan.metrics.turn_seconds`).
 """
 
@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from mavplan.geodesy import LocalFrame
-from mavplan.metrics import corner_stop_s, takeoff_rate, turn_seconds
+from mavplan.metrics import corner_stop_s, takeoff_s, turn_seconds
 from mavplan.mission.items import (
     DO_CHANGE_SPEED,
     FRAME_GLOBAL_RELATIVE_ALT,
@@ -52,8 +52,9 @@ def _mission(corners_en: list[tuple[float, float]], speed: float, firmware: str,
 
 
 def _rates(firmware: str, fixed_wing: bool, speed: float) -> tuple[float, float]:
+    """(take-off climb rate, sink rate) of the autopilot, m/s."""
     limits = autopilot_defaults(firmware, "fixedwing" if fixed_wing else "multirotor", speed)
-    return takeoff_rate(firmware, fixed_wing, limits.climb_rate), limits.sink_rate
+    return ALT / takeoff_s(ALT, speed, fixed_wing, firmware), limits.sink_rate
 
 
 @pytest.mark.parametrize(("firmware", "fixed_wing", "speed"),

@@ -50,7 +50,7 @@ import numpy as np
 from ..errors import InputError, PlanningError
 from ..geodesy import LocalFrame
 from ..metrics import (
-    takeoff_rate,
+    takeoff_s,
     turn_angles_deg,
     turn_seconds,
 )
@@ -434,16 +434,15 @@ def _vertex_turns_s(points: np.ndarray, turn_model: tuple[float, bool, str]) -> 
 
 def climb_s(top: float, vehicle: Vehicle) -> float:
     """Take-off climb to ``top`` and the descent from it, seconds (the flight-time estimate's
-    rates: :func:`mavplan.metrics.takeoff_rate`, the autopilot's sink rate).
+    :func:`mavplan.metrics.takeoff_s`, the autopilot's sink rate).
 
     Examples
     --------
     >>> climb_s(30.0, Vehicle(firmware="px4")), climb_s(30.0, Vehicle(firmware="ardupilot"))
     (40.0, 32.0)
     """
-    limits = vehicle.limits
-    up = takeoff_rate(vehicle.firmware, vehicle.is_fixed_wing, limits.climb_rate)
-    return top / up + top / limits.sink_rate
+    up = takeoff_s(top, vehicle.cruise_speed, vehicle.is_fixed_wing, vehicle.firmware)
+    return up + top / vehicle.limits.sink_rate
 
 
 @dataclass(frozen=True)
@@ -470,12 +469,13 @@ class Ends:
 class Fixed:
     """What every sortie has: ``items`` (take-off, speed, end action, the home item, a waypoint
     over home when the take-off height is not the survey altitude) and the lowest top of its
-    climb, ``top`` (take-off height or survey altitude); ``climb_s_per_m``: seconds of climb
-    and descent per metre of top (:func:`climb_s`)."""
+    climb, ``top`` (take-off height or survey altitude); :func:`climb_s` of a top h is
+    ``climb_s_base + climb_s_per_m · h``."""
 
     items: int
     top: float
     climb_s_per_m: float
+    climb_s_base: float = 0.0
 
 
 def head_cost(route: Route, costs: RouteCosts, cut: Cut, transit: Sequence[Point3] | None,
@@ -560,7 +560,7 @@ def sortie_costs(table: RouteTable, ends: Ends, fixed: Fixed, i: int,
         peak = np.maximum.accumulate(table.z[r:table.stop[js[-1]] + 1])[table.stop[js] - r]
         top = np.maximum(peak, fixed.top)
     top = np.maximum(top, np.maximum(ends.head_top[i], ends.tail_top[js]))
-    seconds = seconds + fixed.climb_s_per_m * top
+    seconds = seconds + fixed.climb_s_base + fixed.climb_s_per_m * top
     items = (fixed.items + ends.head_items[i] + table.start_items[i] + table.end_items[js]
              + ends.tail_items[js])  # fmt: skip
     return seconds, items
@@ -577,7 +577,7 @@ def choose_cuts(table: RouteTable, ends: Ends, fixed: Fixed, usable_s: float,
     best = np.full(m + 1, math.inf)
     best[0] = 0.0
     prev = np.full(m + 1, -1)
-    least_climb = fixed.climb_s_per_m * fixed.top
+    least_climb = fixed.climb_s_base + fixed.climb_s_per_m * fixed.top
     for i in range(m):
         if not math.isfinite(best[i]):
             continue
@@ -680,7 +680,7 @@ def plan_sorties(
     table = route_table(route, costs)
     takeoff = vehicle.takeoff_altitude or plan.altitude
     fixed = Fixed(3 + limits.home_items + (takeoff != plan.altitude), max(takeoff, plan.altitude),
-                  climb_s(1.0, vehicle))
+                  climb_s(1.0, vehicle) - climb_s(0.0, vehicle), climb_s(0.0, vehicle))
     transits = Transits(problem, free_space(extract_free_space(problem).flyable))
     if terrain is not None:  # climbs to the route's highest point above home once draped
         pts = route.points

@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 
 from ..geodesy import LocalFrame
-from ..metrics import DARK_REASONS, flight_time, takeoff_rate
+from ..metrics import DARK_REASONS, flight_time, takeoff_s
 from ..model import autopilot_defaults
 from .items import (
     DO_CHANGE_SPEED,
@@ -129,7 +129,7 @@ def mission_time(points: np.ndarray, speed: float, fixed_wing: bool, firmware: s
 def flight_time_to_end(points: np.ndarray, speed: float, fixed_wing: bool,
                        firmware: str) -> float:  # fmt: skip
     """Seconds along ``points`` (from home on the ground): a first vertical segment is the
-    take-off, climbed at :func:`mavplan.metrics.takeoff_rate`; the rest is
+    take-off (:func:`mavplan.metrics.takeoff_s`); the rest is
     :func:`mavplan.metrics.flight_time`.
 
     Examples
@@ -140,9 +140,7 @@ def flight_time_to_end(points: np.ndarray, speed: float, fixed_wing: bool,
     """
     rise = float(points[1, 2] - points[0, 2])
     if np.hypot(*(points[1, :2] - points[0, :2])) < SAME_POINT_M and rise > 0:
-        kind = "fixedwing" if fixed_wing else "multirotor"
-        climb = autopilot_defaults(firmware, kind, speed).climb_rate
-        up = rise / takeoff_rate(firmware, fixed_wing, climb)
+        up = takeoff_s(rise, speed, fixed_wing, firmware)
         return up + flight_time(points[1:], speed, fixed_wing, 0.0, firmware)
     return flight_time(points, speed, fixed_wing, 0.0, firmware)
 
