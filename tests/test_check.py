@@ -399,8 +399,9 @@ def test_coverage_of_footprints_by_area_not_raster() -> None:
     assert c.gaps == ()  # a 0.4 m sliver is within GNSS accuracy: not a gap
 
 
-# --- A survey flown in sorties: `plan --endurance` cuts the city survey into three batteries.
-SORTIES = ["--endurance", "4", "--reserve", "0"]
+# --- A survey flown in sorties: `plan --endurance` cuts the city survey into three batteries
+# (4.5 min each by the flight-time estimate, which counts PX4 turning to each next leg).
+SORTIES = ["--endurance", "4.5", "--reserve", "0"]
 
 
 @pytest.fixture(scope="module")
