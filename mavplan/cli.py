@@ -293,6 +293,8 @@ def _plan_rare_options(p: argparse.ArgumentParser) -> None:
            help="[px4]")
     _terse(rare, "--home", type=_lat_lon, metavar="LAT,LON",
            help="[AOI's first vertex]")  # fmt: skip
+    # No geofence in the mission (one that fits the autopilot's fence store otherwise).
+    _terse(rare, "--no-fence", action="store_true", help="")
     _terse(rare, "--home-alt", type=_number("any"), metavar="M",
            help="AMSL [0 or DEM]")  # fmt: skip
     _terse(rare, "--dsafe", type=_number("nonnegative"), default=10.0, metavar="M",
@@ -312,8 +314,6 @@ def _plan_rare_options(p: argparse.ArgumentParser) -> None:
     # Never climb over buildings too tall to overfly: round them; the courtyards they enclose
     # stay dark (unreachable pockets). On unless this is given.
     _terse(rare, "--no-roof-crossing", dest="roof_crossing", action="store_false", help="")
-    # No geofence in the mission (one that fits the autopilot's fence store otherwise).
-    _terse(rare, "--no-fence", action="store_true", help="")
     # replan (the default) or report: what a fixed wing does with turns that, as flown, enter
     # D_safe (docs/algorithm.md, flying the plan)
     _terse(rare, "--flown-turns", choices=("report", "replan"), default="replan")
@@ -617,13 +617,27 @@ def _warn_band(survey, args: argparse.Namespace, vehicle: Vehicle) -> None:
     """The warnings on stderr: a fixed wing's breaches as flown (:func:`flown_warning`), and
     :func:`terrain_band_warning` for a terrain survey (its sorties are draped as it is: the
     survey's figures say where its sweeps fly)."""
-    warnings = [flown_warning(survey.mission.metadata.get("flown"))]
+    warnings = [flown_warning(survey.mission.metadata.get("flown")),
+                fence_warning(survey.mission, vehicle)]
     if survey.terrain is not None:
         warnings.append(terrain_band_warning(
             survey.mission.metadata["terrain"], args.altitude, args.terrain_tolerance, vehicle
         ))  # fmt: skip
     for warning in filter(None, warnings):
         print(f"mavplan: warning: {warning}", file=sys.stderr)
+
+
+def fence_warning(mission, vehicle: Vehicle) -> str | None:
+    """The warning for keep-out polygons the geofence had no room for (None: it holds all)."""
+    from .mission.fence import FENCE_STORAGE
+
+    left = mission.metadata.get("fence_keep_outs_left_out")
+    if not left:
+        return None
+    store = FENCE_STORAGE[vehicle.firmware, vehicle.kind].limit_text()
+    return (f"the geofence holds the inclusion polygon and the keep-outs nearest the path, not "
+            f"{left} more ({store}): those buildings are kept clear by the planned path alone; "
+            "plan a smaller area for a fence with all of them, or --no-fence for none")
 
 
 def _sortie_limits(args: argparse.Namespace, kind: str):

@@ -209,7 +209,7 @@ def plan_survey(
     metadata = survey_metadata(problem, plan, metrics, area, frame, space)
     if terrain is not None:
         metadata["terrain"] = terrain_metadata(terrain, dem.name)
-    mission = replace(mission, metadata=metadata)
+    mission = replace(mission, metadata={**mission.metadata, **metadata})
     return Survey(frame, problem, plan, mission, metrics, terrain)
 
 

@@ -1,7 +1,7 @@
 """The geofence a plan writes fits the autopilot's fence store (issue 15), and still fences the
 flight: every point of the planned path, with its tracking margin, inside the inclusion polygon
 and outside every keep-out polygon; the inclusion within a stated distance of the flight
-boundary. Where no such fence fits, ``mavplan plan`` says so and writes nothing.
+boundary. Where not all keep-outs fit, ``mavplan plan`` says how many it left out.
 
 The dense test city (``tests/data/sitl_city/dense-copter-*``, written by
 ``tests/sitl_flight.py``) has 14 buildings above flight level at 40 m: with the flight
@@ -20,6 +20,7 @@ from sitl_flight import HOME, city_files, city_map
 
 from mavplan.camera import camera_imaging, camera_preset
 from mavplan.cli import main
+from mavplan.errors import PlanningError
 from mavplan.formats import read_mission
 from mavplan.geodesy import LocalFrame
 from mavplan.inputs import read_area, read_obstacles
@@ -93,21 +94,27 @@ def test_the_fitted_inclusion_stays_near_the_flight_boundary() -> None:
     assert inclusion.buffer(1e-6).covers(survey.plan.boundary)
 
 
-def test_a_fence_that_cannot_fit_is_one_error_and_no_file(tmp_path: Path, capsys) -> None:
+def test_keep_outs_that_cannot_fit_are_left_out_nearest_last_with_a_warning(
+    tmp_path: Path, capsys
+) -> None:
     """Twenty-eight buildings above flight level with sweeps between them: their keep-out
-    polygons alone are more than PX4 holds. One line naming the problem and the fix, exit 2,
-    nothing written; with that fix (``--no-fence``) the plan is written, without a fence."""
+    polygons alone are more than PX4 holds. The fence keeps its inclusion polygon and the
+    keep-outs nearest the path that fit, and ``plan`` says how many it left out and the fixes;
+    ``--no-fence`` writes the plan without a fence."""
     aoi, buildings = city_map(tmp_path, HOME, size_m=(420.0, 360.0), altitude=ALTITUDE,
                               grid=(7, 6), building_m=14.0, name="crowded")  # fmt: skip
     out = tmp_path / "crowded.plan"
     capsys.readouterr()
-    assert main(_plan_args(aoi, buildings, "px4", out)) == 2
+    assert main(_plan_args(aoi, buildings, "px4", out)) == 0
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1
-    assert err.startswith("mavplan: error: the geofence needs ")
-    assert f"more than {FENCE_STORAGE['px4', 'multirotor'].limit_text()}" in err
-    assert "--no-fence" in err
-    assert not out.exists() and list(tmp_path.glob("crowded.plan*")) == []
+    store = FENCE_STORAGE["px4", "multirotor"]
+    assert f"({store.limit_text()}): those buildings are kept clear by the planned path" in err
+    assert "--no-fence" in err and len(err.splitlines()) == 1
+    mission = read_mission(out)
+    counts = [len(p.vertices) for p in mission.fence_polygons]
+    assert store.fits(counts) and [p.inclusion for p in mission.fence_polygons].count(True) == 1
+    left = mission.metadata["fence_keep_outs_left_out"]
+    assert left > 0 and f"not {left} more" in err
     assert main(_plan_args(aoi, buildings, "px4", out, "--no-fence")) == 0
     mission = read_mission(out)
     assert mission.fence_polygons == () and mission.items
@@ -130,9 +137,13 @@ def test_fit_fence_merges_keep_outs_only_where_no_path_runs_between() -> None:
             Polygon([(15, 0), (25, 0), (25, 10), (15, 10)])]  # fmt: skip
     store = FenceStorage("small", 4 + 4 + 3)  # the inclusion and a single merged keep-out
     path_far = LineString([(-150, -150), (150, -150)]).buffer(2)
-    inc, exc = fit_fence(inclusion, pair, path_far, store)
-    assert len(exc) == 1 and exc[0].covers(pair[0]) and exc[0].covers(pair[1])
-    between = LineString([(12.5, -50), (12.5, 50)]).buffer(2)
-    with pytest.raises(Exception, match="the geofence needs 12 items"):
-        fit_fence(inclusion, pair, between, store)
-    assert math.isclose(inc.area, inclusion.area)
+    fitted = fit_fence(inclusion, pair, path_far, store)
+    assert len(fitted.exclusions) == 1 and fitted.left_out == 0
+    assert fitted.exclusions[0].covers(pair[0]) and fitted.exclusions[0].covers(pair[1])
+    assert math.isclose(fitted.inclusion.area, inclusion.area)
+    # a path between them: no merge; the keep-out nearer the path stays, the other is left out
+    between = LineString([(11.5, -50), (11.5, 50)]).buffer(0.5)
+    fitted = fit_fence(inclusion, pair, between, store)
+    assert fitted.left_out == 1 and fitted.exclusions == [pair[0]]
+    with pytest.raises(PlanningError, match="inclusion polygon needs 4 items"):
+        fit_fence(inclusion, pair, between, FenceStorage("tiny", 3))

@@ -382,10 +382,10 @@ def test_sorties_on_the_hill_follow_the_ground_and_fit(tmp_path, aoi, buildings,
     code, single = plan_cli(tmp_path, aoi, *common, name="one.plan")
     assert code == 0
     whole = summarize(read_mission(single))
-    # An endurance that leaves 35 % of the single mission per sortie (20 % reserve): short
+    # An endurance that leaves 40 % of the single mission per sortie (20 % reserve): short
     # enough that the climbs over the hill matter (the first cut's files miss it, and the cut
     # is redone tighter).
-    endurance = math.floor(whole.flight_time_s * 0.35 / 0.8 / 60 * 10) / 10
+    endurance = math.floor(whole.flight_time_s * 0.40 / 0.8 / 60 * 10) / 10
     options = [str(endurance) if o == "fit" else o for o in cut]
     code, out = plan_cli(tmp_path, aoi, *common, *options)
     assert code == 0

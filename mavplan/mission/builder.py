@@ -138,7 +138,7 @@ def build_mission(
     else:
         items.append(_command(NAV_RETURN_TO_LAUNCH, (0.0, 0.0, 0.0, 0.0)))
 
-    fence = _fence(plan, frame, vehicle) if with_fence else ()
+    fence, left_out = _fence(plan, frame, vehicle) if with_fence else ((), 0)
     return Mission(
         items=tuple(items),
         home=(round(home_lat, 8), round(home_lon, 8), home_alt_amsl),
@@ -147,6 +147,8 @@ def build_mission(
         cruise_speed=vehicle.cruise_speed if vehicle.is_fixed_wing else 15.0,
         hover_speed=vehicle.cruise_speed if not vehicle.is_fixed_wing else 5.0,
         fence_polygons=fence,
+        # keep-out polygons the autopilot's fence store had no room for (mavplan plan warns)
+        metadata={"fence_keep_outs_left_out": left_out} if left_out else {},
     )
 
 
@@ -191,14 +193,14 @@ def _lonlat(frame: LocalFrame, points) -> list[tuple[float, float]]:
     return [(float(a), float(b)) for a, b in zip(np.atleast_1d(lon), np.atleast_1d(lat))]
 
 
-def _fence(plan: Plan, frame: LocalFrame, vehicle: Vehicle) -> tuple[FencePolygon, ...]:
+def _fence(plan: Plan, frame: LocalFrame, vehicle: Vehicle) -> tuple[tuple[FencePolygon, ...], int]:
     """Inclusion: the flight boundary grown by D_safe. Exclusion: every keep-out footprint that
     reaches into the boundary (buildings above flight level, no-fly zones, AOI holes), except
     buildings the path climbs over (the waypoint graph's "top" option, paper Eq. 7-8) or passes
     within its tracking margin: fence polygons have no height on PX4 or ArduPilot, so an
     exclusion there would be breached by the planned flight itself. Those buildings are kept
     clear by the planned altitudes alone. Fitted to the fence store of ``vehicle``'s autopilot
-    (:func:`mavplan.mission.fence.fit_fence`)."""
+    (:func:`mavplan.mission.fence.fit_fence`); also how many keep-outs it had no room for."""
     keep_clear = _keep_clear(plan, vehicle.limits.tracking_margin)
     inclusion = _outer(plan.boundary.buffer(vehicle.d_safe, quad_segs=2))
     if not inclusion.covers(keep_clear):
@@ -209,10 +211,10 @@ def _fence(plan: Plan, frame: LocalFrame, vehicle: Vehicle) -> tuple[FencePolygo
         crossed = shapely.intersects(keep_clear, np.asarray(exclusions, dtype=object))
         exclusions = [e for e, hit in zip(exclusions, crossed) if not hit]
     storage = FENCE_STORAGE[vehicle.firmware, vehicle.kind]
-    inclusion, exclusions = fit_fence(inclusion, exclusions, keep_clear, storage)
-    polygons = [FencePolygon(_ring_latlon(frame, inclusion), True)]
-    polygons += [FencePolygon(_ring_latlon(frame, e), False) for e in exclusions]
-    return tuple(polygons)
+    fitted = fit_fence(inclusion, exclusions, keep_clear, storage)
+    polygons = [FencePolygon(_ring_latlon(frame, fitted.inclusion), True)]
+    polygons += [FencePolygon(_ring_latlon(frame, e), False) for e in fitted.exclusions]
+    return tuple(polygons), fitted.left_out
 
 
 def _keep_clear(plan: Plan, margin: float):

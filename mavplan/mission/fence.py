@@ -15,8 +15,12 @@ survey (rounded corners, a keep-out polygon per building above flight level) can
 3. keep-out polygons that lie side by side with no planned path between them are merged into
    their convex hull (never where the hull would reach into the path's tracking margin).
 
-If it still does not fit, :class:`~mavplan.errors.PlanningError` names what the fence needs,
-what the autopilot holds, and the fix (plan without a geofence).
+4. if it still does not fit, the inclusion polygon and the keep-outs nearest the path that fit
+   beside it; the others are left out (:attr:`FittedFence.left_out`: ``mavplan plan`` warns)
+   and kept clear by the planned path alone, as buildings the path climbs over always are.
+
+Only when not even the inclusion polygon fits, :class:`~mavplan.errors.PlanningError` names it
+and the fix (plan without a geofence).
 """
 
 from __future__ import annotations
@@ -97,8 +101,18 @@ FENCE_STORAGE: dict[tuple[Firmware, VehicleKind], FenceStorage] = {
 }
 
 
+@dataclass(frozen=True)
+class FittedFence:
+    """A fence that fits: the inclusion polygon, the keep-out polygons (ENU, no holes) and how
+    many keep-outs found no room (``left_out``: they are kept clear by the plan alone)."""
+
+    inclusion: Polygon
+    exclusions: list[Polygon]
+    left_out: int = 0
+
+
 def fit_fence(inclusion: Polygon, exclusions: Sequence[Polygon], keep_clear: BaseGeometry,
-              storage: FenceStorage) -> tuple[Polygon, list[Polygon]]:  # fmt: skip
+              storage: FenceStorage) -> FittedFence:  # fmt: skip
     """The inclusion and keep-out polygons (ENU, no holes) that ``storage`` holds.
 
     Parameters
@@ -115,27 +129,30 @@ def fit_fence(inclusion: Polygon, exclusions: Sequence[Polygon], keep_clear: Bas
 
     Returns
     -------
-    (inclusion, exclusions) as given when they fit; else a simplified inclusion holding the given
-    one (within :data:`FENCE_MAX_GROWTH_M` of it) and, if that is not enough, simplified and
-    then merged keep-outs, each still holding its building.
+    FittedFence
+        The polygons as given when they fit; else a simplified inclusion holding the given one
+        (within :data:`FENCE_MAX_GROWTH_M` of it) and, if that is not enough, simplified and
+        then merged keep-outs, each still holding its building; if even that is not enough, the
+        fewest-vertex inclusion and the keep-outs nearest the path that fit beside it
+        (``left_out`` says how many did not).
 
     Raises
     ------
     PlanningError
-        When no fence within those rules fits.
+        When not even the inclusion polygon fits.
 
     Examples
     --------
     >>> from shapely.geometry import Point, box
     >>> round_one = Point(0, 0).buffer(100, quad_segs=32)   # 128 vertices
     >>> px4 = FENCE_STORAGE["px4", "multirotor"]
-    >>> inc, exc = fit_fence(round_one, [], Point(0, 0).buffer(5), px4)
-    >>> len(inc.exterior.coords) - 1, inc.buffer(1e-6).covers(round_one)
+    >>> fence = fit_fence(round_one, [], Point(0, 0).buffer(5), px4)
+    >>> len(fence.inclusion.exterior.coords) - 1, fence.inclusion.buffer(1e-6).covers(round_one)
     (64, True)
     """
     exclusions = list(exclusions)
     if storage.fits([_vertices(inclusion), *(_vertices(e) for e in exclusions)]):
-        return inclusion, exclusions
+        return FittedFence(inclusion, exclusions)
     shapely.prepare(keep_clear)
     stages = _stages(inclusion, inclusion.buffer(FENCE_MAX_GROWTH_M))
     stuck: set[int] = set()
@@ -143,19 +160,29 @@ def fit_fence(inclusion: Polygon, exclusions: Sequence[Polygon], keep_clear: Bas
         counts = [_vertices(e) for e in exclusions]
         fitting = [n for n in stages if storage.fits([n, *counts])]
         if fitting:
-            return stages[max(fitting)], exclusions
+            return FittedFence(stages[max(fitting)], exclusions)
         simpler = _simpler_keep_out(exclusions, keep_clear, stuck)
-        exclusions = simpler if simpler is not None else _merge_one(exclusions, keep_clear)
-        if exclusions is None:
+        merged = simpler if simpler is not None else _merge_one(exclusions, keep_clear)
+        if merged is None:
             break
-        stuck = stuck if simpler is not None else set()
-    need = [min(stages), *counts]
-    raise PlanningError(
-        f"the geofence needs {sum(need)} items (an inclusion polygon of {need[0]} vertices and "
-        f"{len(counts)} keep-out polygons of {sum(need[1:])}: buildings above flight level, "
-        f"no-fly zones), more than {storage.limit_text()}; plan with --no-fence and fly "
-        "without a geofence, or plan a smaller area"
-    )
+        exclusions, stuck = merged, (stuck if simpler is not None else set())
+    least = stages[min(stages)]
+    if not storage.fits([_vertices(least)]):
+        raise PlanningError(
+            f"the geofence's inclusion polygon needs {_vertices(least)} items, more than "
+            f"{storage.limit_text()}; plan with --no-fence and fly without a geofence"
+        )
+    return _nearest_first(least, exclusions, keep_clear, storage)
+
+
+def _nearest_first(inclusion: Polygon, exclusions: list[Polygon], keep_clear: BaseGeometry,
+                   storage: FenceStorage) -> FittedFence:  # fmt: skip
+    """``inclusion`` and, nearest the path first, the keep-outs that still fit beside it."""
+    kept: list[Polygon] = []
+    for e in sorted(exclusions, key=keep_clear.distance):
+        if storage.fits([_vertices(inclusion), *map(_vertices, kept), _vertices(e)]):
+            kept.append(e)
+    return FittedFence(inclusion, kept, len(exclusions) - len(kept))
 
 
 def _vertices(polygon: Polygon) -> int:
@@ -299,4 +326,5 @@ def _merge_one(exclusions: list[Polygon], keep_clear: BaseGeometry) -> list[Poly
     return [e for k, e in enumerate(exclusions) if k not in (i, j)] + [hull]
 
 
-__all__ = ["FENCE_MAX_GROWTH_M", "FENCE_STORAGE", "FenceStorage", "enclosing_polygon", "fit_fence"]
+__all__ = ["FENCE_MAX_GROWTH_M", "FENCE_STORAGE", "FenceStorage", "FittedFence",
+           "enclosing_polygon", "fit_fence"]
