@@ -617,27 +617,15 @@ def _warn_band(survey, args: argparse.Namespace, vehicle: Vehicle) -> None:
     """The warnings on stderr: a fixed wing's breaches as flown (:func:`flown_warning`), and
     :func:`terrain_band_warning` for a terrain survey (its sorties are draped as it is: the
     survey's figures say where its sweeps fly)."""
-    warnings = [flown_warning(survey.mission.metadata.get("flown")),
-                fence_warning(survey.mission, vehicle)]
+    from .mission.fence import fence_warning
+
+    warnings = [flown_warning(survey.mission.metadata.get("flown")), fence_warning(survey.mission)]
     if survey.terrain is not None:
         warnings.append(terrain_band_warning(
             survey.mission.metadata["terrain"], args.altitude, args.terrain_tolerance, vehicle
         ))  # fmt: skip
     for warning in filter(None, warnings):
         print(f"mavplan: warning: {warning}", file=sys.stderr)
-
-
-def fence_warning(mission, vehicle: Vehicle) -> str | None:
-    """The warning for keep-out polygons the geofence had no room for (None: it holds all)."""
-    from .mission.fence import FENCE_STORAGE
-
-    left = mission.metadata.get("fence_keep_outs_left_out")
-    if not left:
-        return None
-    store = FENCE_STORAGE[vehicle.firmware, vehicle.kind].limit_text()
-    return (f"the geofence holds the inclusion polygon and the keep-outs nearest the path, not "
-            f"{left} more ({store}): those buildings are kept clear by the planned path alone; "
-            "plan a smaller area for a fence with all of them, or --no-fence for none")
 
 
 def _sortie_limits(args: argparse.Namespace, kind: str):

@@ -34,6 +34,7 @@ from shapely.geometry.base import BaseGeometry
 
 from ..errors import PlanningError
 from ..model import Firmware, VehicleKind
+from .items import MAV_TYPE_FIXED_WING, Mission
 
 # How much farther out than the flight boundary grown by D_safe a simplified inclusion fence
 # may reach: a fence much wider than the survey would not stop a fly-away near it.
@@ -326,5 +327,25 @@ def _merge_one(exclusions: list[Polygon], keep_clear: BaseGeometry) -> list[Poly
     return [e for k, e in enumerate(exclusions) if k not in (i, j)] + [hull]
 
 
+def fence_warning(mission: Mission) -> str | None:
+    """What ``mavplan plan`` warns of when ``mission``'s geofence left keep-out polygons out
+    (its ``mavplan`` block's ``fence_keep_outs_left_out``); None when it holds them all.
+
+    Examples
+    --------
+    >>> fence_warning(Mission(items=(), home=(0.0, 0.0, 0.0))) is None
+    True
+    """
+    left = (mission.metadata or {}).get("fence_keep_outs_left_out")
+    if not left:
+        return None
+    kind: VehicleKind = "fixedwing" if mission.vehicle_type == MAV_TYPE_FIXED_WING else "multirotor"
+    firmware: Firmware = "ardupilot" if mission.firmware == "ardupilot" else "px4"
+    store = FENCE_STORAGE[firmware, kind].limit_text()
+    return (f"the geofence holds the inclusion polygon and the keep-outs nearest the path, not "
+            f"{left} more ({store}): those buildings are kept clear by the planned path alone; "
+            "plan a smaller area for a fence with all of them, or --no-fence for none")
+
+
 __all__ = ["FENCE_MAX_GROWTH_M", "FENCE_STORAGE", "FenceStorage", "FittedFence",
-           "enclosing_polygon", "fit_fence"]
+           "enclosing_polygon", "fence_warning", "fit_fence"]
