@@ -12,7 +12,7 @@ contract :class:`FreeSpaceExtractor`. Parts:
 =========================  ===================================================  ==============
 """
 
-from .base import FreeSpaceExtractor, FreeSpaceModel, require_survey
+from .base import FreeSpaceExtractor, FreeSpaceModel, PocketGate, require_survey
 from .boundary import (
     MIN_FIXED_WING_RUN_M,
     MULTIROTOR_END_MARGIN_M,
@@ -27,6 +27,7 @@ __all__ = [
     "MIN_FIXED_WING_RUN_M",
     "MIN_PASSAGE_M",
     "MULTIROTOR_END_MARGIN_M",
+    "PocketGate",
     "ClusteredFreeSpace",
     "FreeSpaceExtractor",
     "FreeSpaceModel",

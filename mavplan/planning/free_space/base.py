@@ -18,6 +18,25 @@ from ..problem import Problem
 
 
 @dataclass(frozen=True)
+class PocketGate:
+    """Where the vehicle crosses the roofs into a pocket (and out of it): ``outside`` a point of
+    the flight space connected to home, ``inside`` a point of the pocket, joined by the shortest
+    straight line found inside the flight boundary whose crossed clusters' tops + D_safe + the
+    climb margin are within H_max (the top route's level over them).
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> PocketGate(box(0, 0, 10, 10), (-20.0, 5.0), (0.0, 5.0)).inside
+    (0.0, 5.0)
+    """
+
+    pocket: Polygon
+    outside: tuple[float, float]
+    inside: tuple[float, float]
+
+
+@dataclass(frozen=True)
 class FreeSpaceModel:
     """The free-space geometry of one problem, in ENU metres.
 
@@ -32,6 +51,8 @@ class FreeSpaceModel:
     overfly) the vehicle reaches over the roofs (the top avoidance of §3.6, when
     :attr:`~mavplan.model.Vehicle.roof_crossing` and the walls' tops + D_safe are within
     H_max); empty otherwise. ``reachable_over_roofs``: ``reachable`` with those pockets flown.
+    ``gates``: one :class:`PocketGate` per pocket in ``over_roofs`` (a pocket with no gate is
+    not reached).
     A planner that surveys the pockets plans in :meth:`with_pockets`.
     """
 
@@ -46,6 +67,7 @@ class FreeSpaceModel:
     free_target: BaseGeometry
     over_roofs: BaseGeometry = Polygon()
     reachable_over_roofs: BaseGeometry | None = None
+    gates: tuple[PocketGate, ...] = ()
 
     @property
     def flyable(self) -> BaseGeometry:

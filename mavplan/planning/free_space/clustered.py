@@ -22,7 +22,7 @@ from shapely.geometry.base import BaseGeometry
 
 from ..clearance import CLIMB_MARGIN_M
 from ..problem import Problem, polygons_of
-from .base import FreeSpaceModel
+from .base import FreeSpaceModel, PocketGate
 from .boundary import flight_boundary
 from .inflation import inflate
 
@@ -91,11 +91,13 @@ def extract_free_space(problem: Problem, min_passage: float = MIN_PASSAGE_M) -> 
     boundary = flight_boundary(problem)
     reach = min(problem.imaging.footprint_across, problem.imaging.footprint_along) / 2
     over_roofs: BaseGeometry = Polygon()
+    gates: list[PocketGate] = []
     if keep_out:
         flight, pockets = _home_component(boundary.difference(blocked), problem.home)
         free_target = aoi.difference(blocked)
         reachable = _within_reach(free_target, flight, pockets, reach)
-        reached = _reached_over_roofs(problem, pockets, min_passage)
+        gates = _reached_over_roofs(problem, pockets, min_passage, flight, blocked, boundary)
+        reached = [g.pocket for g in gates]
         over_roofs = shapely.union_all(reached) if reached else Polygon()
         others = [p for p in pockets if not any(p is r for r in reached)]
         reachable_over_roofs = (
@@ -117,6 +119,7 @@ def extract_free_space(problem: Problem, min_passage: float = MIN_PASSAGE_M) -> 
         free_target=free_target,
         over_roofs=over_roofs,
         reachable_over_roofs=reachable_over_roofs,
+        gates=tuple(gates),
     )
 
 
@@ -134,16 +137,22 @@ def _home_component(
 
 
 def _reached_over_roofs(
-    problem: Problem, pockets: list[Polygon], min_passage: float
-) -> list[Polygon]:
-    """The pockets a multirotor reaches over the roofs (§3.6's top avoidance): every
-    keep-out footprint walling it in (within the clearance and a closed passage of it) is a
-    building whose top + D_safe + :data:`~mavplan.planning.clearance.CLIMB_MARGIN_M` is within
-    H_max — not a no-fly zone or a hole of the AOI — and that is at least ``min_passage``
-    wide somewhere (the free space's own rule for a passage; narrower slivers are left out).
-    Empty when the vehicle does not cross roofs
-    (:attr:`~mavplan.model.Vehicle.roof_crossing`) or is a fixed wing (it cannot descend into a
-    courtyard and turn there)."""
+    problem: Problem,
+    pockets: list[Polygon],
+    min_passage: float,
+    flight: BaseGeometry,
+    blocked: BaseGeometry,
+    boundary: Polygon,
+) -> list[PocketGate]:
+    """The gates of the pockets a multirotor reaches over the roofs (§3.6's top avoidance):
+    every keep-out footprint walling it in (within the clearance and a closed passage of it) is
+    a building whose top + D_safe + :data:`~mavplan.planning.clearance.CLIMB_MARGIN_M` is within
+    H_max — not a no-fly zone or a hole of the AOI —, it is at least ``min_passage`` wide
+    somewhere (the free space's own rule for a passage; narrower slivers are left out), and it
+    has a :class:`PocketGate` (:func:`_gate`: the walls low enough to overfly are not enough if
+    every straight way in also crosses a taller member of their cluster). Empty when the vehicle
+    does not cross roofs (:attr:`~mavplan.model.Vehicle.roof_crossing`) or is a fixed wing (it
+    cannot descend into a courtyard and turn there)."""
     v = problem.vehicle
     if not pockets or not v.roof_crossing or v.is_fixed_wing:
         return []
@@ -155,14 +164,76 @@ def _reached_over_roofs(
     tree = shapely.STRtree(walls)
     near = v.clearance * 1.2 + min_passage + 1.0  # the inflation's factor, rounded up
     room = min_passage / 2
+    clusters = _cluster_tops(blocked, tree, heights)
     reached = []
     for pocket in pockets:
         if pocket.buffer(-room, quad_segs=2).is_empty:
             continue  # a sliver, narrower than a passage everywhere
         around = tree.query(pocket, predicate="dwithin", distance=near)
         if len(around) and float(heights[around].max()) <= ceiling:
-            reached.append(pocket)
+            gate = _gate(pocket, flight, clusters, boundary, ceiling)
+            if gate is not None:
+                reached.append(gate)
     return reached
+
+
+def _cluster_tops(
+    blocked: BaseGeometry, walls: shapely.STRtree, heights: np.ndarray
+) -> tuple[shapely.STRtree, np.ndarray, np.ndarray]:
+    """The clusters of ``blocked`` (a tree over them, the array) and each one's top: its tallest
+    member wall (inf when none is found, as the waypoint graph takes it)."""
+    parts = np.asarray(polygons_of(blocked), dtype=object)
+    tops = np.full(len(parts), -math.inf)
+    if len(parts):
+        cluster, member = walls.query(parts, predicate="intersects")
+        np.maximum.at(tops, cluster, heights[member])
+    tops[np.isneginf(tops)] = math.inf
+    return shapely.STRtree(parts), parts, tops
+
+
+# Points this far apart on the pocket's ring (and the flight space's ring near it) are the
+# candidate gate ends; at most this many candidate lines are tested, shortest first.
+_GATE_STEP_M = 2.0
+_GATE_TRIES = 400
+
+
+def _gate(
+    pocket: Polygon,
+    flight: BaseGeometry,
+    clusters: tuple[shapely.STRtree, np.ndarray, np.ndarray],
+    boundary: Polygon,
+    ceiling: float,
+) -> PocketGate | None:
+    """The shortest straight way found between ``flight`` and ``pocket`` that stays inside the
+    flight ``boundary`` and crosses only clusters whose top is at most ``ceiling``: candidates
+    join each point of the pocket's ring (every :data:`_GATE_STEP_M`) to its nearest point of
+    the flight space, and each point of the flight space's ring near the pocket to its nearest
+    point of the pocket. None when no candidate is clear."""
+    tree, parts, tops = clusters
+    gap = float(pocket.distance(flight))
+    x0, y0, x1, y1 = pocket.bounds
+    grow = 2 * gap + _GATE_STEP_M
+    local = shapely.clip_by_rect(flight, x0 - grow, y0 - grow, x1 + grow, y1 + grow)
+    if local.is_empty:
+        return None
+    ins = shapely.points(shapely.get_coordinates(shapely.segmentize(pocket.exterior, _GATE_STEP_M)))
+    outs = shapely.points(shapely.get_coordinates(shapely.segmentize(
+        shapely.boundary(local), _GATE_STEP_M)))  # fmt: skip
+    lines = np.concatenate([
+        shapely.shortest_line(ins, local), shapely.shortest_line(outs, pocket)
+    ])  # fmt: skip
+    lines = lines[np.argsort(shapely.length(lines), kind="stable")][:_GATE_TRIES]
+    for line in lines:
+        ends = shapely.get_coordinates(line)
+        if len(ends) < 2 or not boundary.covers(line):
+            continue
+        hit = tree.query(line, predicate="intersects")
+        inside = shapely.length(shapely.intersection(parts[hit], line)) > 1e-6
+        if len(hit[inside]) and float(tops[hit[inside]].max()) <= ceiling:
+            flies_from_pocket = pocket.distance(shapely.Point(ends[0])) < 1e-6
+            p, q = (ends[1], ends[0]) if flies_from_pocket else (ends[0], ends[1])
+            return PocketGate(pocket, (float(p[0]), float(p[1])), (float(q[0]), float(q[1])))
+    return None
 
 
 def _within_reach(
