@@ -31,6 +31,7 @@ from mavplan.planning.clearance import obstacle_set, path_violations  # noqa: E4
 from mavplan.planning.flown import flown_profile, slopes  # noqa: E402
 from mavplan.planning.free_space import extract_free_space  # noqa: E402
 from mavplan.planning.problem import LocalObstacle, Problem  # noqa: E402
+from mavplan.planning.waypoint_graph import free_space, graph_context, plan_connection  # noqa: E402
 
 D_SAFE = 10.0
 ALTITUDE = 30.0
@@ -107,6 +108,50 @@ def test_a_courtyard_too_narrow_to_fly_in_stays_dark_with_its_reason() -> None:
         assert extract_free_space(problem).over_roofs.is_empty
         g = measured(problem, get_planner("mavplan").plan(problem))
         assert g.dark_unreachable_pockets_m2 == pytest.approx(narrow.area)
+
+
+def test_a_courtyard_behind_a_tower_above_hmax_is_entered_through_its_gate() -> None:
+    """A tower too tall to overfly (400 m, H_max 150 m) north of the block, its zone apart
+    from the block's: the straight way over the roofs from the ground north of the tower into
+    the courtyard crosses the tower, so connections there go round it to the courtyard's gate
+    and over the block's roof (25 m) there; the courtyard is imaged, clear of every wall."""
+    tower = LocalObstacle(box(40, 190, 160, 210), 400.0, "tower")
+    base = block_problem()
+    problem = Problem(box(0, 0, 200, 260), (*base.obstacles, tower), base.home, base.imaging,
+                      base.vehicle)  # fmt: skip
+    space = extract_free_space(problem)
+    assert len(space.gates) == 1 and space.gates[0].pocket.within(COURTYARD)
+    plan = get_planner("mavplan").plan(problem)
+    assert violations(problem, plan) == ([], [])
+    g = measured(problem, plan)
+    assert g.ground_coverage >= g.attainable - 0.002
+    assert g.dark_unreachable_pockets_m2 == pytest.approx(0, abs=1e-6)
+    assert max(z for *_, z in polyline(plan)) < tower.height
+    # The connection from north of the tower into the courtyard, as the waypoint graph plans it.
+    model = space.with_pockets()
+    obstacles = obstacle_set(problem.obstacles, D_SAFE)
+    ctx = graph_context(problem, free_space(model.flight), obstacles, model=model)
+    c = plan_connection(ctx, (100.0, 240.0, ALTITUDE), (100.0, 100.0, ALTITUDE))
+    assert c.option == "top" and (*space.gates[0].inside, ALTITUDE) in c.points
+    assert path_violations(obstacles, flown_profile(c.points, *slopes(problem.vehicle), True)) == []
+
+
+def test_a_pocket_walled_in_by_a_cluster_with_a_tower_above_hmax_is_not_reached() -> None:
+    """A pocket whose near walls are low (20 and 80 m) but whose every straight way in crosses
+    their cluster, which holds a 150 m tower (above H_max less D_safe): no gate, so not reached
+    over the roofs, and the plan is the one without roof crossing."""
+    buildings = (LocalObstacle(box(0, 24, 8, 32), 150.0), LocalObstacle(box(0, 0, 8, 8), 20.0),
+                 LocalObstacle(shapely.Polygon([(24.888, 3.277), (12.465, 49.641),
+                                                (-5.888, 44.723), (6.535, -1.641)]), 80.0))
+    plans = []
+    for roof_crossing in (True, False):
+        problem = Problem(box(0, 0, 150, 120), buildings, (125.0, -25.0),
+                          footprint_imaging(40.0, 27.0, 60.0, 70, 70),
+                          Vehicle(d_safe=D_SAFE, roof_crossing=roof_crossing))  # fmt: skip
+        assert extract_free_space(problem).over_roofs.is_empty
+        plans.append(get_planner("mavplan").plan(problem))
+    assert plans[0].sweeps == plans[1].sweeps
+    assert violations(problem, plans[0]) == ([], [])
 
 
 @pytest.mark.parametrize("altitude", [30.0, 35.0])

@@ -149,13 +149,19 @@ def small_cities(draw):
     LocalObstacle(box(1, 0, 10, 8), 45.0),
     LocalObstacle(Polygon([(16.069, 3.097), (15.929, 11.095), (4.931, 10.903),
                            (5.071, 2.905)]), 45.0)), "camera"))  # fmt: skip
+@example(city=(box(0, 0, 150, 120), (
+    LocalObstacle(box(0, 24, 8, 32), 150.0), LocalObstacle(box(0, 0, 8, 8), 20.0),
+    LocalObstacle(Polygon([(24.888, 3.277), (12.465, 49.641), (-5.888, 44.723),
+                           (6.535, -1.641)]), 80.0)), "camera"))  # fmt: skip
 def test_on_random_maps_ground_coverage_reaches_the_attainable(city) -> None:
     """Ground coverage reaches the attainable less 0.002, clear of the walls. The examples: a
     small tall building in the AOI's corner, whose D_safe zone's straight sides (8 and 11 m)
     are too short to hold a wall pass inside them; a tall one at the corner, whose zone the
     flight boundary cuts, seen from its rounded corners; a long thin one at the AOI's edge,
     whose wall pass runs beside a completion sweep as short as it, a few metres off; clusters
-    in the AOI's corner whose best passes end near a sweep's end."""
+    in the AOI's corner whose best passes end near a sweep's end; a sliver pocket at the
+    corner walled in by low buildings clustered with a tower above H_max (no way in over the
+    roofs: not reached)."""
     area, buildings, camera = city
     img = PAPER_FOOTPRINT if camera == "0 %" else footprint_imaging(40.0, 27.0, 60.0, 70, 70)
     home = tuple(np.asarray(area.exterior.coords[0]) + (-25.0, -25.0))

@@ -16,7 +16,7 @@ from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from ..clearance import ObstacleSet, segments_clear
-from ..free_space import FreeSpaceModel, extract_free_space
+from ..free_space import FreeSpaceModel, PocketGate, extract_free_space
 from ..problem import Problem, polygons_of
 from .base import XY, Pair, _p3
 from .visibility import (
@@ -66,6 +66,9 @@ class GraphContext:
     # The flight space's parts, prepared, when it has several (pockets flown into over the
     # roofs, FreeSpaceModel.over_roofs): no path at survey altitude joins two of them.
     parts: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=object))
+    # Each pocket's gate (FreeSpaceModel.gates): where a connection into or out of it crosses
+    # the roofs when the straight top route does not fly.
+    gates: tuple[PocketGate, ...] = ()
 
 
 def apart(ctx: GraphContext, a2: XY, b2: XY) -> bool:
@@ -82,6 +85,22 @@ def apart(ctx: GraphContext, a2: XY, b2: XY) -> bool:
     at_a = shapely.dwithin(ctx.parts, shapely.Point(a2), _PART_M)
     at_b = shapely.dwithin(ctx.parts, shapely.Point(b2), _PART_M)
     return not bool((at_a & at_b).any())
+
+
+def gate_of(ctx: GraphContext, p2: XY) -> PocketGate | None:
+    """The gate of the pocket ``p2`` lies in; None outside every pocket (in the flight space
+    connected to home).
+
+    Examples
+    --------
+    >>> gate_of(ctx, (0.0, 0.0)) is None  # doctest: +SKIP
+    True
+    """
+    here = shapely.Point(p2)
+    for gate in ctx.gates:
+        if shapely.dwithin(gate.pocket, here, _PART_M):
+            return gate
+    return None
 
 
 @dataclass(frozen=True, eq=False)
@@ -171,6 +190,7 @@ def graph_context(
         tolerant=tolerant_region(free_space_2d),
         cores=cores,
         parts=parts,
+        gates=model.gates if len(parts) else (),
     )
 
 

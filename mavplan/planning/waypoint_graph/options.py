@@ -25,6 +25,7 @@ from .context import (
     StraightTests,
     _met_clusters,
     apart,
+    gate_of,
 )
 from .routes import _flat_clear, _flat_route_ok
 from .visibility import connect, free_space, is_free
@@ -92,7 +93,7 @@ def plan_connection(
     if not any(option in ("left", "right") for option, _ in found):
         found += _fallbacks(ctx, met, a, b, cache, exhaustive)
     if not found and over_roofs and apart(ctx, a2, b2):
-        over = _over_everything(ctx, a, b, cache)
+        over = _over_everything(ctx, a, b, cache) or _through_gates(ctx, a, b, cache)
         if over is not None:
             found.append(("top", over))
     if not found:
@@ -159,6 +160,61 @@ def _over_everything(
         return None
     flown = flown_profile(points, *slopes(vehicle), True)
     return points if is_clear(ctx.obstacles, flown) else None
+
+
+def _through_gates(
+    ctx: GraphContext, a: Point3, b: Point3, cache: SearchCache
+) -> tuple[Point3, ...] | None:
+    """A connection into or out of a pocket (or from one to another) whose straight top route
+    does not fly: inside the pocket to its gate, over the roofs at the gate (:func:`_over_gate`)
+    to the flight space connected to home, the ordinary connection there (to the other
+    pocket's gate and over it), each part as :func:`plan_connection` plans it; the whole route
+    checked as flown. None when a part fails or a and b are in the same part."""
+    za, zb = a[2], b[2]
+    exit_gate, entry_gate = gate_of(ctx, a[:2]), gate_of(ctx, b[:2])
+    if exit_gate is entry_gate:
+        return None
+    stops: list[tuple[Point3, bool]] = [(a, False)]  # (point, reached from the last over roofs)
+    if exit_gate is not None:
+        stops += [((*exit_gate.inside, za), False), ((*exit_gate.outside, za), True)]
+    if entry_gate is not None:
+        stops += [((*entry_gate.outside, zb), False), ((*entry_gate.inside, zb), True)]
+    stops.append((b, False))
+    points: list[Point3] = [a]
+    for (p, _), (q, over) in zip(stops, stops[1:]):
+        p, q = _p3(p), _p3(q)
+        leg = _over_gate(ctx, p, q) if over else _within_part(ctx, p, q, cache)
+        if leg is None:
+            return None
+        points += leg[1:]
+    route = _dedupe(tuple(points))
+    vehicle = ctx.problem.vehicle
+    flown = flown_profile(route, *slopes(vehicle), not vehicle.is_fixed_wing)
+    return route if is_clear(ctx.obstacles, flown) else None
+
+
+def _within_part(
+    ctx: GraphContext, a: Point3, b: Point3, cache: SearchCache
+) -> tuple[Point3, ...] | None:
+    """The ordinary connection between two points of one part of the flight space (None when
+    they are in two, or it fails)."""
+    if apart(ctx, a[:2], b[:2]):
+        return None
+    try:
+        return plan_connection(ctx, a, b, exhaustive=False, cache=cache).points
+    except PlanningError:
+        return None
+
+
+def _over_gate(ctx: GraphContext, a: Point3, b: Point3) -> tuple[Point3, ...] | None:
+    """The top route across a pocket's gate: over the clusters the gate crosses, at the tallest
+    one's top + D_safe (or higher where lower obstacles along it ask) + the climb margin."""
+    met = _met_clusters(ctx, a[:2], b[:2])
+    if len(met) == 0:
+        return (a, b) if _flat_clear(ctx, ((a, b),)) else None
+    tallest = float(np.max(ctx.tops[met])) + ctx.d_safe
+    level = max(altitude_clear(ctx.obstacles, a, b), tallest) + CLIMB_MARGIN_M
+    return _top_route(ctx, met, a, b, level)
 
 
 def _top_bound(a: Point3, b: Point3, level: float) -> float:
