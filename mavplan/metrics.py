@@ -39,6 +39,7 @@ Definitions (stable: benchmarks and the docs rely on them):
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field, fields
 from typing import TYPE_CHECKING
 
@@ -181,13 +182,18 @@ def photo_offsets(length: float, trigger_distance: float) -> np.ndarray:
     return along
 
 
-def photo_positions(sweeps: tuple[Sweep, ...], trigger_distance: float) -> np.ndarray:
-    """(n, 3) positions of the photos along the sweeps (see :func:`photo_offsets`)."""
+def photo_positions(
+    sweeps: tuple[Sweep, ...], trigger_distance: float | Sequence[float]
+) -> np.ndarray:
+    """(n, 3) positions of the photos along the sweeps (see :func:`photo_offsets`);
+    ``trigger_distance`` one for all, or each sweep's own."""
     out = []
-    for s in sweeps:
+    each = (trigger_distance if isinstance(trigger_distance, Sequence)
+            else [trigger_distance] * len(sweeps))  # fmt: skip
+    for s, trigger in zip(sweeps, each):
         a, b = np.asarray(s.a), np.asarray(s.b)
         length = float(np.linalg.norm(b - a))
-        t = photo_offsets(length, trigger_distance) / length if length > 0 else np.zeros(1)
+        t = photo_offsets(length, trigger) / length if length > 0 else np.zeros(1)
         out.append(a + np.outer(t, b - a))
     return np.vstack(out) if out else np.zeros((0, 3))
 
@@ -228,7 +234,7 @@ def coverage_ratio(plan: Plan, target: BaseGeometry, resolution: float | None = 
     covered = np.zeros(gx.shape, bool)
     across, along = plan.footprint
     reach = math.hypot(across / 2, along / 2)  # farthest a photo images from its centre
-    for s in plan.sweeps:
+    for s in survey_level_sweeps(plan):
         a, b = np.asarray(s.a[:2], float), np.asarray(s.b[:2], float)
         lo, hi = np.minimum(a, b) - reach, np.maximum(a, b) + reach
         i0, i1 = np.searchsorted(xs, lo[0]), np.searchsorted(xs, hi[0], side="right")
@@ -241,11 +247,28 @@ def coverage_ratio(plan: Plan, target: BaseGeometry, resolution: float | None = 
     return float(covered[inside].mean())
 
 
+def survey_level_sweeps(plan: Plan) -> tuple[Sweep, ...]:
+    """The sweeps of ``plan`` flown at survey altitude: not those over courtyards from above the
+    roofs (:attr:`~mavplan.model.Plan.footprint_scales` > 1), which image only the courtyard's
+    ground, never the free space.
+
+    Examples
+    --------
+    >>> from mavplan.model import Leg
+    >>> leg = Leg(((0, 0, 30.0), (9, 0, 30.0)), "sweep")
+    >>> len(survey_level_sweeps(Plan((leg,), leg.start, leg.end, 30.0, 20.0, 30.0, (20.0, 30.0),
+    ...                                "x", 0.0, box(0, 0, 9, 9))))
+    1
+    """
+    return tuple(s for s, k in zip(plan.sweeps, plan.footprint_scales) if k == 1.0)
+
+
 def covered_mask(plan: Plan, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Which ground points (x, y) lie under at least one photo footprint."""
+    """Which ground points (x, y) lie under at least one photo footprint taken at survey
+    altitude (:func:`survey_level_sweeps`)."""
     across, along = plan.footprint
     covered = np.zeros(len(x), bool)
-    for s in plan.sweeps:
+    for s in survey_level_sweeps(plan):
         covered |= _imaged_by(s, x, y, across, along, plan.trigger_distance)
     return covered
 
@@ -334,12 +357,18 @@ def ground_coverage(
     footprint: tuple[float, float],
     space: FreeSpaceModel,
     d_safe: float,
+    scales: Sequence[float] = (),
 ) -> GroundCoverage:
     """Ground coverage, attainable ground and the dark ground by reason (module docstring).
 
     Parameters
     ----------
     sweeps, trigger_distance, footprint : the photos, as :func:`footprint_union` takes them.
+    scales : per sweep, its footprint's and trigger distance's scale
+        (:attr:`~mavplan.model.Plan.footprint_scales`; none given: 1). A sweep above the survey
+        altitude images only the ground of the courtyards imaged from above
+        (``space.from_above``): the rest under its larger footprint is roof, or ground a wall
+        hides.
     space : the problem's free space (:func:`mavplan.planning.free_space.extract_free_space`):
         ``target`` is the ground to image, ``flyable`` where the vehicle may fly, ``free_target``
         the AOI outside every D_safe zone, ``keep_out`` the footprints flown round.
@@ -375,7 +404,7 @@ def ground_coverage(
     if ground.is_empty:
         empty = shapely.Polygon()
         return GroundCoverage(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, DarkGround(empty, empty, empty))
-    photos = footprint_union(sweeps, trigger_distance, footprint)
+    photos = _photographed(sweeps, trigger_distance, footprint, space, scales)
     dark = ground.difference(photos)
     near, far = min(footprint) / 2, max(footprint) / 2
     out_of_reach = ground_out_of_reach(space, near)
@@ -395,10 +424,34 @@ def ground_coverage(
     )
 
 
+def _photographed(
+    sweeps: tuple[Sweep, ...],
+    trigger_distance: float,
+    footprint: tuple[float, float],
+    space: FreeSpaceModel,
+    scales: Sequence[float],
+) -> BaseGeometry:
+    """The ground under a photo: the survey-altitude sweeps' footprints, and those of the
+    sweeps flown higher (scale > 1: footprint and trigger distance scaled) within the
+    courtyards imaged from above."""
+    scales = list(scales) or [1.0] * len(sweeps)
+    low = tuple(s for s, k in zip(sweeps, scales) if k == 1.0)
+    parts = [footprint_union(low, trigger_distance, footprint)]
+    yards = shapely.union_all([y.ground for y in space.from_above]) if space.from_above else None
+    for k in sorted(set(scales) - {1.0}):
+        if yards is None:
+            break
+        high = tuple(s for s, j in zip(sweeps, scales) if j == k)
+        scaled = (footprint[0] * k, footprint[1] * k)
+        parts.append(footprint_union(high, trigger_distance * k, scaled).intersection(yards))
+    return parts[0] if len(parts) == 1 else shapely.union_all(parts)
+
+
 def ground_out_of_reach(space: FreeSpaceModel, reach: float) -> BaseGeometry:
     """The ground to image farther than ``reach`` from where the vehicle may fly (the flight
-    space and the pockets it reaches over the roofs, ``space.flyable``; ``attainable`` is the
-    rest, with ``reach`` half the footprint's shorter side).
+    space and the pockets it reaches over the roofs, ``space.flyable``), less the courtyards it
+    images from above the roofs (``space.from_above``); ``attainable`` is the rest, with
+    ``reach`` half the footprint's shorter side.
 
     Parameters
     ----------
@@ -420,7 +473,9 @@ def ground_out_of_reach(space: FreeSpaceModel, reach: float) -> BaseGeometry:
     # narrower than MIN_PASSAGE_M) that make growing it slow; simplified by FLIGHT_SIMPLIFY_M
     # first (far below the footprint's size), the attainable area barely moves.
     flight = shapely.simplify(space.flyable, FLIGHT_SIMPLIFY_M)
-    return space.target.difference(flight.buffer(reach, quad_segs=4))
+    out = space.target.difference(flight.buffer(reach, quad_segs=4))
+    yards = getattr(space, "from_above", ())
+    return out.difference(shapely.union_all([y.ground for y in yards])) if yards else out
 
 
 def _pocket_ground(
@@ -614,6 +669,22 @@ def flight_time(points: np.ndarray, speed: float, fixed_wing: bool, altitude: fl
     return seconds + float(np.maximum(horizontal, vertical).sum()) + turn_penalty
 
 
+def photo_triggers(plan: Plan) -> tuple[float, ...]:
+    """Each sweep's trigger distance as the photo count takes it: the planning trigger
+    distance scaled by the sweep's :attr:`~mavplan.model.Plan.footprint_scales` (a sweep over a
+    courtyard from above the roofs triggers that much less often).
+
+    Examples
+    --------
+    >>> from mavplan.model import Leg
+    >>> leg = Leg(((0, 0, 45.0), (9, 0, 45.0)), "sweep")
+    >>> photo_triggers(Plan((leg,), leg.start, leg.end, 30.0, 20.0, 30.0, (20.0, 30.0), "x",
+    ...                     0.0, box(0, 0, 9, 9)))
+    (45.0,)
+    """
+    return tuple(plan.trigger_distance * k for k in plan.footprint_scales)
+
+
 def plan_metrics(
     plan: Plan,
     *,
@@ -641,11 +712,12 @@ def plan_metrics(
         connection_length_m=total - sweep_len,
         turns=count_turns(pts),
         sweeps=len(plan.sweeps),
-        photos=len(photo_positions(plan.sweeps, plan.trigger_distance)),
+        photos=len(photo_positions(plan.sweeps, photo_triggers(plan))),
         path_overlap_m=overlap,
         overlap_ratio=overlap / sweep_len if sweep_len > 0 else 0.0,
         free_space_coverage=None if target is None else coverage_ratio(plan, target, resolution),
         flight_time_s=flight_time(pts, speed, fixed_wing, plan.altitude, firmware),
         ground=None if space is None else ground_coverage(
-            plan.sweeps, plan.trigger_distance, plan.footprint, space, d_safe),
+            plan.sweeps, plan.trigger_distance, plan.footprint, space, d_safe,
+            plan.footprint_scales),
     )  # fmt: skip

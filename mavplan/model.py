@@ -277,3 +277,23 @@ class Plan:
     @property
     def sweeps(self) -> tuple[Sweep, ...]:
         return tuple(Sweep(leg.start, leg.end) for leg in self.legs if leg.kind == "sweep")
+
+    @property
+    def footprint_scales(self) -> tuple[float, ...]:
+        """Per sweep (flight order), its footprint's size relative to ``footprint``: a sweep
+        flown above the survey altitude on flat ground (over a courtyard, from above the roofs)
+        images a footprint ``z / altitude`` times as long and wide; every other sweep 1.
+
+        Examples
+        --------
+        >>> from shapely.geometry import box
+        >>> legs = (Leg(((0, 0, 30.0), (9, 0, 30.0)), "sweep"),
+        ...         Leg(((0, 5, 45.0), (9, 5, 45.0)), "sweep"))
+        >>> Plan(legs, legs[0].start, legs[0].end, 30.0, 20.0, 30.0, (20.0, 30.0), "x", 0.0,
+        ...      box(0, 0, 9, 9)).footprint_scales
+        (1.0, 1.5)
+        """
+        if self.altitude_frame != "home" or self.altitude <= 0:
+            return tuple(1.0 for _ in self.sweeps)
+        return tuple(s.a[2] / self.altitude if s.a[2] > self.altitude + 1e-6 else 1.0
+                     for s in self.sweeps)  # fmt: skip

@@ -24,7 +24,7 @@ from mavplan.cli import main  # noqa: E402
 from mavplan.formats import read_mission  # noqa: E402
 from mavplan.formats.qgc_plan import dumps_plan, loads_plan  # noqa: E402
 from mavplan.geodesy import LocalFrame  # noqa: E402
-from mavplan.metrics import plan_metrics, polyline  # noqa: E402
+from mavplan.metrics import ground_coverage, plan_metrics, polyline  # noqa: E402
 from mavplan.model import Vehicle  # noqa: E402
 from mavplan.planners import get_planner  # noqa: E402
 from mavplan.planning.clearance import obstacle_set, path_violations  # noqa: E402
@@ -99,15 +99,55 @@ def test_without_roof_crossing_the_courtyard_is_an_unreachable_pocket() -> None:
     assert paper.ground_coverage < paper.attainable - 0.002
 
 
-def test_a_courtyard_too_narrow_to_fly_in_stays_dark_with_its_reason() -> None:
-    """A 24 x 24 m courtyard leaves no flight space inside two ~13 m zones: not flown into,
-    its ground out of reach is an unreachable pocket, crossing roofs or not."""
-    narrow = box(88, 88, 112, 112)
-    for roof_crossing in (True, False):
-        problem = block_problem(roof_crossing, courtyard=narrow)
-        assert extract_free_space(problem).over_roofs.is_empty
-        g = measured(problem, get_planner("mavplan").plan(problem))
-        assert g.dark_unreachable_pockets_m2 == pytest.approx(narrow.area)
+NARROW = box(88, 88, 112, 112)
+
+
+def test_a_courtyard_too_narrow_to_fly_in_is_imaged_from_above_the_roofs() -> None:
+    """A 24 x 24 m courtyard leaves no flight space inside two ~13 m zones: it is imaged from
+    above the walls (top + D_safe + margin), where the footprint is that much larger, and the
+    photos there count only its own ground."""
+    problem = block_problem(courtyard=NARROW)
+    space = extract_free_space(problem)
+    assert space.over_roofs.is_empty
+    assert [y.ground.area for y in space.from_above] == [pytest.approx(NARROW.area)]
+    plan = get_planner("mavplan").plan(problem)
+    g = measured(problem, plan)
+    assert g.ground_coverage >= g.attainable - 0.002
+    assert g.dark_unreachable_pockets_m2 == pytest.approx(0, abs=1e-6)
+    assert g.dark.beside_walls.intersection(NARROW).area < 1e-6
+    high = [(s, k) for s, k in zip(plan.sweeps, plan.footprint_scales) if k > 1]
+    assert high and all(s.a[2] >= WALL_M + D_SAFE for s, _ in high)
+    assert all(shapely.Point(s.a[:2]).within(NARROW) for s, _ in high)
+    # Each sweep's trigger distance, the high ones' scaled by height / survey altitude.
+    assert plan.sweep_triggers == tuple(plan.trigger_distance * k for k in plan.footprint_scales)
+    assert high[0][1] == pytest.approx(high[0][0].a[2] / ALTITUDE)
+    assert violations(problem, plan) == ([], [])
+    # Without them the courtyard is dark: the photos above it image it.
+    survey = tuple(s for s, k in zip(plan.sweeps, plan.footprint_scales) if k == 1)
+    without = ground_coverage(survey, plan.trigger_distance, plan.footprint, space, D_SAFE)
+    assert without.covered_m2 < g.covered_m2 - 0.99 * NARROW.area
+
+
+def test_a_narrow_courtyard_is_counted_only_as_far_as_its_own_ground() -> None:
+    """The larger footprint above the roofs reaches the roof and the street beyond it; only
+    the courtyard's ground counts (the roof is not the job, a wall hides the street)."""
+    problem = block_problem(courtyard=NARROW)
+    space = extract_free_space(problem)
+    plan = get_planner("mavplan").plan(problem)
+    high = tuple(s for s, k in zip(plan.sweeps, plan.footprint_scales) if k > 1)
+    scales = [k for k in plan.footprint_scales if k > 1]
+    alone = ground_coverage(high, plan.trigger_distance, plan.footprint, space, D_SAFE, scales)
+    assert alone.covered_m2 == pytest.approx(NARROW.area, abs=1.0)
+
+
+def test_without_roof_crossing_a_narrow_courtyard_is_an_unreachable_pocket() -> None:
+    problem = block_problem(False, courtyard=NARROW)
+    assert extract_free_space(problem).from_above == ()
+    plan = get_planner("mavplan").plan(problem)
+    g = measured(problem, plan)
+    assert g.dark_unreachable_pockets_m2 == pytest.approx(NARROW.area)
+    assert max(p[2] for p in polyline(plan)) == pytest.approx(ALTITUDE)
+    assert plan.sweep_triggers == ()
 
 
 def test_a_courtyard_behind_a_tower_above_hmax_is_entered_through_its_gate() -> None:

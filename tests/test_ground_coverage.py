@@ -161,7 +161,13 @@ def test_figures_agree_with_each_other_on_a_perimeter_block_map(planner: str) ->
     # The dark ground, by reason, is all of the ground the photos miss.
     assert g.dark_m2 == pytest.approx(g.ground_m2 - g.covered_m2, rel=1e-6, abs=1e-3)
     # Pockets are out of reach; courtyards walled in by walls of 25-30 m exist on this map.
-    assert 0 < g.dark_unreachable_pockets_m2 <= g.ground_m2 - g.attainable_m2 + 1e-6
+    # mavplan images them (flown into or from above the roofs); the others leave them dark.
+    assert g.dark_unreachable_pockets_m2 <= g.ground_m2 - g.attainable_m2 + 1e-6
+    if planner == "mavplan":
+        assert g.dark_unreachable_pockets_m2 == 0
+        assert g.ground_coverage >= g.attainable - 0.002
+    else:
+        assert g.ground_coverage < g.attainable - 0.002
     # The free space is part of the ground: the ground under photos is at least the free
     # space under photos (1 m raster: to a cell's share of its edge).
     free = space.reachable.area * m.free_space_coverage

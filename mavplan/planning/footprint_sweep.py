@@ -54,6 +54,7 @@ from .path_search import (
     clearance_obstacles,
     edge_reach,
     stage_clock,
+    with_roof_pockets,
 )
 from .problem import Problem
 from .sequence import (
@@ -67,6 +68,7 @@ from .sequence import (
 )
 from .spacing import spacing_radius
 from .sweep_fitting import complete_coverage, fit_band_sweeps
+from .sweep_fitting.from_above import sweeps_from_above
 from .sweep_fitting.wall_passes import (
     WALL_PASS_DARK_SHARE,
     WALL_PASS_MIN_DARK_PHOTOS,
@@ -205,6 +207,8 @@ def plan_footprint_sweeps(
             )
     else:
         legs = build_path(problem, ordered, space, WaypointGraph(ctx), turnable_in_order)
+        if config.pockets and fs.from_above:
+            legs = with_roof_pockets(problem, legs, _from_above(problem, fs), obstacles)
     lap("path_search")
 
     main_direction = fitted[0][0] if fitted else 0.0
@@ -212,7 +216,19 @@ def plan_footprint_sweeps(
         problem, legs, fs, planner=name, direction_deg=heading_deg(main_direction),
         timings=timings,
     )
+    if any(k != 1.0 for k in plan.footprint_scales):  # each sweep's trigger distance
+        plan = replace(plan, sweep_triggers=tuple(plan.trigger_distance * k
+                                                  for k in plan.footprint_scales))  # fmt: skip
     return replace(plan, dropped_sweeps=dropped) if dropped else plan
+
+
+def _from_above(problem: Problem, fs: FreeSpaceModel) -> list[tuple[float, list[Segment]]]:
+    """Per courtyard imaged from above the roofs, its altitude and its sweeps there."""
+    img = problem.imaging
+    footprint = (img.footprint_across, img.footprint_along)
+    radius = spacing_radius(problem.vehicle)
+    return [(y.altitude, sweeps_from_above(y, problem.altitude, img.spacing, footprint, radius))
+            for y in fs.from_above]  # fmt: skip
 
 
 def _best_direction(

@@ -12,7 +12,7 @@ contract :class:`FreeSpaceExtractor`. Parts:
 =========================  ===================================================  ==============
 """
 
-from .base import FreeSpaceExtractor, FreeSpaceModel, PocketGate, require_survey
+from .base import FreeSpaceExtractor, FreeSpaceModel, PocketGate, RoofPocket, require_survey
 from .boundary import (
     MIN_FIXED_WING_RUN_M,
     MULTIROTOR_END_MARGIN_M,
@@ -20,17 +20,26 @@ from .boundary import (
     flight_boundary,
     flight_margin,
 )
-from .clustered import MIN_PASSAGE_M, ClusteredFreeSpace, extract_free_space
+from .clustered import (
+    MIN_PASSAGE_M,
+    MIN_YARD_CONVEXITY,
+    MIN_YARD_DARK_M2,
+    ClusteredFreeSpace,
+    extract_free_space,
+)
 from .inflation import inflate
 
 __all__ = [
     "MIN_FIXED_WING_RUN_M",
     "MIN_PASSAGE_M",
+    "MIN_YARD_CONVEXITY",
+    "MIN_YARD_DARK_M2",
     "MULTIROTOR_END_MARGIN_M",
     "PocketGate",
     "ClusteredFreeSpace",
     "FreeSpaceExtractor",
     "FreeSpaceModel",
+    "RoofPocket",
     "extract_free_space",
     "fixed_wing_run",
     "flight_boundary",

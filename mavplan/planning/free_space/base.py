@@ -18,6 +18,24 @@ from ..problem import Problem
 
 
 @dataclass(frozen=True)
+class RoofPocket:
+    """A courtyard (or a square whose street gaps the D_safe zones close) too narrow to fly in
+    at survey altitude, imaged from above the roofs: ``ground``, its ground to image, and
+    ``altitude``, the lowest level clear of every wall round it (the tallest one's top + D_safe
+    + the climb margin), metres above home.
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> RoofPocket(box(0, 0, 20, 20), 35.5).altitude
+    35.5
+    """
+
+    ground: BaseGeometry
+    altitude: float
+
+
+@dataclass(frozen=True)
 class PocketGate:
     """Where the vehicle crosses the roofs into a pocket (and out of it): ``outside`` a point of
     the flight space connected to home, ``inside`` a point of the pocket, joined by the shortest
@@ -53,7 +71,9 @@ class FreeSpaceModel:
     H_max); empty otherwise. ``reachable_over_roofs``: ``reachable`` with those pockets flown.
     ``gates``: one :class:`PocketGate` per pocket in ``over_roofs`` (a pocket with no gate is
     not reached).
-    A planner that surveys the pockets plans in :meth:`with_pockets`.
+    A planner that surveys the pockets plans in :meth:`with_pockets`. ``from_above``: the
+    courtyards (and squares) too narrow to fly in at survey altitude that a multirotor crossing
+    roofs images from above them (:class:`RoofPocket`); empty otherwise.
     """
 
     aoi: Polygon
@@ -68,6 +88,7 @@ class FreeSpaceModel:
     over_roofs: BaseGeometry = Polygon()
     reachable_over_roofs: BaseGeometry | None = None
     gates: tuple[PocketGate, ...] = ()
+    from_above: tuple[RoofPocket, ...] = ()
 
     @property
     def flyable(self) -> BaseGeometry:

@@ -22,13 +22,20 @@ from shapely.geometry.base import BaseGeometry
 
 from ..clearance import CLIMB_MARGIN_M
 from ..problem import Problem, polygons_of
-from .base import FreeSpaceModel, PocketGate
+from .base import FreeSpaceModel, PocketGate, RoofPocket
 from .boundary import flight_boundary
 from .inflation import inflate
 
 # Enlarged obstacles closer than this are one cluster: a gap that narrow between two D_safe zones
 # is not a passage worth planning through (GPS error alone is ~1-2 m).
 MIN_PASSAGE_M = 2.0
+# A courtyard too narrow to fly in is imaged from above the roofs when at least this much of its
+# ground is out of the camera's reach at survey altitude (smaller enclosed gaps are not worth a
+# climb over the roofs)...
+MIN_YARD_DARK_M2 = 20.0
+# ... and its ground fills at least this share of its convex hull: from a nadir camera over a
+# convex courtyard no wall hides its ground; round the corner of an L-shaped one, one would.
+MIN_YARD_CONVEXITY = 0.9
 
 
 @dataclass(frozen=True)
@@ -43,19 +50,31 @@ class ClusteredFreeSpace:
     """
 
     min_passage: float = MIN_PASSAGE_M
+    min_yard_dark_m2: float = MIN_YARD_DARK_M2
+    min_yard_convexity: float = MIN_YARD_CONVEXITY
 
     def extract(self, problem: Problem) -> FreeSpaceModel:
         """:func:`extract_free_space` of ``problem``."""
-        return extract_free_space(problem, self.min_passage)
+        return extract_free_space(
+            problem, self.min_passage, self.min_yard_dark_m2, self.min_yard_convexity
+        )
 
 
-def extract_free_space(problem: Problem, min_passage: float = MIN_PASSAGE_M) -> FreeSpaceModel:
+def extract_free_space(
+    problem: Problem,
+    min_passage: float = MIN_PASSAGE_M,
+    min_yard_dark_m2: float = MIN_YARD_DARK_M2,
+    min_yard_convexity: float = MIN_YARD_CONVEXITY,
+) -> FreeSpaceModel:
     """The free-space model of ``problem`` (see the module docstring).
 
     Parameters
     ----------
     problem : the (modelled) planning problem.
     min_passage : enlarged obstacles closer than this (m) are one cluster.
+    min_yard_dark_m2, min_yard_convexity : a courtyard too narrow to fly in is imaged from above
+        the roofs (``from_above``) when this much of its ground (m²) is out of reach at survey
+        altitude and its ground fills this share of its convex hull.
 
     Returns
     -------
@@ -92,6 +111,7 @@ def extract_free_space(problem: Problem, min_passage: float = MIN_PASSAGE_M) -> 
     reach = min(problem.imaging.footprint_across, problem.imaging.footprint_along) / 2
     over_roofs: BaseGeometry = Polygon()
     gates: list[PocketGate] = []
+    from_above: tuple[RoofPocket, ...] = ()
     if keep_out:
         flight, pockets = _home_component(boundary.difference(blocked), problem.home)
         free_target = aoi.difference(blocked)
@@ -104,6 +124,10 @@ def extract_free_space(problem: Problem, min_passage: float = MIN_PASSAGE_M) -> 
             _within_reach(free_target, flight.union(over_roofs), others, reach)
             if reached else reachable
         )  # fmt: skip
+        yards = _imaged_from_above(problem, raw, flight.union(over_roofs), reach, min_passage)
+        from_above = tuple(y for y in yards if _worth_imaging(y.ground, flight.union(over_roofs),
+                                                              reach, min_yard_dark_m2,
+                                                              min_yard_convexity))  # fmt: skip
     else:
         flight, free_target, reachable = boundary, aoi, aoi
         reachable_over_roofs = reachable
@@ -120,6 +144,7 @@ def extract_free_space(problem: Problem, min_passage: float = MIN_PASSAGE_M) -> 
         over_roofs=over_roofs,
         reachable_over_roofs=reachable_over_roofs,
         gates=tuple(gates),
+        from_above=from_above,
     )
 
 
@@ -254,3 +279,55 @@ def _within_reach(
     if not unreachable:
         return free_target
     return free_target.difference(shapely.union_all(unreachable))
+
+
+def _imaged_from_above(
+    problem: Problem, raw: BaseGeometry, flyable: BaseGeometry, reach: float, min_passage: float
+) -> list[RoofPocket]:
+    """The courtyards (holes of the keep-out footprints' union ``raw``) holding no flight space
+    (``flyable``) that a multirotor crossing roofs may image from above: every keep-out
+    footprint walling it in is a building (not a no-fly zone or a hole of the AOI) and its
+    tallest wall's top + D_safe + :data:`~mavplan.planning.clearance.CLIMB_MARGIN_M` is within
+    H_max — the altitude it is imaged from (at least the survey altitude)."""
+    v = problem.vehicle
+    if not v.roof_crossing or v.is_fixed_wing:
+        return []
+    yards = [Polygon(ring) for part in polygons_of(raw) for ring in part.interiors]
+    if not yards:
+        return []
+    holes = [Polygon(ring) for ring in problem.area.interiors]
+    blocking = problem.blocking_obstacles()
+    walls = np.asarray([*holes, *(o.footprint for o in blocking)], dtype=object)
+    heights = np.array([math.inf] * len(holes) + [o.height for o in blocking], float)
+    tree = shapely.STRtree(walls)
+    near = v.clearance * 1.2 + min_passage + 1.0  # the inflation's factor, rounded up
+    aoi = Polygon(problem.area.exterior)
+    out = []
+    for yard in yards:
+        if yard.intersects(flyable):
+            continue  # flown into at survey altitude (or from home)
+        around = tree.query(yard, predicate="dwithin", distance=near)
+        ground = yard.intersection(aoi).difference(raw)
+        if not len(around) or ground.is_empty:
+            continue
+        altitude = float(heights[around].max()) + v.d_safe + CLIMB_MARGIN_M
+        if altitude <= v.h_max:
+            out.append(RoofPocket(ground, max(altitude, problem.altitude)))
+    return out
+
+
+def _worth_imaging(
+    ground: BaseGeometry,
+    flyable: BaseGeometry,
+    reach: float,
+    min_dark_m2: float,
+    min_convexity: float,
+) -> bool:
+    """Whether a courtyard's ``ground`` is worth a climb over the roofs: more than
+    ``min_dark_m2`` of it farther than ``reach`` from ``flyable``, and convex enough
+    (``min_convexity`` of its hull) that a camera above it sees it all."""
+    if ground.area < min_dark_m2 or ground.area < min_convexity * ground.convex_hull.area:
+        return False
+    x0, y0, x1, y1 = ground.bounds
+    near = shapely.clip_by_rect(flyable, x0 - reach, y0 - reach, x1 + reach, y1 + reach)
+    return ground.difference(near.buffer(reach, quad_segs=4)).area >= min_dark_m2

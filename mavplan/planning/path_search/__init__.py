@@ -10,6 +10,7 @@ shared by every planner, so no Protocol of its own: the variants are in the conn
 :func:`build_path`     connections, turned spot sweeps, fixed-wing lead-ins,  :mod:`.build`
                        waypoints spaced
 :func:`merged_corners`  a detour's rounded bends merged into single corners    :mod:`.corners`
+:func:`with_roof_pockets`  visits to courtyards imaged from above the roofs   :mod:`.from_above`
 :func:`assemble_plan`  the plan, checked as flown; :func:`stage_clock`        :mod:`.assemble`
 =====================  ====================================================  ================
 """
@@ -17,6 +18,7 @@ shared by every planner, so no Protocol of its own: the variants are in the conn
 from .assemble import assemble_plan, clearance_obstacles, edge_reach, stage_clock
 from .build import build_path, spaced_legs, stretch_test
 from .corners import CORNER_MERGE_FRACTION, merge_corners, merged_corners, merged_routes
+from .from_above import with_roof_pockets
 
 __all__ = [
     "CORNER_MERGE_FRACTION",
@@ -30,4 +32,5 @@ __all__ = [
     "spaced_legs",
     "stage_clock",
     "stretch_test",
+    "with_roof_pockets",
 ]
