@@ -403,7 +403,7 @@ def terrain_metadata(terrain: TerrainSurvey, dem_name: str) -> dict:
 # The figures of a survey's block that describe the whole survey, not one of its sorties.
 WHOLE_SURVEY_KEYS = ("sweeps", "photos", "free_space_coverage", "turns", "path_overlap_m",
                      "planned_path_length_m", "ground_coverage", "attainable", "ground_m2",
-                     "dark_ground_m2", "dark_ground", "pockets_flown")  # fmt: skip
+                     "dark_ground_m2", "dark_ground", "pockets_flown", "from_above")  # fmt: skip
 
 
 def survey_sorties(
@@ -608,6 +608,8 @@ def survey_metadata(
     }
     if space is not None and not space.over_roofs.is_empty:
         data["pockets_flown"] = pockets_flown(plan, space.over_roofs)
+    if space is not None and space.from_above:
+        data["from_above"] = from_above_metadata(plan, space, img.gsd_cm)
     ground = metrics.ground
     if ground is not None:
         data["ground_coverage"] = r(ground.ground_coverage, 4)
@@ -629,6 +631,35 @@ def survey_metadata(
         data["gsd_cm"] = r(img.gsd_cm, 4)
     if img.camera is not None:
         data["camera"] = img.camera.name
+    return data
+
+
+def from_above_metadata(plan: Plan, space: FreeSpaceModel, gsd_cm: float | None) -> dict:
+    """The courtyards ``plan`` images from above the roofs (``space.from_above``): how many
+    (``courtyards``), the lowest and highest altitude of their sweeps (``altitude_m``) and the
+    coarsest GSD there (``gsd_cm``: the survey's ``gsd_cm`` × height / survey altitude; left out
+    without a GSD).
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> from mavplan.model import Leg
+    >>> from types import SimpleNamespace
+    >>> from mavplan.planning.free_space import RoofPocket
+    >>> leg = Leg(((1.0, 1.0, 45.0), (2.0, 1.0, 45.0)), "sweep")
+    >>> plan = Plan((leg,), leg.start, leg.end, 30.0, 20.0, 30.0, (20.0, 30.0), "x", 0.0,
+    ...             box(0, 0, 9, 9))
+    >>> space = SimpleNamespace(from_above=(RoofPocket(box(0, 0, 3, 3), 45.0),))
+    >>> from_above_metadata(plan, space, 0.8)
+    {'courtyards': 1, 'altitude_m': [45.0, 45.0], 'gsd_cm': 1.2}
+    """
+    grounds = shapely.union_all([y.ground for y in space.from_above])
+    data: dict = {"courtyards": pockets_flown(plan, grounds)}
+    high = [(s.a[2], k) for s, k in zip(plan.sweeps, plan.footprint_scales) if k > 1]
+    if high:
+        data["altitude_m"] = [round(min(z for z, _ in high), 1), round(max(z for z, _ in high), 1)]
+        if gsd_cm is not None:
+            data["gsd_cm"] = round(gsd_cm * max(k for _, k in high), 4)
     return data
 
 

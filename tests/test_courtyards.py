@@ -217,7 +217,7 @@ def test_on_perimeter_blocks_the_courtyards_are_imaged(altitude: float) -> None:
     assert pockets.intersection(dark).area < 1e-3 * pockets.area
 
 
-def _write_block(tmp_path: Path) -> tuple[Path, Path, str]:
+def _write_block(tmp_path: Path, courtyard=COURTYARD) -> tuple[Path, Path, str]:
     frame = LocalFrame(60.17, 24.94, 0.0)
 
     def feature(geom, **props) -> dict:
@@ -227,8 +227,9 @@ def _write_block(tmp_path: Path) -> tuple[Path, Path, str]:
     aoi, obstacles = tmp_path / "aoi.geojson", tmp_path / "block.geojson"
     aoi.write_text(json.dumps({"type": "FeatureCollection",
                                "features": [feature(box(0, 0, 200, 200))]}))  # fmt: skip
+    block = box(50, 50, 150, 150).difference(courtyard)
     obstacles.write_text(json.dumps({"type": "FeatureCollection",
-                                     "features": [feature(BLOCK, height=WALL_M)]}))  # fmt: skip
+                                     "features": [feature(block, height=WALL_M)]}))  # fmt: skip
     lon, lat = frame.surface_to_geodetic(-20.0, -20.0)
     return aoi, obstacles, f"{float(lat):.7f},{float(lon):.7f}"
 
@@ -275,3 +276,40 @@ def test_sorties_cut_in_a_courtyard_go_home_over_the_roofs(tmp_path) -> None:
         assert_qgc_plan(path.read_text(), mission)
         top.append(max(it.alt for it in mission.items if it.is_positional))
     assert max(top) >= WALL_M + D_SAFE
+
+
+def test_the_cli_images_a_narrow_courtyard_from_above_and_says_at_what_gsd(tmp_path, capsys):
+    """Written as a .plan: the sweep over the courtyard triggers at the scaled distance, and
+    ``info`` says from how high and at what GSD."""
+    aoi, obstacles, home = _write_block(tmp_path, NARROW)
+    metas = {}
+    for extra in ([], ["--no-roof-crossing"]):
+        out = tmp_path / f"narrow{len(extra)}.plan"
+        assert main(["plan", str(aoi), "--obstacles", str(obstacles), "--camera", "dji-mavic3e",
+                     "--altitude", f"{ALTITUDE:g}", "--home", home, "--dsafe", f"{D_SAFE:g}",
+                     "--firmware", "ardupilot", *extra, "-o", str(out)]) == 0  # fmt: skip
+        mission = read_mission(out)
+        assert_qgc_plan(out.read_text(), mission)
+        metas[bool(extra)] = meta = mission.metadata
+        triggers = [it.params[0] for it in mission.items
+                    if it.command == 206 and it.params[0] > 0]  # DO_SET_CAM_TRIGG_DIST starts
+        top = max(it.alt for it in mission.items if it.is_positional)
+        assert main(["info", str(out)]) == 0
+        rows = {line[2:].split("  ", 1)[0]: line.split("  ", 2)[-1].strip()
+                for line in capsys.readouterr().out.splitlines() if line.startswith("  ")}
+        if extra:
+            assert "from_above" not in meta and "courtyards from above" not in rows
+            assert triggers == [pytest.approx(meta["trigger_distance_m"], abs=0.01)] * len(triggers)
+            continue
+        k = top / ALTITUDE
+        assert top >= WALL_M + D_SAFE
+        assert meta["from_above"]["courtyards"] == 1
+        assert meta["from_above"]["gsd_cm"] == pytest.approx(meta["gsd_cm"] * k, rel=1e-3)
+        assert max(triggers) == pytest.approx(meta["trigger_distance_m"] * k, rel=1e-3)
+        gsd = meta["from_above"]["gsd_cm"]
+        assert rows["courtyards from above"] == (
+            f"1 at {top:g} m, GSD up to {gsd:g} cm/px (survey {meta['gsd_cm']:g} cm/px)")
+    on, off = metas[False], metas[True]
+    assert on["dark_ground_m2"]["unreachable_pockets"] == pytest.approx(0, abs=1)
+    assert off["dark_ground_m2"]["unreachable_pockets"] == pytest.approx(NARROW.area, abs=1)
+    assert on["ground_coverage"] >= on["attainable"] - 0.002

@@ -955,6 +955,10 @@ def build_sortie(problem: Problem, plan: Plan, frame: LocalFrame, route: Route,
     legs.append(Leg((transits.known(p_out) or (problem.start, p_out))[::-1], "connection"))
     # A sortie flies from home on its own transit: no launch heading of its own (not planned).
     sortie = replace(plan, legs=tuple(legs), timings={}, launch_heading_deg=None)
+    if plan.sweep_triggers and plan.altitude_frame == "home":  # its own sweeps' (courtyards
+        # imaged from above the roofs: scaled)
+        scales = sortie.footprint_scales
+        sortie = replace(sortie, sweep_triggers=tuple(plan.trigger_distance * k for k in scales))
     check_clearance(problem, sortie)
     report = None
     if terrain is not None:

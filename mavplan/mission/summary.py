@@ -197,6 +197,40 @@ def dark_ground_text(areas: dict | None) -> str | None:
     return f"{total:,.0f} m²: " + ", ".join(f"{label} {v:,.0f} m²" for label, v in parts)
 
 
+def from_above_text(meta: dict) -> str | None:
+    """The courtyards a plan images from above the roofs (the ``mavplan`` block's
+    ``from_above``), on one line.
+
+    Parameters
+    ----------
+    meta : the ``mavplan`` block.
+
+    Returns
+    -------
+    str, or None when the plan images none from above.
+
+    Examples
+    --------
+    >>> from_above_text({"gsd_cm": 0.8, "from_above": {"courtyards": 2, "altitude_m": [35.5, 40.5],
+    ...                                                 "gsd_cm": 1.08}})
+    '2 at 35.5–40.5 m, GSD up to 1.08 cm/px (survey 0.8 cm/px)'
+    >>> from_above_text({"from_above": {"courtyards": 1, "altitude_m": [35.5, 35.5]}})
+    '1 at 35.5 m'
+    """
+    block = meta.get("from_above")
+    if not isinstance(block, dict) or not isinstance(block.get("courtyards"), int):
+        return None
+    text = str(block["courtyards"])
+    lo, hi = (block.get("altitude_m") or [None, None])[:2]
+    if isinstance(lo, (int, float)) and isinstance(hi, (int, float)):
+        text += f" at {lo:g} m" if lo == hi else f" at {lo:g}–{hi:g} m"
+    if isinstance(block.get("gsd_cm"), (int, float)):
+        text += f", GSD up to {block['gsd_cm']:g} cm/px"
+        if isinstance(meta.get("gsd_cm"), (int, float)):
+            text += f" (survey {meta['gsd_cm']:g} cm/px)"
+    return text
+
+
 def terrain_text(terrain) -> str | None:
     """The ``terrain`` object of a ``mavplan`` block (a plan that follows a DEM), on one line.
 
@@ -293,6 +327,7 @@ def info_table(mission: Mission, file: str = "") -> str:
             ("attainable", m("attainable", "{:.4f}")),
             ("dark ground", dark_ground_text(meta.get("dark_ground_m2"))),
             ("courtyards flown", m("pockets_flown", "{} (reached over the roofs)")),
+            ("courtyards from above", from_above_text(meta)),
             ("free-space coverage", m("free_space_coverage", "{:.4f}")),
             ("turns", m("turns")),
             ("path overlapping", m("path_overlap_m", "{:g} m")),
