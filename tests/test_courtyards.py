@@ -38,7 +38,6 @@ ALTITUDE = 30.0
 WALL_M = 25.0  # too tall to overfly at 30 m with D_safe 10 m
 # A 100 x 100 m block round a 60 x 60 m courtyard, in a 200 x 200 m AOI; home outside.
 COURTYARD = box(70, 70, 130, 130)
-BLOCK = box(50, 50, 150, 150).difference(COURTYARD)
 
 
 def block_problem(roof_crossing: bool = True, courtyard=COURTYARD) -> Problem:
