@@ -12,7 +12,7 @@ import json
 import numpy as np
 
 from ..geodesy import LocalFrame
-from ..metrics import photo_positions
+from ..metrics import photo_positions, photo_triggers
 from ..model import Plan
 from .atomic import write_text_atomic
 
@@ -43,7 +43,7 @@ def plan_geojson(plan: Plan, frame: LocalFrame) -> dict:
     for i, leg in enumerate(plan.legs):
         props = {"layer": leg.kind, "leg": i, "length_m": round(leg.length, 2)}
         features.append(_feature("LineString", _coords(frame, leg.points), props))
-    photos = photo_positions(plan.sweeps, plan.trigger_distance)
+    photos = photo_positions(plan.sweeps, photo_triggers(plan))
     for i, c in enumerate(_coords(frame, photos) if len(photos) else []):
         features.append(_feature("Point", c, {"layer": "photo", "photo": i}))
     for i, fp in enumerate(plan.keep_out):
