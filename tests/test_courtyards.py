@@ -312,3 +312,23 @@ def test_the_cli_images_a_narrow_courtyard_from_above_and_says_at_what_gsd(tmp_p
     assert on["dark_ground_m2"]["unreachable_pockets"] == pytest.approx(0, abs=1)
     assert off["dark_ground_m2"]["unreachable_pockets"] == pytest.approx(NARROW.area, abs=1)
     assert on["ground_coverage"] >= on["attainable"] - 0.002
+
+
+def test_sorties_fly_a_visit_above_the_roofs_whole(tmp_path) -> None:
+    """Cut into sorties, no sortie stops or resumes above the roofs: the visit to the narrow
+    courtyard is in one sortie, with its own trigger distance."""
+    aoi, obstacles, home = _write_block(tmp_path, NARROW)
+    out = tmp_path / "s.plan"
+    assert main(["plan", str(aoi), "--obstacles", str(obstacles), "--footprint", "20", "30",
+                 "--altitude", f"{ALTITUDE:g}", "--home", home, "--endurance", "4",
+                 "--reserve", "10", "--quiet", "-o", str(out)]) == 0  # fmt: skip
+    sorties = sorted(tmp_path.glob("s-*.plan"))
+    assert len(sorties) > 1
+    high = []
+    for path in sorties:
+        mission = read_mission(path)
+        assert_qgc_plan(path.read_text(), mission)
+        starts = [it.params[0] for it in mission.items if it.command == 206 and it.params[0] > 0]
+        if max(it.alt for it in mission.items if it.is_positional) > ALTITUDE:
+            high.append(max(starts))
+    assert high == [pytest.approx(30.0 * (WALL_M + D_SAFE + 0.5) / ALTITUDE)]

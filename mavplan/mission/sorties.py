@@ -323,6 +323,12 @@ def survey_route(plan: Plan, run: float = 0.0, step: float | None = None) -> Rou
         end = len(pts) - 1
     cuts[0] = Cut(-1, cuts[0].resume)
     cuts.append(Cut(end, -1))
+    if any(k != 1.0 for k in plan.footprint_scales):
+        # A visit to a courtyard imaged from above the roofs is flown whole: no sortie stops
+        # or resumes above the survey altitude, where its transits could not be planned.
+        high = plan.altitude + 1e-6
+        cuts = [c for c in cuts if (c.stop < 0 or pts[c.stop][2] <= high)
+                and (c.resume < 0 or pts[c.resume][2] <= high)]  # fmt: skip
     return Route(np.asarray(pts, float), tuple(kinds), np.asarray(ids, int),
                  np.asarray(marked, bool), np.asarray(sweeps, int).reshape(-1, 2), tuple(cuts))
 
