@@ -30,7 +30,7 @@ from mavplan.planners import get_planner  # noqa: E402
 from mavplan.planning.clearance import obstacle_set, path_violations  # noqa: E402
 from mavplan.planning.flown import flown_profile, slopes  # noqa: E402
 from mavplan.planning.free_space import extract_free_space  # noqa: E402
-from mavplan.planning.problem import LocalObstacle, Problem  # noqa: E402
+from mavplan.planning.problem import LocalObstacle, Problem, polygons_of  # noqa: E402
 from mavplan.planning.waypoint_graph import free_space, graph_context, plan_connection  # noqa: E402
 
 D_SAFE = 10.0
@@ -332,3 +332,28 @@ def test_sorties_fly_a_visit_above_the_roofs_whole(tmp_path) -> None:
         if max(it.alt for it in mission.items if it.is_positional) > ALTITUDE:
             high.append(max(starts))
     assert high == [pytest.approx(30.0 * (WALL_M + D_SAFE + 0.5) / ALTITUDE)]
+
+
+def test_a_square_walled_in_by_d_safe_zones_alone_is_imaged_from_above() -> None:
+    """On this map a few squares between blocks hold only a sliver of free space (their
+    street gaps closed by the D_safe zones, not by the buildings): not holes of the buildings'
+    union, they are imaged from above the roofs too."""
+    area, buildings = perimeter_blocks(700, 500, seed=0)
+    problem = Problem(area, buildings, home_of(area), footprint_imaging(20, 30, ALTITUDE),
+                      Vehicle(d_safe=D_SAFE))  # fmt: skip
+    space = extract_free_space(problem)
+    raw = shapely.union_all(space.keep_out)
+    holes = [shapely.Polygon(r) for part in polygons_of(raw) for r in part.interiors]
+    squares = [y for y in space.from_above if not any(h.intersects(y.ground) for h in holes)]
+    assert squares
+    plan = get_planner("mavplan").plan(problem)
+    g = measured(problem, plan)
+    assert g.dark_unreachable_pockets_m2 == pytest.approx(0, abs=1.0)
+    assert g.ground_coverage >= g.attainable - 0.002
+    assert violations(problem, plan) == ([], [])
+    off = Problem(area, buildings, home_of(area), footprint_imaging(20, 30, ALTITUDE),
+                  Vehicle(d_safe=D_SAFE, roof_crossing=False))  # fmt: skip
+    # Without crossing roofs they stay dark.
+    d = measured(off, get_planner("mavplan").plan(off)).dark
+    dark = shapely.union_all([d.unreachable_pockets, d.beside_walls, d.slivers])
+    assert all(dark.intersection(y.ground).area > 0.99 * y.ground.area for y in squares)

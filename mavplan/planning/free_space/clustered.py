@@ -124,7 +124,8 @@ def extract_free_space(
             _within_reach(free_target, flight.union(over_roofs), others, reach)
             if reached else reachable
         )  # fmt: skip
-        yards = _imaged_from_above(problem, raw, flight.union(over_roofs), reach, min_passage)
+        yards = _imaged_from_above(problem, raw, flight.union(over_roofs), reach, min_passage,
+                                   others)  # fmt: skip
         from_above = tuple(y for y in yards if _worth_imaging(y.ground, flight.union(over_roofs),
                                                               reach, min_yard_dark_m2,
                                                               min_yard_convexity))  # fmt: skip
@@ -282,17 +283,36 @@ def _within_reach(
 
 
 def _imaged_from_above(
-    problem: Problem, raw: BaseGeometry, flyable: BaseGeometry, reach: float, min_passage: float
+    problem: Problem,
+    raw: BaseGeometry,
+    flyable: BaseGeometry,
+    reach: float,
+    min_passage: float,
+    unreached: list[Polygon],
 ) -> list[RoofPocket]:
-    """The courtyards (holes of the keep-out footprints' union ``raw``) holding no flight space
-    (``flyable``) that a multirotor crossing roofs may image from above: every keep-out
-    footprint walling it in is a building (not a no-fly zone or a hole of the AOI) and its
-    tallest wall's top + D_safe + :data:`~mavplan.planning.clearance.CLIMB_MARGIN_M` is within
-    H_max — the altitude it is imaged from (at least the survey altitude)."""
+    """The courtyards a multirotor crossing roofs may image from above: holes of the keep-out
+    footprints' union ``raw`` holding no flight space (``flyable``), and the ground out of reach
+    round the ``unreached`` pockets (free space walled in by D_safe zones, too narrow to fly
+    in) — where every keep-out footprint walling it in is a building (not a no-fly zone or a
+    hole of the AOI) and its tallest wall's top + D_safe +
+    :data:`~mavplan.planning.clearance.CLIMB_MARGIN_M` is within H_max: the altitude it is
+    imaged from (at least the survey altitude)."""
     v = problem.vehicle
     if not v.roof_crossing or v.is_fixed_wing:
         return []
-    yards = [Polygon(ring) for part in polygons_of(raw) for ring in part.interiors]
+    aoi = Polygon(problem.area.exterior)
+    near = v.clearance * 1.2 + min_passage + 1.0  # the inflation's factor, rounded up
+    holes_of_raw = [Polygon(ring) for part in polygons_of(raw) for ring in part.interiors]
+    yards = [y.intersection(aoi).difference(raw) for y in holes_of_raw
+             if not y.intersects(flyable)]  # fmt: skip
+    for pocket in unreached:
+        if any(pocket.intersects(y) for y in holes_of_raw):
+            continue  # inside a courtyard: imaged with it
+        x0, y0, x1, y1 = pocket.buffer(near).bounds
+        out_of_reach = shapely.clip_by_rect(aoi, x0, y0, x1, y1).difference(raw).difference(
+            shapely.clip_by_rect(flyable, x0 - reach, y0 - reach, x1 + reach, y1 + reach)
+            .buffer(reach, quad_segs=4))  # fmt: skip
+        yards.append(out_of_reach.intersection(pocket.buffer(near, quad_segs=4)))
     if not yards:
         return []
     holes = [Polygon(ring) for ring in problem.area.interiors]
@@ -300,14 +320,9 @@ def _imaged_from_above(
     walls = np.asarray([*holes, *(o.footprint for o in blocking)], dtype=object)
     heights = np.array([math.inf] * len(holes) + [o.height for o in blocking], float)
     tree = shapely.STRtree(walls)
-    near = v.clearance * 1.2 + min_passage + 1.0  # the inflation's factor, rounded up
-    aoi = Polygon(problem.area.exterior)
     out = []
-    for yard in yards:
-        if yard.intersects(flyable):
-            continue  # flown into at survey altitude (or from home)
-        around = tree.query(yard, predicate="dwithin", distance=near)
-        ground = yard.intersection(aoi).difference(raw)
+    for ground in yards:
+        around = tree.query(ground, predicate="dwithin", distance=near)
         if not len(around) or ground.is_empty:
             continue
         altitude = float(heights[around].max()) + v.d_safe + CLIMB_MARGIN_M
