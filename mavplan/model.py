@@ -9,6 +9,7 @@ home.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
@@ -277,6 +278,44 @@ class Plan:
     @property
     def sweeps(self) -> tuple[Sweep, ...]:
         return tuple(Sweep(leg.start, leg.end) for leg in self.legs if leg.kind == "sweep")
+
+    def above_survey(self, i: int, j: int, points: Sequence[Sequence[float]]) -> bool:
+        """Whether ``points[i]`` or ``points[j]`` (a cut's stop and resume; -1: none) is above
+        the survey altitude of a flat-ground plan: in a visit to a courtyard imaged from above
+        the roofs, which a sortie flies whole (no transit is planned up there).
+
+        Examples
+        --------
+        >>> from shapely.geometry import box
+        >>> leg = Leg(((0, 0, 30.0), (9, 0, 30.0)), "sweep")
+        >>> plan = Plan((leg,), leg.start, leg.end, 30.0, 20.0, 30.0, (20.0, 30.0), "x", 0.0,
+        ...             box(0, 0, 9, 9))
+        >>> points = [(0, 0, 30.0), (0, 0, 35.5)]
+        >>> plan.above_survey(1, -1, points), plan.above_survey(0, -1, points)
+        (True, False)
+        """
+        if self.altitude_frame != "home":
+            return False
+        return any(k >= 0 and points[k][2] > self.altitude + 1e-6 for k in (i, j))
+
+    def retriggered(self) -> Plan:
+        """The plan with each sweep's trigger distance its own footprint scale's
+        (:attr:`footprint_scales` × ``trigger_distance``) when it has per-sweep triggers on flat
+        ground (a part of a plan, cut into sorties, whose courtyards are imaged from above the
+        roofs); else the plan itself.
+
+        Examples
+        --------
+        >>> from shapely.geometry import box
+        >>> leg = Leg(((0, 0, 45.0), (9, 0, 45.0)), "sweep")
+        >>> Plan((leg,), leg.start, leg.end, 30.0, 20.0, 30.0, (20.0, 30.0), "x", 0.0,
+        ...      box(0, 0, 9, 9), sweep_triggers=(30.0, 45.0)).retriggered().sweep_triggers
+        (45.0,)
+        """
+        if not self.sweep_triggers or self.altitude_frame != "home":
+            return self
+        triggers = tuple(self.trigger_distance * k for k in self.footprint_scales)
+        return replace(self, sweep_triggers=triggers)
 
     @property
     def footprint_scales(self) -> tuple[float, ...]:

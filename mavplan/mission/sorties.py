@@ -322,13 +322,7 @@ def survey_route(plan: Plan, run: float = 0.0, step: float | None = None) -> Rou
                 sweeps.append((len(pts) - len(leg.points), len(pts) - 1))
         end = len(pts) - 1
     cuts[0] = Cut(-1, cuts[0].resume)
-    cuts.append(Cut(end, -1))
-    if any(k != 1.0 for k in plan.footprint_scales):
-        # A visit to a courtyard imaged from above the roofs is flown whole: no sortie stops
-        # or resumes above the survey altitude, where its transits could not be planned.
-        high = plan.altitude + 1e-6
-        cuts = [c for c in cuts if (c.stop < 0 or pts[c.stop][2] <= high)
-                and (c.resume < 0 or pts[c.resume][2] <= high)]  # fmt: skip
+    cuts = [c for c in [*cuts, Cut(end, -1)] if not plan.above_survey(c.stop, c.resume, pts)]
     return Route(np.asarray(pts, float), tuple(kinds), np.asarray(ids, int),
                  np.asarray(marked, bool), np.asarray(sweeps, int).reshape(-1, 2), tuple(cuts))
 
@@ -960,11 +954,7 @@ def build_sortie(problem: Problem, plan: Plan, frame: LocalFrame, route: Route,
         legs.append(Leg((_p3(route.points[cj.stop]), cj.tail[0]), "overshoot"))
     legs.append(Leg((transits.known(p_out) or (problem.start, p_out))[::-1], "connection"))
     # A sortie flies from home on its own transit: no launch heading of its own (not planned).
-    sortie = replace(plan, legs=tuple(legs), timings={}, launch_heading_deg=None)
-    if plan.sweep_triggers and plan.altitude_frame == "home":  # its own sweeps' (courtyards
-        # imaged from above the roofs: scaled)
-        scales = sortie.footprint_scales
-        sortie = replace(sortie, sweep_triggers=tuple(plan.trigger_distance * k for k in scales))
+    sortie = replace(plan, legs=tuple(legs), timings={}, launch_heading_deg=None).retriggered()
     check_clearance(problem, sortie)
     report = None
     if terrain is not None:
