@@ -259,20 +259,28 @@ def test_the_cli_flies_into_courtyards_unless_told_not_to_cross_roofs(tmp_path, 
     assert on["ground_coverage"] > off["ground_coverage"]
 
 
-def test_sorties_cut_in_a_courtyard_go_home_over_the_roofs(tmp_path) -> None:
-    """A survey cut into sorties: a sortie that ends or starts in the courtyard flies its
-    transit over the roof (the planned transits are checked against the clearance rule)."""
-    aoi, obstacles, home = _write_block(tmp_path)
+def _sorties(tmp_path: Path, courtyard) -> list:
+    """The block with ``courtyard`` planned with ``--endurance 4`` into several sorties: each
+    written file passes QGC's rules; their missions, in order."""
+    aoi, obstacles, home = _write_block(tmp_path, courtyard)
     out = tmp_path / "s.plan"
     assert main(["plan", str(aoi), "--obstacles", str(obstacles), "--footprint", "20", "30",
                  "--altitude", f"{ALTITUDE:g}", "--home", home, "--endurance", "4",
                  "--reserve", "10", "--quiet", "-o", str(out)]) == 0  # fmt: skip
     sorties = sorted(tmp_path.glob("s-*.plan"))
     assert len(sorties) > 1
-    top = []
+    missions = []
     for path in sorties:
-        mission = read_mission(path)
-        assert_qgc_plan(path.read_text(), mission)
+        missions.append(read_mission(path))
+        assert_qgc_plan(path.read_text(), missions[-1])
+    return missions
+
+
+def test_sorties_cut_in_a_courtyard_go_home_over_the_roofs(tmp_path) -> None:
+    """A survey cut into sorties: a sortie that ends or starts in the courtyard flies its
+    transit over the roof (the planned transits are checked against the clearance rule)."""
+    top = []
+    for mission in _sorties(tmp_path, COURTYARD):
         top.append(max(it.alt for it in mission.items if it.is_positional))
     assert max(top) >= WALL_M + D_SAFE
 
@@ -317,17 +325,8 @@ def test_the_cli_images_a_narrow_courtyard_from_above_and_says_at_what_gsd(tmp_p
 def test_sorties_fly_a_visit_above_the_roofs_whole(tmp_path) -> None:
     """Cut into sorties, no sortie stops or resumes above the roofs: the visit to the narrow
     courtyard is in one sortie, with its own trigger distance."""
-    aoi, obstacles, home = _write_block(tmp_path, NARROW)
-    out = tmp_path / "s.plan"
-    assert main(["plan", str(aoi), "--obstacles", str(obstacles), "--footprint", "20", "30",
-                 "--altitude", f"{ALTITUDE:g}", "--home", home, "--endurance", "4",
-                 "--reserve", "10", "--quiet", "-o", str(out)]) == 0  # fmt: skip
-    sorties = sorted(tmp_path.glob("s-*.plan"))
-    assert len(sorties) > 1
     high = []
-    for path in sorties:
-        mission = read_mission(path)
-        assert_qgc_plan(path.read_text(), mission)
+    for mission in _sorties(tmp_path, NARROW):
         starts = [it.params[0] for it in mission.items if it.command == 206 and it.params[0] > 0]
         if max(it.alt for it in mission.items if it.is_positional) > ALTITUDE:
             high.append(max(starts))
