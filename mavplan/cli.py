@@ -759,8 +759,8 @@ def flown_warning(flown: dict | None) -> str | None:
         )
     if flown.get("sweeps_dropped", 0) > 0:
         parts.append(
-            f"{flown['sweeps_dropped']} sweeps a fixed wing cannot fly as flown were left out: "
-            "their ground is dark"
+            f"{flown['sweeps_dropped']} sweeps a fixed wing cannot fly as flown were left out "
+            "(the ground coverage above counts only what the sweeps flown image)"
         )
     return "; ".join(parts) or None
 
