@@ -68,6 +68,9 @@ def test_camera_triggers_bracket_every_sweep(tmp_path: Path) -> None:
     items = read_mission(out).items
     starts = [i for i, it in enumerate(items) if it.command == 206 and it.params[0] > 0]
     stops = [i for i, it in enumerate(items) if it.command == 206 and it.params[0] == 0]
+    # First the camera off (no photo), whatever a mission flown before left it at.
+    assert stops[0] == 2 < min(starts) and items[2].params == (0.0, 0.0, 0.0, 0.0)
+    stops = stops[1:]
     assert len(starts) == len(stops) > 3
     for start, stop in zip(starts, stops):
         assert items[start].params == (pytest.approx(9.0), 0.0, 1.0, 0.0)  # 30 m · 30 %

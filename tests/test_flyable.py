@@ -415,7 +415,8 @@ def test_an_arduplane_mission_flies_each_sweep_to_its_end(tmp_path, firmware, ac
     one on ArduPilot, so the camera runs to the end; PX4's items keep 0, as do the others."""
     items = _city_plane_plan(tmp_path, firmware).items
     ends = [i - 1 for i, it in enumerate(items)
-            if it.command == DO_SET_CAM_TRIGG_DIST and it.params[0] == 0]  # fmt: skip
+            if it.command == DO_SET_CAM_TRIGG_DIST and it.params[0] == 0
+            and it.params[2] == 1]  # the stops (not the camera off after the take-off)
     assert ends and all(items[i].command == 16 and items[i].params[1] == accept for i in ends)
     others = [it for i, it in enumerate(items) if it.command == 16 and i not in ends]
     assert others and all(it.params[1] == 0.0 for it in others)

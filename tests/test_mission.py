@@ -29,8 +29,10 @@ def mission_for(vehicle: Vehicle, **kwargs) -> Mission:
 def test_multirotor_item_sequence():
     mission = mission_for(Vehicle(takeoff_altitude=30.0), end_action="land", home_alt_amsl=12.0)
     cmds = [it.command for it in mission.items]
-    assert cmds[:3] == [22, 178, 16]  # takeoff to 30 m, speed, climb to 60 m above home
-    assert mission.items[0].alt == 30.0 and mission.items[2].alt == 60.0
+    # takeoff to 30 m, speed, camera off (no photo), climb to 60 m above home
+    assert cmds[:4] == [22, 178, 206, 16]
+    assert mission.items[2].params == (0.0, 0.0, 0.0, 0.0)
+    assert mission.items[0].alt == 30.0 and mission.items[3].alt == 60.0
     assert mission.items[1].params[:2] == (1.0, 5.0)  # ground speed 5 m/s
     assert cmds[-1] == 21 and mission.items[-1].alt == 0.0
     assert mission.home[2] == 12.0

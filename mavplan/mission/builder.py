@@ -2,7 +2,8 @@
 
 Item sequence (``shared/reference/survey-mavlink-notes.md`` §A.3 and §C):
 
-* NAV_TAKEOFF to the takeoff altitude above home, then DO_CHANGE_SPEED to the survey speed;
+* NAV_TAKEOFF to the takeoff altitude above home, then DO_CHANGE_SPEED to the survey speed and
+  DO_SET_CAM_TRIGG_DIST (0, 0, 0): the camera off, whatever a mission flown before left it at;
 * a waypoint at every corner of every connection (the detours around obstacles);
 * per sweep: a waypoint at its start, DO_SET_CAM_TRIGG_DIST (trigger distance, 0, 1) — param3 = 1
   takes the first photo on the start line — a waypoint at its end, DO_SET_CAM_TRIGG_DIST (0, 0, 1)
@@ -58,6 +59,8 @@ FENCE_SIMPLIFY_M = 1.0
 # immediately": ArduPilot ≥ 4.1, PX4): the sweep's far edge is imaged from its end, so sweeps can
 # stop half a footprint short of the area's edge (mavlink PR #746 added param3 for this).
 CAMERA_STOP = (0.0, 0.0, 1.0, 0.0)
+# Stop distance triggering without a photo (param3 = 0).
+CAMERA_OFF = (0.0, 0.0, 0.0, 0.0)
 # How much longer than its sweep a fixed wing's trigger steps are in all (evened_trigger):
 # more than the sweep's length changes when its ends are written in 1e-7 degrees.
 EVEN_TRIGGER_SLACK_M = 0.05
@@ -99,6 +102,9 @@ def build_mission(
             DO_CHANGE_SPEED,
             (0.0 if vehicle.is_fixed_wing else 1.0, vehicle.cruise_speed, -1.0, 0.0),
         ),
+        # The camera off before the way to the first sweep: an autopilot keeps the trigger
+        # distance of a mission that ended early (RTL mid-sweep), and would photograph on.
+        _command(DO_SET_CAM_TRIGG_DIST, CAMERA_OFF),
     ]
     last: Point3 | None = None if takeoff_alt != plan.start[2] else plan.start
 
