@@ -81,15 +81,7 @@ vehicle = sitl_fixture(KINDS, _home, speedup=SPEEDUP)
 # The test city per vehicle (tests/data/sitl_city/, sitl_flight.CITIES).
 CITY = {"arducopter": "copter", "px4": "copter", "arduplane": "plane"}
 PHOTO_TOLERANCE = {"arducopter": 0.03, "px4": 0.03, "arduplane": 0.05}
-# Vehicles that do not keep D_safe today, with what they were measured to do (the assertion is
-# not weakened; strict: the run fails once the vehicle keeps D_safe, and its entry must go).
-D_SAFE_FAILS: dict[str, str] = {}
 COVERAGE_TOLERANCE = 0.005
-# Vehicles that take fewer photos than planned beyond the tolerance (strict, as above).
-PHOTOS_FAIL: dict[str, str] = {}
-# Vehicles whose photos may miss the plan's ground coverage by more than the tolerance (not
-# strict: the missing photos' footprints are sometimes covered by their neighbours' overlap).
-COVERAGE_MAY_FAIL: dict[str, str] = {}
 
 
 @pytest.fixture(scope="module")
@@ -134,10 +126,8 @@ def test_the_vehicle_reaches_the_last_waypoint(vehicle: SitlVehicle, flown: dict
 
 
 def test_the_photos_taken_are_the_plans_within_tolerance(
-    vehicle: SitlVehicle, flown: dict, record_property, request
+    vehicle: SitlVehicle, flown: dict, record_property
 ) -> None:
-    if vehicle.kind in PHOTOS_FAIL:
-        request.applymarker(pytest.mark.xfail(strict=True, reason=PHOTOS_FAIL[vehicle.kind]))
     photos = flown["check"]["photos"]
     taken, planned = photos["taken"], photos["planned"]
     record_property("photos_taken_vs_planned", f"{taken}/{planned}")
@@ -147,9 +137,7 @@ def test_the_photos_taken_are_the_plans_within_tolerance(
 
 
 def test_the_flown_track_keeps_d_safe_from_every_building(vehicle: SitlVehicle, flown: dict,
-                                                          record_property, request) -> None:
-    if vehicle.kind in D_SAFE_FAILS:
-        request.applymarker(pytest.mark.xfail(strict=True, reason=D_SAFE_FAILS[vehicle.kind]))
+                                                          record_property) -> None:
     data = flown["check"]
     a = data["closest_approach"]
     assert a is not None, "the city has buildings above the flight level: an approach exists"
@@ -160,11 +148,8 @@ def test_the_flown_track_keeps_d_safe_from_every_building(vehicle: SitlVehicle, 
 
 
 def test_the_photos_taken_cover_the_ground_the_plan_covers(
-    vehicle: SitlVehicle, flown: dict, record_property, request
+    vehicle: SitlVehicle, flown: dict, record_property
 ) -> None:
-    if vehicle.kind in COVERAGE_MAY_FAIL:
-        reason = COVERAGE_MAY_FAIL[vehicle.kind]
-        request.applymarker(pytest.mark.xfail(strict=False, reason=reason))
     cov = flown["check"]["coverage"]
     record_property("coverage_flown_vs_planned", f"{cov['ratio']}/{cov['planned_ratio']}")
     assert flown["flight"].complete

@@ -55,7 +55,11 @@ from ..metrics import (
     turn_seconds,
 )
 from ..model import Leg, Plan, Point3, Vehicle
-from ..planning.clearance import obstacle_set, path_violations, problem_obstacles
+from ..planning.clearance import (
+    check_planned_clear,
+    obstacle_set,
+    problem_obstacles,
+)
 from ..planning.free_space import extract_free_space, fixed_wing_run
 from ..planning.path_search import clearance_obstacles, merged_routes
 from ..planning.problem import Problem, polygons_of
@@ -988,12 +992,6 @@ def check_clearance(problem: Problem, plan: Plan) -> None:
     points = [plan.start, *(p for leg in plan.legs for p in leg.points)]
     if not obstacles or len(points) < 2:
         return
-    bad = path_violations(obstacle_set(obstacles, problem.vehicle.d_safe), points)
-    if bad:
-        worst = max(bad, key=lambda v: v.length_m)
-        name = obstacles[worst.obstacle].name or f"obstacle {worst.obstacle}"
-        raise PlanningError(
-            f"internal check failed: a sortie runs {worst.length_m:.1f} m inside the D_safe zone "
-            f"of {name}; nothing was written. This is a mavplan bug: please report it with the "
-            "input files")
+    check_planned_clear(obstacle_set(obstacles, problem.vehicle.d_safe), obstacles, points,
+                        "a sortie")
 

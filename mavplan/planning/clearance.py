@@ -36,6 +36,7 @@ import shapely
 from shapely import STRtree
 from shapely.geometry import LineString, Point, Polygon
 
+from ..errors import PlanningError
 from ..model import Point3
 from .problem import LocalObstacle, Problem
 
@@ -160,6 +161,39 @@ def path_violations(obstacles: ObstacleSet, points: Sequence[Point3]) -> list[Vi
     totals = np.bincount(obs, weights=length, minlength=len(obstacles))
     hit = np.unique(obs)
     return [Violation(int(i), float(totals[i])) for i in hit]
+
+
+def check_planned_clear(
+    rule: ObstacleSet,
+    obstacles: Sequence[LocalObstacle],
+    points: Sequence[Point3],
+    what: str,
+    inputs: str = "the input files",
+) -> None:
+    """The planner's own last check of ``points`` (``what``: e.g. "the planned path") against
+    ``rule`` (built from ``obstacles``): raises :class:`~mavplan.errors.PlanningError` naming the
+    obstacle whose D_safe zone it runs longest inside; a mavplan bug if it ever fires.
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> wall = LocalObstacle(box(0, 0, 10, 10), 50.0, "wall")
+    >>> check_planned_clear(obstacle_set([wall], 5.0), [wall], [(-20, 5, 30), (-10, 5, 30)], "x")
+    >>> try:
+    ...     check_planned_clear(obstacle_set([wall], 5.0), [wall], [(-20, 5, 30), (20, 5, 30)], "x")
+    ... except PlanningError as e:
+    ...     print(str(e)[:67])
+    internal check failed: x runs 20.0 m inside the D_safe zone of wall
+    """
+    bad = path_violations(rule, points)
+    if bad:
+        worst = max(bad, key=lambda v: v.length_m)
+        name = obstacles[worst.obstacle].name or f"obstacle {worst.obstacle}"
+        raise PlanningError(
+            f"internal check failed: {what} runs {worst.length_m:.1f} m inside the D_safe zone "
+            f"of {name}; nothing was written. This is a mavplan bug: please report it with "
+            f"{inputs}"
+        )
 
 
 def is_clear(obstacles: ObstacleSet, points: Sequence[Point3]) -> bool:

@@ -36,7 +36,7 @@ from shapely.geometry import Polygon
 from ..camera import Imaging
 from ..errors import InputError, PlanningError
 from ..model import Leg, Plan, Point3, Vehicle
-from .clearance import obstacle_set, path_violations
+from .clearance import check_planned_clear, obstacle_set
 from .problem import LocalObstacle
 
 # The profile is kept this much inside the tolerance band (at most a quarter of it), so that the
@@ -563,12 +563,5 @@ def _check_tops(plan: Plan, tops: tuple[LocalObstacle, ...], d_safe: float) -> N
     """The clearance rule against the buildings' real tops: no draped point within D_safe of a
     footprint lower than its top + D_safe (a mavplan bug if it ever fails)."""
     points = [plan.start, *(p for leg in plan.legs for p in leg.points)]
-    bad = path_violations(obstacle_set(tops, d_safe), points)
-    if bad:
-        worst = max(bad, key=lambda v: v.length_m)
-        name = tops[worst.obstacle].name or f"obstacle {worst.obstacle}"
-        raise PlanningError(
-            f"internal check failed: the terrain-following path runs {worst.length_m:.1f} m "
-            f"within D_safe of {name}'s roof; nothing was written. This is a mavplan bug: "
-            "please report it with the input files and the DEM"
-        )
+    check_planned_clear(obstacle_set(tops, d_safe), tops, points,
+                        "the terrain-following path", "the input files and the DEM")

@@ -6,9 +6,13 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-from ...errors import PlanningError
 from ...model import Leg, Plan
-from ..clearance import ObstacleSet, obstacle_set, path_violations, problem_obstacles
+from ..clearance import (
+    ObstacleSet,
+    check_planned_clear,
+    obstacle_set,
+    problem_obstacles,
+)
 from ..flown import flown_profile, slopes
 from ..free_space import MULTIROTOR_END_MARGIN_M, FreeSpaceModel
 from ..problem import Problem
@@ -97,12 +101,4 @@ def _verify_clearance(problem: Problem, legs: tuple[Leg, ...]) -> None:
     vehicle = problem.vehicle
     flown = flown_profile(points, *slopes(vehicle), in_place=not vehicle.is_fixed_wing)
     rule = obstacle_set(obstacles, vehicle.clearance, vertical=vehicle.d_safe)
-    bad = path_violations(rule, flown)
-    if bad:
-        worst = max(bad, key=lambda v: v.length_m)
-        name = obstacles[worst.obstacle].name or f"obstacle {worst.obstacle}"
-        raise PlanningError(
-            f"internal check failed: the planned path runs {worst.length_m:.1f} m inside the "
-            f"D_safe zone of {name}; nothing was written. This is a mavplan bug: please report "
-            "it with the input files"
-        )
+    check_planned_clear(rule, obstacles, flown, "the planned path")
