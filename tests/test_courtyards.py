@@ -260,12 +260,12 @@ def test_the_cli_flies_into_courtyards_unless_told_not_to_cross_roofs(tmp_path, 
 
 
 def _sorties(tmp_path: Path, courtyard) -> list:
-    """The block with ``courtyard`` planned with ``--endurance 4`` into several sorties: each
+    """The block with ``courtyard`` planned with ``--endurance 4.5`` into several sorties: each
     written file passes QGC's rules; their missions, in order."""
     aoi, obstacles, home = _write_block(tmp_path, courtyard)
     out = tmp_path / "s.plan"
     assert main(["plan", str(aoi), "--obstacles", str(obstacles), "--footprint", "20", "30",
-                 "--altitude", f"{ALTITUDE:g}", "--home", home, "--endurance", "4",
+                 "--altitude", f"{ALTITUDE:g}", "--home", home, "--endurance", "4.5",
                  "--reserve", "10", "--quiet", "-o", str(out)]) == 0  # fmt: skip
     sorties = sorted(tmp_path.glob("s-*.plan"))
     assert len(sorties) > 1
