@@ -356,3 +356,49 @@ def test_a_square_walled_in_by_d_safe_zones_alone_is_imaged_from_above() -> None
     d = measured(off, get_planner("mavplan").plan(off)).dark
     dark = shapely.union_all([d.unreachable_pockets, d.beside_walls, d.slivers])
     assert all(dark.intersection(y.ground).area > 0.99 * y.ground.area for y in squares)
+
+
+# Two courtyards too narrow to fly in, 16 m of roof apart, in one 160 x 100 m block.
+TWO_YARDS = (box(80, 88, 104, 112), box(120, 88, 144, 112))
+
+
+def _two_yard_plan(yards: tuple) -> tuple[Problem, object]:
+    block = box(50, 50, 210, 150)
+    for yard in yards:
+        block = block.difference(yard)
+    problem = Problem(box(0, 0, 260, 200), (LocalObstacle(block, WALL_M, "block"),),
+                      (-20.0, -20.0), footprint_imaging(20.0, 30.0, ALTITUDE),
+                      Vehicle(d_safe=D_SAFE))  # fmt: skip
+    return problem, get_planner("mavplan").plan(problem)
+
+
+def _high_visits(plan) -> int:
+    """How many times the path climbs above the survey altitude to fly sweeps up there."""
+    visits, high, imaging = 0, False, False
+    for leg in plan.legs:
+        if leg.kind == "sweep" and leg.start[2] > ALTITUDE + 1e-6:
+            imaging = True
+        for p in leg.points:
+            if p[2] > ALTITUDE + 1e-6 and not high:
+                high, imaging = True, leg.kind == "sweep"
+            elif p[2] <= ALTITUDE + 1e-6 and high:
+                high, visits = False, visits + imaging
+    return visits
+
+
+def test_neighbouring_courtyards_are_imaged_in_one_visit_above_the_roofs() -> None:
+    """Both courtyards are imaged from above with one climb and one descent (chained at the
+    level above the roofs), and together they cost the route less than the two visits alone
+    (as one out-and-back visit per courtyard would not); the same ground, clear of D_safe."""
+    lengths = {}
+    for name, yards in (("none", ()), ("a", TWO_YARDS[:1]), ("b", TWO_YARDS[1:]),
+                        ("both", TWO_YARDS)):
+        problem, plan = _two_yard_plan(yards)
+        assert violations(problem, plan) == ([], [])
+        g = measured(problem, plan)
+        assert g.ground_coverage >= g.attainable - 0.002
+        assert g.dark_unreachable_pockets_m2 == pytest.approx(0, abs=1e-6)
+        assert _high_visits(plan) == (1 if yards else 0)
+        lengths[name] = plan_metrics(plan, speed=5.0).path_length_m
+    none, a, b, both = lengths["none"], lengths["a"], lengths["b"], lengths["both"]
+    assert both - none < (a - none) + (b - none) - 10.0

@@ -182,35 +182,122 @@ def _anchors(legs: tuple[Leg, ...], z: float) -> list[_Anchor]:
 def _insert(
     yards: list[_Yard], anchors: list[_Anchor], levels: _Levels, h_max: float
 ) -> list[_Visit]:
-    """Cheapest insertion of every courtyard (the module's docstring): the visits."""
+    """Cheapest insertion of every courtyard (the module's docstring), then each courtyard
+    moved, one at a time, to its cheapest place given the others while that shortens the
+    route: the visits."""
     new = [_new_visit_costs(y, anchors, levels, h_max) for y in yards]
     visits: list[_Visit] = []
-    used: set[int] = set()
+    _place_in_turn(yards, new, anchors, visits, levels, h_max)
+    for _ in range(len(yards)):
+        if not any([_moved(i, yards, new, anchors, visits, levels, h_max)
+                    for i in range(len(yards))]):  # fmt: skip
+            break
+    return [v for v in visits if v.stops]
+
+
+def _place_in_turn(
+    yards: list[_Yard],
+    new: list[list[tuple[float, int, int, float]]],
+    anchors: list[_Anchor],
+    visits: list[_Visit],
+    levels: _Levels,
+    h_max: float,
+) -> None:
+    """Place every courtyard into ``visits``, the cheapest placement first (one needing a
+    level above H_max wherever it goes is left out)."""
     left = set(range(len(yards)))
     while left:
-        best: tuple[float, int, object] | None = None
-        for i in left:
-            for cost, a, order, level in new[i]:
-                if a not in used:
-                    if best is None or cost < best[0]:
-                        best = (cost, i, ("new", a, order, level))
-                    break
-            for cost, choice in _into_visits(i, yards, visits, levels, h_max):
-                if best is None or cost < best[0]:
-                    best = (cost, i, choice)
+        best = None
+        for i in sorted(left):
+            choice = _cheapest(i, yards, new, anchors, visits, levels, h_max)
+            if choice is not None and (best is None or choice[0] < best[0]):
+                best = (*choice, i)
         if best is None:
-            break  # what is left needs a level above H_max wherever it goes
-        _, i, choice = best
-        left.discard(i)
-        if choice[0] == "new":
-            _, a, order, level = choice
-            used.add(a)
-            visits.append(_Visit(anchors[a], [(i, order)], level))
-        else:
-            _, v, pos, order, level = choice
-            visits[v].stops.insert(pos, (i, order))
-            visits[v].level = level
-    return visits
+            return
+        _place(best[2], best[1], anchors, visits)
+        left.discard(best[2])
+
+
+def _cheapest(
+    i: int,
+    yards: list[_Yard],
+    new: list[list[tuple[float, int, int, float]]],
+    anchors: list[_Anchor],
+    visits: list[_Visit],
+    levels: _Levels,
+    h_max: float,
+) -> tuple[float, tuple] | None:
+    """(cost, choice) of courtyard ``i``'s cheapest placement: a new visit at a free anchor
+    or a place in a visit; None when every one needs a level above ``h_max``."""
+    used = {id(v.anchor) for v in visits if v.stops}
+    best = None
+    for cost, a, order, level in new[i]:
+        if id(anchors[a]) not in used:
+            best = (cost, ("new", a, order, level))
+            break
+    for cost, choice in _into_visits(i, yards, visits, levels, h_max):
+        if best is None or cost < best[0]:
+            best = (cost, choice)
+    return best
+
+
+def _place(i: int, choice: tuple, anchors: list[_Anchor], visits: list[_Visit]) -> None:
+    """Put courtyard ``i`` where ``choice`` (:func:`_cheapest`) says."""
+    if choice[0] == "new":
+        _, a, order, level = choice
+        visits.append(_Visit(anchors[a], [(i, order)], level))
+    else:
+        _, v, pos, order, level = choice
+        visits[v].stops.insert(pos, (i, order))
+        visits[v].level = level
+
+
+def _moved(
+    i: int,
+    yards: list[_Yard],
+    new: list[list[tuple[float, int, int, float]]],
+    anchors: list[_Anchor],
+    visits: list[_Visit],
+    levels: _Levels,
+    h_max: float,
+) -> bool:
+    """Move courtyard ``i`` to its cheapest place given the others if that saves more than
+    a millimetre; whether it moved."""
+    where = [(v, pos) for v, visit in enumerate(visits)
+             for pos, (y, _) in enumerate(visit.stops) if y == i]  # fmt: skip
+    if not where:
+        return False
+    v, pos = where[0]
+    visit = visits[v]
+    before = _cost(visit, yards, levels)
+    stop = visit.stops.pop(pos)
+    level = visit.level
+    visit.level = _level(visit, yards, levels)
+    saved = before - (_cost(visit, yards, levels) if visit.stops else 0.0)
+    choice = _cheapest(i, yards, new, anchors, visits, levels, h_max)
+    if choice is None or choice[0] >= saved - 1e-3:
+        visit.stops.insert(pos, stop)
+        visit.level = level
+        return False
+    _place(i, choice[1], anchors, visits)
+    return True
+
+
+def _cost(visit: _Visit, yards: list[_Yard], levels: _Levels) -> float:
+    """What ``visit`` adds to the route: up and down, its transits and sweeps, less the
+    connection it replaces."""
+    a = visit.anchor
+    track = _ends(visit, yards)
+    transit = sum(math.dist(x[1], y[0]) for x, y in pairwise(track))
+    inner = sum(yards[y].inner for y, _ in visit.stops)
+    return 2 * visit.level - a.p[2] - a.q[2] + transit + inner - a.base
+
+
+def _level(visit: _Visit, yards: list[_Yard], levels: _Levels) -> float:
+    """The level ``visit`` is flown at: the highest any of its courtyards or transits needs."""
+    track = _ends(visit, yards)
+    return max([yards[y].level for y, _ in visit.stops]
+               + [levels(x[1], y[0]) for x, y in pairwise(track)], default=0.0)  # fmt: skip
 
 
 def _new_visit_costs(
@@ -246,6 +333,8 @@ def _into_visits(
     yard = yards[i]
     out = []
     for v, visit in enumerate(visits):
+        if not visit.stops:
+            continue  # emptied by a move: its anchor is free for a new visit
         track = _ends(visit, yards)
         for pos in range(len(track) - 1):
             prev, nxt = track[pos][1], track[pos + 1][0]
