@@ -402,3 +402,29 @@ def test_neighbouring_courtyards_are_imaged_in_one_visit_above_the_roofs() -> No
         lengths[name] = plan_metrics(plan, speed=5.0).path_length_m
     none, a, b, both = lengths["none"], lengths["a"], lengths["b"], lengths["both"]
     assert both - none < (a - none) + (b - none) - 10.0
+
+
+def test_chained_courtyards_are_each_imaged_from_their_own_altitude() -> None:
+    """Two courtyards 37 m of roof apart, walled by buildings of 25 m and 28 m: one visit
+    images both, each from its own walls' top + D_safe + 0.5 m (no coarser GSD over the lower
+    one for the chaining), with the climb between them in place, clear of every wall."""
+    low, high = box(80, 88, 104, 112), box(141, 88, 165, 112)
+    west = LocalObstacle(box(50, 50, 122.5, 150).difference(low), WALL_M, "west")
+    east = LocalObstacle(box(122.5, 50, 210, 150).difference(high), 28.0, "east")
+    problem = Problem(box(0, 0, 260, 200), (west, east), (-20.0, -20.0),
+                      footprint_imaging(20.0, 30.0, ALTITUDE), Vehicle(d_safe=D_SAFE))  # fmt: skip
+    space = extract_free_space(problem)
+    altitudes = sorted(y.altitude for y in space.from_above)
+    assert altitudes == [WALL_M + D_SAFE + 0.5, 28.0 + D_SAFE + 0.5]
+    plan = get_planner("mavplan").plan(problem)
+    assert _high_visits(plan) == 1
+    over = {}
+    for s in plan.sweeps:
+        for name, yard in (("low", low), ("high", high)):
+            if shapely.Point(s.a[:2]).within(yard):
+                over.setdefault(name, set()).add(s.a[2])
+    assert over == {"low": {altitudes[0]}, "high": {altitudes[1]}}
+    assert violations(problem, plan) == ([], [])
+    g = measured(problem, plan)
+    assert g.ground_coverage >= g.attainable - 0.002
+    assert g.dark_unreachable_pockets_m2 == pytest.approx(0, abs=1e-6)

@@ -62,11 +62,10 @@ class _Yard:
 
 @dataclass
 class _Visit:
-    """A visit at ``anchor``: the courtyards (yard, order) in flight order at ``level``."""
+    """A visit at ``anchor``: the courtyards (yard, order) in flight order."""
 
     anchor: _Anchor
     stops: list[tuple[int, int]] = field(default_factory=list)
-    level: float = 0.0
 
 
 class _Levels:
@@ -185,26 +184,8 @@ def _insert(
     """Cheapest insertion of every courtyard (the module's docstring), then each courtyard
     moved, one at a time, to its cheapest place given the others while that shortens the
     route: the visits."""
-    new = [_new_visit_costs(y, anchors, levels, h_max) for y in yards]
+    new = [_new_visit_costs(i, yards, anchors, levels, h_max) for i in range(len(yards))]
     visits: list[_Visit] = []
-    _place_in_turn(yards, new, anchors, visits, levels, h_max)
-    for _ in range(len(yards)):
-        if not any([_moved(i, yards, new, anchors, visits, levels, h_max)
-                    for i in range(len(yards))]):  # fmt: skip
-            break
-    return [v for v in visits if v.stops]
-
-
-def _place_in_turn(
-    yards: list[_Yard],
-    new: list[list[tuple[float, int, int, float]]],
-    anchors: list[_Anchor],
-    visits: list[_Visit],
-    levels: _Levels,
-    h_max: float,
-) -> None:
-    """Place every courtyard into ``visits``, the cheapest placement first (one needing a
-    level above H_max wherever it goes is left out)."""
     left = set(range(len(yards)))
     while left:
         best = None
@@ -213,15 +194,70 @@ def _place_in_turn(
             if choice is not None and (best is None or choice[0] < best[0]):
                 best = (*choice, i)
         if best is None:
-            return
+            break  # what is left needs a level above H_max wherever it goes
         _place(best[2], best[1], anchors, visits)
         left.discard(best[2])
+    for _ in range(len(yards)):
+        if not any([_moved(i, yards, new, anchors, visits, levels, h_max)
+                    for i in range(len(yards))]):  # fmt: skip
+            break
+    return [v for v in visits if v.stops]
+
+
+def _profile(visit: _Visit, yards: list[_Yard], levels: _Levels) -> list[float]:
+    """The levels ``visit`` flies at, in flight order: the transit from its start, the first
+    courtyard, the transit on, …, the transit to its end. A courtyard is flown at its own
+    level; a transit at the level clear of what it passes, at least the lower of the
+    courtyards it joins (no descent to climb again)."""
+    ends = _ends(visit, yards)
+    own = [yards[y].level for y, _ in visit.stops]
+    out = []
+    for j, (x, y) in enumerate(pairwise(ends)):
+        beside = own[max(j - 1, 0) : j + 1]
+        out.append(max(levels(x[1], y[0]), min(beside)))
+        if j < len(own):
+            out.append(own[j])
+    return out
+
+
+def _cost(visit: _Visit, yards: list[_Yard], levels: _Levels, h_max: float) -> float:
+    """What ``visit`` adds to the route: its climbs and descents, transits and sweeps, less
+    the connection it replaces; inf if it needs a level above ``h_max``."""
+    a = visit.anchor
+    heights = [float(a.p[2]), *_profile(visit, yards, levels), float(a.q[2])]
+    if max(heights) > h_max:
+        return math.inf
+    ends = _ends(visit, yards)
+    transit = sum(math.dist(x[1], y[0]) for x, y in pairwise(ends))
+    inner = sum(yards[y].inner for y, _ in visit.stops)
+    vertical = sum(abs(h1 - h0) for h0, h1 in pairwise(heights))
+    return vertical + transit + inner - a.base
+
+
+def _new_visit_costs(
+    i: int, yards: list[_Yard], anchors: list[_Anchor], levels: _Levels, h_max: float
+) -> list[tuple[float, int, int]]:
+    """(cost, anchor, order) of a visit to courtyard ``i`` alone at each of its
+    :data:`NEAREST_ANCHORS` nearest anchors, cheapest first; none above ``h_max``."""
+    yard = yards[i]
+    p = np.array([a.p[:2] for a in anchors], float)
+    q = np.array([a.q[:2] for a in anchors], float)
+    base = np.array([a.base for a in anchors], float)
+    ends = [(np.array(o[0][0]), np.array(o[-1][1])) for o in yard.orders]
+    bound = np.min([np.hypot(*(p - en).T) + np.hypot(*(q - ex).T) for en, ex in ends], axis=0)
+    out = []
+    for a in np.argsort(bound - base, kind="stable")[:NEAREST_ANCHORS]:
+        for o in range(len(yard.orders)):
+            cost = _cost(_Visit(anchors[int(a)], [(i, o)]), yards, levels, h_max)
+            if cost < math.inf:
+                out.append((cost, int(a), o))
+    return sorted(out)
 
 
 def _cheapest(
     i: int,
     yards: list[_Yard],
-    new: list[list[tuple[float, int, int, float]]],
+    new: list[list[tuple[float, int, int]]],
     anchors: list[_Anchor],
     visits: list[_Visit],
     levels: _Levels,
@@ -231,31 +267,37 @@ def _cheapest(
     or a place in a visit; None when every one needs a level above ``h_max``."""
     used = {id(v.anchor) for v in visits if v.stops}
     best = None
-    for cost, a, order, level in new[i]:
+    for cost, a, order in new[i]:
         if id(anchors[a]) not in used:
-            best = (cost, ("new", a, order, level))
+            best = (cost, ("new", a, order))
             break
-    for cost, choice in _into_visits(i, yards, visits, levels, h_max):
-        if best is None or cost < best[0]:
-            best = (cost, choice)
-    return best
+    for v, visit in enumerate(visits):
+        if not visit.stops:
+            continue  # emptied by a move: its anchor is free for a new visit
+        now = _cost(visit, yards, levels, h_max)
+        for pos in range(len(visit.stops) + 1):
+            for o in range(len(yards[i].orders)):
+                stops = [*visit.stops[:pos], (i, o), *visit.stops[pos:]]
+                cost = _cost(_Visit(visit.anchor, stops), yards, levels, h_max) - now
+                if best is None or cost < best[0]:
+                    best = (cost, ("into", v, pos, o))
+    return best if best is not None and best[0] < math.inf else None
 
 
 def _place(i: int, choice: tuple, anchors: list[_Anchor], visits: list[_Visit]) -> None:
     """Put courtyard ``i`` where ``choice`` (:func:`_cheapest`) says."""
     if choice[0] == "new":
-        _, a, order, level = choice
-        visits.append(_Visit(anchors[a], [(i, order)], level))
+        _, a, order = choice
+        visits.append(_Visit(anchors[a], [(i, order)]))
     else:
-        _, v, pos, order, level = choice
+        _, v, pos, order = choice
         visits[v].stops.insert(pos, (i, order))
-        visits[v].level = level
 
 
 def _moved(
     i: int,
     yards: list[_Yard],
-    new: list[list[tuple[float, int, int, float]]],
+    new: list[list[tuple[float, int, int]]],
     anchors: list[_Anchor],
     visits: list[_Visit],
     levels: _Levels,
@@ -263,90 +305,20 @@ def _moved(
 ) -> bool:
     """Move courtyard ``i`` to its cheapest place given the others if that saves more than
     a millimetre; whether it moved."""
-    where = [(v, pos) for v, visit in enumerate(visits)
+    where = [(visit, pos) for visit in visits
              for pos, (y, _) in enumerate(visit.stops) if y == i]  # fmt: skip
     if not where:
         return False
-    v, pos = where[0]
-    visit = visits[v]
-    before = _cost(visit, yards, levels)
+    visit, pos = where[0]
+    before = _cost(visit, yards, levels, h_max)
     stop = visit.stops.pop(pos)
-    level = visit.level
-    visit.level = _level(visit, yards, levels)
-    saved = before - (_cost(visit, yards, levels) if visit.stops else 0.0)
+    saved = before - (_cost(visit, yards, levels, h_max) if visit.stops else 0.0)
     choice = _cheapest(i, yards, new, anchors, visits, levels, h_max)
     if choice is None or choice[0] >= saved - 1e-3:
         visit.stops.insert(pos, stop)
-        visit.level = level
         return False
     _place(i, choice[1], anchors, visits)
     return True
-
-
-def _cost(visit: _Visit, yards: list[_Yard], levels: _Levels) -> float:
-    """What ``visit`` adds to the route: up and down, its transits and sweeps, less the
-    connection it replaces."""
-    a = visit.anchor
-    track = _ends(visit, yards)
-    transit = sum(math.dist(x[1], y[0]) for x, y in pairwise(track))
-    inner = sum(yards[y].inner for y, _ in visit.stops)
-    return 2 * visit.level - a.p[2] - a.q[2] + transit + inner - a.base
-
-
-def _level(visit: _Visit, yards: list[_Yard], levels: _Levels) -> float:
-    """The level ``visit`` is flown at: the highest any of its courtyards or transits needs."""
-    track = _ends(visit, yards)
-    return max([yards[y].level for y, _ in visit.stops]
-               + [levels(x[1], y[0]) for x, y in pairwise(track)], default=0.0)  # fmt: skip
-
-
-def _new_visit_costs(
-    yard: _Yard, anchors: list[_Anchor], levels: _Levels, h_max: float
-) -> list[tuple[float, int, int, float]]:
-    """(cost, anchor, order, level) of a visit to ``yard`` alone at each of its
-    :data:`NEAREST_ANCHORS` nearest anchors, cheapest first; none above ``h_max``."""
-    p = np.array([a.p[:2] for a in anchors], float)
-    q = np.array([a.q[:2] for a in anchors], float)
-    base = np.array([a.base for a in anchors], float)
-    ends = [(np.array(o[0][0]), np.array(o[-1][1])) for o in yard.orders]
-    bound = np.min([np.hypot(*(p - en).T) + np.hypot(*(q - ex).T) for en, ex in ends], axis=0)
-    out = []
-    for a in np.argsort(bound - base, kind="stable")[:NEAREST_ANCHORS]:
-        anchor = anchors[int(a)]
-        pa, qa = anchor.p[:2], anchor.q[:2]
-        for o, order in enumerate(yard.orders):
-            en, ex = order[0][0], order[-1][1]
-            level = max(yard.level, levels(pa, en), levels(ex, qa))
-            if level > h_max:
-                continue
-            cost = (2 * level - anchor.p[2] - anchor.q[2] + math.dist(pa, en) + yard.inner
-                    + math.dist(ex, qa) - anchor.base)  # fmt: skip
-            out.append((cost, int(a), o, level))
-    return sorted(out)
-
-
-def _into_visits(
-    i: int, yards: list[_Yard], visits: list[_Visit], levels: _Levels, h_max: float
-) -> list[tuple[float, tuple]]:
-    """(cost, choice) of adding courtyard ``i`` to each visit at each place in each order:
-    the detour plus twice the rise of the visit's level."""
-    yard = yards[i]
-    out = []
-    for v, visit in enumerate(visits):
-        if not visit.stops:
-            continue  # emptied by a move: its anchor is free for a new visit
-        track = _ends(visit, yards)
-        for pos in range(len(track) - 1):
-            prev, nxt = track[pos][1], track[pos + 1][0]
-            for o, order in enumerate(yard.orders):
-                en, ex = order[0][0], order[-1][1]
-                level = max(visit.level, yard.level, levels(prev, en), levels(ex, nxt))
-                if level > h_max:
-                    continue
-                detour = math.dist(prev, en) + yard.inner + math.dist(ex, nxt)
-                cost = detour - math.dist(prev, nxt) + 2 * (level - visit.level)
-                out.append((cost, ("into", v, pos, o, level)))
-    return out
 
 
 def _ends(visit: _Visit, yards: list[_Yard]) -> list[tuple[XY, XY]]:
@@ -358,22 +330,34 @@ def _ends(visit: _Visit, yards: list[_Yard]) -> list[tuple[XY, XY]]:
 
 
 def _visit_legs(visit: _Visit, yards: list[_Yard], levels: _Levels) -> list[Leg]:
-    """The legs of one visit: up at its anchor's start, the courtyards' sweeps at one level
-    (the highest any of its segments needs), down at the anchor's end."""
+    """The legs of one visit (:func:`_profile`): up in place at its anchor's start, each
+    transit and courtyard at its level (climbs and descents in place between), down in place
+    at the anchor's end."""
     a = visit.anchor
-    sweeps = [s for y, o in visit.stops for s in yards[y].orders[o]]
-    start, stop = (float(a.p[0]), float(a.p[1])), (float(a.q[0]), float(a.q[1]))
-    track = [start, *(q for s in sweeps for q in s), stop]
-    level = max([yards[y].level for y, _ in visit.stops]
-                + [levels(p, q) for p, q in pairwise(track)])  # fmt: skip
-
-    def at(q: XY) -> Point3:
-        return (float(q[0]), float(q[1]), level)
-
-    legs = [Leg(((*start, float(a.p[2])), at(start), at(sweeps[0][0])), "connection")]
-    for i, (p, q) in enumerate(sweeps):
-        if i:
-            legs.append(Leg((at(sweeps[i - 1][1]), at(p)), "connection"))
-        legs.append(Leg((at(p), at(q)), "sweep"))
-    legs.append(Leg((at(sweeps[-1][1]), at(stop), (*stop, float(a.q[2]))), "connection"))
+    heights = _profile(visit, yards, levels)
+    ends = _ends(visit, yards)
+    path = [(float(a.p[0]), float(a.p[1]), float(a.p[2]))]
+    legs: list[Leg] = []
+    for j, (y, o) in enumerate(visit.stops):
+        t, h = heights[2 * j], heights[2 * j + 1]
+        path += [(*ends[j][1], t), (*ends[j + 1][0], t), (*ends[j + 1][0], h)]
+        legs.append(Leg(_distinct(path), "connection"))
+        sweeps = yards[y].orders[o]
+        for k, (p, q) in enumerate(sweeps):
+            if k:
+                legs.append(Leg(((*sweeps[k - 1][1], h), (*p, h)), "connection"))
+            legs.append(Leg(((*p, h), (*q, h)), "sweep"))
+        path = [(*sweeps[-1][1], h)]
+    t = heights[-1]
+    path += [(*ends[-2][1], t), (*ends[-1][0], t), (*ends[-1][0], float(a.q[2]))]
+    legs.append(Leg(_distinct(path), "connection"))
     return legs
+
+
+def _distinct(points: list[Point3]) -> tuple[Point3, ...]:
+    """``points`` without consecutive repeats."""
+    out = [points[0]]
+    for p in points[1:]:
+        if p != out[-1]:
+            out.append(p)
+    return tuple(out)
