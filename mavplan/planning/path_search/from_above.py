@@ -1,20 +1,21 @@
 """Visits to courtyards imaged from above the roofs (multirotor), ordered and chained.
 
-A visit climbs in place at a survey-altitude point of the path to a level clear of everything
-it passes (the courtyards' walls and whatever lies between: top + D_safe + the climb margin),
-flies the sweeps of one or more courtyards there
-(:func:`.sweep_fitting.from_above.sweeps_from_above`) and descends in place where the path
-goes on. A visit either replaces a connection between two sweeps (climb at the one's end,
-descend at the other's start: a connection that climbs over the roofs anyway costs little
+A visit climbs in place at a survey-altitude point of the path, flies over the roofs to one
+or more courtyards, flies each one's sweeps (:func:`.sweep_fitting.from_above.sweeps_from_above`)
+at its own level (its walls' top + D_safe + the climb margin, or what its sweeps pass, if
+higher), and descends in place where the path goes on. Each transit flies at the level clear
+of what it passes, at least the lower of the courtyards it joins; climbs and descents between
+are in place. A visit either replaces a connection between two sweeps (climb at the one's
+end, descend at the other's start: a connection that climbs over the roofs anyway costs little
 more) or leaves from a sweep's end and comes back to it.
 
 The visits are placed by cheapest insertion: each courtyard in turn — the one whose cheapest
-placement costs least — goes where it adds least to the route, counting the climbs (a new
-visit: up and down; a courtyard added to a visit: the detour, and twice the rise of its level
-if it needs a higher one), flown in whichever of its serpentine's four orders (either end
-first, either side first) makes the detour shortest. Neighbouring courtyards so end up in one
-visit with one climb and one descent. The path at survey altitude is left as it was, but for
-the connections the visits replace.
+placement costs least — goes where it adds least to the route, every climb and descent
+counted (a new visit at a free anchor, or a place between two stops of a visit), flown in
+whichever of its serpentine's four orders (either end first, either side first) costs least;
+then each courtyard is moved to its cheapest place given the others while that shortens the
+route. Neighbouring courtyards so end up in one visit with one climb and one descent. The path
+at survey altitude is left as it was, but for the connections the visits replace.
 """
 
 from __future__ import annotations
@@ -51,10 +52,9 @@ class _Anchor:
 
 @dataclass(frozen=True)
 class _Yard:
-    """One courtyard: its altitude, its serpentine in its four orders, the horizontal length
-    of the serpentine and the level its own sweeps and steps need."""
+    """One courtyard: its serpentine in its (up to) four orders, the serpentine's horizontal
+    length and the level it is flown at (its altitude, or what its sweeps pass, if higher)."""
 
-    altitude: float
     orders: tuple[Sweeps, ...]
     inner: float
     level: float
@@ -161,7 +161,7 @@ def _yard(altitude: float, sweeps: Sequence[tuple[XY, XY]], levels: _Levels) -> 
     track = [q for s in fwd for q in s]
     inner = sum(math.dist(a, b) for a, b in pairwise(track))
     level = max([altitude] + [levels(a, b) for a, b in pairwise(track)])
-    return _Yard(altitude, unique, inner, level)
+    return _Yard(unique, inner, level)
 
 
 def _anchors(legs: tuple[Leg, ...], z: float) -> list[_Anchor]:
