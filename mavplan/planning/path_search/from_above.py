@@ -271,12 +271,21 @@ def _cheapest(
         if id(anchors[a]) not in used:
             best = (cost, ("new", a, order))
             break
+    yard = yards[i]
     for v, visit in enumerate(visits):
         if not visit.stops:
             continue  # emptied by a move: its anchor is free for a new visit
-        now = _cost(visit, yards, levels, h_max)
+        ends, now = _ends(visit, yards), None
         for pos in range(len(visit.stops) + 1):
-            for o in range(len(yards[i].orders)):
+            prev, nxt = ends[pos][1], ends[pos + 1][0]
+            for o, order in enumerate(yard.orders):
+                # The horizontal detour first: the climbs (from the clearance queries, the
+                # slow part) are only asked where it leaves the place in the running.
+                detour = (math.dist(prev, order[0][0]) + yard.inner
+                          + math.dist(order[-1][1], nxt) - math.dist(prev, nxt))  # fmt: skip
+                if best is not None and detour >= best[0]:
+                    continue
+                now = _cost(visit, yards, levels, h_max) if now is None else now
                 stops = [*visit.stops[:pos], (i, o), *visit.stops[pos:]]
                 cost = _cost(_Visit(visit.anchor, stops), yards, levels, h_max) - now
                 if best is None or cost < best[0]:
