@@ -10,7 +10,8 @@ waypoint is reached. The vehicle's own telemetry, recorded as a ``.tlog``, goes 
 ``mavplan check --obstacles``; the figures are the vehicle's:
 
 * the last waypoint is reached;
-* photos taken within 3 % (multirotor) / 5 % (fixed wing) of the plan's count;
+* photos taken within 3 % (multirotor) / 5 % (fixed wing) of the plan's count (ArduPlane's
+  within one photo: its count is predicted along the track it flies);
 * the flown track keeps D_safe from every building at flight level (check's closest approach);
 * the ground the photos really taken cover is within 0.005 of the plan's coverage.
 
@@ -81,6 +82,9 @@ vehicle = sitl_fixture(KINDS, _home, speedup=SPEEDUP)
 # The test city per vehicle (tests/data/sitl_city/, sitl_flight.CITIES).
 CITY = {"arducopter": "copter", "px4": "copter", "arduplane": "plane"}
 PHOTO_TOLERANCE = {"arducopter": 0.03, "px4": 0.03, "arduplane": 0.05}
+# Tighter than the tolerance, where the prediction models the autopilot's camera
+# (ArduPlane: along the track it flies, mavplan.mission.flown.arduplane_photos).
+PHOTO_MATCH = {"arduplane": 1}
 COVERAGE_TOLERANCE = 0.005
 
 
@@ -134,6 +138,8 @@ def test_the_photos_taken_are_the_plans_within_tolerance(
     assert flown["flight"].complete
     assert taken == flown["flight"].photos  # the check counts what the vehicle sent
     assert abs(taken - planned) <= PHOTO_TOLERANCE[vehicle.kind] * planned, (taken, planned)
+    if vehicle.kind in PHOTO_MATCH:
+        assert abs(taken - planned) <= PHOTO_MATCH[vehicle.kind], (taken, planned)
 
 
 def test_the_flown_track_keeps_d_safe_from_every_building(vehicle: SitlVehicle, flown: dict,

@@ -105,3 +105,39 @@ def test_fence_includes_the_whole_path():
     for it in mission.items:
         if it.is_positional:
             assert fence.contains(Point(it.lon, it.lat))
+
+
+def _camera_mission(corners: list[tuple[float, float]], kind: int, firmware: str) -> Mission:
+    """WPs at the ENU ``corners`` (60 m above home), then a 58.2 m sweep south from (0, 300)
+    (the shortest sweep of test_flight's plane survey, and its trigger distance): camera on at
+    its start (one photo at once), its end flown to (acceptance radius 1 m, as mavplan writes
+    ArduPlane sweep ends), off with one last photo, and on south."""
+
+    def wp(e: float, n: float, radius: float = 0.0) -> MissionItem:
+        lon, lat = FRAME.surface_to_geodetic(e, n)
+        return MissionItem(16, 3, (0, radius, 0, 0), float(lat), float(lon), 60.0)
+
+    items = [wp(e, n) for e, n in corners] + [
+        wp(0, 300), MissionItem(206, 0, (14.57, 0, 1, 0)), wp(0, 241.8, 1.0),
+        MissionItem(206, 0, (0.0, 0, 1, 0)), wp(0, 216.8)]  # fmt: skip
+    return Mission(items=tuple(items), home=(FRAME.lat0, FRAME.lon0, 0.0), vehicle_type=kind,
+                   firmware=firmware, cruise_speed=15.0,
+                   metadata={"turn_radius_m": 50.0, "acceptance_radius_m": 60.877})  # fmt: skip
+
+
+def test_arduplane_photographs_the_track_it_flies_into_a_sweep_out_of_a_sharp_turn():
+    """ArduPlane turns the camera on when it passes the sweep start: out of a sharp turn
+    100 m before it (test_flight's plane survey, where it took one photo more than the
+    sweep's polyline gives), off the sweep's line, so it photographs a longer track than the
+    sweep; a sweep entered straight on gets the polyline's count, and a multirotor always does."""
+    straight = [(0.0, 500.0)]
+    sharp = [(185.1, 58.6), (113.9, 149.9), (0.0, 400.0)]  # north-west, then back south
+    plane, copter = (1, "ardupilot"), (2, "ardupilot")
+    polyline = 1 + math.floor(58.2 / 14.57) + 1  # at once, every 14.57 m, the stop
+    assert summarize(_camera_mission(straight, *plane)).photos == polyline
+    assert summarize(_camera_mission(sharp, *copter)).photos == polyline
+    assert summarize(_camera_mission(sharp, *plane)).photos == polyline + 1
+    # Without the turn radius (a plan from another tool) the polyline's count.
+    bare = _camera_mission(sharp, *plane)
+    assert summarize(Mission(items=bare.items, home=bare.home, vehicle_type=1,
+                             firmware="ardupilot")).photos == polyline  # fmt: skip

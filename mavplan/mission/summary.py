@@ -2,7 +2,11 @@
 
 Works on any mission (ours, QGC's, Mission Planner's), from the items alone: the flown polyline is
 the positional items in order, the camera is on between a DO_SET_CAM_TRIGG_DIST with a distance
-and the next one with 0, and photos are counted along that stretch as the autopilot takes them.
+and the next one with 0, and photos are counted along that stretch as the autopilot takes them:
+one at each item with param3 = 1, one every trigger distance along the polyline between. An
+ArduPlane plan mavplan wrote (its turn radius in the ``mavplan`` block) counts them along the
+track the aircraft flies instead (:func:`mavplan.mission.flown.arduplane_photos`): it passes a
+sweep start reached out of a sharp turn off the sweep's line and photographs a longer track.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ import numpy as np
 from ..geodesy import LocalFrame
 from ..metrics import DARK_REASONS, flight_time, takeoff_s
 from ..model import autopilot_defaults
+from .flown import arduplane_photos
 from .items import (
     DO_CHANGE_SPEED,
     DO_SET_CAM_TRIGG_DIST,
@@ -89,6 +94,11 @@ def summarize(mission: Mission) -> MissionSummary:
         elif item.command == NAV_TAKEOFF:
             _append(points, cumulative, (0.0, 0.0, item.alt))
     stop_camera()
+    turn_radius = (mission.metadata or {}).get("turn_radius_m")
+    if fixed_wing and mission.firmware == "ardupilot" and _is_number(turn_radius):
+        given = mission.metadata.get("acceptance_radius_m")
+        photos = arduplane_photos(mission, speed, float(turn_radius),
+                                  float(given) if _is_number(given) else None)  # fmt: skip
     arr = np.asarray(points)
     max_alt = float(arr[:, 2].max()) if len(arr) else 0.0
     length = cumulative[-1]
@@ -177,6 +187,11 @@ def _last_altitude(mission: Mission, k: int) -> float:
 # Points closer than this are one: a waypoint at home and the RTL that follows it differ by the
 # rounding of the home position (8 decimals, ~1 mm), and that millimetre would count as a turn.
 SAME_POINT_M = 0.01
+
+
+def _is_number(value) -> bool:
+    return (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and math.isfinite(value) and value >= 0)  # fmt: skip
 
 
 def _append(points: list, cumulative: list, p: tuple[float, float, float]) -> None:
