@@ -420,7 +420,8 @@ def _add_check(sub) -> None:
         help="check a flight's log against its plan: photos, coverage, gaps, clearance",
         usage="%(prog)s FLIGHT.tlog|FLIGHT.bin ... --plan FILE.plan ... [options]",
         description="Photos taken vs planned, the ground the real photos cover, the gaps left "
-        "(polygons with area), the closest approach to a building (with --obstacles), and with "
+        "(polygons with area), the closest approach to a building under the planner's clearance "
+        "rule (D_safe beside it or above its roof, with --obstacles), and with "
         "-o a mission that images only the gaps. (The example: a real PX4 SITL flight sent "
         "home halfway.)",
         epilog=CHECK_EXAMPLE,

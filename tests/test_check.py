@@ -26,6 +26,7 @@ from shapely.geometry.base import BaseGeometry
 
 from mavplan.camera import camera_imaging, camera_preset
 from mavplan.cli import main
+from mavplan.flightlog.logs import read_flight_log
 from mavplan.formats import read_mission
 from mavplan.geodesy import LocalFrame
 from mavplan.inputs import read_area, read_obstacles
@@ -36,6 +37,7 @@ from mavplan.mission.summary import summarize
 from mavplan.model import Vehicle
 from mavplan.pipeline import local_problem
 from mavplan.planning.clearance import obstacle_set, path_violations, problem_obstacles
+from mavplan.planning.problem import LocalObstacle
 
 HOME = (60.17, 24.94)
 FRAME = LocalFrame(*HOME)
@@ -215,27 +217,57 @@ def test_closest_approach_to_a_building_above_the_vehicle(city, tmp_path: Path) 
     assert a["time_utc"] is not None and not a["below_d_safe"]
     code, out, _ = cli("check", str(log), "--plan", str(city["plan"]), "--obstacles",
                        str(city["buildings"]))  # fmt: skip
-    assert "closest approach  12.00 m from tower (45 m tall) at 30.0 m above home" in out
+    assert "closest approach  12.00 m beside tower (45 m tall) at 30.0 m above home" in out
+    assert a["kind"] == "beside" and a["horizontal_m"] == pytest.approx(12.0, abs=0.05)
 
 
-def test_a_building_below_the_vehicle_is_no_approach(city, tmp_path: Path) -> None:
-    """Straight over the 8 m shed at 30 m: the closest building above the vehicle is the tower,
-    80 m east."""
-    over = straight_flight(FRAME, (50.0, 100.0), (50.0, 200.0), alt=30.0)
+def test_a_building_flown_over_is_approached_from_above(city, tmp_path: Path) -> None:
+    """The clearance rule's vertical D_safe: straight over the 8 m shed at 30 m, the closest
+    approach is 22 m above its roof (the tower is 80 m east); over the 45 m tower at 60 m, 15 m
+    above its roof; at 50 m, 5 m above it — closer than D_safe, though no roof is above the
+    vehicle."""
     log = tmp_path / "over.tlog"
-    write_tlog(log, over)
-    b = checked(str(log), "--plan", str(city["plan"]), "--obstacles", str(city["buildings"]))
-    assert b["closest_approach"]["building"] == "tower"
-    assert b["closest_approach"]["distance_m"] == pytest.approx(TOWER[0] - 50.0, abs=0.05)
-    high = straight_flight(FRAME, (118.0, -20.0), (118.0, 220.0), alt=60.0)  # above the tower
-    write_tlog(log, high)
-    c = checked(str(log), "--plan", str(city["plan"]), "--obstacles", str(city["buildings"]))
-    assert c["closest_approach"] is None
+    for line, alt, building, above in (((50.0, 100.0), 30.0, "shed", 22.0),
+                                       ((150.0, -20.0), 60.0, "tower", 15.0),
+                                       ((150.0, -20.0), 50.0, "tower", 5.0)):  # fmt: skip
+        write_tlog(log, straight_flight(FRAME, line, (line[0], 220.0), alt=alt))
+        data = checked(str(log), "--plan", str(city["plan"]), "--obstacles",
+                       str(city["buildings"]))  # fmt: skip
+        a = data["closest_approach"]
+        assert (a["building"], a["kind"]) == (building, "above"), a
+        assert a["distance_m"] == pytest.approx(above, abs=0.05)
+        assert a["above_roof_m"] == pytest.approx(above, abs=0.05) and a["horizontal_m"] == 0
+        assert a["below_d_safe"] == (above < data["d_safe_m"])
+    code, out, _ = cli("check", str(log), "--plan", str(city["plan"]), "--obstacles",
+                       str(city["buildings"]))  # fmt: skip
+    assert code == 0
+    assert "closest approach  5.00 m above the roof of tower (45 m tall) at 50.0 m" in out
+    assert "closer than D_safe" in out
+
+
+def test_the_closest_approach_is_where_the_track_keeps_the_rule_least(city, tmp_path) -> None:
+    """The approach is the largest D_safe the flown track keeps under the planner's own rule
+    (planning.clearance): just below it the track is clear, just above it not."""
+    flight = straight_flight(FRAME, (118.0, -20.0), (150.0, 220.0), alt=47.0)
+    log = tmp_path / "slant.tlog"
+    write_tlog(log, flight)
+    a = checked(str(log), "--plan", str(city["plan"]), "--obstacles",
+                str(city["buildings"]))["closest_approach"]  # fmt: skip
+    flown = read_flight_log(log).track
+    e, n, _ = FRAME.to_enu(flown.lon, flown.lat, 0.0)
+    track = np.column_stack([e, n, flown.alt])
+    walls = [LocalObstacle(FRAME.geometry_to_enu(o.footprint), o.height)
+             for o in read_obstacles(city["buildings"])]  # fmt: skip
+    d = a["distance_m"]
+    assert 0 < d < 10 and a["building"] == "tower"  # over its corner, 2 m above the roof
+    assert path_violations(obstacle_set(walls, d - 0.01), track) == []
+    assert path_violations(obstacle_set(walls, d + 0.01), track) != []
 
 
 def test_the_roof_home_is_on_is_no_approach(city, tmp_path: Path) -> None:
     """Home on a 20 m roof (the Helsinki example's home is): the vehicle starts inside that
-    footprint, below its top (heights are above home); the closest approach is the tower's."""
+    footprint, below its top (heights are above home); the closest approach is the shed's
+    (the nearest building left: the track's end is 89 m from it, 131 m from the tower)."""
     data = json.loads(city["buildings"].read_text())
     data["features"].append({"type": "Feature", "properties": {"name": "roof", "height": 20.0},
                              "geometry": {"type": "Polygon",
@@ -244,8 +276,8 @@ def test_the_roof_home_is_on_is_no_approach(city, tmp_path: Path) -> None:
     buildings.write_text(json.dumps(data))
     write_tlog(log, straight_flight(FRAME, (0.0, -5.0), (0.0, 60.0), alt=10.0))
     a = checked(str(log), "--plan", str(city["plan"]), "--obstacles", str(buildings))
-    assert a["closest_approach"]["building"] == "tower"
-    assert a["closest_approach"]["distance_m"] == pytest.approx(math.hypot(130, 20), abs=0.05)
+    assert a["closest_approach"]["building"] == "shed"
+    assert a["closest_approach"]["distance_m"] == pytest.approx(math.hypot(40, 80), abs=0.05)
 
 
 def _without_camera(plan: Path, out: Path) -> Path:
@@ -690,3 +722,23 @@ def _rectangle_aoi(path: Path, home, box_m) -> None:
                                          np.array([y0, y0, y1, y1, y0]))  # fmt: skip
     path.write_text(json.dumps({"type": "Polygon",
                                 "coordinates": [[[a, b] for a, b in zip(lon, lat)]]}))  # fmt: skip
+
+
+def test_a_recorded_px4_flight_is_judged_by_the_planners_clearance_rule() -> None:
+    """``missions/flown_block/full.tlog`` (PX4 SIH's own telemetry): its closest approach is
+    beside the 50 m tower (it flies round it at 30 m), not above the 12 m hall it flies over
+    (18 m above that roof), and it is the largest D_safe the track keeps under the planner's
+    rule."""
+    block = examples.MISSIONS / "flown_block"
+    log, buildings = block / "full.tlog", block / "buildings.geojson"
+    data = checked(str(log), "--plan", str(block / "survey.plan"), "--obstacles", str(buildings))
+    a = data["closest_approach"]
+    assert (a["building"], a["kind"]) == ("tower", "beside") and a["below_d_safe"], a
+    flown = read_flight_log(log).track
+    frame = LocalFrame(*read_mission(block / "survey.plan").home[:2])
+    e, n, _ = frame.to_enu(flown.lon, flown.lat, 0.0)
+    walls = [LocalObstacle(frame.geometry_to_enu(o.footprint), o.height)
+             for o in read_obstacles(buildings)]  # fmt: skip
+    airborne = np.column_stack([e, n, flown.alt])[flown.alt > 1.0]
+    assert path_violations(obstacle_set(walls, a["distance_m"] - 0.01), airborne) == []
+    assert path_violations(obstacle_set(walls, a["distance_m"] + 0.01), airborne) != []

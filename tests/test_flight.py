@@ -12,7 +12,8 @@ waypoint is reached. The vehicle's own telemetry, recorded as a ``.tlog``, goes 
 * the last waypoint is reached;
 * photos taken within 3 % (multirotor) / 5 % (fixed wing) of the plan's count (ArduPlane's
   within one photo: its count is predicted along the track it flies);
-* the flown track keeps D_safe from every building at flight level (check's closest approach);
+* the flown track keeps D_safe from every building under the planner's clearance rule — beside
+  it, and above the roofs it flies over (check's closest approach);
 * the ground the photos really taken cover is within 0.005 of the plan's coverage.
 
 ArduCopter also flies a perimeter block's courtyard, walls above the flight level, reached
@@ -147,7 +148,7 @@ def test_the_flown_track_keeps_d_safe_from_every_building(vehicle: SitlVehicle, 
     data = flown["check"]
     a = data["closest_approach"]
     assert a is not None, "the city has buildings above the flight level: an approach exists"
-    record_property("closest_approach_m", f"{a['distance_m']} ({a['building']}, "
+    record_property("closest_approach_m", f"{a['distance_m']} {a['kind']} ({a['building']}, "
                     f"{a['building_height_m']:g} m, at {a['vehicle_alt_m']} m, {a['position']})")
     assert flown["flight"].complete
     assert a["distance_m"] >= data["d_safe_m"], a
@@ -232,13 +233,13 @@ def test_a_courtyard_is_flown_into_over_the_roofs_and_imaged(
     result = check(flight.tlog, plan, buildings)
     photos, cov, a = result["photos"], result["coverage"], result["closest_approach"]
     record_property("courtyard", f"{photos['taken']}/{photos['planned']} photos, coverage "
-                    f"{cov['ratio']}/{cov['planned_ratio']}, closest below the roofs "
-                    f"{a and a['distance_m']} m")  # fmt: skip
+                    f"{cov['ratio']}/{cov['planned_ratio']}, closest approach "
+                    f"{a and a['distance_m']} m {a and a['kind']}")  # fmt: skip
     assert abs(photos["taken"] - photos["planned"]) <= PHOTO_TOLERANCE[vehicle.kind] * photos[
         "planned"]
     assert abs(cov["ratio"] - cov["planned_ratio"]) <= COVERAGE_TOLERANCE, cov
-    # It flew below the roofs (in the courtyard), D_safe from the walls.
-    assert a is not None and a["vehicle_alt_m"] < altitude + 5 and a["distance_m"] >= 10.0, a
+    # D_safe from the walls, beside them (below the roofs, in the courtyard) and above them.
+    assert a is not None and a["distance_m"] >= result["d_safe_m"], a
     track, lonlat, photo_at, walls = flown_in_frame(flight.tlog, buildings)
     assert path_violations(obstacle_set(walls, result["d_safe_m"]), track) == []
     yard = Polygon(yard_ring)

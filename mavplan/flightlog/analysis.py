@@ -15,10 +15,16 @@ preview and the tests all use the same figures.
 * **Gaps** — the parts of the target no footprint covers, as polygons; slivers narrower than
   ``min_gap_m`` (1 m: within the position accuracy of a GNSS track) are not gaps, but their area
   still counts as not covered.
-* **Closest approach** — the least horizontal distance from the flown track (its segments, not
-  only its samples) to the footprint of a building whose roof is above the vehicle at that
-  moment (building heights above the ground, the ground at home's level); only airborne
-  (above :data:`AIRBORNE_M`) segments count.
+* **Closest approach** — under the planner's clearance rule (:mod:`mavplan.planning.clearance`:
+  a point is unsafe for a building when it is horizontally within D_safe of its footprint *and*
+  below its roof + D_safe): the largest D_safe the flown track (its segments, not only its
+  samples) still keeps, found with the rule itself (:func:`~mavplan.planning.clearance.
+  segments_clear`, to :data:`APPROACH_TOLERANCE_M`). At a point that is the larger of its
+  horizontal distance to the building and its height above the roof: *beside* a building
+  (the horizontal distance decides: at flight level, below the roof or just above it) or
+  *above* it (the height above the roof of a building flown over). Building heights are above
+  the ground, the ground at home's level; only airborne (above :data:`AIRBORNE_M`) segments
+  count.
 """
 
 from __future__ import annotations
@@ -31,7 +37,8 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
-from ..planning.problem import polygons_of
+from ..planning.clearance import obstacle_set, segments_clear
+from ..planning.problem import LocalObstacle, polygons_of
 
 # Photos taken this low (on the ground, a test shot at takeoff) image no survey ground.
 MIN_PHOTO_ALT_M = 1.0
@@ -42,6 +49,10 @@ HEADING_WINDOW_S = 1.0
 MIN_GAP_M = 1.0
 # Gaps smaller than this are not listed (a crumb at a footprint's corner).
 MIN_GAP_AREA_M2 = 1.0
+# The closest approach is found to this much (bisection on the clearance rule's D_safe).
+APPROACH_TOLERANCE_M = 0.001
+# Points per segment the place of the closest approach is looked for at.
+APPROACH_SAMPLES = 201
 
 
 @dataclass(frozen=True)
@@ -64,9 +75,11 @@ class Coverage:
 
 @dataclass(frozen=True)
 class Approach:
-    """The closest approach: horizontal ``distance_m`` from ``point`` (e, n, z above home) of
-    the track to building ``building`` (its index in the list given) of ``height_m``, at
-    ``time_s`` on the log's clock (``boot_s`` on the vehicle's)."""
+    """The closest approach under the clearance rule: ``distance_m`` (the largest D_safe the
+    track keeps) at ``point`` (e, n, z above home) of the track from building ``building``
+    (its index in the list given) of ``height_m``, ``kind`` "beside" (``horizontal_m`` from
+    its footprint decides) or "above" (``above_roof_m`` over its roof decides), at ``time_s``
+    on the log's clock (``boot_s`` on the vehicle's)."""
 
     distance_m: float
     building: int
@@ -74,6 +87,9 @@ class Approach:
     point: tuple[float, float, float]
     time_s: float
     boot_s: float
+    kind: str = "beside"
+    horizontal_m: float = 0.0
+    above_roof_m: float = 0.0
 
 
 def track_headings(
@@ -197,73 +213,115 @@ def closest_approach(
     footprints: list[Polygon],
     heights: np.ndarray,
 ) -> Approach | None:
-    """The closest the track ``points`` (n, 3: e, n, z above home) came to a building whose roof
-    was above it at that moment.
+    """The closest the track ``points`` (n, 3: e, n, z above home) came to a building under
+    the clearance rule (see the module docstring).
 
     Parameters
     ----------
     points, times, boot
         The track in ENU, its log clock and its vehicle clock (seconds), in time order.
     footprints, heights
-        The buildings' footprints (ENU) and heights above the ground (inf for a no-fly zone).
+        The buildings' footprints (ENU) and heights above the ground (inf for a no-fly zone,
+        -inf for one the rule leaves out: the roof home is on).
 
     Returns
     -------
     Approach or None
-        None when the track never flew below the roof of any of the buildings.
+        None when the track was never airborne or there is no building.
 
     Examples
     --------
     A 30 m building whose nearest corner is 12 m east of a track flown north at 20 m, passed
-    half-way along (the track's one closest point, so the time of the approach is defined):
+    half-way along (the track's one closest point, so the time of the approach is defined),
+    and the same flown over at 45 m (15 m above its roof):
 
     >>> from shapely.geometry import Polygon
     >>> track = np.array([[0.0, -50, 20], [0.0, 50, 20]])
     >>> tower = Polygon([(12, 0), (20, -5), (20, 5)])
     >>> a = closest_approach(track, np.array([0.0, 20]), np.array([0.0, 20]),
     ...                      [tower], np.array([30.0]))
-    >>> round(a.distance_m, 2), round(a.time_s, 1), a.point
-    (12.0, 10.0, (0.0, 0.0, 20.0))
+    >>> round(a.distance_m, 2), a.kind, round(a.time_s, 1), a.point
+    (12.0, 'beside', 10.0, (0.0, 0.0, 20.0))
+    >>> over = np.array([[15.0, -50, 45], [15.0, 50, 45]])
+    >>> a = closest_approach(over, np.array([0.0, 20]), np.array([0.0, 20]),
+    ...                      [tower], np.array([30.0]))
+    >>> round(a.distance_m, 2), a.kind, round(a.above_roof_m, 2)
+    (15.0, 'above', 15.0)
     """
     pts = np.asarray(points, float)
     heights = np.asarray(heights, float)
     if len(pts) < 2 or not len(footprints):
         return None
     a, b = pts[:-1], pts[1:]
-    low = np.minimum(a[:, 2], b[:, 2])
     keep = np.flatnonzero(np.maximum(a[:, 2], b[:, 2]) > AIRBORNE_M)
-    if not len(keep):
+    ruled = np.flatnonzero(heights > -math.inf)
+    if not len(keep) or not len(ruled):
         return None
-    segments = shapely.linestrings(np.stack([a[keep, :2], b[keep, :2]], axis=1))
     fps = np.asarray(footprints, dtype=object)
-    tree = shapely.STRtree(fps)
-    extent = shapely.union_all([shapely.envelope(shapely.multilinestrings(segments)),
-                                shapely.envelope(shapely.union_all(fps))])  # fmt: skip
-    limit = math.hypot(*np.subtract(extent.bounds[2:], extent.bounds[:2])) + 1.0
-    radius = 50.0
-    while True:
-        seg_i, fp_j = tree.query(segments, predicate="dwithin", distance=radius)
-        above = heights[fp_j] > low[keep][seg_i]
-        seg_i, fp_j = seg_i[above], fp_j[above]
-        if len(seg_i) or radius >= limit:
-            break
-        radius *= 4
-    if not len(seg_i):
-        return None
-    d = shapely.distance(segments[seg_i], fps[fp_j])
-    k = int(np.argmin(d))
-    s, j = int(keep[seg_i[k]]), int(fp_j[k])
-    on_track = shapely.get_coordinates(shapely.shortest_line(segments[seg_i[k]], fps[j]))[0]
-    span = b[s, :2] - a[s, :2]
-    length2 = float(span @ span)
-    f = float((on_track - a[s, :2]) @ span / length2) if length2 > 0 else 0.0
-    f = min(1.0, max(0.0, f))
-    z = float(a[s, 2] + f * (b[s, 2] - a[s, 2]))
+    buildings = [LocalObstacle(fps[j], float(heights[j])) for j in ruled]
+    bound = _approach_bound(pts, keep, fps[ruled], heights[ruled])
+    lo, hi = 0.0, bound + APPROACH_TOLERANCE_M
+    while hi - lo > APPROACH_TOLERANCE_M:
+        mid = (lo + hi) / 2
+        if segments_clear(obstacle_set(buildings, mid), a[keep], b[keep]).all():
+            lo = mid
+        else:
+            hi = mid
+    s, j, (f, horizontal, above) = _breach(buildings, a[keep], b[keep], hi)
+    seg = int(keep[s])
+    z = float(a[seg, 2] + f * (b[seg, 2] - a[seg, 2]))
+    xy = a[seg, :2] + f * (b[seg, :2] - a[seg, :2])
     return Approach(
-        distance_m=float(d[k]),
-        building=j,
-        height_m=float(heights[j]),
-        point=(float(on_track[0]), float(on_track[1]), z),
-        time_s=float(times[s] + f * (times[s + 1] - times[s])),
-        boot_s=float(boot[s] + f * (boot[s + 1] - boot[s])),
+        distance_m=lo,
+        building=int(ruled[j]),
+        height_m=float(heights[ruled[j]]),
+        point=(float(xy[0]), float(xy[1]), z),
+        time_s=float(times[seg] + f * (times[seg + 1] - times[seg])),
+        boot_s=float(boot[seg] + f * (boot[seg + 1] - boot[seg])),
+        kind="above" if above >= horizontal else "beside",
+        horizontal_m=horizontal,
+        above_roof_m=above,
     )
+
+
+def _approach_bound(pts, keep, fps, heights) -> float:
+    """An upper bound of the closest approach: at the airborne segments' ends, each one's
+    larger of horizontal distance and height above the roof of its horizontally nearest
+    building (a point of the track, so the track keeps no more than that)."""
+    ends = np.unique(np.concatenate([keep, keep + 1]))
+    where = shapely.points(pts[ends, :2])
+    near = shapely.STRtree(fps).nearest(where)
+    horizontal = shapely.distance(where, fps[near])
+    return float(np.min(np.maximum(horizontal, pts[ends, 2] - heights[near])))
+
+
+def _breach(buildings, a, b, d) -> tuple[int, int, tuple[float, float, float]]:
+    """(segment, building, its :func:`_place`) where the track breaks the rule at D_safe ``d``
+    (the closest approach, just past it): of the (segment, building) pairs that do, the one
+    whose place is closest (then the first in time)."""
+    bad = np.flatnonzero(~segments_clear(obstacle_set(buildings, d), a, b))
+    if not len(bad):  # floating point at the bound itself: every segment is a candidate
+        bad = np.arange(len(a))
+    best = None
+    for j, o in enumerate(buildings):
+        for s in bad[~segments_clear(obstacle_set([o], d), a[bad], b[bad])]:
+            place = _place(a[s], b[s], o)
+            key = (round(max(place[1], place[2]), 6), min(place[1], place[2]), int(s))
+            if best is None or key < best[0]:
+                best = (key, int(s), j, place)
+    if best is None:  # nothing breaks it even there: the bound's own segment and building
+        return int(bad[0]), 0, _place(a[bad[0]], b[bad[0]], buildings[0])
+    return best[1], best[2], best[3]
+
+
+def _place(p, q, building) -> tuple[float, float, float]:
+    """(fraction along p–q, horizontal distance, height above the roof) of the segment's point
+    where the larger of the two is least (where the closest approach is); of equal ones the
+    first where the smaller is least (over a roof, not at the edge of its D_safe zone)."""
+    f = np.linspace(0.0, 1.0, APPROACH_SAMPLES)
+    xy = p[:2] + f[:, None] * (q[:2] - p[:2])
+    horizontal = shapely.distance(shapely.points(xy), building.footprint)
+    above = p[2] + f * (q[2] - p[2]) - building.height
+    larger = np.round(np.maximum(horizontal, above), 6)
+    k = int(np.lexsort((np.minimum(horizontal, above), larger))[0])
+    return float(f[k]), float(horizontal[k]), float(above[k])

@@ -11,7 +11,9 @@ JSON (:meth:`FlightCheck.as_dict`).
   (:mod:`mavplan.planning.free_space`); the keep-out footprints are the buildings given and the
   plan's geofence exclusions (no-fly zones, AOI holes, buildings flown around);
 * the gaps, as polygons with their area (:mod:`.analysis`);
-* with buildings: the closest approach of the flown track to a building at flight level.
+* with buildings: the closest approach of the flown track to a building under the planner's
+  clearance rule — D_safe beside it (horizontally, below its roof + D_safe) or above its roof
+  (a building flown over) — naming the building and which (:func:`.analysis.closest_approach`).
 
 A survey flown in sorties (:mod:`.shares`) is checked the same way against its sortie files:
 one sortie file alone against its own planned photos and its share of the ground (what that
@@ -158,6 +160,9 @@ class FlightCheck:
         building = self.buildings[a.building]
         return {
             "distance_m": round(a.distance_m, 2),
+            "kind": a.kind,
+            "horizontal_m": round(a.horizontal_m, 2),
+            "above_roof_m": round(a.above_roof_m, 2) if math.isfinite(a.above_roof_m) else None,
             "building": building.name or f"building {a.building + 1}",
             "building_height_m": a.height_m,
             "vehicle_alt_m": round(a.point[2], 2),
@@ -456,11 +461,15 @@ def _approach_text(data: dict) -> str:
     a = data["closest_approach"]
     if a is None:
         if data["coverage"]["target"].startswith("reachable AOI (buildings"):
-            return "never below the roof of a building given"
+            return "never airborne near a building given"
         return "not checked (give the buildings with --obstacles)"
     when = f"{a['boot_s']:.1f} s after boot" + (f", {a['time_utc']}" if a["time_utc"] else "")
     warn = " — closer than D_safe" if a["below_d_safe"] else ""
-    where = (f"through {a['building']}" if a["distance_m"] == 0
-             else f"{a['distance_m']:.2f} m from {a['building']}")  # fmt: skip
+    if a["distance_m"] == 0:
+        where = f"through {a['building']}"
+    elif a["kind"] == "above":
+        where = f"{a['distance_m']:.2f} m above the roof of {a['building']}"
+    else:
+        where = f"{a['distance_m']:.2f} m beside {a['building']}"
     return (f"{where} ({a['building_height_m']:g} m tall) at {a['vehicle_alt_m']:.1f} m above "
             f"home, {when}; D_safe {data['d_safe_m']:g} m{warn}")
