@@ -930,13 +930,13 @@ def cmd_check(args: argparse.Namespace) -> int:
     check = check_flights(logs, plans, buildings)
     refly = None
     if args.output and check.coverage.gaps:
-        if check.settings.climbs and buildings is None:
+        if check.settings.climbs and buildings is None and check.settings.zones is None:
             raise InputError(f"{plans[0][0]} climbs over buildings its geofence does not hold; "
                              "give them with --obstacles FILE so that the re-fly avoids them")
         meta = {k: v for k, v in plans[0][1].metadata.items() if k not in LABEL_KEYS}
         meta["refly_of"] = ", ".join(Path(path).name for path, _ in plans)
         refly = refly_survey(check.coverage.gaps, check.frame, check.settings,
-                             check.settings.fence_obstacles() + list(buildings or []),
+                             check.settings.keep_out_obstacles() + list(buildings or []),
                              metadata=meta)  # fmt: skip
         flown = summarize(refly.mission)
         check = replace(check, refly={

@@ -625,6 +625,8 @@ def survey_metadata(
     if plan.launch_heading_deg is not None:
         data["launch_heading_deg"] = plan.launch_heading_deg
         data["launch"] = launch_metadata(problem, plan)
+    if frame is not None:
+        data["keep_out_zones"] = keep_out_metadata(problem, plan, frame)
     if area is not None:  # [lat, lon] like every polygon in a .plan; outer ring only
         data["aoi"] = [[round(lat, 8), round(lon, 8)] for lon, lat in area.polygon.exterior.coords]
     if img.gsd_cm is not None:
@@ -632,6 +634,38 @@ def survey_metadata(
     if img.camera is not None:
         data["camera"] = img.camera.name
     return data
+
+
+def keep_out_metadata(problem: Problem, plan: Plan, frame: LocalFrame) -> list[dict]:
+    """The ground the plan keeps out of, as planned, for ``mavplan check`` and its re-fly
+    (the geofence's keep-outs may be enlarged, merged or left out to fit the autopilot's
+    fence store, :mod:`mavplan.mission.fence`): every building flown round and no-fly zone
+    (:meth:`~mavplan.planning.problem.Problem.blocking_obstacles`) and AOI hole within D_safe
+    of the flight boundary, each ``{"rings": [outer, holes…] of [lat, lon], "height_m": metres
+    above the ground or None (a no-fly zone, an AOI hole), "name": …}``.
+
+    Examples
+    --------
+    >>> zones = keep_out_metadata(problem, plan, frame)        # doctest: +SKIP
+    >>> zones[0]["height_m"], len(zones[0]["rings"][0])         # doctest: +SKIP
+    (55.0, 5)
+    """
+    near = plan.boundary.buffer(problem.vehicle.d_safe)
+    holes = [LocalObstacle(Polygon(ring), math.inf, "aoi hole") for ring in problem.area.interiors]
+    out = []
+    for zone in [*problem.blocking_obstacles(), *holes]:
+        for poly in polygons_of(zone.footprint):
+            if not poly.intersects(near):
+                continue
+            rings = []
+            for ring in (poly.exterior, *poly.interiors):
+                coords = np.asarray(ring.coords)
+                lon, lat = frame.surface_to_geodetic(coords[:, 0], coords[:, 1])
+                rings.append([[round(float(a), 8), round(float(b), 8)]
+                              for a, b in zip(np.atleast_1d(lat), np.atleast_1d(lon))])  # fmt: skip
+            height = None if math.isinf(zone.height) else round(float(zone.height), 3)
+            out.append({"rings": rings, "height_m": height, "name": zone.name})
+    return out
 
 
 def from_above_metadata(plan: Plan, space: FreeSpaceModel, gsd_cm: float | None) -> dict:

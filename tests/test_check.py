@@ -321,16 +321,33 @@ def test_bad_input_is_one_error_line_and_no_refly_file(city, tmp_path, case) -> 
     assert not refly.exists()
 
 
-def test_refly_of_a_plan_that_climbs_needs_the_buildings(tmp_path: Path) -> None:
-    """The Helsinki survey climbs over Hotelli Torni, which its geofence cannot hold."""
+def test_refly_of_a_plan_that_climbs_needs_the_buildings_its_block_does_not_hold(
+    tmp_path: Path,
+) -> None:
+    """The Helsinki survey climbs over Hotelli Torni, which its geofence cannot hold: a plan
+    whose block holds no keep-out zones (one written before it did) needs the buildings for a
+    re-fly; with them in its block (``keep_out_zones``, the tower with its height) it needs none,
+    and the re-fly keeps the clearance rule from the tower."""
     plan = tmp_path / "helsinki.plan"
     assert main(["plan", *examples.HELSINKI, "-o", str(plan), "--quiet"]) == 0
+    data = json.loads(plan.read_text())
+    zones = data["mavplan"].pop("keep_out_zones")
+    assert [z["height_m"] for z in zones] == [70.0]  # Hotelli Torni (way/123525580)
+    older = tmp_path / "older.plan"
+    older.write_text(json.dumps(data))
     log, refly = tmp_path / "h.tlog", tmp_path / "refly.plan"
-    write_tlog(log, simulated_flight(read_mission(plan), stop_at=0.1, rate_hz=1.0))
-    code, _, err = cli("check", str(log), "--plan", str(plan), "-o", str(refly))
+    write_tlog(log, simulated_flight(read_mission(plan), stop_at=0.9, rate_hz=1.0))
+    code, _, err = cli("check", str(log), "--plan", str(older), "-o", str(refly))
     assert code == 2 and "--obstacles" in err and not refly.exists()
-    code, out, _ = cli("check", str(log), "--plan", str(plan))  # the check itself needs none
+    code, out, _ = cli("check", str(log), "--plan", str(older))  # the check itself needs none
     assert code == 0 and "not checked (give the buildings with --obstacles)" in out
+    code, _, err = cli("check", str(log), "--plan", str(plan), "-o", str(refly))
+    assert code == 0 and refly.is_file(), err
+    mission = read_mission(refly)
+    frame = LocalFrame(*mission.home[:2])
+    walls = [LocalObstacle(frame.geometry_to_enu(o.footprint), o.height)
+             for o in read_obstacles(examples.HELSINKI_BUILDINGS)]  # fmt: skip
+    assert path_violations(obstacle_set(walls, 10.0), _flown_path(refly, frame)) == []
 
 
 def _flown_path(plan: Path, frame: LocalFrame) -> list[tuple[float, float, float]]:
@@ -742,3 +759,77 @@ def test_a_recorded_px4_flight_is_judged_by_the_planners_clearance_rule() -> Non
     airborne = np.column_stack([e, n, flown.alt])[flown.alt > 1.0]
     assert path_violations(obstacle_set(walls, a["distance_m"] - 0.01), airborne) == []
     assert path_violations(obstacle_set(walls, a["distance_m"] + 0.01), airborne) != []
+
+
+@pytest.fixture(scope="module")
+def round_towers(tmp_path_factory) -> dict[str, Path]:
+    """A 300 × 200 m block with ten round 60 m towers (32 vertices each, flown round at 40 m),
+    planned for PX4: their keep-outs do not fit its 64-item fence store, so the plan's geofence
+    holds them enlarged (fewer vertices, :mod:`mavplan.mission.fence`)."""
+    d = tmp_path_factory.mktemp("towers")
+    aoi, buildings, plan = d / "aoi.geojson", d / "towers.geojson", d / "towers.plan"
+    aoi.write_text(json.dumps({"type": "Polygon", "coordinates": [_ring(0, 0, 300, 200)]}))
+    features = []
+    centres = [(x, y) for y in (50.0, 150.0) for x in (30.0, 90.0, 150.0, 210.0, 270.0)]
+    for k, (x, y) in enumerate(centres):
+        ring = np.asarray(shapely.Point(x, y).buffer(12.0, quad_segs=8).exterior.coords)
+        lon, lat = FRAME.surface_to_geodetic(ring[:, 0], ring[:, 1])
+        features.append({"type": "Feature", "properties": {"name": f"tower {k + 1}", "height": 60},
+                         "geometry": {"type": "Polygon",
+                                      "coordinates": [np.column_stack([lon, lat]).tolist()]}})
+    buildings.write_text(json.dumps({"type": "FeatureCollection", "features": features}))
+    assert main(["plan", str(aoi), "--obstacles", str(buildings), *SURVEY, "--firmware", "px4",
+                 "-o", str(plan), "--quiet"]) == 0  # fmt: skip
+    return {"dir": d, "buildings": buildings, "plan": plan}
+
+
+def _fence_not_zones_m2(plan: Path) -> float:
+    """m² of ground the geofence's keep-outs and the block's keep-out zones disagree on."""
+    data = json.loads(plan.read_text())
+
+    def union(rings) -> BaseGeometry:
+        return shapely.union_all([FRAME.geometry_to_enu(Polygon([(lon, lat) for lat, lon in r]))
+                                  for r in rings])  # fmt: skip
+
+    zones = union(z["rings"][0] for z in data["mavplan"]["keep_out_zones"])
+    fence = union(p["polygon"] for p in data["geoFence"]["polygons"] if not p["inclusion"])
+    return float(shapely.symmetric_difference(zones, fence).area)
+
+
+def test_check_and_refly_keep_out_of_the_plans_own_zones_not_its_simplified_fence(
+    round_towers, tmp_path: Path
+) -> None:
+    """The towers' geofence keep-outs are reshaped to fit PX4's store (hexagons); check and its
+    re-fly read the towers as planned from the plan's block (``keep_out_zones``): the ground to
+    image, the gaps and the re-fly are those of a check given the towers themselves, and not
+    those of the fence's (a plan without the zones in its block)."""
+    plan, buildings = round_towers["plan"], round_towers["buildings"]
+    assert _fence_not_zones_m2(plan) > 100  # the fence's keep-outs are not the towers
+    data = json.loads(plan.read_text())
+    data["mavplan"].pop("keep_out_zones")
+    older = tmp_path / "older.plan"
+    older.write_text(json.dumps(data))
+    log = tmp_path / "half.tlog"
+    write_tlog(log, simulated_flight(read_mission(plan), stop_at=0.5))
+    runs = {}
+    for name, p, extra in (("zones", plan, ()), ("towers", plan, ("--obstacles", str(buildings))),
+                           ("fence", older, ())):  # fmt: skip
+        runs[name] = checked(str(log), "--plan", str(p), "-o", str(tmp_path / f"{name}.plan"),
+                             *extra)  # fmt: skip
+    zones, towers, fence = runs["zones"], runs["towers"], runs["fence"]
+    assert zones["coverage"]["target"] == "reachable AOI (the plan's keep-out zones)"
+    for key in ("target_m2", "covered_m2"):
+        assert zones["coverage"][key] == pytest.approx(towers["coverage"][key], abs=2.0)
+        assert fence["coverage"][key] != pytest.approx(zones["coverage"][key], abs=20)
+    assert zones["gap_area_m2"] == pytest.approx(towers["gap_area_m2"], abs=2.0)
+    # The re-fly images the same gaps as fully (its path may differ: the check given the towers
+    # plans round each of them twice, as a zone and as a building).
+    assert zones["refly"]["photos"] == towers["refly"]["photos"]
+    assert zones["refly"]["gap_coverage"] == towers["refly"]["gap_coverage"]
+    # The whole flight: the ground covered is the plan's own measure.
+    full = tmp_path / "full.tlog"
+    write_tlog(full, simulated_flight(read_mission(plan)))
+    whole = checked(str(full), "--plan", str(plan))
+    assert whole["coverage"]["target_m2"] == zones["coverage"]["target_m2"]
+    assert whole["coverage"]["ratio"] == pytest.approx(whole["coverage"]["planned_ratio"],
+                                                       abs=0.005)  # fmt: skip

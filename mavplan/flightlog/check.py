@@ -8,8 +8,10 @@ JSON (:meth:`FlightCheck.as_dict`).
 * photos taken (what the vehicle reported) against planned (``mavplan info``'s count);
 * the ground covered by the photos taken, against the plan's coverage target — the AOI outside
   the D_safe zones of keep-out footprints, the target of the plan's own coverage ratio
-  (:mod:`mavplan.planning.free_space`); the keep-out footprints are the buildings given and the
-  plan's geofence exclusions (no-fly zones, AOI holes, buildings flown around);
+  (:mod:`mavplan.planning.free_space`); the keep-out footprints are the buildings given and
+  what the plan kept out of as planned (its block's ``keep_out_zones``: buildings flown round,
+  no-fly zones, AOI holes), or, for a plan without them, its geofence exclusions (which may
+  have been enlarged or merged to fit the fence store);
 * the gaps, as polygons with their area (:mod:`.analysis`);
 * with buildings: the closest approach of the flown track to a building under the planner's
   clearance rule — D_safe beside it (horizontally, below its roof + D_safe) or above its roof
@@ -136,8 +138,7 @@ class FlightCheck:
                 "covered_m2": round(cov.covered_m2, 1),
                 "ratio": round(cov.ratio, 4),
                 "planned_ratio": self.planned_coverage,
-                "target": "reachable AOI (buildings given + geofence exclusions)"
-                if self.buildings is not None else "reachable AOI (geofence exclusions)",
+                "target": self._target_text(),
             },
             "gap_area_m2": round(cov.gap_m2, 1),
             "gaps": [self._gap_dict(g) for g in cov.gaps],
@@ -145,6 +146,12 @@ class FlightCheck:
             "d_safe_m": d_safe,
             "refly": self.refly,
         }
+
+    def _target_text(self) -> str:
+        kept = ("the plan's keep-out zones" if self.settings.zones is not None
+                else "geofence exclusions")  # fmt: skip
+        given = "buildings given + " if self.buildings is not None else ""
+        return f"reachable AOI ({given}{kept})"
 
     def _gap_dict(self, gap) -> dict:
         c = self.lonlat(gap.centroid)
@@ -224,14 +231,15 @@ def coverage_target(
     settings
         The plan's settings.
     buildings
-        Buildings with heights, or None (then only the geofence's exclusions are keep-out).
+        Buildings with heights, or None (then only the plan's keep-out zones, or its
+        geofence's exclusions, are keep-out).
 
     Returns
     -------
     (LocalFrame, geometry)
         The frame and the reachable ground to image (the target of the plan's coverage ratio).
     """
-    keep = settings.fence_obstacles() + list(buildings or [])
+    keep = settings.keep_out_obstacles() + list(buildings or [])
     frame = frame_at_centroid(shapely.union_all(list(settings.areas)))
     parts = []
     for area in settings.areas:
@@ -460,7 +468,7 @@ def _scope_text(check: FlightCheck) -> str:
 def _approach_text(data: dict) -> str:
     a = data["closest_approach"]
     if a is None:
-        if data["coverage"]["target"].startswith("reachable AOI (buildings"):
+        if "buildings given" in data["coverage"]["target"]:
             return "never airborne near a building given"
         return "not checked (give the buildings with --obstacles)"
     when = f"{a['boot_s']:.1f} s after boot" + (f", {a['time_utc']}" if a["time_utc"] else "")

@@ -53,7 +53,9 @@ class SurveySettings:
     polygons (lon, lat), ``climbs`` whether the path climbs over buildings (those are not in
     the geofence: the buildings file is needed to avoid them), ``boundary`` the flight boundary
     (lon, lat) a re-fly recorded (its survey's own, ``flight_boundary`` in the block), or None
-    (a survey: its areas' own, :func:`flight_region`)."""
+    (a survey: its areas' own, :func:`flight_region`); ``zones`` the ground the plan kept out
+    of as planned (``keep_out_zones`` in the block: buildings flown round with their heights,
+    no-fly zones, AOI holes; lon, lat), or None (a plan written before the block held them)."""
 
     areas: tuple[Polygon, ...]
     imaging: Imaging
@@ -66,9 +68,14 @@ class SurveySettings:
     keep_out: tuple[Polygon, ...]
     climbs: bool
     boundary: Polygon | None = None
+    zones: tuple[Obstacle, ...] | None = None
 
-    def fence_obstacles(self) -> list[Obstacle]:
-        """The geofence's exclusions as no-fly zones (height infinite)."""
+    def keep_out_obstacles(self) -> list[Obstacle]:
+        """What the plan kept out of: its ``zones`` as planned when the block holds them (the
+        geofence's keep-outs may be enlarged, merged or left out to fit the fence store), else
+        the geofence's exclusions as no-fly zones (height infinite)."""
+        if self.zones is not None:
+            return list(self.zones)
         return [Obstacle(p, math.inf, f"geofence exclusion {k + 1}")
                 for k, p in enumerate(self.keep_out)]  # fmt: skip
 
@@ -134,6 +141,7 @@ def survey_settings(mission: Mission, source: str = "<plan>") -> SurveySettings:
         keep_out=keep_out,
         climbs=_climbs(mission, altitude),
         boundary=_boundary(meta, source),
+        zones=_zones(meta, source),
     )
 
 
@@ -242,6 +250,30 @@ def _boundary(meta: dict, source: str) -> Polygon | None:
         return None
     what = "'s 'flight_boundary' (in its 'mavplan' block) is not a valid [lat, lon] ring"
     return _ring_polygon(ring, source, what)
+
+
+def _zones(meta: dict, source: str) -> tuple[Obstacle, ...] | None:
+    """The block's ``keep_out_zones`` (:func:`mavplan.pipeline.keep_out_metadata`) as
+    obstacles in lon, lat (height None: a no-fly zone), or None when it has none."""
+    zones = meta.get("keep_out_zones")
+    if zones is None:
+        return None
+    what = "'s 'keep_out_zones' (in its 'mavplan' block) are not valid zones"
+    if not isinstance(zones, list):
+        _ring_polygon(None, source, what)
+    out = []
+    for zone in zones:
+        rings = zone.get("rings") if isinstance(zone, dict) else None
+        height = zone.get("height_m") if isinstance(zone, dict) else None
+        if not isinstance(rings, list) or not rings or not (
+                height is None or isinstance(height, (int, float))):  # fmt: skip
+            _ring_polygon(None, source, what)
+        outer = _ring_polygon(rings[0], source, what)
+        holes = [_ring_polygon(r, source, what).exterior.coords for r in rings[1:]]
+        name = zone.get("name") if isinstance(zone.get("name"), str) else ""
+        out.append(Obstacle(Polygon(outer.exterior.coords, holes),
+                            math.inf if height is None else float(height), name))  # fmt: skip
+    return tuple(out)
 
 
 def _ring_polygon(ring, source: str, what: str) -> Polygon:
