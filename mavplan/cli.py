@@ -823,8 +823,10 @@ def cmd_info(args: argparse.Namespace) -> int:
     mission = read_mission(args.file)
     if args.json:
         data = summarize(mission).as_dict()
-        # The block's figures; the dark ground's polygons (for previews) are no summary.
-        data["survey"] = {k: v for k, v in mission.metadata.items() if k != "dark_ground"}
+        # The block's figures; the dark ground's polygons (for previews) and the keep-out zones
+        # (for check) are no summary.
+        shapes = ("dark_ground", "keep_out_zones")
+        data["survey"] = {k: v for k, v in mission.metadata.items() if k not in shapes}
         print(json.dumps(data, indent=2, sort_keys=True))
         return 0
     print(info_table(mission, args.file))
