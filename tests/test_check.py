@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 import shapely
 from flight_recorder import Recorder, arducopter, px4_build, px4_sih
-from flightlogs import simulated_flight, straight_flight, write_bin, write_tlog
+from flightlogs import Flight, simulated_flight, straight_flight, write_bin, write_tlog
 from shapely.geometry import Polygon, box, shape
 from shapely.geometry.base import BaseGeometry
 
@@ -278,6 +278,28 @@ def test_the_roof_home_is_on_is_no_approach(city, tmp_path: Path) -> None:
     a = checked(str(log), "--plan", str(city["plan"]), "--obstacles", str(buildings))
     assert a["closest_approach"]["building"] == "shed"
     assert a["closest_approach"]["distance_m"] == pytest.approx(math.hypot(40, 80), abs=0.05)
+
+
+def test_the_climb_at_home_is_no_approach(city, tmp_path: Path) -> None:
+    """Home 5 m from a 20 m building: the vertical climb there (where the user put home; the
+    plan's path starts at home at its take-off altitude) is not judged; flying on north at
+    30 m past the building, 10 m above its roof, is."""
+    data = json.loads(city["buildings"].read_text())
+    data["features"].append({"type": "Feature", "properties": {"name": "hall", "height": 20.0},
+                             "geometry": {"type": "Polygon",
+                                          "coordinates": [_ring(5, -5, 15, 5)]}})  # fmt: skip
+    buildings, log = tmp_path / "buildings.geojson", tmp_path / "climb.tlog"
+    buildings.write_text(json.dumps(data))
+    xyz = np.array([[0.0, 0.0, z] for z in np.arange(0.0, 30.1, 1.0)]
+                   + [[0.0, y, 30.0] for y in np.arange(1.0, 60.1, 1.0)])  # fmt: skip
+    lon, lat = FRAME.surface_to_geodetic(xyz[:, 0], xyz[:, 1])
+    t = 1_766_390_400.0 + np.arange(len(xyz))
+    samples = np.column_stack([t, lat, lon, xyz[:, 2], np.zeros(len(xyz))])
+    write_tlog(log, Flight(samples, np.zeros((0, 5)), (*HOME, 0.0)))
+    a = checked(str(log), "--plan", str(city["plan"]), "--obstacles",
+                str(buildings))["closest_approach"]  # fmt: skip
+    assert (a["building"], a["kind"]) == ("hall", "above"), a
+    assert a["distance_m"] == pytest.approx(10.0, abs=0.05) and a["horizontal_m"] > 3.0
 
 
 def _without_camera(plan: Path, out: Path) -> Path:

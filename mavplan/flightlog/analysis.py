@@ -24,7 +24,9 @@ preview and the tests all use the same figures.
   (the horizontal distance decides: at flight level, below the roof or just above it) or
   *above* it (the height above the roof of a building flown over). Building heights are above
   the ground, the ground at home's level; only airborne (above :data:`AIRBORNE_M`) segments
-  count.
+  count, and not the climb and descent straight over home (within :data:`HOME_COLUMN_M` of it):
+  the plan's path starts and ends at home at its take-off altitude, and home is where the user
+  put it.
 """
 
 from __future__ import annotations
@@ -49,6 +51,8 @@ HEADING_WINDOW_S = 1.0
 MIN_GAP_M = 1.0
 # Gaps smaller than this are not listed (a crumb at a footprint's corner).
 MIN_GAP_AREA_M2 = 1.0
+# Track segments within this of home horizontally are the climb and the descent at home.
+HOME_COLUMN_M = 3.0
 # The closest approach is found to this much (bisection on the clearance rule's D_safe).
 APPROACH_TOLERANCE_M = 0.001
 # Points per segment the place of the closest approach is looked for at.
@@ -212,6 +216,7 @@ def closest_approach(
     boot: np.ndarray,
     footprints: list[Polygon],
     heights: np.ndarray,
+    home: tuple[float, float] | None = None,
 ) -> Approach | None:
     """The closest the track ``points`` (n, 3: e, n, z above home) came to a building under
     the clearance rule (see the module docstring).
@@ -223,6 +228,9 @@ def closest_approach(
     footprints, heights
         The buildings' footprints (ENU) and heights above the ground (inf for a no-fly zone,
         -inf for one the rule leaves out: the roof home is on).
+    home
+        Home (e, n): the segments within :data:`HOME_COLUMN_M` of it are left out (the climb
+        and descent at home); None: none are.
 
     Returns
     -------
@@ -253,7 +261,11 @@ def closest_approach(
     if len(pts) < 2 or not len(footprints):
         return None
     a, b = pts[:-1], pts[1:]
-    keep = np.flatnonzero(np.maximum(a[:, 2], b[:, 2]) > AIRBORNE_M)
+    airborne = np.maximum(a[:, 2], b[:, 2]) > AIRBORNE_M
+    if home is not None:
+        at_home = [np.hypot(*(end[:, :2] - np.asarray(home)).T) <= HOME_COLUMN_M for end in (a, b)]
+        airborne &= ~(at_home[0] & at_home[1])
+    keep = np.flatnonzero(airborne)
     ruled = np.flatnonzero(heights > -math.inf)
     if not len(keep) or not len(ruled):
         return None

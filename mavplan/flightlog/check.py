@@ -401,10 +401,11 @@ def _closest(logs, flown, frame, settings, buildings) -> tuple[Approach | None, 
         fps = list(frame.geometry_to_enu(np.array([b.footprint for b in buildings], dtype=object)))
         heights = np.array([b.height for b in buildings], float)
         # A building home is on is where the vehicle takes off (a roof): heights are above home.
-        home = shapely.Point(frame.to_enu(settings.home[1], settings.home[0], 0.0)[:2])
-        heights[shapely.covers(np.asarray(fps, dtype=object), home)] = -math.inf
+        e, n, _ = frame.to_enu(settings.home[1], settings.home[0], 0.0)
+        home = (float(e), float(n))
+        heights[shapely.covers(np.asarray(fps, dtype=object), shapely.Point(home))] = -math.inf
         for k, (log, f) in enumerate(zip(logs, flown)):
-            a = closest_approach(f.track, log.track.time_s, log.track.boot_s, fps, heights)
+            a = closest_approach(f.track, log.track.time_s, log.track.boot_s, fps, heights, home)
             if a is not None and (approach is None or a.distance_m < approach.distance_m):
                 approach, which = a, k
     return approach, which
