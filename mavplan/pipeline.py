@@ -644,6 +644,18 @@ def keep_out_metadata(problem: Problem, plan: Plan, frame: LocalFrame) -> list[d
     of the flight boundary, each ``{"rings": [outer, holes…] of [lat, lon], "height_m": metres
     above the ground or None (a no-fly zone, an AOI hole), "name": …}``.
 
+    Parameters
+    ----------
+    problem, plan
+        The planned survey (ENU in ``frame``).
+    frame
+        The plan's ENU frame.
+
+    Returns
+    -------
+    list of dict
+        One entry per polygon kept out of, for the ``mavplan`` block.
+
     Examples
     --------
     >>> zones = keep_out_metadata(problem, plan, frame)        # doctest: +SKIP

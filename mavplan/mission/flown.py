@@ -4,7 +4,9 @@ Used by every picture of a mission file (the PNG and HTML previews, the KML expo
 ``.plan`` edited in QGC or a ``.waypoints`` from Mission Planner is shown just as faithfully.
 The camera is on between a DO_SET_CAM_TRIGG_DIST with a distance and the next one with 0 (the
 item pattern of :mod:`mavplan.mission.builder`: WP, 206 [t, 0, 1], WP, 206 [0, 0, 1]); those
-stretches are the sweeps, the rest are connections.
+stretches are the sweeps, the rest are connections. :func:`arduplane_photos` counts the photos
+ArduPlane takes along the track it flies through the items (``mavplan info``'s count for an
+ArduPlane plan, :mod:`mavplan.mission.summary`).
 """
 
 from __future__ import annotations
@@ -148,7 +150,23 @@ def arduplane_photos(mission: Mission, speed: float, turn_radius: float,
     photos, as ArduPlane SITL took; 90 along the polyline). A photo is taken whenever the
     aircraft is the trigger distance (in a straight line) from the last one, checked
     :data:`AP_CAMERA_UPDATE_HZ` times a second; param3 = 1 takes one at once (also at the
-    stop). ``acceptance_radius``: the 90° turn distance (None: ArduPlane's default).
+    stop).
+
+    Parameters
+    ----------
+    mission
+        An ArduPlane mission (items, home).
+    speed
+        The cruise speed (m/s): how far it flies between two camera checks.
+    turn_radius
+        The aircraft's turn radius (m), as planned (the ``mavplan`` block's ``turn_radius_m``).
+    acceptance_radius
+        The 90° turn distance (m); None: ArduPlane's default for ``speed``.
+
+    Returns
+    -------
+    int
+        The photos taken, one per CAMERA_FEEDBACK.
 
     Examples
     --------
