@@ -310,7 +310,8 @@ def _without_camera(plan: Path, out: Path) -> Path:
 
 
 @pytest.mark.parametrize("case", ["text", "no-position", "ulog", "missing", "no-camera",
-                                  "waypoints", "bin-noise", "bin-no-position"])  # fmt: skip
+                                  "waypoints", "bin-noise", "bin-no-position",
+                                  "bad-zones"])  # fmt: skip
 def test_bad_input_is_one_error_line_and_no_refly_file(city, tmp_path, case) -> None:
     mission = read_mission(city["plan"])
     log, plan = tmp_path / "flight.tlog", city["plan"]
@@ -333,6 +334,11 @@ def test_bad_input_is_one_error_line_and_no_refly_file(city, tmp_path, case) -> 
         write_bin(log, simulated_flight(mission, stop_at=0.5), positions=False)
     elif case == "no-camera":
         plan = _without_camera(plan, tmp_path / "bare.plan")
+    elif case == "bad-zones":
+        data = json.loads(plan.read_text())
+        data["mavplan"]["keep_out_zones"] = [{"rings": [[[60.17, 24.94]]], "height_m": 9.0}]
+        plan = tmp_path / "zones.plan"
+        plan.write_text(json.dumps(data))
     elif case == "waypoints":
         plan = tmp_path / "survey.waypoints"
         assert main(["plan", str(city["aoi"]), *SURVEY, "-o", str(plan), "--quiet"]) == 0
@@ -341,6 +347,8 @@ def test_bad_input_is_one_error_line_and_no_refly_file(city, tmp_path, case) -> 
     assert code == 2 and out == ""
     assert err.startswith("mavplan: error: ") and err.count("\n") == 1, err
     assert not refly.exists()
+    if case == "bad-zones":
+        assert "'keep_out_zones'" in err
 
 
 def test_refly_of_a_plan_that_climbs_needs_the_buildings_its_block_does_not_hold(

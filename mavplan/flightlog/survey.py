@@ -259,20 +259,20 @@ def _zones(meta: dict, source: str) -> tuple[Obstacle, ...] | None:
     if zones is None:
         return None
     what = "'s 'keep_out_zones' (in its 'mavplan' block) are not valid zones"
-    if not isinstance(zones, list):
-        _ring_polygon(None, source, what)
+    bad = InputError(f"{source}: the plan{what}; check it against the .plan mavplan wrote for "
+                     "the flight")  # fmt: skip
+    if not isinstance(zones, list) or not all(isinstance(z, dict) for z in zones):
+        raise bad
     out = []
     for zone in zones:
-        rings = zone.get("rings") if isinstance(zone, dict) else None
-        height = zone.get("height_m") if isinstance(zone, dict) else None
+        rings, height, name = zone.get("rings"), zone.get("height_m"), zone.get("name")
         if not isinstance(rings, list) or not rings or not (
                 height is None or isinstance(height, (int, float))):  # fmt: skip
-            _ring_polygon(None, source, what)
-        outer = _ring_polygon(rings[0], source, what)
-        holes = [_ring_polygon(r, source, what).exterior.coords for r in rings[1:]]
-        name = zone.get("name") if isinstance(zone.get("name"), str) else ""
-        out.append(Obstacle(Polygon(outer.exterior.coords, holes),
-                            math.inf if height is None else float(height), name))  # fmt: skip
+            raise bad
+        outer, *holes = (_ring_polygon(r, source, what) for r in rings)
+        out.append(Obstacle(Polygon(outer.exterior.coords, [h.exterior.coords for h in holes]),
+                            math.inf if height is None else float(height),
+                            name if isinstance(name, str) else ""))  # fmt: skip
     return tuple(out)
 
 
