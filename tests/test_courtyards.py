@@ -27,7 +27,7 @@ from mavplan.geodesy import LocalFrame  # noqa: E402
 from mavplan.metrics import ground_coverage, plan_metrics, polyline  # noqa: E402
 from mavplan.model import Vehicle  # noqa: E402
 from mavplan.planners import get_planner  # noqa: E402
-from mavplan.planning.clearance import obstacle_set, path_violations  # noqa: E402
+from mavplan.planning.clearance import CLIMB_MARGIN_M, obstacle_set, path_violations  # noqa: E402
 from mavplan.planning.flown import flown_profile, slopes  # noqa: E402
 from mavplan.planning.free_space import extract_free_space  # noqa: E402
 from mavplan.planning.problem import LocalObstacle, Problem, polygons_of  # noqa: E402
@@ -330,7 +330,7 @@ def test_sorties_fly_a_visit_above_the_roofs_whole(tmp_path) -> None:
         starts = [it.params[0] for it in mission.items if it.command == 206 and it.params[0] > 0]
         if max(it.alt for it in mission.items if it.is_positional) > ALTITUDE:
             high.append(max(starts))
-    assert high == [pytest.approx(30.0 * (WALL_M + D_SAFE + 0.5) / ALTITUDE)]
+    assert high == [pytest.approx(30.0 * (WALL_M + D_SAFE + CLIMB_MARGIN_M) / ALTITUDE)]
 
 
 def test_a_square_walled_in_by_d_safe_zones_alone_is_imaged_from_above() -> None:
@@ -406,8 +406,9 @@ def test_neighbouring_courtyards_are_imaged_in_one_visit_above_the_roofs() -> No
 
 def test_chained_courtyards_are_each_imaged_from_their_own_altitude() -> None:
     """Two courtyards 37 m of roof apart, walled by buildings of 25 m and 28 m: one visit
-    images both, each from its own walls' top + D_safe + 0.5 m (no coarser GSD over the lower
-    one for the chaining), with the climb between them in place, clear of every wall."""
+    images both, each from its own walls' top + D_safe + the climb margin (no coarser GSD
+    over the lower one for the chaining), with the climb between them in place, clear of every
+    wall."""
     low, high = box(80, 88, 104, 112), box(141, 88, 165, 112)
     west = LocalObstacle(box(50, 50, 122.5, 150).difference(low), WALL_M, "west")
     east = LocalObstacle(box(122.5, 50, 210, 150).difference(high), 28.0, "east")
@@ -415,7 +416,7 @@ def test_chained_courtyards_are_each_imaged_from_their_own_altitude() -> None:
                       footprint_imaging(20.0, 30.0, ALTITUDE), Vehicle(d_safe=D_SAFE))  # fmt: skip
     space = extract_free_space(problem)
     altitudes = sorted(y.altitude for y in space.from_above)
-    assert altitudes == [WALL_M + D_SAFE + 0.5, 28.0 + D_SAFE + 0.5]
+    assert altitudes == [WALL_M + D_SAFE + CLIMB_MARGIN_M, 28.0 + D_SAFE + CLIMB_MARGIN_M]
     plan = get_planner("mavplan").plan(problem)
     assert _high_visits(plan) == 1
     over = {}

@@ -13,8 +13,7 @@ waypoint is reached. The vehicle's own telemetry, recorded as a ``.tlog``, goes 
 * photos taken within 3 % (multirotor) / 5 % (fixed wing) of the plan's count (ArduPlane's
   within one photo: its count is predicted along the track it flies);
 * the flown track keeps D_safe from every building under the planner's clearance rule (check's
-  closest approach): beside it, and above the roofs it flies over less the margin roof crossings
-  are planned with for altitude noise;
+  closest approach): beside it, and above the roofs it flies over;
 * the ground the photos really taken cover is within 0.005 of the plan's coverage.
 
 ArduCopter also flies a perimeter block's courtyard, walls above the flight level, reached
@@ -57,7 +56,7 @@ from mavplan.formats import read_mission
 from mavplan.geodesy import LocalFrame
 from mavplan.inputs import read_obstacles
 from mavplan.mission.summary import summarize
-from mavplan.planning.clearance import CLIMB_MARGIN_M, obstacle_set, path_violations
+from mavplan.planning.clearance import obstacle_set, path_violations
 from mavplan.planning.problem import LocalObstacle
 
 KINDS = ("arducopter", "arduplane", "px4")
@@ -152,13 +151,12 @@ def test_the_flown_track_keeps_d_safe_from_every_building(vehicle: SitlVehicle, 
     record_property("closest_approach_m", f"{a['distance_m']} {a['kind']} ({a['building']}, "
                     f"{a['building_height_m']:g} m, at {a['vehicle_alt_m']} m, {a['position']})")
     assert flown["flight"].complete
-    # Beside every building, D_safe (the criterion at flight level); above the roofs it
-    # crosses, D_safe less the margin its crossings are planned with for altitude noise
-    # (clearance.CLIMB_MARGIN_M): PX4 SIH crossed b1 9.99-10.13 m above its roof, 50.5 m planned.
-    assert a["distance_m"] >= data["d_safe_m"] or a["kind"] == "above", a
+    # D_safe beside every building (the criterion at flight level) and above the roofs it
+    # crosses: the track checked with the planner's own rule.
+    assert a["distance_m"] >= data["d_safe_m"], a
     track, _, _, walls = flown_in_frame(flown["flight"].tlog, flown["buildings"])
     d = data["d_safe_m"]
-    assert path_violations(obstacle_set(walls, d, vertical=d - CLIMB_MARGIN_M), track) == []
+    assert path_violations(obstacle_set(walls, d, vertical=d), track) == []
 
 
 def test_the_photos_taken_cover_the_ground_the_plan_covers(

@@ -43,8 +43,10 @@ from .problem import LocalObstacle, Problem
 # Violating stretches shorter than this are floating-point noise at a tangency, not flights into a
 # D_safe zone (a planner never aims at exactly D_safe: its inflation is larger, see inflate()).
 LENGTH_TOLERANCE_M = 1e-6
-# Flown this far above top + D_safe when climbing over (altimeter noise, the rule is strict).
-CLIMB_MARGIN_M = 0.5
+# Flown this far above top + D_safe when climbing over: the rule is strict, and the altitude an
+# autopilot holds over a roof wanders (tests/test_flight.py flies roof crossings and holds the
+# track to D_safe above the roofs).
+CLIMB_MARGIN_M = 1.5
 
 
 class Violation(NamedTuple):
