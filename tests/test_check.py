@@ -813,6 +813,20 @@ def round_towers(tmp_path_factory) -> dict[str, Path]:
     return {"dir": d, "buildings": buildings, "plan": plan}
 
 
+def test_the_fence_keep_outs_hold_the_towers_whole(round_towers) -> None:
+    """Enlarged to fit the fence store or not, the keep-outs of the plan's geofence cover every
+    tower they fence off: the vehicle's fence never lets it into a building's corner."""
+    data = json.loads(round_towers["plan"].read_text())
+    keep_outs = [p["polygon"] for p in data["geoFence"]["polygons"] if not p["inclusion"]]
+    fence = shapely.union_all([FRAME.geometry_to_enu(Polygon([(lon, lat) for lat, lon in ring]))
+                               for ring in keep_outs])  # fmt: skip
+    towers = [FRAME.geometry_to_enu(shape(f["geometry"]))
+              for f in json.loads(round_towers["buildings"].read_text())["features"]]
+    fenced = [t for t in towers if t.intersects(fence)]
+    assert len(fenced) >= 5
+    assert all(fence.buffer(1e-6).covers(t) for t in fenced)
+
+
 def _fence_not_zones_m2(plan: Path) -> float:
     """m² of ground the geofence's keep-outs and the block's keep-out zones disagree on."""
     data = json.loads(plan.read_text())

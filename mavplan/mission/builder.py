@@ -211,7 +211,7 @@ def _fence(plan: Plan, frame: LocalFrame, vehicle: Vehicle) -> tuple[tuple[Fence
     inclusion = _outer(plan.boundary.buffer(vehicle.d_safe, quad_segs=2))
     if not inclusion.covers(keep_clear):
         inclusion = _outer(shapely.union(inclusion, keep_clear))
-    exclusions = [_outer(f) for f in plan.keep_out if f.intersects(plan.boundary)]
+    exclusions = [_outer(f, whole=True) for f in plan.keep_out if f.intersects(plan.boundary)]
     if exclusions:
         shapely.prepare(keep_clear)  # one index of the path for all the exclusions
         crossed = shapely.intersects(keep_clear, np.asarray(exclusions, dtype=object))
@@ -233,11 +233,16 @@ def _keep_clear(plan: Plan, margin: float):
         shapely.Point(plan.start[:2]).buffer(max(margin, 0.01))  # fmt: skip
 
 
-def _outer(geom) -> Polygon:
-    """Largest polygon's outer ring, simplified (fence polygons have no holes)."""
+def _outer(geom, whole: bool = False) -> Polygon:
+    """Largest polygon's outer ring, simplified (fence polygons have no holes); ``whole``: grown
+    by the simplification's tolerance first, so that the simplified ring still holds all of it
+    (a keep-out must not cut into its building)."""
     if geom.geom_type == "MultiPolygon":
         geom = max(geom.geoms, key=lambda g: g.area)
-    return Polygon(shapely.simplify(Polygon(geom.exterior), FENCE_SIMPLIFY_M).exterior)
+    ring = Polygon(geom.exterior)
+    if whole:
+        ring = ring.buffer(FENCE_SIMPLIFY_M * 1.01, join_style="mitre", mitre_limit=2.0)
+    return Polygon(shapely.simplify(ring, FENCE_SIMPLIFY_M).exterior)
 
 
 def _ring_latlon(frame: LocalFrame, poly: Polygon) -> tuple[tuple[float, float], ...]:
