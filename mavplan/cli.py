@@ -758,7 +758,17 @@ def flown_warning(flown: dict | None) -> str | None:
                else "re-plan with --flown-turns replan, fly above the roofs, or use a "
                "multirotor")
         )
-    if flown.get("sweeps_dropped", 0) > 0:
+    from .planning.footprint_sweep import REPLAN_COVERAGE_BUDGET
+
+    dark = flown.get("replan_dark_share", 0.0)
+    if dark > REPLAN_COVERAGE_BUDGET + 1e-9:
+        parts.append(
+            f"to fly clear as flown, {flown['sweeps_dropped']} sweeps were left out or pulled "
+            f"back beyond the 0.5 % budget: {100 * dark:.1f} % of the target went dark (the "
+            "ground coverage above counts only what the sweeps flown image); fly higher, "
+            "or use a multirotor"
+        )
+    elif flown.get("sweeps_dropped", 0) > 0:
         parts.append(
             f"{flown['sweeps_dropped']} sweeps a fixed wing cannot fly as flown were left out "
             "(the ground coverage above counts only what the sweeps flown image)"

@@ -253,7 +253,9 @@ class Plan:
     ``altitude`` is the survey height above the ground). ``sweep_triggers``, when given, is
     each sweep's own trigger distance (in flight order), else every sweep uses
     ``trigger_distance``. ``dropped_sweeps``: sweeps a fixed wing could not fly as flown and
-    left out (``Vehicle.flown_turns == "replan"``), their ground left dark.
+    left out (``Vehicle.flown_turns == "replan"``), their ground left dark;
+    ``replan_dark_share`` the share of the target that re-planning (sweeps pulled back or
+    dropped) left dark.
     ``launch_heading_deg`` (fixed wing): the heading to launch along, degrees clockwise from
     north; the first leg is then its climb-out's straight run (:mod:`.planning.launch`).
     """
@@ -272,6 +274,7 @@ class Plan:
     altitude_frame: AltitudeFrame = "home"
     sweep_triggers: tuple[float, ...] = ()
     dropped_sweeps: int = 0
+    replan_dark_share: float = 0.0
     launch_heading_deg: float | None = None
     timings: dict[str, float] = field(default_factory=dict, compare=False)
 

@@ -743,6 +743,7 @@ def flown_metadata(problem: Problem, plan: Plan, frame: LocalFrame | None) -> di
         "unflyable_connections": len(report["connections"]),
         "flown_turns": problem.vehicle.flown_turns,
         "sweeps_dropped": plan.dropped_sweeps,
+        "replan_dark_share": round(plan.replan_dark_share, 4),
     }
     if frame is not None and report["at"]:
         xs, ys = zip(*report["at"])

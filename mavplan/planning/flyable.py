@@ -126,6 +126,47 @@ def flyable_path(
     return FlyablePath(legs, current, dropped, bad)
 
 
+def flyable_or_dropped(
+    problem: Problem,
+    replanned: FlyablePath,
+    build: Callable[[list[tuple[XY, XY]]], tuple[Leg, ...]],
+) -> FlyablePath:
+    """``replanned`` (a :func:`flyable_path` within its budget) made flyable whatever the
+    ground it costs: its sweeps re-planned again with no budget, then, round by round, the
+    sweeps beside each connection still unflyable dropped, until none is. A fixed wing's plan
+    never ships with a flown track that breaks the rule; the ground this leaves dark is what
+    the plan's coverage and its warning say (with no sweep left, the caller fails).
+
+    Parameters
+    ----------
+    problem : the planning problem (a fixed wing).
+    replanned : the path re-planned within the budget.
+    build : plans the legs through a list of sweeps.
+
+    Returns
+    -------
+    FlyablePath, with no ``breaches``.
+
+    Examples
+    --------
+    >>> flyable_or_dropped(problem, flyable_path(problem, ordered, build), build).breaches
+    {}
+    """
+    if not replanned.breaches:
+        return replanned
+    again = flyable_path(problem, replanned.sweeps, build)
+    legs, current, bad = again.legs, again.sweeps, again.breaches
+    dropped = replanned.dropped + again.dropped
+    radius = problem.vehicle.turn_radius
+    while bad and current:
+        beside = {i for i, _ in _breaching_ends(legs, bad, radius)}
+        current = [s for i, s in enumerate(current) if i not in beside]
+        dropped += len(beside)
+        legs = build(current)
+        bad = breach_points(problem, legs)
+    return FlyablePath(legs, current, dropped, bad)
+
+
 def _zone_metres(problem: Problem, legs: Sequence[Leg]) -> float:
     """Metres of the flown track within D_safe of the obstacles (:func:`.turns.flown_breaches`)."""
     return flown_breaches(problem, legs, problem.vehicle.d_safe)[0]
@@ -142,13 +183,13 @@ class _Remembered:
     inner: Connections
     routes: dict
 
-    def prepare(self, pairs: Sequence[tuple[XY, XY]]) -> Callable[[Point3, Point3], tuple]:
+    def prepare(self, pairs: Sequence[tuple[XY, XY]]) -> Callable[..., tuple]:
         connect = self.inner.prepare(pairs)
 
-        def connector(a: Point3, b: Point3) -> tuple:
-            key = (tuple(a), tuple(b))
+        def connector(a: Point3, b: Point3, headings=None) -> tuple:
+            key = (tuple(a), tuple(b), headings)
             if key not in self.routes:
-                self.routes[key] = tuple(connect(a, b))
+                self.routes[key] = tuple(connect(a, b, headings=headings))
             return self.routes[key]
 
         return connector

@@ -34,7 +34,7 @@ import shapely.affinity
 from shapely.geometry import Polygon
 
 from ..errors import PlanningError
-from ..model import Plan
+from ..model import Leg, Plan
 from .direction import (
     Bands,
     CostRanked,
@@ -46,7 +46,7 @@ from .direction import (
     turn_cost_m,
 )
 from .environment import ObstacleModelName, environment_model
-from .flyable import flyable_path, remembered
+from .flyable import flyable_or_dropped, flyable_path, remembered
 from .free_space import FreeSpaceModel, extract_free_space, require_survey
 from .path_search import (
     assemble_plan,
@@ -74,7 +74,14 @@ from .sweep_fitting.wall_passes import (
     WALL_PASS_MIN_DARK_PHOTOS,
     wall_passes,
 )
-from .waypoint_graph import WaypointGraph, free_space, graph_context
+from .waypoint_graph import (
+    DubinsConnections,
+    FreeSpace,
+    GraphContext,
+    WaypointGraph,
+    free_space,
+    graph_context,
+)
 
 XY = tuple[float, float]
 Segment = tuple[XY, XY]
@@ -192,19 +199,9 @@ def plan_footprint_sweeps(
     turnable_in_order = [] if problem.vehicle.is_fixed_wing else [turnable[i] for i in order.index]
     lap("sequence")
 
-    dropped = 0
+    dropped, dark = 0, 0.0
     if problem.vehicle.is_fixed_wing and problem.vehicle.flown_turns == "replan":
-        # Re-planned until it is flyable as flown: the turns at sweep ends need room.
-        routes = remembered(WaypointGraph(ctx))
-        flyable = flyable_path(problem, ordered, lambda s: build_path(problem, s, space, routes),
-                               cover=_imaged_ground(problem, fs.target),
-                               budget=REPLAN_COVERAGE_BUDGET * fs.target.area)  # fmt: skip
-        legs, dropped = flyable.legs, flyable.dropped
-        if not any(leg.kind == "sweep" for leg in legs):
-            raise PlanningError(
-                "no sweep here can be flown by a fixed wing as flown (its turns enter D_safe "
-                "zones); fly above the roofs, use --flown-turns report, or a multirotor"
-            )
+        legs, dropped, dark = _replanned_as_flown(problem, ordered, space, ctx, fs)
     else:
         legs = build_path(problem, ordered, space, WaypointGraph(ctx), turnable_in_order)
         if config.pockets and fs.from_above:
@@ -219,7 +216,36 @@ def plan_footprint_sweeps(
     if any(k != 1.0 for k in plan.footprint_scales):  # each sweep's trigger distance
         plan = replace(plan, sweep_triggers=tuple(plan.trigger_distance * k
                                                   for k in plan.footprint_scales))  # fmt: skip
-    return replace(plan, dropped_sweeps=dropped) if dropped else plan
+    if dropped or dark > 0:
+        plan = replace(plan, dropped_sweeps=dropped, replan_dark_share=dark)
+    return plan
+
+
+def _replanned_as_flown(
+    problem: Problem, ordered: list[Segment], space: FreeSpace, ctx: GraphContext,
+    fs: FreeSpaceModel,
+) -> tuple[tuple[Leg, ...], int, float]:
+    """A fixed wing's path re-planned until it is flyable as flown (the turns at sweep ends
+    need room): Dubins connections between the sweeps' poses where one is flown clear, sweep
+    ends pulled back or dropped within :data:`REPLAN_COVERAGE_BUDGET`, then beyond it until
+    nothing breaks the rule (:func:`.flyable.flyable_or_dropped`). Returns the legs, the
+    sweeps dropped and the share of the target the re-planning left dark."""
+    routes = remembered(DubinsConnections(ctx, WaypointGraph(ctx)))
+
+    def build(sweeps: list[Segment]) -> tuple[Leg, ...]:
+        return build_path(problem, sweeps, space, routes, poses=True)
+
+    cover = _imaged_ground(problem, fs.target)
+    flyable = flyable_path(problem, ordered, build, cover=cover,
+                           budget=REPLAN_COVERAGE_BUDGET * fs.target.area)  # fmt: skip
+    flyable = flyable_or_dropped(problem, flyable, build)
+    if not any(leg.kind == "sweep" for leg in flyable.legs):
+        raise PlanningError(
+            "no sweep here can be flown by a fixed wing as flown (its turns enter D_safe "
+            "zones); fly above the roofs, use --flown-turns report, or a multirotor"
+        )
+    dark = max(0.0, cover(list(ordered)) - cover(flyable.sweeps)) / fs.target.area
+    return flyable.legs, flyable.dropped, dark
 
 
 def _from_above(problem: Problem, fs: FreeSpaceModel) -> list[tuple[float, list[Segment]]]:

@@ -34,6 +34,7 @@ def build_path(
     space: FreeSpace,
     connections: Connections | None = None,
     turnable: Sequence[bool] = (),
+    poses: bool = False,
 ) -> tuple[Leg, ...]:
     """Legs from home through ``sweeps`` (each flown first point → second point) back home.
 
@@ -51,6 +52,9 @@ def build_path(
     :attr:`~mavplan.model.Vehicle.waypoint_spacing`): sweeps shorter than it are lengthened
     first (a fixed wing's lead-in or overshoot shorter than it left out), connection points
     dropped or moved last.
+    ``poses`` (fixed wing): the connections are turn-aware (:class:`.waypoint_graph.
+    DubinsConnections`): each is asked from a sweep's end to the next one's start with the
+    headings there, and its route holds the overshoot and lead-in (:func:`_posed_legs`).
     """
     z = float(problem.altitude)
     connections = connections or PlanarConnections(space, z)
@@ -71,6 +75,9 @@ def build_path(
     pairs = [((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
              for a, b in zip(stops[::2], stops[1::2])]  # fmt: skip
     connector = connections.prepare([] if fixed_wing else pairs)
+
+    if fixed_wing and poses:
+        return _fixed_wing_spaced(problem, _posed_legs(problem, sweeps, connector), space, radius)
 
     def go_to(target: XY) -> tuple[Point3, ...]:
         """The route from here to ``target``."""
@@ -107,6 +114,55 @@ def build_path(
         return _fixed_wing_spaced(problem, tuple(legs), space, radius)
     merged = merged_corners(problem, tuple(legs), space)
     return spaced_legs(problem, merged, stretch_test(problem, space))
+
+
+def _posed_legs(problem: Problem, sweeps: list[tuple[XY, XY]], connector) -> tuple[Leg, ...]:
+    """A fixed wing's legs through ``sweeps`` with turn-aware connections: each asked from
+    the last sweep's end (home first) to the next sweep's start with ``headings`` (leaving,
+    entering; None at home), its route's first straight along the leaving heading an
+    overshoot and its last along the entering heading a lead-in (:func:`_runs_split`)."""
+    z = float(problem.altitude)
+    legs: list[Leg] = []
+    here, leaving = problem.home, None
+    for a, b in [*sweeps, (problem.home, problem.home)]:
+        entering = None if (a, b) == (problem.home, problem.home) else _heading(a, b)
+        route = tuple(connector((here[0], here[1], z), (a[0], a[1], z),
+                                headings=(leaving, entering)))  # fmt: skip
+        legs.extend(_runs_split(route, leaving, entering))
+        if entering is None:
+            break
+        legs.append(Leg(_lift([a, b], z), "sweep"))
+        here, leaving = b, entering
+    return tuple(legs)
+
+
+def _heading(a: XY, b: XY) -> float:
+    """The heading from a to b (radians counter-clockwise from east)."""
+    return math.atan2(b[1] - a[1], b[0] - a[0])
+
+
+def _runs_split(
+    route: Sequence[Point3], leaving: float | None, entering: float | None
+) -> list[Leg]:
+    """``route`` as legs: its first stretch an overshoot when it runs on along ``leaving``, its
+    last a lead-in when it runs along ``entering``, the rest the connection."""
+    pts = [tuple(float(c) for c in p) for p in route]
+    if len(pts) < 2 or pts[0] == pts[-1]:
+        return []
+    head, tail = [], []
+    if leaving is not None and len(pts) >= 3 and _along(pts[0], pts[1], leaving):
+        head, pts = [Leg((pts[0], pts[1]), "overshoot")], pts[1:]
+    if entering is not None and len(pts) >= 3 and _along(pts[-2], pts[-1], entering):
+        tail, pts = [Leg((pts[-2], pts[-1]), "lead_in")], pts[:-1]
+    return [*head, Leg(tuple(pts), "connection"), *tail]
+
+
+def _along(p: Sequence[float], q: Sequence[float], heading: float) -> bool:
+    """Whether p → q runs along ``heading`` (within a millionth of a radian)."""
+    dx, dy = q[0] - p[0], q[1] - p[1]
+    cross = math.cos(heading) * dy - math.sin(heading) * dx
+    dot = math.cos(heading) * dx + math.sin(heading) * dy
+    return dot > 0 and abs(cross) <= 1e-6 * dot
 
 
 def _fixed_wing_spaced(

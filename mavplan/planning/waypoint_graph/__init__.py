@@ -47,6 +47,8 @@ The stage (§3.6, waypoint graph and connections): the input value is a :class:`
 =====================  =======================================================  ===============
 :class:`WaypointGraph`  the paper's connections (Algorithm 1, Eq. 7–8)            :mod:`.graph`
 :class:`PlanarConnections`  the baselines': visibility path at survey altitude   :mod:`.planar`
+:class:`DubinsConnections`  a fixed wing's: Dubins curves between sweep poses,   :mod:`.dubins`
+                       checked as flown (polyline where none is clear)
 :func:`plan_connection`  straight, else the cheapest of left / right / top        :mod:`.options`
 (visibility fallback)  round one cluster alone, or the whole free space           :mod:`.around`
 :func:`graph_context`  the plan's context, :class:`StraightTests`, the           :mod:`.context`
@@ -64,6 +66,7 @@ from .context import (
     graph_context,
     prepare_straight,
 )
+from .dubins import DubinsConnections, clear_curve, curve_waypoints, dubins_words
 from .graph import WaypointGraph, connection, waypoint_graph
 from .options import CLIMB_MARGIN_M, plan_connection
 from .planar import PlanarConnections
@@ -87,6 +90,7 @@ __all__ = [
     "Connection",
     "Connections",
     "Connector",
+    "DubinsConnections",
     "FreeSpace",
     "GraphContext",
     "Option",
@@ -96,8 +100,11 @@ __all__ = [
     "TangentGraph",
     "WaypointGraph",
     "apart",
+    "clear_curve",
     "connect",
     "connection",
+    "curve_waypoints",
+    "dubins_words",
     "free_space",
     "graph_context",
     "is_free",

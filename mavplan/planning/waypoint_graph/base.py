@@ -75,8 +75,10 @@ def _p3(p: Sequence[float]) -> Point3:
     return (float(p[0]), float(p[1]), float(p[2]))
 
 
-# Joins two points at survey altitude by a collision-free 3D polyline.
-Connector = Callable[[Point3, Point3], Sequence[Point3]]
+# Joins two points at survey altitude by a collision-free 3D polyline; a fixed wing's path also
+# passes ``headings=(leaving a, entering b)`` (radians counter-clockwise from east), which
+# turn-aware connections (:mod:`.dubins`) fly by and the polyline ones ignore.
+Connector = Callable[..., Sequence[Point3]]
 
 
 class Connections(Protocol):

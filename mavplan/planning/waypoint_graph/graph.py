@@ -38,13 +38,14 @@ class WaypointGraph:
 
     context: GraphContext
 
-    def prepare(self, pairs: Sequence[tuple[XY, XY]]) -> Callable[[Point3, Point3], tuple]:
-        """A connector for the plan's connections, its straight lines ``pairs`` tested first."""
+    def prepare(self, pairs: Sequence[tuple[XY, XY]]) -> Callable[..., tuple]:
+        """A connector for the plan's connections, its straight lines ``pairs`` tested first
+        (``headings`` ignored: a polyline)."""
         z = self.context.altitude
         tests = prepare_straight(self.context, [((*a, z), (*b, z)) for a, b in pairs])
         cache = SearchCache()
 
-        def connector(a: Point3, b: Point3) -> tuple[Point3, ...]:
+        def connector(a: Point3, b: Point3, headings=None) -> tuple[Point3, ...]:
             return connection(self.context, a, b, tests, cache)
 
         return connector

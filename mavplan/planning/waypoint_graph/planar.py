@@ -33,7 +33,7 @@ class PlanarConnections:
         """A connector over :attr:`space` (nothing to prepare)."""
         space, z = self.space, self.z
 
-        def connector(a: Point3, b: Point3) -> Sequence[Point3]:
+        def connector(a: Point3, b: Point3, headings=None) -> Sequence[Point3]:
             return _lift(connect(space, a[:2], b[:2]), z, z)
 
         return connector
