@@ -167,6 +167,52 @@ def flyable_or_dropped(
     return FlyablePath(legs, current, dropped, bad)
 
 
+# Sweep ends are pulled back in steps of this many metres, up to MAX_PULL_RADII turn radii,
+# until the aircraft has room to turn there (with_turn_room).
+ROOM_STEP_M = 5.0
+
+
+def with_turn_room(
+    problem: Problem, room: Callable[[np.ndarray], np.ndarray], sweeps: Sequence[tuple[XY, XY]]
+) -> tuple[list[tuple[XY, XY]], int]:
+    """``sweeps`` with each end pulled back (in :data:`ROOM_STEP_M` steps, up to
+    :data:`MAX_PULL_RADII` turn radii) until the fixed wing has room to turn out of it (its
+    end) or into it (its start, the turn flown the other way): ``room`` (poses (n, 3): x, y,
+    heading → (n,) bool, :func:`.waypoint_graph.dubins.turn_room`). A sweep end against a wall
+    has none: every turn out of it enters the wall's D_safe zone, whatever the connection.
+    Sweeps left shorter than :data:`MIN_SWEEP_RADII` turn radii, or with an end that has no
+    room within the pull, are dropped. Returns the sweeps and how many were dropped.
+
+    Examples
+    --------
+    >>> with_turn_room(problem, lambda p: np.ones(len(p), bool), sweeps)[1]  # doctest: +SKIP
+    0
+    """
+    radius = problem.vehicle.turn_radius
+    pulls = np.arange(0.0, MAX_PULL_RADII * radius + 1e-9, ROOM_STEP_M)
+    out: list[tuple[XY, XY]] = []
+    for a, b in sweeps:
+        length = math.dist(a, b)
+        if length <= 0:
+            out.append((a, b))
+            continue
+        u = np.subtract(b, a) / length
+        h = math.atan2(u[1], u[0])
+        # the end flown on along h, the start flown backwards (the turn into it, reversed)
+        ends = np.array(b) - pulls[:, None] * u, np.array(a) + pulls[:, None] * u
+        free = [room(np.column_stack([e, np.full(len(pulls), hh)]))
+                for e, hh in ((ends[0], h), (ends[1], h + math.pi))]  # fmt: skip
+        if not free[0].any() or not free[1].any():
+            continue
+        cut_b, cut_a = pulls[int(np.argmax(free[0]))], pulls[int(np.argmax(free[1]))]
+        if length - cut_a - cut_b < MIN_SWEEP_RADII * radius:
+            continue
+        a2 = (float(a[0] + cut_a * u[0]), float(a[1] + cut_a * u[1]))
+        b2 = (float(b[0] - cut_b * u[0]), float(b[1] - cut_b * u[1]))
+        out.append((a2, b2))
+    return out, len(sweeps) - len(out)
+
+
 def _zone_metres(problem: Problem, legs: Sequence[Leg]) -> float:
     """Metres of the flown track within D_safe of the obstacles (:func:`.turns.flown_breaches`)."""
     return flown_breaches(problem, legs, problem.vehicle.d_safe)[0]

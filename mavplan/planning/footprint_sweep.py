@@ -46,7 +46,7 @@ from .direction import (
     turn_cost_m,
 )
 from .environment import ObstacleModelName, environment_model
-from .flyable import flyable_or_dropped, flyable_path, remembered
+from .flyable import flyable_or_dropped, flyable_path, remembered, with_turn_room
 from .free_space import FreeSpaceModel, extract_free_space, require_survey
 from .path_search import (
     assemble_plan,
@@ -82,6 +82,7 @@ from .waypoint_graph import (
     free_space,
     graph_context,
 )
+from .waypoint_graph.dubins import turn_room
 
 XY = tuple[float, float]
 Segment = tuple[XY, XY]
@@ -236,9 +237,11 @@ def _replanned_as_flown(
         return build_path(problem, sweeps, space, routes, poses=True)
 
     cover = _imaged_ground(problem, fs.target)
-    flyable = flyable_path(problem, ordered, build, cover=cover,
+    roomy, trimmed = with_turn_room(problem, lambda poses: turn_room(ctx, poses), ordered)
+    flyable = flyable_path(problem, roomy, build, cover=cover,
                            budget=REPLAN_COVERAGE_BUDGET * fs.target.area)  # fmt: skip
-    flyable = flyable_or_dropped(problem, flyable, build)
+    flyable = flyable_or_dropped(problem, replace(flyable, dropped=flyable.dropped + trimmed),
+                                 build)  # fmt: skip
     if not any(leg.kind == "sweep" for leg in flyable.legs):
         raise PlanningError(
             "no sweep here can be flown by a fixed wing as flown (its turns enter D_safe "

@@ -387,6 +387,41 @@ def _on_ray(points: np.ndarray, origin: np.ndarray, u: np.ndarray) -> np.ndarray
     return (along >= -1e-6) & (np.abs(across) <= 1e-6)
 
 
+# A pose has room to turn when the arc of this many degrees on one side of it is clear.
+ROOM_TURN_DEG = 90.0
+
+
+def turn_room(ctx: GraphContext, poses: np.ndarray) -> np.ndarray:
+    """For each (x, y, heading) row of ``poses``: whether the fixed wing, flying along its
+    heading from there, can turn :data:`ROOM_TURN_DEG` degrees to one side or the other on
+    an arc of the Dubins radius that keeps the clearance rule inside the flight boundary. No
+    Dubins curve leaves a pose without it (every curve but the straight line starts on one
+    of these arcs).
+
+    Examples
+    --------
+    >>> turn_room(ctx, np.array([[0.0, 0.0, 0.0]]))  # doctest: +SKIP
+    array([ True])
+    """
+    poses = np.asarray(poses, float).reshape(-1, 3)
+    radius = _radius(ctx)
+    steps = max(2, math.ceil(ROOM_TURN_DEG / 6.0))
+    t = np.radians(np.linspace(0.0, ROOM_TURN_DEG, steps + 1))
+    x, y, h = poses[:, 0:1], poses[:, 1:2], poses[:, 2:3]
+    ok = np.zeros(len(poses), bool)
+    for side in (1.0, -1.0):
+        cx, cy = x - side * radius * np.sin(h), y + side * radius * np.cos(h)
+        g = h + side * t[None, :]
+        px, py = cx + side * radius * np.sin(g), cy - side * radius * np.cos(g)
+        p = np.stack([px[:, :-1], py[:, :-1]], axis=-1).reshape(-1, 2)
+        q = np.stack([px[:, 1:], py[:, 1:]], axis=-1).reshape(-1, 2)
+        z = np.full((len(p), 1), ctx.altitude)
+        fine = segments_clear(ctx.obstacles, np.hstack([p, z]), np.hstack([q, z]))
+        fine &= shapely.covers(ctx.boundary, shapely.linestrings(np.stack([p, q], axis=1)))
+        ok |= fine.reshape(len(poses), steps).all(axis=1)
+    return ok
+
+
 def _corner_poses(ctx: GraphContext, route: Sequence[Point3]) -> list[list[Pose]]:
     """For each inner corner of the polyline ``route``: candidate poses, pushed out from the
     corner's inside by :data:`CORNER_PUSH_M` and headed along its bisector turned by
