@@ -130,39 +130,47 @@ def flyable_or_dropped(
     problem: Problem,
     replanned: FlyablePath,
     build: Callable[[list[tuple[XY, XY]]], tuple[Leg, ...]],
+    cover: Callable[[list[tuple[XY, XY]]], float],
 ) -> FlyablePath:
     """``replanned`` (a :func:`flyable_path` within its budget) made flyable whatever the
-    ground it costs: its sweeps re-planned again with no budget, then, round by round, the
-    sweeps beside each connection still unflyable dropped, until none is. A fixed wing's plan
-    never ships with a flown track that breaks the rule; the ground this leaves dark is what
-    the plan's coverage and its warning say (with no sweep left, the caller fails).
+    ground it costs: re-planned again with no budget (:func:`flyable_path`), then, round by
+    round, of the two sweeps beside each connection still unflyable, the one that images less
+    ground (``cover`` of it alone) dropped, until no connection is unflyable. A fixed wing's
+    plan never ships with a flown track that breaks the rule; the ground this leaves dark is
+    what the plan's coverage and its warning say (with no sweep left, the caller fails).
 
     Parameters
     ----------
     problem : the planning problem (a fixed wing).
     replanned : the path re-planned within the budget.
     build : plans the legs through a list of sweeps.
+    cover : the ground (m²) a list of sweeps images.
 
     Returns
     -------
-    FlyablePath, with no ``breaches``.
+    FlyablePath, with no ``breaches`` (or no sweeps).
 
     Examples
     --------
-    >>> flyable_or_dropped(problem, flyable_path(problem, ordered, build), build).breaches
+    >>> flyable_or_dropped(problem, replanned, build, cover).breaches  # doctest: +SKIP
     {}
     """
     if not replanned.breaches:
         return replanned
     again = flyable_path(problem, replanned.sweeps, build)
-    legs, current, bad = again.legs, again.sweeps, again.breaches
-    dropped = replanned.dropped + again.dropped
-    radius = problem.vehicle.turn_radius
+    legs, current = again.legs, list(again.sweeps)
+    dropped, bad = replanned.dropped + again.dropped, again.breaches
+    sweep_at = [k for k, leg in enumerate(legs) if leg.kind == "sweep"]
     while bad and current:
-        beside = {i for i, _ in _breaching_ends(legs, bad, radius)}
-        current = [s for i, s in enumerate(current) if i not in beside]
-        dropped += len(beside)
+        drop = set()
+        for k in bad:
+            before = sum(1 for j in sweep_at if j < k)  # sweeps flown before connection k
+            beside = [i for i in (before - 1, before) if 0 <= i < len(current)]
+            drop.add(min(beside, key=lambda i: cover([current[i]])))
+        current = [s for i, s in enumerate(current) if i not in drop]
+        dropped += len(drop)
         legs = build(current)
+        sweep_at = [k for k, leg in enumerate(legs) if leg.kind == "sweep"]
         bad = breach_points(problem, legs)
     return FlyablePath(legs, current, dropped, bad)
 

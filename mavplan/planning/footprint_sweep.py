@@ -241,7 +241,7 @@ def _replanned_as_flown(
     flyable = flyable_path(problem, roomy, build, cover=cover,
                            budget=REPLAN_COVERAGE_BUDGET * fs.target.area)  # fmt: skip
     flyable = flyable_or_dropped(problem, replace(flyable, dropped=flyable.dropped + trimmed),
-                                 build)  # fmt: skip
+                                 build, cover)  # fmt: skip
     if not any(leg.kind == "sweep" for leg in flyable.legs):
         raise PlanningError(
             "no sweep here can be flown by a fixed wing as flown (its turns enter D_safe "

@@ -90,7 +90,8 @@ def _tight_u_turns(legs: Sequence[Leg], radius: float) -> list[tuple[int, np.nda
     other in opposite directions (more than 120° apart) on lines less than 2 · ``radius``
     apart: the turn from one onto the other is tighter than the aircraft turns, and it enters
     the second far beside its line (ArduPlane SITL: 20-60 m beside it, the sweep's photos
-    with it)."""
+    with it) — unless the route between them is :func:`filleted` at the radius (a Dubins
+    connection's loop)."""
     sweeps = [k for k, leg in enumerate(legs) if leg.kind == "sweep"]
     out = []
     for i, j in zip(sweeps, sweeps[1:]):
@@ -100,9 +101,40 @@ def _tight_u_turns(legs: Sequence[Leg], radius: float) -> list[tuple[int, np.nda
         across = abs(float(u[0] * (r - q)[1] - u[1] * (r - q)[0]))
         if float(np.dot(u, w)) < -0.5 and across < 2 * radius:
             k = next((c for c in range(i + 1, j) if legs[c].kind == "connection"), -1)
-            if k >= 0:
+            between = [legs[i].end] + [p for leg in legs[i + 1 : j] for p in leg.points]
+            if k >= 0 and not filleted([*between, legs[j].start], radius):
                 out.append((k, r))
     return out
+
+
+def filleted(points: Sequence[Point3], radius: float) -> bool:
+    """Whether the polyline through ``points`` turns nowhere tighter than ``radius``: at each
+    corner of turn θ the tangent fillet of the radius (R · tan(θ/2) either side) fits in the
+    legs beside it, shared with the next corner's. Such a route (a turn-aware connection's,
+    :mod:`.waypoint_graph.dubins`) loops as wide as the aircraft turns, and the flown track
+    shows where it enters the next sweep.
+
+    Examples
+    --------
+    >>> filleted([(0, 0, 0), (100, 0, 0), (100, 100, 0)], 50.0)
+    True
+    >>> filleted([(0, 0, 0), (100, 0, 0), (100, 30, 0), (0, 30, 0)], 50.0)
+    False
+    """
+    xy = np.asarray(points, float).reshape(-1, 3)[:, :2]
+    keep = np.r_[True, np.hypot(*np.diff(xy, axis=0).T) > 1e-6]
+    xy = xy[keep]
+    if len(xy) < 3:
+        return True
+    d = np.diff(xy, axis=0)
+    length = np.hypot(d[:, 0], d[:, 1])
+    u = d / length[:, None]
+    cos = np.clip((u[:-1] * u[1:]).sum(1), -1.0, 1.0)
+    tangent = radius * np.tan(np.arccos(cos) / 2)  # at each inner corner
+    need = np.zeros(len(length))
+    need[:-1] += tangent
+    need[1:] += tangent
+    return bool(np.all(need <= length + 1e-6))
 
 
 def _unit2(v: np.ndarray) -> np.ndarray:
