@@ -753,8 +753,9 @@ def flown_warning(flown: dict | None) -> str | None:
             f"within D_safe of {flown['buildings']} buildings ({flown['inside_buildings_m']:.0f} m "
             f"inside them) in {flown['unflyable_connections']} connections (the plan's mavplan "
             "block: flown.at); "
-            + ("re-planning them away would leave more ground dark than it may (0.5 %): fly "
-               "above the roofs, or use a multirotor" if flown.get("flown_turns") == "replan"
+            + ("the re-planning removes every breach of the survey path it plans, so this is "
+               "in the climb-out from home onto it (planned after it): move home, fly above "
+               "the roofs, or use a multirotor" if flown.get("flown_turns") == "replan"
                else "re-plan with --flown-turns replan, fly above the roofs, or use a "
                "multirotor")
         )

@@ -29,8 +29,14 @@ from mavplan.planning.clearance import obstacle_set, path_violations, problem_ob
 from mavplan.planning.flown import flown_profile, flown_track, slopes, turn_anticipation
 from mavplan.planning.free_space import extract_free_space
 from mavplan.planning.problem import LocalObstacle, Problem
-from mavplan.planning.turns import flown_breaches, unflyable
-from mavplan.planning.waypoint_graph import free_space, graph_context, plan_connection
+from mavplan.planning.turns import flown_breaches, flown_rule, unflyable
+from mavplan.planning.waypoint_graph import (
+    DubinsConnections,
+    WaypointGraph,
+    free_space,
+    graph_context,
+    plan_connection,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -278,9 +284,9 @@ def test_a_fixed_wing_gentle_turn_is_anticipated_in_proportion_to_its_angle():
 
 def test_a_dense_city_fixed_wing_survey_flies_closer_to_buildings_than_planned():
     """The clearance check on paper (the polyline) passes a dense-city fixed-wing survey at
-    80 m; flown with ArduPlane's turns it enters D_safe zones: the check as flown is what
-    finds it (issue 15: 13 buildings entered in SITL)."""
-    plane = Vehicle("fixedwing", 22.0, 50.0, firmware="ardupilot")
+    80 m as fitted (``--flown-turns report``); flown with ArduPlane's turns it enters D_safe
+    zones: the check as flown is what finds it (issue 15: 13 buildings entered in SITL)."""
+    plane = Vehicle("fixedwing", 22.0, 50.0, firmware="ardupilot", flown_turns="report")
     survey = dense_survey(plane, 0, altitude=80.0)
     assert clearance_violations(survey) == []
     metres, entered = flown_breaches(survey.problem, survey.plan.legs, plane.d_safe)
@@ -364,27 +370,76 @@ def test_a_fixed_wing_plan_reports_where_its_turns_as_flown_enter_d_safe(tmp_pat
 
 
 @pytest.mark.parametrize("density", ["low", "medium"])
-def test_replanning_turns_as_flown_never_flies_closer_and_gives_up_at_most_its_budget(
+def test_replanning_turns_as_flown_never_flies_closer_and_says_what_went_dark(
     tmp_path, capsys, density
 ):
-    """``--flown-turns replan`` (the default) turns round, pulls back or drops sweeps whose
-    turns enter D_safe only while the ground given up stays within 0.5 % of the target: on a
-    city with buildings above flight level its flown track is never longer within D_safe than
-    the plan as fitted, its ground coverage at most 0.005 lower, and what is left is reported."""
+    """``--flown-turns replan`` (the default) flies Dubins connections, pulls back or drops
+    sweeps whose turns enter D_safe: within 0.5 % of the target when it can, beyond it when it
+    must, and then the warning names the share of the target that went dark and the fix. Its
+    flown track is never longer within D_safe than the plan as fitted; what is left is the
+    climb-out from home (planned after the survey path), and the warning says so."""
     before, _ = _plane_plan(tmp_path, density, "report", capsys)
     after, err = _plane_plan(tmp_path, density, "replan", capsys)
     assert before["flown"]["breach_m"] > 0
     assert after["flown"]["flown_turns"] == "replan"
-    assert after["flown"]["breach_m"] <= before["flown"]["breach_m"]
-    assert after["ground_coverage"] >= before["ground_coverage"] - 0.005 - 1e-4
+    assert after["flown"]["breach_m"] < before["flown"]["breach_m"]
+    dark = after["flown"]["replan_dark_share"]
+    if dark > 0.005:
+        assert f"{100 * dark:.1f} % of the target went dark" in err and "fly higher" in err
+    else:
+        assert after["ground_coverage"] >= before["ground_coverage"] - 0.005 - 1e-4
     if after["flown"]["breach_m"] > 0:
-        assert "more ground dark than it may" in err
+        assert "climb-out from home" in err
 
 
-@pytest.mark.xfail(strict=True, reason="re-planning by sweep ends within 0.5 % of the ground "
-                   "leaves 2-3 km of the flown track in buildings on a dense city "
-                   "(docs/benchmarks.md, fixed-wing turns as flown); Dubins-like connections "
-                   "are not done")  # fmt: skip
+def test_a_dense_city_fixed_wing_plan_drops_what_it_cannot_fly_and_says_how_much_went_dark(
+    tmp_path, capsys
+):
+    """At 80 m over the dense city most sweep ends are against walls of buildings above flight
+    level, with no room for a 50 m turn: the re-planning pulls them back and drops the sweeps
+    it cannot connect, far beyond the 0.5 % budget, so that the plan written flies clear as
+    flown; the warning names the share of the target left dark and the fix."""
+    meta, err = _plane_plan(tmp_path, "high", "replan", capsys)
+    flown = meta["flown"]
+    assert flown["breach_m"] == 0 and flown["unflyable_connections"] == 0
+    assert flown["sweeps_dropped"] > 0 and flown["replan_dark_share"] > 0.005
+    assert f"{100 * flown['replan_dark_share']:.1f} % of the target went dark" in err
+    assert "fly higher, or use a multirotor" in err
+
+
+def test_a_dubins_connection_between_two_sweeps_beside_a_tower_is_flown_clear():
+    """Between two sweeps either side of a tower (ArduPlane, turn radius 50 m), the polyline
+    connection round the tower's D_safe corners is cut inside by the turns as flown; the Dubins
+    connection from the first sweep's exit pose to the second's entry pose keeps the flown
+    rule (D_safe + tracking margin) all the way, as the flown model flies its waypoints, and
+    enters the second sweep on its line."""
+    plane = Vehicle("fixedwing", 22.0, 50.0, firmware="ardupilot")
+    towers = (LocalObstacle(box(330, 100, 470, 520), 200.0, "tower"),
+              LocalObstacle(box(60, 520, 140, 600), 200.0, "north-west"))  # fmt: skip
+    problem = Problem(box(0, 0, 800, 700), towers, (400.0, -100.0),
+                      footprint_imaging(60, 45, 80, 20, 70), plane)  # fmt: skip
+    model = extract_free_space(problem)
+    rule = flown_rule(problem)
+    ctx = graph_context(problem, free_space(model.flight), rule, model)
+    z = problem.altitude
+    end, start = (285.0, 300.0, z), (515.0, 300.0, z)  # north up the first, south down the next
+
+    def flown(connections):
+        route = connections.prepare([])(end, start, headings=(math.pi / 2, -math.pi / 2))
+        path = [(285.0, 50.0, z), *route, (515.0, 50.0, z)]
+        exact = [False, True] + [False] * (len(path) - 2)  # ArduPlane flies to the sweep end
+        return flown_track(path, plane, exact)[0]
+
+    assert path_violations(rule, flown(WaypointGraph(ctx)))  # the polyline as flown
+    track = flown(DubinsConnections(ctx, WaypointGraph(ctx)))
+    assert path_violations(rule, track) == []
+    assert _closest_to(track, 515.0, 300.0) < 2.0
+
+
+@pytest.mark.xfail(strict=True, reason="with Dubins connections and sweep ends pulled back to "
+                   "where a 50 m turn fits, the dense city at 80 m flies clear as flown but "
+                   "images a fifth of its ground at most (docs/benchmarks.md, fixed-wing turns "
+                   "as flown): the sweeps end against walls")  # fmt: skip
 def test_a_dense_city_fixed_wing_plan_is_flyable_as_flown_and_keeps_its_coverage(tmp_path, capsys):
     """The goal: as flown, no metre within D_safe, with most of the ground still imaged."""
     meta, _ = _plane_plan(tmp_path, "high", "replan", capsys)
