@@ -241,7 +241,12 @@ def with_launch(problem: Problem, plan: Plan, frame: LocalFrame) -> Plan:
             "ground, give the aircraft's steeper --climb-rate, or fly a multirotor"
         )
     run = Leg((plan.start, launch.end), "connection")
-    return replace(plan, legs=(run, *plan.legs), launch_heading_deg=launch.heading_deg)
+    legs = list(plan.legs)
+    if legs and len(legs[0].points) >= 2 and legs[0].start == plan.start:
+        # The mission flies on from the climb's end (the first leg's start, home, is no
+        # waypoint): so does the path the checks as flown see.
+        legs[0] = Leg((launch.end, *legs[0].points[1:]), legs[0].kind)
+    return replace(plan, legs=(run, *legs), launch_heading_deg=launch.heading_deg)
 
 
 def launch_reach(vehicle: Vehicle, altitude: float) -> float:

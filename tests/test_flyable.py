@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from shapely.geometry import box
+from shapely.geometry import LineString, Point, box
 
 from mavplan.camera import footprint_imaging
 from mavplan.cli import main
@@ -302,8 +302,12 @@ def test_a_dense_city_fixed_wing_survey_flies_closer_to_buildings_than_planned()
     [
         (["--firmware", "ardupilot"], (2.5, 1.5)),  # WPNAV_SPEED_UP / _DN
         (["--firmware", "px4"], (3.0, 1.5)),  # MPC_Z_V_AUTO_UP / _DN
-        (["--firmware", "ardupilot", "--vehicle", "fixedwing"], (5.0, 2.0)),  # TECS
-        (["--firmware", "px4", "--vehicle", "fixedwing"], (3.0, 2.0)),  # FW_T_*_R_SP
+        # (the fixed wing's turns are not re-planned as flown: among these buildings above
+        # flight level it would drop every sweep)
+        (["--firmware", "ardupilot", "--vehicle", "fixedwing", "--flown-turns", "report"],
+         (5.0, 2.0)),  # TECS
+        (["--firmware", "px4", "--vehicle", "fixedwing", "--flown-turns", "report"],
+         (3.0, 2.0)),  # FW_T_*_R_SP
         (["--firmware", "ardupilot", "--climb-rate", "1", "--sink-rate", "0.5"], (1.0, 0.5)),
     ],
 )
@@ -433,7 +437,7 @@ def test_a_dubins_connection_between_two_sweeps_beside_a_tower_is_flown_clear():
     assert path_violations(rule, flown(WaypointGraph(ctx)))  # the polyline as flown
     track = flown(DubinsConnections(ctx, WaypointGraph(ctx)))
     assert path_violations(rule, track) == []
-    assert _closest_to(track, 515.0, 300.0) < 2.0
+    assert LineString(track[:, :2]).distance(Point(515.0, 300.0)) < 2.0  # on its line
 
 
 @pytest.mark.xfail(strict=True, reason="with Dubins connections and sweep ends pulled back to "
