@@ -227,21 +227,30 @@ def _replanned_as_flown(
     fs: FreeSpaceModel,
 ) -> tuple[tuple[Leg, ...], int, float]:
     """A fixed wing's path re-planned until it is flyable as flown (the turns at sweep ends
-    need room): Dubins connections between the sweeps' poses where one is flown clear, sweep
-    ends pulled back or dropped within :data:`REPLAN_COVERAGE_BUDGET`, then beyond it until
-    nothing breaks the rule (:func:`.flyable.flyable_or_dropped`). Returns the legs, the
-    sweeps dropped and the share of the target the re-planning left dark."""
-    routes = remembered(DubinsConnections(ctx, WaypointGraph(ctx)))
-
-    def build(sweeps: list[Segment]) -> tuple[Leg, ...]:
-        return build_path(problem, sweeps, space, routes, poses=True)
-
+    need room). First as fitted, with polyline connections, sweep ends pulled back or dropped
+    within :data:`REPLAN_COVERAGE_BUDGET` (:func:`.flyable.flyable_path`); what that leaves
+    unflyable is planned again turn-aware: sweep ends pulled back until the aircraft has room
+    to turn (:func:`.flyable.with_turn_room`), Dubins connections between the sweeps' poses
+    where one is flown clear, the budget again, then beyond it until nothing breaks the rule
+    (:func:`.flyable.flyable_or_dropped`). The polyline path is kept where it is flyable:
+    ArduPlane SITL flies its lead-ins and corners as the flown model does, a Dubins loop of
+    its waypoints wider. Returns the legs, the sweeps dropped and the share of the target the
+    re-planning left dark."""
     cover = _imaged_ground(problem, fs.target)
-    roomy, trimmed = with_turn_room(problem, lambda poses: turn_room(ctx, poses), ordered)
-    flyable = flyable_path(problem, roomy, build, cover=cover,
-                           budget=REPLAN_COVERAGE_BUDGET * fs.target.area)  # fmt: skip
-    flyable = flyable_or_dropped(problem, replace(flyable, dropped=flyable.dropped + trimmed),
-                                 build, cover)  # fmt: skip
+    budget = REPLAN_COVERAGE_BUDGET * fs.target.area
+    polylines = remembered(WaypointGraph(ctx))
+    flyable = flyable_path(problem, ordered, lambda s: build_path(problem, s, space, polylines),
+                           cover=cover, budget=budget)  # fmt: skip
+    if flyable.breaches:
+        routes = remembered(DubinsConnections(ctx, polylines))
+
+        def build(sweeps: list[Segment]) -> tuple[Leg, ...]:
+            return build_path(problem, sweeps, space, routes, poses=True)
+
+        roomy, trimmed = with_turn_room(problem, lambda poses: turn_room(ctx, poses), ordered)
+        flyable = flyable_path(problem, roomy, build, cover=cover, budget=budget)
+        flyable = flyable_or_dropped(problem, replace(flyable, dropped=flyable.dropped + trimmed),
+                                     build, cover)  # fmt: skip
     if not any(leg.kind == "sweep" for leg in flyable.legs):
         raise PlanningError(
             "no sweep here can be flown by a fixed wing as flown (its turns enter D_safe "

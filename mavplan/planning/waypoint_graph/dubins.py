@@ -18,7 +18,7 @@ circumscribed polygon, at most :data:`ARC_VERTEX_DEG` degrees of turn apart
 distance (for a turn of θ, θ / 90° of its acceptance radius) and turns from there; at 20-30° a
 vertex the flown model keeps within 4-8 m of the curve, where one waypoint per 90° cuts 40 m
 inside it. Waypoints closer than the waypoint spacing to the one before are left out. The arcs
-are planned at :data:`RADIUS_FACTOR` turn radii: the autopilot's own turns are not exactly its
+are planned at :data:`RADIUS_FACTOR` turn radii: the autopilot flies them wider than its
 nominal radius.
 """
 
@@ -45,8 +45,9 @@ Pose = tuple[float, float, float]
 
 # Turn of at most this many degrees between two waypoints of an arc (see the module docstring).
 ARC_VERTEX_DEG = 24.0
-# Dubins arcs at this many turn radii.
-RADIUS_FACTOR = 1.1
+# Dubins arcs at this many turn radii: ArduPlane SITL (L1 guidance, NAVL1_PERIOD 17 s) flew
+# polygon loops planned at 1.1 turn radii (55 m) 20-40 m wider than planned.
+RADIUS_FACTOR = 1.5
 # Headings tried at a polyline corner (degrees from its bisector) and how far it is pushed out
 # from the zone it rounds (metres), for the curve through corners.
 CORNER_HEADINGS_DEG = (0.0, -20.0, 20.0)
@@ -245,9 +246,9 @@ class DubinsConnections:
 
 
 # The straight runs tried before and after a curve, in fractions of the fixed-wing run
-# (lead-in first: it settles the aircraft on the sweep's line before the camera starts).
-RUN_FRACTIONS = ((1.0, 1.0), (1.0, 0.5), (1.0, 0.0), (0.5, 1.0), (0.5, 0.5), (0.5, 0.0),
-                 (0.0, 1.0), (0.0, 0.5), (0.0, 0.0))  # (lead-in, overshoot)  # fmt: skip
+# (lead-in, overshoot): the lead-in always whole (ArduPlane SITL settles onto a sweep's line
+# in about two turn radii: a shorter one photographs the sweep's start banked and beside it).
+RUN_FRACTIONS = ((1.0, 1.0), (1.0, 0.5), (1.0, 0.0))
 
 
 def _curve_with_runs(
@@ -392,11 +393,12 @@ ROOM_TURN_DEG = 90.0
 
 
 def turn_room(ctx: GraphContext, poses: np.ndarray) -> np.ndarray:
-    """For each (x, y, heading) row of ``poses``: whether the fixed wing, flying along its
-    heading from there, can turn :data:`ROOM_TURN_DEG` degrees to one side or the other on
-    an arc of the Dubins radius that keeps the clearance rule inside the flight boundary. No
-    Dubins curve leaves a pose without it (every curve but the straight line starts on one
-    of these arcs).
+    """For each (x, y, heading) row of ``poses``: whether the fixed wing, flying on along its
+    heading from there (straight for 0, ¼, ½ or all of its run,
+    :func:`.free_space.fixed_wing_run`, in the flight space), can then turn
+    :data:`ROOM_TURN_DEG` degrees to one side or the other on an arc of the Dubins radius that
+    keeps the clearance rule inside the flight boundary. No Dubins curve leaves a pose without
+    it (every curve but the straight line starts on one of these arcs, after the overshoot).
 
     Examples
     --------
@@ -404,6 +406,22 @@ def turn_room(ctx: GraphContext, poses: np.ndarray) -> np.ndarray:
     array([ True])
     """
     poses = np.asarray(poses, float).reshape(-1, 3)
+    run = fixed_wing_run(ctx.problem)
+    ok = np.zeros(len(poses), bool)
+    for fraction in (0.0, 0.25, 0.5, 1.0):
+        ahead = poses.copy()
+        ahead[:, 0] += fraction * run * np.cos(poses[:, 2])
+        ahead[:, 1] += fraction * run * np.sin(poses[:, 2])
+        straight = np.array([fraction == 0 or is_free(ctx.space, tuple(p[:2]), tuple(q[:2]))
+                             for p, q in zip(poses, ahead)])  # fmt: skip
+        todo = straight & ~ok
+        if todo.any():
+            ok[todo] = _arcs_clear(ctx, ahead[todo])
+    return ok
+
+
+def _arcs_clear(ctx: GraphContext, poses: np.ndarray) -> np.ndarray:
+    """Per pose: the :data:`ROOM_TURN_DEG` arc to its left or to its right is clear."""
     radius = _radius(ctx)
     steps = max(2, math.ceil(ROOM_TURN_DEG / 6.0))
     t = np.radians(np.linspace(0.0, ROOM_TURN_DEG, steps + 1))
