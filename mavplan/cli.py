@@ -759,20 +759,14 @@ def flown_warning(flown: dict | None) -> str | None:
                else "re-plan with --flown-turns replan, fly above the roofs, or use a "
                "multirotor")
         )
-    from .planning.footprint_sweep import REPLAN_COVERAGE_BUDGET
-
-    dark = flown.get("replan_dark_share", 0.0)
-    if dark > REPLAN_COVERAGE_BUDGET + 1e-9:
+    dropped, beyond = flown.get("sweeps_dropped", 0), flown.get("beyond_budget", False)
+    if dropped > 0 or beyond:
         parts.append(
-            f"to fly clear as flown, {flown['sweeps_dropped']} sweeps were left out or pulled "
-            f"back beyond the 0.5 % budget: {100 * dark:.1f} % of the target went dark (the "
-            "ground coverage above counts only what the sweeps flown image); fly higher, "
-            "or use a multirotor"
-        )
-    elif flown.get("sweeps_dropped", 0) > 0:
-        parts.append(
-            f"{flown['sweeps_dropped']} sweeps a fixed wing cannot fly as flown were left out "
-            "(the ground coverage above counts only what the sweeps flown image)"
+            (f"to fly clear as flown, {dropped} sweeps were left out or pulled back beyond the "
+             f"0.5 % budget: {100 * flown['replan_dark_share']:.1f} % of the target went dark"
+             if beyond else f"{dropped} sweeps a fixed wing cannot fly as flown were left out")
+            + " (the ground coverage above counts only what the sweeps flown image)"
+            + ("; fly higher, or use a multirotor" if beyond else "")
         )
     return "; ".join(parts) or None
 

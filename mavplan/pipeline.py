@@ -31,6 +31,7 @@ from .mission.sorties import Sortie, SortieLimits, plan_sorties
 from .model import Area, Leg, Obstacle, Plan, Vehicle
 from .planners import get_planner
 from .planning.direction import minimum_width_direction, widths_for_directions
+from .planning.footprint_sweep import REPLAN_COVERAGE_BUDGET
 from .planning.free_space import (
     FreeSpaceModel,
     extract_free_space,
@@ -749,6 +750,7 @@ def flown_metadata(problem: Problem, plan: Plan, frame: LocalFrame | None) -> di
         "flown_turns": problem.vehicle.flown_turns,
         "sweeps_dropped": plan.dropped_sweeps,
         "replan_dark_share": round(plan.replan_dark_share, 4),
+        "beyond_budget": plan.replan_dark_share > REPLAN_COVERAGE_BUDGET + 1e-9,
     }
     if frame is not None and report["at"]:
         xs, ys = zip(*report["at"])
