@@ -45,8 +45,8 @@ Pose = tuple[float, float, float]
 
 # Turn of at most this many degrees between two waypoints of an arc (see the module docstring).
 ARC_VERTEX_DEG = 24.0
-# Dubins arcs at this many turn radii: ArduPlane SITL (L1 guidance, NAVL1_PERIOD 17 s) flew
-# polygon loops planned at 1.1 turn radii (55 m) 20-40 m wider than planned.
+# Dubins arcs at this many turn radii: ArduPlane SITL (its L1 guidance) flew polygon loops
+# planned at 1.1 turn radii 20-40 m wider than planned.
 RADIUS_FACTOR = 1.5
 # Headings tried at a polyline corner (degrees from its bisector) and how far it is pushed out
 # from the zone it rounds (metres), for the curve through corners.
