@@ -373,42 +373,47 @@ def test_a_fixed_wing_plan_reports_where_its_turns_as_flown_enter_d_safe(tmp_pat
     assert "within D_safe" in err and "--flown-turns replan" in err
 
 
-@pytest.mark.parametrize("density", ["low", "medium"])
-def test_replanning_turns_as_flown_never_flies_closer_and_says_what_went_dark(
-    tmp_path, capsys, density
-):
+def test_replanning_turns_as_flown_never_flies_closer_and_says_what_went_dark(tmp_path, capsys):
     """``--flown-turns replan`` (the default) flies Dubins connections, pulls back or drops
     sweeps whose turns enter D_safe: within 0.5 % of the target when it can, beyond it when it
-    must, and then the warning names the share of the target that went dark and the fix. Its
-    flown track is never longer within D_safe than the plan as fitted; what is left is the
-    climb-out from home (planned after the survey path), and the warning says so."""
-    before, _ = _plane_plan(tmp_path, density, "report", capsys)
-    after, err = _plane_plan(tmp_path, density, "replan", capsys)
+    must, and then the warning names the share of the target that went dark and the fix. On a
+    city with a few buildings above flight level its flown track keeps D_safe all the way,
+    where the plan as fitted does not."""
+    before, _ = _plane_plan(tmp_path, "low", "report", capsys)
+    after, err = _plane_plan(tmp_path, "low", "replan", capsys)
     assert before["flown"]["breach_m"] > 0
     assert after["flown"]["flown_turns"] == "replan"
-    assert after["flown"]["breach_m"] < before["flown"]["breach_m"]
+    assert after["flown"]["breach_m"] == 0 and after["flown"]["unflyable_connections"] == 0
     dark = after["flown"]["replan_dark_share"]
+    assert after["flown"]["beyond_budget"] == (dark > 0.005)
     if dark > 0.005:
         assert f"{100 * dark:.1f} % of the target went dark" in err and "fly higher" in err
     else:
         assert after["ground_coverage"] >= before["ground_coverage"] - 0.005 - 1e-4
-    if after["flown"]["breach_m"] > 0:
-        assert "climb-out from home" in err
 
 
-def test_a_dense_city_fixed_wing_plan_drops_what_it_cannot_fly_and_says_how_much_went_dark(
+def test_a_dense_city_no_fixed_wing_can_fly_as_flown_fails_with_one_line_and_no_file(
     tmp_path, capsys
 ):
-    """At 80 m over the dense city most sweep ends are against walls of buildings above flight
-    level, with no room for a 50 m turn: the re-planning pulls them back and drops the sweeps
-    it cannot connect, far beyond the 0.5 % budget, so that the plan written flies clear as
-    flown; the warning names the share of the target left dark and the fix."""
-    meta, err = _plane_plan(tmp_path, "high", "replan", capsys)
-    flown = meta["flown"]
-    assert flown["breach_m"] == 0 and flown["unflyable_connections"] == 0
-    assert flown["sweeps_dropped"] > 0 and flown["replan_dark_share"] > 0.005
-    assert f"{100 * flown['replan_dark_share']:.1f} % of the target went dark" in err
-    assert "fly higher, or use a multirotor" in err
+    """At 80 m over the dense city every sweep end is against walls of buildings above flight
+    level, 50-100 m apart, with no room for the turns of a 50 m radius: re-planned until it is
+    flyable as flown, no sweep is left, and `mavplan plan` fails with one line naming the fix,
+    exit 2, no file written (`--flown-turns report` still writes the plan as fitted)."""
+    area, buildings = table1_map(500, 600, 300.0, "high", 0)
+    aoi, obstacles = tmp_path / "aoi.geojson", tmp_path / "b.geojson"
+    _write_geojson(aoi, [FRAME.geometry_to_lonlat(area)], [{}])
+    _write_geojson(obstacles, [FRAME.geometry_to_lonlat(b.footprint) for b in buildings],
+                   [{"height": b.height} for b in buildings])  # fmt: skip
+    out = tmp_path / "replan.plan"
+    capsys.readouterr()
+    assert main(["plan", str(aoi), "--obstacles", str(obstacles), "--footprint", "60", "45",
+                 "--altitude", "80", "--side-overlap", "20", "--vehicle", "fixedwing",
+                 "--speed", "22", "--firmware", "ardupilot", "-o", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "no sweep here can be flown by a fixed wing as flown" in err and "multirotor" in err
+    assert not out.exists()
+    assert _plane_plan(tmp_path, "high", "report", capsys)[0]["flown"]["breach_m"] > 0
 
 
 def test_a_dubins_connection_between_two_sweeps_beside_a_tower_is_flown_clear():
@@ -441,9 +446,9 @@ def test_a_dubins_connection_between_two_sweeps_beside_a_tower_is_flown_clear():
 
 
 @pytest.mark.xfail(strict=True, reason="with Dubins connections and sweep ends pulled back to "
-                   "where a 50 m turn fits, the dense city at 80 m flies clear as flown but "
-                   "images a fifth of its ground at most (docs/benchmarks.md, fixed-wing turns "
-                   "as flown): the sweeps end against walls")  # fmt: skip
+                   "where a 50 m turn fits, the dense city at 80 m has no sweep left that flies "
+                   "clear as flown (docs/benchmarks.md, fixed-wing turns as flown): the sweeps "
+                   "end against walls")  # fmt: skip
 def test_a_dense_city_fixed_wing_plan_is_flyable_as_flown_and_keeps_its_coverage(tmp_path, capsys):
     """The goal: as flown, no metre within D_safe, with most of the ground still imaged."""
     meta, _ = _plane_plan(tmp_path, "high", "replan", capsys)

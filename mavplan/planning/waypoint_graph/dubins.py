@@ -233,14 +233,16 @@ class DubinsConnections:
             found = None
             if h0 is not None and h1 is not None:
                 found = _curve_with_runs(ctx, (*a2, h0), (*b2, h1), run, spacing)
-            if found is None:
-                over = a2 if h0 is None else _free_run(ctx, a2, h0, run, spacing)
-                lead = b2 if h1 is None else _free_run(ctx, b2, h1 + math.pi, run, spacing)
-                route = [p[:2] for p in inner((*over, z), (*lead, z))]
-                if h0 is not None and h1 is not None:
-                    route = _through_corners(ctx, (*over, h0), (*lead, h1), route) or route
-                found = _dedupe([a2, *route, b2])
-            return tuple((float(x), float(y), z) for x, y in found)
+            if found is not None:
+                return tuple((float(x), float(y), z) for x, y in found)
+            over = a2 if h0 is None else _free_run(ctx, a2, h0, run, spacing)
+            lead = b2 if h1 is None else _free_run(ctx, b2, h1 + math.pi, run, spacing)
+            route = [tuple(float(c) for c in p) for p in inner((*over, z), (*lead, z))]
+            level = all(p[2] == z for p in route)  # a climb over is kept as planned
+            if level and h0 is not None and h1 is not None:
+                curve = _through_corners(ctx, (*over, h0), (*lead, h1), route)
+                route = route if curve is None else [(x, y, z) for x, y in curve]
+            return tuple(_dedupe3([(*a2, z), *route, (*b2, z)]))
 
         return connector
 
@@ -286,6 +288,14 @@ def _free_run(ctx: GraphContext, p: XY, heading: float, run: float, spacing: flo
         if run * fraction >= spacing and is_free(ctx.space, p, q):
             return q
     return p
+
+
+def _dedupe3(points: Sequence[Point3]) -> list[Point3]:
+    out = [points[0]]
+    for p in points[1:]:
+        if math.dist(p, out[-1]) > 1e-9:
+            out.append(p)
+    return out
 
 
 def _dedupe(points: Sequence[XY]) -> list[XY]:
