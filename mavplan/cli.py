@@ -748,16 +748,13 @@ def flown_warning(flown: dict | None) -> str | None:
         return None
     parts = []
     if flown.get("breach_m", 0.0) > 0:
+        fix = ("it is the climb-out from home (none is left in the survey): move home"
+               if flown.get("flown_turns") == "replan" else "re-plan with --flown-turns replan")
         parts.append(
             f"as flown (turns of the turn radius), the track runs {flown['breach_m']:.0f} m "
             f"within D_safe of {flown['buildings']} buildings ({flown['inside_buildings_m']:.0f} m "
             f"inside them) in {flown['unflyable_connections']} connections (the plan's mavplan "
-            "block: flown.at); "
-            + ("the re-planning removes every breach of the survey path it plans, so this is "
-               "in the climb-out from home onto it (planned after it): move home, fly above "
-               "the roofs, or use a multirotor" if flown.get("flown_turns") == "replan"
-               else "re-plan with --flown-turns replan, fly above the roofs, or use a "
-               "multirotor")
+            f"block: flown.at); {fix}, fly above the roofs, or use a multirotor"
         )
     dropped, beyond = flown.get("sweeps_dropped", 0), flown.get("beyond_budget", False)
     if dropped > 0 or beyond:
