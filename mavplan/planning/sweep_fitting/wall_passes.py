@@ -136,12 +136,13 @@ def wall_passes(
     dark = _dark_ground(fs.target, sweeps, across, edge_reach)
     if not dark:
         return []
-    runs = boundary_runs(fs.flight, fs.boundary)
+    runs, bends = boundary_runs(fs.flight, fs.boundary, end_gap)
     if not len(runs):
         return []
     tree = shapely.STRtree(np.asarray(dark, dtype=object))
     pieces = np.asarray(dark, dtype=object)
-    passes, owner, spans = _passes(fs, runs, pieces, tree, sweeps, across, edge_reach, end_gap)
+    passes, owner, spans = _passes(fs, runs, bends, pieces, tree, sweeps, across, edge_reach,
+                                   end_gap)  # fmt: skip
     if not passes:
         return []
     # The small passes are flown until the ground left dark (by the sweeps' and passes' strips)
@@ -154,46 +155,53 @@ def wall_passes(
     if end_gap <= 0:
         return [passes[k] for k in kept]
     spaced, _ = _spaced_ends([passes[k] for k in kept], [runs[owner[k]] for k in kept],
-                             [spans[k] for k in kept], sweeps, end_gap)  # fmt: skip
+                             [bends[owner[k]] for k in kept], [spans[k] for k in kept], sweeps,
+                             end_gap)  # fmt: skip
     return spaced
 
 
 def _passes(
-    fs: FreeSpaceModel, runs: np.ndarray, pieces: np.ndarray, tree: shapely.STRtree,
-    sweeps: list[Segment], across: float, edge_reach: float, end_gap: float,
+    fs: FreeSpaceModel, runs: np.ndarray, bends: np.ndarray, pieces: np.ndarray,
+    tree: shapely.STRtree, sweeps: list[Segment], across: float, edge_reach: float,
+    end_gap: float,
 ) -> tuple[list[Segment], list[int], list[list[tuple[float, float]]]]:  # fmt: skip
     """The candidate passes (:func:`_candidates`) cut to the flight space and, with an
     ``end_gap``, each clear of the sweeps' ends (so that the choice sees it as flown); with
-    the run of each and its run's allowed ends (:func:`_allowed_ends`)."""
+    the run of each and its run's allowed ends (:func:`_allowed_ends`). ``bends``: per run,
+    whether a connection may bend at its start and at its end (:func:`boundary_runs`)."""
     grid = EdgeGrid(fs.flight)
-    # Runs too short to hold a pass inside them (ends end_gap inside it) may have one across
-    # their ends, where the line goes on in the flight space.
+    # Runs too short to hold a pass inside them (ends end_gap inside it where a connection may
+    # bend) may have one across their ends, where the line goes on in the flight space.
     shortest = max(MIN_SWEEP_M, end_gap)
     length = np.hypot(*(runs[:, 2:] - runs[:, :2]).T)
-    short = length < 2 * end_gap + shortest
+    gaps = bends * end_gap
+    short = length < gaps.sum(axis=1) + shortest
     reach_out = np.zeros((len(runs), 2))
     if end_gap > 0 and short.any():
         reach_out[short] = _line_reach(runs[short], grid, fs.flight, 2 * end_gap + shortest)
-    candidates, owner = _candidates(runs, pieces, tree, across, edge_reach, end_gap, reach_out)
+    candidates, owner = _candidates(runs, gaps, pieces, tree, across, edge_reach, end_gap,
+                                    reach_out)  # fmt: skip
     if not candidates:
         return [], [], []
     passes, owner = _in_flight(candidates, owner, fs.flight, grid)
-    spans = [_allowed_ends(float(length[r]), end_gap, *reach_out[r]) for r in owner]
+    spans = [_allowed_ends(float(length[r]), end_gap, *gaps[r], *reach_out[r]) for r in owner]
     if end_gap > 0:
-        passes, keep = _spaced_ends(passes, [runs[r] for r in owner], spans, sweeps, end_gap,
-                                    alone=True)  # fmt: skip
+        passes, keep = _spaced_ends(passes, [runs[r] for r in owner], [bends[r] for r in owner],
+                                    spans, sweeps, end_gap, alone=True)  # fmt: skip
         owner, spans = [owner[k] for k in keep], [spans[k] for k in keep]
     return passes, owner, spans
 
 
 def _spaced_ends(
-    passes: list[Segment], runs: list[np.ndarray], spans: list[list[tuple[float, float]]],
-    sweeps: list[Segment], gap: float, alone: bool = False,
+    passes: list[Segment], runs: list[np.ndarray], bends: list[np.ndarray],
+    spans: list[list[tuple[float, float]]], sweeps: list[Segment], gap: float,
+    alone: bool = False,
 ) -> tuple[list[Segment], list[int]]:  # fmt: skip
     """Each pass with its ends moved inwards along it until they are ``gap`` from every other
     sweep's end, every end of the passes before it (a wall pass runs past the ends of the
-    sweeps that stop at the same boundary) and both ends of its own stretch of boundary
-    (``runs``, one per pass: a pass across a stretch's end stays across it). A pass that would
+    sweeps that stop at the same boundary) and the ends of its own stretch of boundary where a
+    connection may bend (``runs`` and ``bends``, one per pass: a pass across a stretch's end
+    stays across it). A pass that would
     be left shorter than ``gap`` (or MIN_SWEEP_M) has them moved outwards instead, where they
     stay in its stretch's ``spans`` (:func:`_allowed_ends`: a pass beside a short sweep just as
     long, a completion sweep a few metres off the wall, is lengthened past its ends); else it
@@ -202,11 +210,11 @@ def _spaced_ends(
     ends = np.asarray(sweeps, float).reshape(-1, 2) if sweeps else np.empty((0, 2))
     out: list[Segment] = []
     index: list[int] = []
-    for k, ((a, b), run, allowed) in enumerate(zip(passes, runs, spans)):
+    for k, ((a, b), run, bend, allowed) in enumerate(zip(passes, runs, bends, spans)):
         p, q = np.asarray(a, float), np.asarray(b, float)
         length = float(np.hypot(*(q - p)))
         u = (q - p) / length
-        near = np.vstack([ends, np.reshape(run, (2, 2))])
+        near = np.vstack([ends, np.reshape(run, (2, 2))[np.asarray(bend, bool)]])
         t0 = _clear_of(p, u, near, gap)
         t1 = _clear_of(q, -u, near, gap)
         if length - t0 - t1 >= max(MIN_SWEEP_M, gap) - 1e-9:  # a pass just that long stays
@@ -249,23 +257,40 @@ def _dark_ground(
     return [p for p in polygons_of(rest) if p.area >= CRUMB_M2]
 
 
-def boundary_runs(flight: BaseGeometry, boundary: BaseGeometry) -> np.ndarray:
-    """The straight stretches of the flight space's boundary with the D_safe zones.
+def boundary_runs(
+    flight: BaseGeometry, boundary: BaseGeometry, gap: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """The straight stretches of the flight space's boundary with the D_safe zones, and at
+    which of their ends a connection may bend.
 
     Each ring of ``flight`` (exteriors counter-clockwise, holes clockwise: the flight space on
     the left) is simplified to within :data:`STRAIGHT_TOL_M` (Douglas-Peucker, from its sharpest
     corner, so no straight side is cut at the ring's first vertex); the simplified edges that do
     not run along the flight boundary's own edge (``boundary``: the AOI grown, where no wall is)
-    are the runs.
+    are the runs. A shortest connection bends only at a *reflex* vertex of the flight space,
+    where its ring turns right (away from it: round a zone's corner); at a convex one (a
+    courtyard's corner, where two zones meet) none does. A run's end is a bend when a reflex
+    vertex of any ring lies within ``gap`` of it (itself included).
 
     Parameters
     ----------
     flight : where the vehicle may fly.
     boundary : the flight boundary polygon.
+    gap : metres (the waypoint spacing a pass's ends keep from a bend).
 
     Returns
     -------
-    Rows (x0, y0, x1, y1), the flight space on the left of each.
+    Rows (x0, y0, x1, y1), the flight space on the left of each; and per row (start, end),
+    True where that end is a bend.
+
+    Examples
+    --------
+    A courtyard's flight space, a 20 m square: four runs, no bend at any of their ends.
+
+    >>> from shapely.geometry import box
+    >>> runs, bends = boundary_runs(box(0, 0, 20, 20), box(-50, -50, 70, 70), 5.0)
+    >>> len(runs), bool(bends.any())
+    (4, False)
     """
     rings = []
     for part in polygons_of(flight):
@@ -274,13 +299,32 @@ def boundary_runs(flight: BaseGeometry, boundary: BaseGeometry) -> np.ndarray:
     rows = [_simplified_edges(np.asarray(r.coords)) for r in rings]
     edges = np.concatenate(rows) if rows else np.empty((0, 4))
     if not len(edges):
-        return edges
+        return edges, np.zeros((0, 2), bool)
     mid = shapely.points((edges[:, :2] + edges[:, 2:]) / 2)
     outer = shapely.get_exterior_ring(boundary)
     shapely.prepare(outer)
     keep = shapely.distance(outer, mid) > 10 * STRAIGHT_TOL_M
     length = np.hypot(edges[:, 2] - edges[:, 0], edges[:, 3] - edges[:, 1])
-    return edges[keep & (length >= MIN_SWEEP_M)]
+    runs = edges[keep & (length >= MIN_SWEEP_M)]
+    reflex = np.concatenate([_reflex_vertices(r) for r in rows]) if rows else np.empty((0, 2))
+    ends = shapely.points(runs.reshape(-1, 2))
+    bends = np.zeros(len(ends), bool)
+    if len(reflex) and len(ends):
+        near, _ = shapely.STRtree(shapely.points(reflex)).query(
+            ends, predicate="dwithin", distance=max(gap, 1e-6))
+        bends[near] = True
+    return runs, bends.reshape(-1, 2)
+
+
+def _reflex_vertices(edges: np.ndarray) -> np.ndarray:
+    """The vertices of a closed ring's edges (rows x0, y0, x1, y1, in order, the flight space
+    on the left) where it turns right."""
+    if not len(edges):
+        return np.empty((0, 2))
+    d = edges[:, 2:] - edges[:, :2]
+    nxt = np.roll(d, -1, axis=0)
+    cross = d[:, 0] * nxt[:, 1] - d[:, 1] * nxt[:, 0]
+    return edges[cross < 0, 2:]
 
 
 def _simplified_edges(coords: np.ndarray) -> np.ndarray:
@@ -299,14 +343,14 @@ def _simplified_edges(coords: np.ndarray) -> np.ndarray:
 
 
 def _candidates(
-    runs: np.ndarray, pieces: np.ndarray, tree: shapely.STRtree, across: float, edge_reach: float,
-    end_gap: float, reach_out: np.ndarray,
+    runs: np.ndarray, gaps: np.ndarray, pieces: np.ndarray, tree: shapely.STRtree,
+    across: float, edge_reach: float, end_gap: float, reach_out: np.ndarray,
 ) -> tuple[list[Segment], list[int]]:  # fmt: skip
     """For each run, the passes along it that image its dark ground: the dark pieces within
     half a footprint on its wall side, by their extent along the run, joined where less than
     two edge reaches apart (one pass images both), each pass cut to image just that extent
-    (inside the run, or across its ends where the run is too short: :func:`_across_ends`).
-    Returns the passes and the run of each."""
+    (inside the run, ``gaps`` (start, end) inside its ends, or across its ends where the run
+    is too short: :func:`_across_ends`). Returns the passes and the run of each."""
     p, q = runs[:, :2], runs[:, 2:]
     length = np.hypot(*(q - p).T)
     u = (q - p) / length[:, None]
@@ -337,13 +381,14 @@ def _candidates(
     for r in np.unique(run_ix).tolist():
         mine = np.flatnonzero(run_ix == r)
         for a, b in _joined(t0[mine], t1[mine], 2 * edge_reach):
-            # Ends at least end_gap inside the stretch: a connection leaving a pass bends at
-            # the boundary's next vertex, which the path cannot move away from the wall.
-            run = float(length[r]) - 2 * end_gap
-            s0, s1 = _cut(a - end_gap, b - end_gap, run, edge_reach, shortest)
-            s0, s1 = s0 + end_gap, s1 + end_gap
+            # Ends at least end_gap inside the stretch where it ends at a bend: a connection
+            # leaving a pass bends at the boundary's vertex there, which the path cannot move
+            # away from the wall.
+            g0, g1 = gaps[r].tolist()
+            s0, s1 = _cut(a - g0, b - g0, float(length[r]) - g0 - g1, edge_reach, shortest)
+            s0, s1 = s0 + g0, s1 + g0
             if s1 <= s0 and end_gap > 0:
-                ends = _allowed_ends(float(length[r]), end_gap, *reach_out[r])
+                ends = _allowed_ends(float(length[r]), end_gap, g0, g1, *reach_out[r])
                 s0, s1 = _across_ends(a, b, ends, edge_reach, shortest)
             if s1 > s0:
                 out.append((tuple((line_p[r] + u[r] * s0).tolist()),
@@ -353,15 +398,18 @@ def _candidates(
 
 
 def _allowed_ends(
-    length: float, gap: float, before: float, after: float
+    length: float, gap: float, gap0: float, gap1: float, before: float, after: float
 ) -> list[tuple[float, float]]:
     """Where along a run [0, length] (extended by ``before`` and ``after`` where its line goes
-    on in the flight space) a pass may end: at least ``gap`` from both ends of the run (a
-    connection leaving the pass bends at the boundary's vertex there) and from where the line
-    leaves the flight space. Beyond a run's end the line goes on only past a corner where the
-    D_safe zone turns away from it (a rounded zone corner), and the first bend of a connection
-    from a point there lies on the zone's boundary about as far from it as the run's end is."""
-    inner = (max(gap, gap - before), min(length - gap, length + after - gap))
+    on in the flight space) a pass may end: at least ``gap0`` and ``gap1`` from its start and
+    its end (``gap`` at a bend, where a connection leaving the pass bends at the boundary's
+    vertex; 0 at a courtyard's corner) and ``gap`` from where the line leaves the flight space
+    inside the run. Beyond a run's end the line goes on only past a corner where the D_safe
+    zone turns away from it (a rounded zone corner), and the first bend of a connection from a
+    point there lies on the zone's boundary about as far from it as the run's end is."""
+    lo = gap0 if before >= 0 else gap - before
+    hi = length - gap1 if after >= 0 else length + after - gap
+    inner = (lo, hi)
     spans = [(-before + gap, -gap), inner, (length + gap, length + after - gap)]
     return [(lo, hi) for lo, hi in spans if hi >= lo]
 
