@@ -2,14 +2,17 @@
 inside D_safe zones, waypoint-spacing steps, and the route length against another revision's.
 
     python benchmarks/ground_bar.py [--quick] [--against main] [--maps NAME ...]
+                                    [--seeds N] [--first-seed S]
 
 Plans ``mavplan`` on the maps of ``ground_coverage.py`` (both settings; ``--quick`` its quick
-set) with this tree's package and, with ``--against REV``, with REV's (``git archive`` of its
-``mavplan`` into a temporary directory, planned in a subprocess with that directory first on
-``sys.path``; the maps are this tree's ``benchmarks/`` either way). Per plan: ground coverage /
-attainable of each, the route ratio, metres inside D_safe zones (``clearance.path_violations``)
-and steps shorter than the vehicle's waypoint spacing; then how many plans are below the bar
-and the median and largest route ratio.
+set; ``--seeds`` per synthetic map, default 2, 1 with ``--quick``; ``--first-seed`` skips the
+seeds below it and the real maps, e.g. ``--seeds 6 --first-seed 2`` for seeds 2-5) with this
+tree's package and, with ``--against REV``, with REV's (``git archive`` of its ``mavplan`` into
+a temporary directory, planned in a subprocess with that directory first on ``sys.path``; the
+maps are this tree's ``benchmarks/`` either way). Per plan: ground coverage / attainable of
+each, the route ratio, metres inside D_safe zones (``clearance.path_violations``) and steps
+shorter than the vehicle's waypoint spacing; then how many plans are below the bar and the
+median and largest route ratio.
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ ROOT = HERE.parent
 BAR = 0.002
 
 
-def rows(quick: bool, maps: list[str] | None) -> None:
+def rows(quick: bool, maps: list[str] | None, seeds: int, first: int) -> None:
     """Plan every map with the importable ``mavplan``; one JSON line per plan on stdout."""
     import numpy as np
 
@@ -42,11 +45,13 @@ def rows(quick: bool, maps: list[str] | None) -> None:
     from mavplan.planning.clearance import obstacle_set, path_violations
     from mavplan.planning.free_space import extract_free_space
 
-    for case in gc.cases(1 if quick else 2, quick):
+    for case in gc.cases(seeds, quick):
         if maps and not any(m in case.name for m in maps):
             continue
         for setting in gc.SETTINGS:
             for k, problem in enumerate(case.build(setting)):
+                if k < first:  # k is the seed on the seeded maps, which are built per seed
+                    continue
                 plan = get_planner("mavplan").plan(problem)
                 v = problem.vehicle
                 m = plan_metrics(plan, speed=v.cruise_speed, space=extract_free_space(problem),
@@ -77,11 +82,15 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--against", help="a revision to compare the route length with")
     ap.add_argument("--maps", nargs="+", help="only maps whose name contains one of these")
+    ap.add_argument("--seeds", type=int, help="seeds per synthetic map (default 2; --quick 1)")
+    ap.add_argument("--first-seed", type=int, default=0, help="plan only from this seed on")
     ap.add_argument("--rows", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args()
+    seeds = a.seeds or (1 if a.quick else 2)
     passed = (["--quick"] if a.quick else []) + (["--maps", *a.maps] if a.maps else [])
+    passed += ["--seeds", str(seeds), "--first-seed", str(a.first_seed)]
     if a.rows:
-        return rows(a.quick, a.maps)
+        return rows(a.quick, a.maps, seeds, a.first_seed)
     new = planned(None, passed)
     old: dict = {}
     if a.against:
