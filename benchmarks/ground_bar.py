@@ -107,11 +107,14 @@ def main() -> None:
         ratio = r["length"] / o["length"] if o else float("nan")
         ratios += [ratio] if o else []
         before = f"{o['ground']:.4f} / {o['attainable']:.4f}" if o else "—"
+        steps = f"{o['short']} → {r['short']}" if o else f"{r['short']}"
         print(f"{r['map'][:42]:42s} {r['setting']:7s} {r['run']:2d}  {before:>17s} → "
               f"{r['ground']:.4f} / {r['attainable']:.4f}  route {ratio:.3f}  inside "
-              f"{r['inside_m']:.1f} m  short steps {r['short']}{'  BELOW' if short else ''}")
+              f"{r['inside_m']:.1f} m  short steps {steps}{'  BELOW' if short else ''}")
+    old_steps = f"{sum(o['short'] for o in old.values())} → " if old else ""
     print(f"\n{len(new)} plans; below attainable − {BAR}: {below}; inside D_safe zones "
-          f"{sum(r['inside_m'] for r in new):.1f} m; short steps {sum(r['short'] for r in new)}"
+          f"{sum(r['inside_m'] for r in new):.1f} m; short steps {old_steps}"
+          f"{sum(r['short'] for r in new)}"
           + (f"; route / {a.against}: median {statistics.median(ratios):.3f}, "
              f"max {max(ratios):.3f}" if ratios else ""))  # fmt: skip
 
