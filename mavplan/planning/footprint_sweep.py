@@ -181,7 +181,7 @@ def plan_footprint_sweeps(
                              config.wall_pass_min_dark_photos * photo_m2,
                              config.wall_pass_dark_share,
                              min(img.footprint_across, img.footprint_along) / 2,
-                             spacing_radius(problem.vehicle))  # fmt: skip
+                             spacing_radius(problem.vehicle), turnable)  # fmt: skip
         sweeps += passes
         turnable += [False] * len(passes)
     if not sweeps:

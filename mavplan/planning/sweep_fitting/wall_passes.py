@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import shapely
@@ -83,6 +84,7 @@ def wall_passes(
     max_dark_share: float = WALL_PASS_DARK_SHARE,
     reach: float | None = None,
     end_gap: float = 0.0,
+    turnable: Sequence[bool] = (),
 ) -> list[Segment]:
     """Passes along the flight space's boundary with the D_safe zones that image the ground to
     image beside walls which ``sweeps`` leave dark.
@@ -104,6 +106,8 @@ def wall_passes(
     end_gap : least distance from a pass's end to any other sweep's end (the autopilot's
         waypoint spacing: the path cannot move sweep ends apart); a pass is shortened to keep
         it, none is shorter than it, and one is dropped when less is left.
+    turnable : per sweep, whether the path stage may turn it about its middle (a spot sweep
+        of completion); a pass's ends keep ``end_gap`` from wherever its ends may then be.
 
     Returns
     -------
@@ -141,7 +145,8 @@ def wall_passes(
         return []
     tree = shapely.STRtree(np.asarray(dark, dtype=object))
     pieces = np.asarray(dark, dtype=object)
-    passes, owner, spans = _passes(fs, runs, bends, pieces, tree, sweeps, across, edge_reach,
+    clear = _sweep_ends(sweeps, turnable, end_gap)
+    passes, owner, spans = _passes(fs, runs, bends, pieces, tree, clear, across, edge_reach,
                                    end_gap)  # fmt: skip
     if not passes:
         return []
@@ -155,18 +160,19 @@ def wall_passes(
     if end_gap <= 0:
         return [passes[k] for k in kept]
     spaced, _ = _spaced_ends([passes[k] for k in kept], [runs[owner[k]] for k in kept],
-                             [bends[owner[k]] for k in kept], [spans[k] for k in kept], sweeps,
+                             [bends[owner[k]] for k in kept], [spans[k] for k in kept], clear,
                              end_gap)  # fmt: skip
     return spaced
 
 
 def _passes(
     fs: FreeSpaceModel, runs: np.ndarray, bends: np.ndarray, pieces: np.ndarray,
-    tree: shapely.STRtree, sweeps: list[Segment], across: float, edge_reach: float,
-    end_gap: float,
+    tree: shapely.STRtree, clear: tuple[np.ndarray, np.ndarray], across: float,
+    edge_reach: float, end_gap: float,
 ) -> tuple[list[Segment], list[int], list[list[tuple[float, float]]]]:  # fmt: skip
     """The candidate passes (:func:`_candidates`) cut to the flight space and, with an
-    ``end_gap``, each clear of the sweeps' ends (so that the choice sees it as flown); with
+    ``end_gap``, each clear of the sweeps' ends (``clear``: :func:`_sweep_ends`; so that the
+    choice sees it as flown); with
     the run of each and its run's allowed ends (:func:`_allowed_ends`). ``bends``: per run,
     whether a connection may bend at its start and at its end (:func:`boundary_runs`)."""
     grid = EdgeGrid(fs.flight)
@@ -187,64 +193,86 @@ def _passes(
     spans = [_allowed_ends(float(length[r]), end_gap, *gaps[r], *reach_out[r]) for r in owner]
     if end_gap > 0:
         passes, keep = _spaced_ends(passes, [runs[r] for r in owner], [bends[r] for r in owner],
-                                    spans, sweeps, end_gap, alone=True)  # fmt: skip
+                                    spans, clear, end_gap, alone=True)  # fmt: skip
         owner, spans = [owner[k] for k in keep], [spans[k] for k in keep]
     return passes, owner, spans
 
 
 def _spaced_ends(
     passes: list[Segment], runs: list[np.ndarray], bends: list[np.ndarray],
-    spans: list[list[tuple[float, float]]], sweeps: list[Segment], gap: float,
+    spans: list[list[tuple[float, float]]], clear: tuple[np.ndarray, np.ndarray], gap: float,
     alone: bool = False,
 ) -> tuple[list[Segment], list[int]]:  # fmt: skip
-    """Each pass with its ends moved inwards along it until they are ``gap`` from every other
-    sweep's end, every end of the passes before it (a wall pass runs past the ends of the
-    sweeps that stop at the same boundary) and the ends of its own stretch of boundary where a
-    connection may bend (``runs`` and ``bends``, one per pass: a pass across a stretch's end
-    stays across it). A pass that would
+    """Each pass with its ends moved inwards along it until they are clear of the other
+    sweeps' ends (``clear``: :func:`_sweep_ends`), ``gap`` from every end of the passes before
+    it (a wall pass runs past the ends of the sweeps that stop at the same boundary) and from
+    the ends of its own stretch of boundary where a connection may bend (``runs`` and
+    ``bends``, one per pass: a pass across a stretch's end stays across it). A pass that would
     be left shorter than ``gap`` (or MIN_SWEEP_M) has them moved outwards instead, where they
     stay in its stretch's ``spans`` (:func:`_allowed_ends`: a pass beside a short sweep just as
     long, a completion sweep a few metres off the wall, is lengthened past its ends); else it
     is dropped. ``alone``: each clear of the sweeps' ends only, not of the passes before it.
     Returns the passes and the index of each among ``passes``."""
-    ends = np.asarray(sweeps, float).reshape(-1, 2) if sweeps else np.empty((0, 2))
+    ends, radii = clear
     out: list[Segment] = []
     index: list[int] = []
     for k, ((a, b), run, bend, allowed) in enumerate(zip(passes, runs, bends, spans)):
         p, q = np.asarray(a, float), np.asarray(b, float)
         length = float(np.hypot(*(q - p)))
         u = (q - p) / length
-        near = np.vstack([ends, np.reshape(run, (2, 2))[np.asarray(bend, bool)]])
-        t0 = _clear_of(p, u, near, gap)
-        t1 = _clear_of(q, -u, near, gap)
+        corners = np.reshape(run, (2, 2))[np.asarray(bend, bool)]
+        near = np.vstack([ends, corners])
+        r = np.concatenate([radii, np.full(len(corners), gap)])
+        t0 = _clear_of(p, u, near, r)
+        t1 = _clear_of(q, -u, near, r)
         if length - t0 - t1 >= max(MIN_SWEEP_M, gap) - 1e-9:  # a pass just that long stays
             p, q = p + u * t0, q - u * t1
         else:
-            p = p - u * (_clear_of(p, -u, near, gap) if t0 > 0 else 0.0)
-            q = q + u * (_clear_of(q, u, near, gap) if t1 > 0 else 0.0)
+            p = p - u * (_clear_of(p, -u, near, r) if t0 > 0 else 0.0)
+            q = q + u * (_clear_of(q, u, near, r) if t1 > 0 else 0.0)
             along = [float((e - run[:2]) @ u) for e in (p, q)]  # on the stretch, from its start
             if not all(any(lo - 1e-9 <= t <= hi + 1e-9 for lo, hi in allowed) for t in along):
                 continue
         out.append((tuple(p.tolist()), tuple(q.tolist())))
         index.append(k)
         if not alone:
-            ends = np.vstack([ends, p, q])
+            ends, radii = np.vstack([ends, p, q]), np.concatenate([radii, [gap, gap]])
     return out, index
 
 
-def _clear_of(e: np.ndarray, u: np.ndarray, points: np.ndarray, gap: float) -> float:
-    """How far ``e`` moves along ``u`` until it is ``gap`` from every point (a few rounds: a
-    move can bring it near another)."""
+def _sweep_ends(
+    sweeps: list[Segment], turnable: Sequence[bool], gap: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The points a pass's ends keep clear of, and how far: each sweep's ends by ``gap``; a
+    turnable one's (the path stage turns a spot sweep about its middle, and lengthens it to at
+    least ``gap``) its middle, by ``gap`` plus the farthest its ends may then be from it."""
+    if not sweeps:
+        return np.empty((0, 2)), np.empty(0)
+    ab = np.asarray(sweeps, float).reshape(-1, 4)
+    turns = np.zeros(len(ab), bool)
+    turns[: len(turnable)] = np.asarray(turnable, bool)[: len(ab)]
+    half = np.hypot(ab[:, 2] - ab[:, 0], ab[:, 3] - ab[:, 1]) / 2
+    reach = np.where(half < gap / 2, gap - half, half)
+    fixed = ab[~turns].reshape(-1, 2)
+    middles = (ab[turns, :2] + ab[turns, 2:]) / 2
+    return (np.vstack([fixed, middles]),
+            np.concatenate([np.full(len(fixed), gap), gap + reach[turns]]))  # fmt: skip
+
+
+def _clear_of(e: np.ndarray, u: np.ndarray, points: np.ndarray, radii: np.ndarray) -> float:
+    """How far ``e`` moves along ``u`` until it is its radius from every point (a few rounds:
+    a move can bring it near another)."""
     t = 0.0
     for _ in range(8):
         w = e + u * t - points
         d2 = (w * w).sum(axis=1)
-        near = np.flatnonzero(d2 < (gap - 1e-9) ** 2)
+        near = np.flatnonzero(d2 < (radii - 1e-9) ** 2)
         if not len(near):
             return t
         along = w[near] @ u
         off2 = d2[near] - along**2
-        t += float((-along + np.sqrt(np.maximum(gap * gap - off2, 0.0))).max()) + 1e-6
+        r2 = radii[near] ** 2
+        t += float((-along + np.sqrt(np.maximum(r2 - off2, 0.0))).max()) + 1e-6
     return t
 
 
