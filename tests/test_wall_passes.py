@@ -3,23 +3,29 @@ beside a wall dark, flown only where they image something, and always clear of t
 
 from __future__ import annotations
 
+import sys
 from dataclasses import replace
 
+import examples
 import numpy as np
+import pytest
 import shapely
 from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 from shapely import affinity
 from shapely.geometry import Polygon, box
 
-from mavplan.camera import footprint_imaging
-from mavplan.metrics import plan_metrics, polyline
-from mavplan.model import Vehicle
-from mavplan.planners import get_planner
-from mavplan.planning.clearance import obstacle_set, path_violations
-from mavplan.planning.footprint_sweep import DEFAULT, FootprintSweepPlanner
-from mavplan.planning.free_space import extract_free_space
-from mavplan.planning.problem import LocalObstacle, Problem
+sys.path.insert(0, str(examples.ROOT / "benchmarks"))
+from maps import home_of, perimeter_blocks  # noqa: E402
+
+from mavplan.camera import camera_imaging, camera_preset, footprint_imaging  # noqa: E402
+from mavplan.metrics import ground_out_of_reach, plan_metrics, polyline  # noqa: E402
+from mavplan.model import Vehicle  # noqa: E402
+from mavplan.planners import get_planner  # noqa: E402
+from mavplan.planning.clearance import obstacle_set, path_violations  # noqa: E402
+from mavplan.planning.footprint_sweep import DEFAULT, FootprintSweepPlanner  # noqa: E402
+from mavplan.planning.free_space import extract_free_space  # noqa: E402
+from mavplan.planning.problem import LocalObstacle, Problem  # noqa: E402
 
 D_SAFE = 10.0
 PAPER_FOOTPRINT = footprint_imaging(20.0, 30.0, 60.0)  # F_w x F_l, 0 % overlap
@@ -106,6 +112,48 @@ def test_a_zone_side_shorter_than_the_waypoint_spacings_gets_a_pass_across_its_e
     assert north, extra
     east = max(max(s.a[0], s.b[0]) for s in north)
     assert east >= side_end + vehicle.waypoint_spacing
+
+
+def short_steps(plan, spacing: float) -> int:
+    """Consecutive waypoints closer than the waypoint spacing (not at one position)."""
+    step = np.hypot(*np.diff(polyline(plan)[:, :2], axis=0).T)
+    return int(((step > 1e-3) & (step < spacing - 1e-3)).sum())
+
+
+def test_a_small_courtyard_flown_into_gets_passes_up_to_its_corners() -> None:
+    """A 40 x 40 m courtyard in a 25 m block, flown into over the roofs at 30 m: inside the
+    D_safe zones (10 m and the 2 m tracking margin) its flight space is a 16 m square, whose
+    sides are shorter than a pass with ends a waypoint spacing inside them at both ends. No
+    connection bends at a courtyard's (convex) corners, so its passes run up to them and image
+    the ring beside its walls, which one spot sweep in the middle left dark."""
+    court = box(80, 80, 120, 120)
+    block = LocalObstacle(box(50, 50, 150, 150).difference(court), 25.0, "block")
+    vehicle = Vehicle(d_safe=D_SAFE)
+    problem = Problem(box(0, 0, 200, 200), (block,), (-20.0, -20.0),
+                      footprint_imaging(20.0, 30.0, 30.0), vehicle)  # fmt: skip
+    plan = get_planner("mavplan").plan(problem)
+    fs = extract_free_space(problem)
+    g = ground(problem, plan)
+    yard = fs.target.difference(ground_out_of_reach(fs, 10.0)).intersection(court)
+    dark = shapely.union_all([g.dark.beside_walls, g.dark.slivers, g.dark.unreachable_pockets])
+    assert yard.area > 1000 and dark.intersection(yard).area < 0.01 * yard.area
+    assert g.ground_coverage >= g.attainable - 0.002
+    assert violations(problem, plan) == []
+    assert short_steps(plan, vehicle.waypoint_spacing) == 0
+
+
+@pytest.mark.parametrize("setting", ["0 %", "camera"])
+def test_on_perimeter_blocks_seed_2_ground_coverage_reaches_the_attainable(setting) -> None:
+    """Perimeter blocks, 400 x 300 m at 30 m, seed 2: five small courtyards flown into over
+    the roofs, each too small for passes with ends a waypoint spacing inside their sides."""
+    area, buildings = perimeter_blocks(400, 300, seed=2)
+    img = (footprint_imaging(20.0, 30.0, 30.0) if setting == "0 %"
+           else camera_imaging(camera_preset("sony-a6000-16mm"), 30.0))  # fmt: skip
+    problem = Problem(area, buildings, home_of(area), img, Vehicle(d_safe=D_SAFE), 2)
+    plan = get_planner("mavplan").plan(problem)
+    g = ground(problem, plan)
+    assert g.ground_coverage >= g.attainable - 0.002
+    assert violations(problem, plan) == []
 
 
 def test_a_fixed_wing_flies_no_wall_passes() -> None:

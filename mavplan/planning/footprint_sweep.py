@@ -177,13 +177,15 @@ def plan_footprint_sweeps(
         turnable += turns
     if config.wall_passes and not problem.vehicle.is_fixed_wing:
         photo_m2 = img.footprint_across * img.footprint_along
-        passes = wall_passes(fs, sweeps, img.footprint_across, reach,
-                             config.wall_pass_min_dark_photos * photo_m2,
-                             config.wall_pass_dark_share,
-                             min(img.footprint_across, img.footprint_along) / 2,
-                             spacing_radius(problem.vehicle), turnable)  # fmt: skip
-        sweeps += passes
-        turnable += [False] * len(passes)
+        found = wall_passes(fs, sweeps, img.footprint_across, reach,
+                            config.wall_pass_min_dark_photos * photo_m2,
+                            config.wall_pass_dark_share,
+                            min(img.footprint_across, img.footprint_along) / 2,
+                            spacing_radius(problem.vehicle), turnable)  # fmt: skip
+        # Only spot sweeps of completion are dropped: the band sweeps stay the bands' prefix.
+        keep = [k for k in range(len(sweeps)) if k not in set(found.dropped)]
+        sweeps = [sweeps[k] for k in keep] + found.passes
+        turnable = [turnable[k] for k in keep] + [False] * len(found.passes)
     if not sweeps:
         raise PlanningError("no sweep fits in the free space; lower the altitude or --dsafe")
     lap("sweep_fitting")

@@ -31,6 +31,7 @@ from __future__ import annotations
 import heapq
 import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 import shapely
@@ -54,6 +55,15 @@ from .completion import (
 
 XY = tuple[float, float]
 Segment = tuple[XY, XY]
+
+
+class WallPasses(NamedTuple):
+    """What :func:`wall_passes` adds and takes away: the ``passes``, and ``dropped``, the spot
+    sweeps of completion (indices into the sweeps given) they make redundant."""
+
+    passes: list[Segment]
+    dropped: list[int]
+
 
 # A wall pass that images at least this share of one photo's footprint of dark ground is
 # flown (the planner's default; wall_passes takes m²): a pass costs its connection, a turn at
@@ -85,7 +95,7 @@ def wall_passes(
     reach: float | None = None,
     end_gap: float = 0.0,
     turnable: Sequence[bool] = (),
-) -> list[Segment]:
+) -> WallPasses:
     """Passes along the flight space's boundary with the D_safe zones that image the ground to
     image beside walls which ``sweeps`` leave dark.
 
@@ -107,11 +117,13 @@ def wall_passes(
         waypoint spacing: the path cannot move sweep ends apart); a pass is shortened to keep
         it, none is shorter than it, and one is dropped when less is left.
     turnable : per sweep, whether the path stage may turn it about its middle (a spot sweep
-        of completion); a pass's ends keep ``end_gap`` from wherever its ends may then be.
+        of completion). The spot sweeps whose ground the passes and the other sweeps image are
+        dropped; the passes' ends keep ``end_gap`` from wherever the others' ends may be.
 
     Returns
     -------
-    The passes, (start, end) each, in boundary order; none when nothing beside a wall is dark.
+    :class:`WallPasses`: the passes, (start, end) each, in boundary order (none when nothing
+    beside a wall is dark), and the spot sweeps they make redundant (with an ``end_gap``).
 
     Examples
     --------
@@ -133,23 +145,25 @@ def wall_passes(
     >>> rows = [((0.0, y), (200.0, y)) for y in (10, 30, 50, 150, 170, 190)]
     >>> rows += [((0.0, y), (66.0, y)) for y in (70, 90, 110, 130)]
     >>> rows += [((134.0, y), (200.0, y)) for y in (70, 90, 110, 130)]
-    >>> passes = wall_passes(fs, rows, 20.0, 10.0)
+    >>> passes = wall_passes(fs, rows, 20.0, 10.0).passes
     >>> len(passes), sorted(round(a[1]) for a, b in passes if abs(a[1] - b[1]) < 1e-6)
     (4, [67, 133])
     """
     dark = _dark_ground(fs.target, sweeps, across, edge_reach)
     if not dark:
-        return []
+        return WallPasses([], [])
     runs, bends = boundary_runs(fs.flight, fs.boundary, end_gap)
     if not len(runs):
-        return []
+        return WallPasses([], [])
     tree = shapely.STRtree(np.asarray(dark, dtype=object))
     pieces = np.asarray(dark, dtype=object)
-    clear = _sweep_ends(sweeps, turnable, end_gap)
+    spots = [k for k in range(len(sweeps)) if k < len(turnable) and turnable[k]]
+    fixed = [s for k, s in enumerate(sweeps) if not (k < len(turnable) and turnable[k])]
+    clear = _sweep_ends(fixed, [], end_gap)
     passes, owner, spans = _passes(fs, runs, bends, pieces, tree, clear, across, edge_reach,
                                    end_gap)  # fmt: skip
     if not passes:
-        return []
+        return WallPasses([], [])
     # The small passes are flown until the ground left dark (by the sweeps' and passes' strips)
     # is at most the ground out of the camera's reach plus the share of the ground: until the
     # kept passes image the excess of the dark ground over that.
@@ -158,11 +172,38 @@ def wall_passes(
     excess = float(shapely.area(pieces).sum()) - allowed
     kept = _selected(passes, pieces, tree, across, edge_reach, min_dark_m2, excess)
     if end_gap <= 0:
-        return [passes[k] for k in kept]
-    spaced, _ = _spaced_ends([passes[k] for k in kept], [runs[owner[k]] for k in kept],
+        return WallPasses([passes[k] for k in kept], [])
+    chosen = [passes[k] for k in kept]
+    dropped = _redundant_spots(fs.target, sweeps, spots, chosen, across, edge_reach)
+    left = [sweeps[k] for k in spots if k not in set(dropped)]
+    clear = tuple(np.concatenate(pair) for pair in zip(clear, _sweep_ends(left, [True] * len(left),
+                                                                          end_gap)))  # fmt: skip
+    spaced, _ = _spaced_ends(chosen, [runs[owner[k]] for k in kept],
                              [bends[owner[k]] for k in kept], [spans[k] for k in kept], clear,
                              end_gap)  # fmt: skip
-    return spaced
+    return WallPasses(spaced, dropped)
+
+
+def _redundant_spots(
+    target: BaseGeometry, sweeps: list[Segment], spots: list[int], passes: list[Segment],
+    across: float, edge_reach: float,
+) -> list[int]:  # fmt: skip
+    """The spot sweeps (indices into ``sweeps``) whose ground the passes and the other sweeps
+    image (their strips: :func:`.completion.sweep_strips`): in a courtyard the passes along its
+    sides image what one spot sweep in its middle did, and the spot sweep, which the path stage
+    turns about its middle, would leave a pass's end no room."""
+    if not spots or not passes:
+        return []
+    strips = sweep_strips(list(sweeps) + list(passes), across, edge_reach)
+    tree = shapely.STRtree(strips)
+    out: list[int] = []
+    for k in spots:
+        ground = shapely.intersection(strips[k], target)
+        others = [j for j in tree.query(strips[k]).tolist() if j != k and j not in set(out)]
+        rest = ground.difference(shapely.union_all(strips[others])) if others else ground
+        if rest.area < CRUMB_M2:
+            out.append(k)
+    return out
 
 
 def _passes(
