@@ -284,15 +284,16 @@ def _spaced_ends(
 def _sweep_ends(
     sweeps: list[Segment], turnable: Sequence[bool], gap: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The points a pass's ends keep clear of, and how far: each sweep's ends by ``gap``; a
-    turnable one's (the path stage turns a spot sweep about its middle, and lengthens it to at
-    least ``gap``) its middle, by ``gap`` plus the farthest its ends may then be from it."""
+    """The points a pass's ends keep clear of, and how far: each sweep's ends by ``gap``; of a
+    turnable one (the path stage turns a spot sweep about its middle) or one shorter than
+    ``gap`` (the path stage lengthens it to ``gap``, about its middle or from one end) its
+    middle, by ``gap`` plus the farthest its ends may then be from it."""
     if not sweeps:
         return np.empty((0, 2)), np.empty(0)
     ab = np.asarray(sweeps, float).reshape(-1, 4)
-    turns = np.zeros(len(ab), bool)
-    turns[: len(turnable)] = np.asarray(turnable, bool)[: len(ab)]
     half = np.hypot(ab[:, 2] - ab[:, 0], ab[:, 3] - ab[:, 1]) / 2
+    turns = 2 * half < gap - 1e-9
+    turns[: len(turnable)] |= np.asarray(turnable, bool)[: len(ab)]
     reach = np.where(half < gap / 2, gap - half, half)
     fixed = ab[~turns].reshape(-1, 2)
     middles = (ab[turns, :2] + ab[turns, 2:]) / 2
