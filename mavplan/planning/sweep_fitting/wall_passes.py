@@ -17,10 +17,12 @@ The boundary is that of the flight space (the D_safe zones, clustered, with the 
 free-space stage gave them), so a pass keeps the clearance rule by construction; it runs
 :data:`WALL_OFFSET_M` inside that boundary, straight along stretches that deviate from a line
 by at most :data:`STRAIGHT_TOL_M`, and is cut to where its line is in the flight space. Its
-ends keep the autopilot's waypoint spacing from its stretch's ends (where a connection leaving
-it bends); a stretch too short for that (a small building's side, a rounded corner's chord)
-gets its pass across its ends instead, on along its line past a corner where the zone turns
-away from it.
+ends keep the autopilot's waypoint spacing from its stretch's ends where a connection leaving
+it bends (a reflex vertex of the flight space; not a courtyard's corner); a stretch too short
+for that (a small building's side, a rounded corner's chord) gets its pass across its ends
+instead, on along its line past a corner where the zone turns away from it. The spot sweeps
+of completion whose ground the passes image are dropped (in a small courtyard the passes
+along its sides image what one spot sweep in its middle did).
 
 Multirotor only: a fixed wing rounds the ends of a pass on its turn radius, and here that turn
 would be made beside a wall at exactly the clearance (see docs/algorithm.md).
