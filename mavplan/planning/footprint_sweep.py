@@ -183,7 +183,8 @@ def plan_footprint_sweeps(
                             min(img.footprint_across, img.footprint_along) / 2,
                             spacing_radius(problem.vehicle), turnable)  # fmt: skip
         # Only spot sweeps of completion are dropped: the band sweeps stay the bands' prefix.
-        keep = [k for k in range(len(sweeps)) if k not in set(found.dropped)]
+        dropped = set(found.dropped)
+        keep = [k for k in range(len(sweeps)) if k not in dropped]
         sweeps = [sweeps[k] for k in keep] + found.passes
         turnable = [turnable[k] for k in keep] + [False] * len(found.passes)
     if not sweeps:

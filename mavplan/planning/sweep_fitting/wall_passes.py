@@ -159,9 +159,8 @@ def wall_passes(
         return WallPasses([], [])
     tree = shapely.STRtree(np.asarray(dark, dtype=object))
     pieces = np.asarray(dark, dtype=object)
-    spots = [k for k in range(len(sweeps)) if k < len(turnable) and turnable[k]]
-    fixed = [s for k, s in enumerate(sweeps) if not (k < len(turnable) and turnable[k])]
-    clear = _sweep_ends(fixed, [], end_gap)
+    spots = [k for k, t in enumerate(turnable[: len(sweeps)]) if t]
+    clear = _sweep_ends([s for k, s in enumerate(sweeps) if k not in set(spots)], [], end_gap)
     passes, owner, spans = _passes(fs, runs, bends, pieces, tree, clear, across, edge_reach,
                                    end_gap)  # fmt: skip
     if not passes:
@@ -176,10 +175,8 @@ def wall_passes(
     if end_gap <= 0:
         return WallPasses([passes[k] for k in kept], [])
     chosen = [passes[k] for k in kept]
-    dropped = _redundant_spots(fs.target, sweeps, spots, chosen, across, edge_reach)
-    left = [sweeps[k] for k in spots if k not in set(dropped)]
-    clear = tuple(np.concatenate(pair) for pair in zip(clear, _sweep_ends(left, [True] * len(left),
-                                                                          end_gap)))  # fmt: skip
+    dropped, clear = _redundant_spots(fs.target, sweeps, spots, chosen, clear, across,
+                                      edge_reach, end_gap)  # fmt: skip
     spaced, _ = _spaced_ends(chosen, [runs[owner[k]] for k in kept],
                              [bends[owner[k]] for k in kept], [spans[k] for k in kept], clear,
                              end_gap)  # fmt: skip
@@ -188,12 +185,25 @@ def wall_passes(
 
 def _redundant_spots(
     target: BaseGeometry, sweeps: list[Segment], spots: list[int], passes: list[Segment],
-    across: float, edge_reach: float,
-) -> list[int]:  # fmt: skip
+    clear: tuple[np.ndarray, np.ndarray], across: float, edge_reach: float, gap: float,
+) -> tuple[list[int], tuple[np.ndarray, np.ndarray]]:  # fmt: skip
     """The spot sweeps (indices into ``sweeps``) whose ground the passes and the other sweeps
     image (their strips: :func:`.completion.sweep_strips`): in a courtyard the passes along its
     sides image what one spot sweep in its middle did, and the spot sweep, which the path stage
-    turns about its middle, would leave a pass's end no room."""
+    turns about its middle, would leave a pass's end no room. And ``clear``
+    (:func:`_sweep_ends`) with the spot sweeps left added, as the path stage may turn them."""
+    out = _imaged_spots(target, sweeps, spots, passes, across, edge_reach)
+    left = [sweeps[k] for k in spots if k not in set(out)]
+    turned = _sweep_ends(left, [True] * len(left), gap)
+    return out, (np.vstack([clear[0], turned[0]]), np.concatenate([clear[1], turned[1]]))
+
+
+def _imaged_spots(
+    target: BaseGeometry, sweeps: list[Segment], spots: list[int], passes: list[Segment],
+    across: float, edge_reach: float,
+) -> list[int]:  # fmt: skip
+    """The spot sweeps among ``spots`` whose strip's ground the others' strips image, one by
+    one (a spot sweep dropped no longer images the next one's)."""
     if not spots or not passes:
         return []
     strips = sweep_strips(list(sweeps) + list(passes), across, edge_reach)
@@ -201,7 +211,7 @@ def _redundant_spots(
     out: list[int] = []
     for k in spots:
         ground = shapely.intersection(strips[k], target)
-        others = [j for j in tree.query(strips[k]).tolist() if j != k and j not in set(out)]
+        others = [j for j in tree.query(strips[k]).tolist() if j != k and j not in out]
         rest = ground.difference(shapely.union_all(strips[others])) if others else ground
         if rest.area < CRUMB_M2:
             out.append(k)
@@ -215,9 +225,9 @@ def _passes(
 ) -> tuple[list[Segment], list[int], list[list[tuple[float, float]]]]:  # fmt: skip
     """The candidate passes (:func:`_candidates`) cut to the flight space and, with an
     ``end_gap``, each clear of the sweeps' ends (``clear``: :func:`_sweep_ends`; so that the
-    choice sees it as flown); with
-    the run of each and its run's allowed ends (:func:`_allowed_ends`). ``bends``: per run,
-    whether a connection may bend at its start and at its end (:func:`boundary_runs`)."""
+    choice sees it as flown); with the run of each and its run's allowed ends
+    (:func:`_allowed_ends`). ``bends``: per run, whether a connection may bend at its start
+    and at its end (:func:`boundary_runs`)."""
     grid = EdgeGrid(fs.flight)
     # Runs too short to hold a pass inside them (ends end_gap inside it where a connection may
     # bend) may have one across their ends, where the line goes on in the flight space.
