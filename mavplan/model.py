@@ -23,6 +23,31 @@ LegKind = Literal["sweep", "connection", "lead_in", "overshoot"]
 AltitudeFrame = Literal["home", "amsl"]
 
 
+def without_repeats(points: Sequence[tuple[float, ...]], tol: float = 0.0) -> tuple:
+    """``points`` (2D or 3D) without the ones within ``tol`` of the point kept before them: a
+    path's consecutive repeats dropped.
+
+    Parameters
+    ----------
+    points : the path's points, at least one.
+    tol : points at most this far from the previous one kept are repeats (0: equal ones).
+
+    Returns
+    -------
+    The points kept, in order, as a tuple (the first always).
+
+    Examples
+    --------
+    >>> without_repeats([(0, 0), (0, 0), (1, 0), (1, 1e-9)], tol=1e-6)
+    ((0, 0), (1, 0))
+    """
+    out = [points[0]]
+    for p in points[1:]:
+        if math.dist(p, out[-1]) > tol:
+            out.append(p)
+    return tuple(out)
+
+
 @dataclass(frozen=True)
 class Area:
     """Area of interest: a WGS84 polygon, coordinates (lon, lat); holes are no-fly."""

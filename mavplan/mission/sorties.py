@@ -54,7 +54,7 @@ from ..metrics import (
     turn_angles_deg,
     turn_seconds,
 )
-from ..model import Leg, Plan, Point3, Vehicle
+from ..model import Leg, Plan, Point3, Vehicle, without_repeats
 from ..planning.clearance import (
     check_planned_clear,
     obstacle_set,
@@ -608,12 +608,8 @@ def choose_cuts(table: RouteTable, ends: Ends, fixed: Fixed, usable_s: float,
 
 
 def _dedup(points: Sequence[Sequence[float]]) -> list[Point3]:
-    out: list[Point3] = []
-    for p in points:
-        q = (float(p[0]), float(p[1]), float(p[2]))
-        if not out or math.dist(out[-1], q) >= SAME_POINT_M:
-            out.append(q)
-    return out
+    return list(without_repeats([(float(p[0]), float(p[1]), float(p[2])) for p in points],
+                                tol=SAME_POINT_M))
 
 
 def _horizontal(points: Sequence[Point3]) -> float:

@@ -27,7 +27,7 @@ from itertools import pairwise
 
 import numpy as np
 
-from ...model import Leg, Point3
+from ...model import Leg, Point3, without_repeats
 from ..clearance import CLIMB_MARGIN_M, ObstacleSet, altitude_clear
 from ..problem import Problem
 from .base import XY
@@ -350,7 +350,7 @@ def _visit_legs(visit: _Visit, yards: list[_Yard], levels: _Levels) -> list[Leg]
     for j, (y, o) in enumerate(visit.stops):
         t, h = heights[2 * j], heights[2 * j + 1]
         path += [(*ends[j][1], t), (*ends[j + 1][0], t), (*ends[j + 1][0], h)]
-        legs.append(Leg(_distinct(path), "connection"))
+        legs.append(Leg(without_repeats(path), "connection"))
         sweeps = yards[y].orders[o]
         for k, (p, q) in enumerate(sweeps):
             if k:
@@ -359,14 +359,6 @@ def _visit_legs(visit: _Visit, yards: list[_Yard], levels: _Levels) -> list[Leg]
         path = [(*sweeps[-1][1], h)]
     t = heights[-1]
     path += [(*ends[-2][1], t), (*ends[-1][0], t), (*ends[-1][0], float(a.q[2]))]
-    legs.append(Leg(_distinct(path), "connection"))
+    legs.append(Leg(without_repeats(path), "connection"))
     return legs
 
-
-def _distinct(points: list[Point3]) -> tuple[Point3, ...]:
-    """``points`` without consecutive repeats."""
-    out = [points[0]]
-    for p in points[1:]:
-        if p != out[-1]:
-            out.append(p)
-    return tuple(out)

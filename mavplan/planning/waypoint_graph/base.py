@@ -59,14 +59,6 @@ def _lift(route: Sequence[XY], za: float, zb: float) -> tuple[Point3, ...]:
                  for (x, y), r in zip(xy, run))  # fmt: skip
 
 
-def _dedupe(points: Sequence[Point3]) -> tuple[Point3, ...]:
-    out = [points[0]]
-    for p in points[1:]:
-        if p != out[-1]:
-            out.append(p)
-    return tuple(out)
-
-
 def _length(points: Sequence[Point3]) -> float:
     return float(sum(math.dist(p, q) for p, q in zip(points, points[1:])))
 

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from ...model import Point3
+from ...model import Point3, without_repeats
 from ..clearance import segments_clear
 from ..flown import flown_track
 from ..free_space import fixed_wing_run
@@ -242,7 +242,7 @@ class DubinsConnections:
             if level and h0 is not None and h1 is not None:
                 curve = _through_corners(ctx, (*over, h0), (*lead, h1), route)
                 route = route if curve is None else [(x, y, z) for x, y in curve]
-            return tuple(_dedupe3([(*a2, z), *route, (*b2, z)]))
+            return without_repeats([(*a2, z), *route, (*b2, z)], tol=1e-9)
 
         return connector
 
@@ -267,7 +267,7 @@ def _curve_with_runs(
             continue
         curve = clear_curve(ctx, (*s, start[2]), (*e, end[2]))
         if curve is not None:
-            return _dedupe([start[:2], *curve, end[:2]])
+            return list(without_repeats([start[:2], *curve, end[:2]], tol=1e-9))
     return None
 
 
@@ -288,22 +288,6 @@ def _free_run(ctx: GraphContext, p: XY, heading: float, run: float, spacing: flo
         if run * fraction >= spacing and is_free(ctx.space, p, q):
             return q
     return p
-
-
-def _dedupe3(points: Sequence[Point3]) -> list[Point3]:
-    out = [points[0]]
-    for p in points[1:]:
-        if math.dist(p, out[-1]) > 1e-9:
-            out.append(p)
-    return out
-
-
-def _dedupe(points: Sequence[XY]) -> list[XY]:
-    out = [points[0]]
-    for p in points[1:]:
-        if math.dist(p, out[-1]) > 1e-9:
-            out.append(p)
-    return out
 
 
 def _radius(ctx: GraphContext) -> float:

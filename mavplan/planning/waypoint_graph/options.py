@@ -12,12 +12,12 @@ from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from ...errors import PlanningError
-from ...model import Point3
+from ...model import Point3, without_repeats
 from ..clearance import CLIMB_MARGIN_M, altitude_clear, is_clear
 from ..flown import flown_profile, slopes
 from ..spacing import spaced, spacing_radius
 from .around import _around_cluster, _visibility_route
-from .base import XY, Connection, Option, _dedupe, _length, _lift, _p3
+from .base import XY, Connection, Option, _length, _lift, _p3
 from .context import (
     _ON_RING_M,
     GraphContext,
@@ -153,7 +153,7 @@ def _over_everything(
     level = max(level + CLIMB_MARGIN_M, a[2], b[2])
     if not math.isfinite(level) or level > ctx.h_max + 1e-9:
         return None
-    points = _dedupe((a, *_lift(corners, level, level), b))
+    points = without_repeats((a, *_lift(corners, level, level), b))
     vehicle = ctx.problem.vehicle
     radius = spacing_radius(vehicle)
     if not all(spaced(p, q, radius) for p, q in zip(points, points[1:])):
@@ -187,7 +187,7 @@ def _through_gates(
         if leg is None:
             return None
         points += leg[1:]
-    route = _dedupe(tuple(points))
+    route = without_repeats(tuple(points))
     vehicle = ctx.problem.vehicle
     flown = flown_profile(route, *slopes(vehicle), not vehicle.is_fixed_wing)
     return route if is_clear(ctx.obstacles, flown) else None
@@ -358,7 +358,7 @@ def _top_route(
     )  # fmt: skip
     for up in ups:
         for down in downs:
-            points = _dedupe((a, *up, *down[::-1], b))
+            points = without_repeats((a, *up, *down[::-1], b))
             if all(spaced(p, q, radius) for p, q in zip(points, points[1:])) and is_clear(
                 ctx.obstacles, flown_profile(points, climb, sink, in_place)
             ):
