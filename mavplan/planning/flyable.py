@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -227,15 +227,18 @@ def _zone_metres(problem: Problem, legs: Sequence[Leg]) -> float:
 
 
 def remembered(connections: Connections) -> Connections:
-    """``connections`` with the routes they planned kept, keyed by (from, to): the rounds of
-    :func:`flyable_path` re-plan only the connections whose ends moved."""
-    return _Remembered(connections, {})
+    """``connections`` with the routes they planned kept, keyed by (from, to, headings): the
+    rounds of :func:`flyable_path` re-plan only the connections whose ends moved. The memo is
+    this value's own (made for one planning run), not hidden state of ``connections``."""
+    return _Remembered(connections)
 
 
-@dataclass(frozen=True)
+@dataclass(eq=False)
 class _Remembered:
+    """A memo of planned routes: mutable by design, so not frozen."""
+
     inner: Connections
-    routes: dict
+    routes: dict = field(default_factory=dict)
 
     def prepare(self, pairs: Sequence[tuple[XY, XY]]) -> Callable[..., tuple]:
         connect = self.inner.prepare(pairs)
